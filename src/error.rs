@@ -1,0 +1,58 @@
+//! The library's error type. Input errors name the offending field and the allowed range; the
+//! binary maps them to exit code 2.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the library.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A model or sweep file, or a CLI value, is outside its allowed range.
+    #[error("invalid input: `{field}` = {value}: {allowed}")]
+    Invalid {
+        /// Dotted path of the field, e.g. `ambs[0].p_gain`.
+        field: String,
+        /// The offending value as written.
+        value: String,
+        /// What is allowed, e.g. `must be > 0 m`.
+        allowed: String,
+    },
+    /// A file could not be parsed (syntax or an unknown/missing field).
+    #[error("cannot parse {what}: {message}")]
+    Parse {
+        /// What was being parsed (a path or "embedded default rig").
+        what: String,
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The path involved.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A numerical procedure failed (singular matrix, no convergence).
+    #[error("numerical failure: {0}")]
+    Numerical(String),
+    /// No GPU adapter, or a device error.
+    #[error("gpu: {0}")]
+    Gpu(String),
+}
+
+impl Error {
+    /// Shorthand for [`Error::Invalid`].
+    pub fn invalid(field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
+        Error::Invalid { field: field.into(), value: value.to_string(), allowed: allowed.into() }
+    }
+
+    /// True when the error is the user's input (exit code 2), not a failure of the engine.
+    pub fn is_input_error(&self) -> bool {
+        matches!(self, Error::Invalid { .. } | Error::Parse { .. } | Error::Io { .. })
+    }
+}
+
+/// The library's result type.
+pub type Result<T> = std::result::Result<T, Error>;

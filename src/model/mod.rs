@@ -1,0 +1,244 @@
+//! The rotor model: description, validation and the finite-element pieces built from it.
+//!
+//! [`RotorSpec`] is the JSON as written ([`spec`]); [`Rotor`] is a validated spec with the derived
+//! geometry (element lengths, node positions). The finite-element matrices are built in
+//! [`element`] (shaft), [`disc`], [`assembly`] (global matrices, supports, DOF map in [`dof`]),
+//! [`amb`] (force law and linearization) and [`statics`] (equilibrium under gravity).
+
+pub mod amb;
+pub mod assembly;
+pub mod disc;
+pub mod dof;
+pub mod element;
+pub mod spec;
+pub mod statics;
+
+pub use spec::*;
+
+use crate::error::{Error, Result};
+
+/// The seed paper's rig with the project's assumed values (see `docs/DEFAULT_RIG.md`).
+pub const DEFAULT_RIG_JSON: &str = include_str!("../../sweeps/default_rig.json");
+
+/// A validated rotor.
+#[derive(Debug, Clone)]
+pub struct Rotor {
+    /// The description it was built from.
+    pub spec: RotorSpec,
+    /// Per element (0-based index e−1): length [m].
+    pub element_length: Vec<f64>,
+    /// Per element: outer diameter [m].
+    pub element_diameter: Vec<f64>,
+    /// Per node: axial position x [m] from node 0.
+    pub node_x: Vec<f64>,
+}
+
+impl Rotor {
+    /// The embedded default rig.
+    pub fn default_rig() -> Self {
+        Self::from_json(DEFAULT_RIG_JSON, "embedded default rig").expect("embedded default rig is valid")
+    }
+
+    /// Parse and validate a JSON description. `what` names the source in error messages.
+    pub fn from_json(text: &str, what: &str) -> Result<Self> {
+        let spec: RotorSpec = serde_json::from_str(text).map_err(|e| Error::Parse { what: what.to_string(), message: e.to_string() })?;
+        Self::new(spec)
+    }
+
+    /// Read, parse and validate a model file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        Self::from_json(&text, &path.display().to_string())
+    }
+
+    /// Validate a spec and derive the geometry.
+    pub fn new(spec: RotorSpec) -> Result<Self> {
+        Self::validate(&spec)?;
+        let mut element_length = Vec::new();
+        let mut element_diameter = Vec::new();
+        for s in &spec.shaft {
+            for _ in 0..s.elements {
+                element_length.push(s.element_length);
+                element_diameter.push(s.diameter);
+            }
+        }
+        let mut node_x = vec![0.0];
+        for l in &element_length {
+            node_x.push(node_x.last().unwrap() + l);
+        }
+        Ok(Rotor { spec, element_length, element_diameter, node_x })
+    }
+
+    /// Number of shaft elements.
+    pub fn n_elements(&self) -> usize {
+        self.element_length.len()
+    }
+
+    /// Number of nodes (elements + 1).
+    pub fn n_nodes(&self) -> usize {
+        self.n_elements() + 1
+    }
+
+    /// Number of degrees of freedom (6 per node).
+    pub fn n_dof(&self) -> usize {
+        dof::DOF_PER_NODE * self.n_nodes()
+    }
+
+    /// Shear modulus G = E / (2 (1 + ν)) [Pa].
+    pub fn shear_modulus(&self) -> f64 {
+        let m = &self.spec.material;
+        m.youngs_modulus / (2.0 * (1.0 + m.poisson_ratio))
+    }
+
+    /// Total mass of shaft and discs [kg].
+    pub fn total_mass(&self) -> f64 {
+        let rho = self.spec.material.density;
+        let shaft: f64 =
+            self.element_length.iter().zip(&self.element_diameter).map(|(l, d)| rho * l * std::f64::consts::PI * d * d / 4.0).sum();
+        shaft + self.spec.discs.iter().map(|d| d.mass).sum::<f64>()
+    }
+
+    /// Check every field against its allowed range. Errors name the field.
+    pub fn validate(spec: &RotorSpec) -> Result<()> {
+        fn pos(field: &str, v: f64, unit: &str) -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(field, v, format!("must be finite and > 0 {unit}")))
+            }
+        }
+        fn nonneg(field: &str, v: f64, unit: &str) -> Result<()> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(field, v, format!("must be finite and >= 0 {unit}")))
+            }
+        }
+        let m = &spec.material;
+        pos("material.youngs_modulus", m.youngs_modulus, "Pa")?;
+        if !(m.poisson_ratio > 0.0 && m.poisson_ratio < 0.5) {
+            return Err(Error::invalid("material.poisson_ratio", m.poisson_ratio, "must be in (0, 0.5)"));
+        }
+        pos("material.density", m.density, "kg/m^3")?;
+        nonneg("material.material_damping", m.material_damping, "s")?;
+        if spec.shaft.is_empty() {
+            return Err(Error::invalid("shaft", "[]", "needs at least one section"));
+        }
+        let mut n_el = 0;
+        let mut diam = Vec::new();
+        let mut len = Vec::new();
+        for (i, s) in spec.shaft.iter().enumerate() {
+            if s.elements == 0 || s.elements > 10_000 {
+                return Err(Error::invalid(format!("shaft[{i}].elements"), s.elements, "must be in 1..=10000"));
+            }
+            pos(&format!("shaft[{i}].element_length"), s.element_length, "m")?;
+            pos(&format!("shaft[{i}].diameter"), s.diameter, "m")?;
+            n_el += s.elements;
+            for _ in 0..s.elements {
+                diam.push(s.diameter);
+                len.push(s.element_length);
+            }
+        }
+        let n_nodes = n_el + 1;
+        let node_ok = |field: String, node: usize| -> Result<()> {
+            if node < n_nodes {
+                Ok(())
+            } else {
+                Err(Error::invalid(field, node, format!("must be a node index in 0..={}", n_nodes - 1)))
+            }
+        };
+        for (i, d) in spec.discs.iter().enumerate() {
+            node_ok(format!("discs[{i}].node"), d.node)?;
+            nonneg(&format!("discs[{i}].mass"), d.mass, "kg")?;
+            nonneg(&format!("discs[{i}].polar_inertia"), d.polar_inertia, "kg m^2")?;
+            nonneg(&format!("discs[{i}].diametral_inertia"), d.diametral_inertia, "kg m^2")?;
+            nonneg(&format!("discs[{i}].eccentricity"), d.eccentricity, "m")?;
+            if !d.eccentricity_angle.is_finite() {
+                return Err(Error::invalid(format!("discs[{i}].eccentricity_angle"), d.eccentricity_angle, "must be finite (rad)"));
+            }
+        }
+        for (i, a) in spec.ambs.iter().enumerate() {
+            let f = |s: &str| format!("ambs[{i}].{s}");
+            node_ok(f("node"), a.node)?;
+            pos(&f("turns"), a.turns, "")?;
+            pos(&f("pole_area"), a.pole_area, "m^2")?;
+            if !(a.pole_angle >= 0.0 && a.pole_angle < std::f64::consts::FRAC_PI_2) {
+                return Err(Error::invalid(f("pole_angle"), a.pole_angle, "must be in [0, pi/2) rad"));
+            }
+            pos(&f("nominal_gap"), a.nominal_gap, "m")?;
+            pos(&f("bias_current"), a.bias_current, "A")?;
+            if !(a.max_coil_current.is_finite() && a.max_coil_current > a.bias_current) {
+                return Err(Error::invalid(
+                    f("max_coil_current"),
+                    a.max_coil_current,
+                    format!("must be finite and > bias_current = {} A", a.bias_current),
+                ));
+            }
+            nonneg(&f("p_gain"), a.p_gain, "A/m")?;
+            nonneg(&f("d_gain"), a.d_gain, "A s/m")?;
+            if !(a.backup_clearance > 0.0 && a.backup_clearance < a.nominal_gap) {
+                return Err(Error::invalid(
+                    f("backup_clearance"),
+                    a.backup_clearance,
+                    format!("must be in (0, nominal_gap = {} m)", a.nominal_gap),
+                ));
+            }
+            let lin = amb::AmbLaw::new(a).linearize(0.0);
+            if lin.k_i * a.p_gain <= lin.k_s {
+                return Err(Error::invalid(
+                    f("p_gain"),
+                    a.p_gain,
+                    format!(
+                        "must exceed k_s/k_i = {:.6e} A/m (closed-loop stiffness k_i P - k_s must be > 0; k_i = {:.6e} N/A, k_s = {:.6e} N/m)",
+                        lin.k_s / lin.k_i,
+                        lin.k_i,
+                        lin.k_s
+                    ),
+                ));
+            }
+        }
+        for (i, b) in spec.linear_bearings.iter().enumerate() {
+            let f = |s: &str| format!("linear_bearings[{i}].{s}");
+            node_ok(f("node"), b.node)?;
+            nonneg(&f("k_yy"), b.k_yy, "N/m")?;
+            nonneg(&f("k_zz"), b.k_zz, "N/m")?;
+            nonneg(&f("c_yy"), b.c_yy, "N s/m")?;
+            nonneg(&f("c_zz"), b.c_zz, "N s/m")?;
+        }
+        for (list, name, ku, cu) in [
+            (&spec.axial_supports, "axial_supports", "N/m", "N s/m"),
+            (&spec.torsional_supports, "torsional_supports", "N m/rad", "N m s/rad"),
+        ] {
+            for (i, s) in list.iter().enumerate() {
+                node_ok(format!("{name}[{i}].node"), s.node)?;
+                nonneg(&format!("{name}[{i}].stiffness"), s.stiffness, ku)?;
+                nonneg(&format!("{name}[{i}].damping"), s.damping, cu)?;
+            }
+        }
+        nonneg("external_damping.mass_proportional", spec.external_damping.mass_proportional, "1/s")?;
+        nonneg("gravity", spec.gravity, "m/s^2")?;
+        nonneg("speed", spec.speed, "rad/s")?;
+        for (i, c) in spec.cracks.iter().enumerate() {
+            let f = |s: &str| format!("cracks[{i}].{s}");
+            if c.element == 0 || c.element > n_el {
+                return Err(Error::invalid(f("element"), c.element, format!("must be an element number in 1..={n_el}")));
+            }
+            let l = len[c.element - 1];
+            let d = diam[c.element - 1];
+            if !(c.position >= 0.0 && c.position <= l) {
+                return Err(Error::invalid(f("position"), c.position, format!("must be in [0, {l}] m (the element length)")));
+            }
+            if !(c.depth > 0.0 && c.depth <= 0.5 * d) {
+                return Err(Error::invalid(
+                    f("depth"),
+                    c.depth,
+                    format!("must be in (0, {}] m (half the diameter {d} m; the strip model is valid for a/D <= 0.5)", 0.5 * d),
+                ));
+            }
+            if !c.angle.is_finite() {
+                return Err(Error::invalid(f("angle"), c.angle, "must be finite (rad)"));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,131 @@
+//! Static equilibrium under gravity.
+//!
+//! With gravity compensation the vertical AMB channels carry the weight with the journals centred:
+//! the bearing forces are the reactions of the shaft pinned (u_z = 0) at the compensated journals,
+//! and the static currents follow exactly from the force law at x = 0, F = k_i i_c0. The full
+//! nonlinear equilibrium (force law with P feedback and the static currents) is then solved by
+//! Newton's method; with compensation it returns the journals centred, which is checked in tests.
+
+use super::amb::AmbLaw;
+use super::assembly::{amb_laws, AmbOperatingPoint, Assembly};
+use super::dof::{index, UY, UZ};
+use super::Rotor;
+use crate::error::{Error, Result};
+use nalgebra::{DMatrix, DVector};
+
+/// The static equilibrium of a rotor.
+#[derive(Debug, Clone)]
+pub struct StaticState {
+    /// Displacements [m, rad] (all DOFs).
+    pub q: DVector<f64>,
+    /// Per AMB: static control current of the vertical channel [A].
+    pub current_z: Vec<f64>,
+    /// Per AMB: static control current of the horizontal channel [A] (0: no horizontal load).
+    pub current_y: Vec<f64>,
+    /// Per AMB: vertical bearing force on the rotor [N] (+ up).
+    pub force_z: Vec<f64>,
+    /// Newton iterations of the nonlinear solve.
+    pub iterations: usize,
+    /// Linearization of every AMB at this point (y, z).
+    pub ambs: AmbOperatingPoint,
+}
+
+/// Force of every AMB axis on the rotor for displacements `q` and static currents, P feedback only.
+fn amb_forces(rotor: &Rotor, laws: &[AmbLaw], q: &DVector<f64>, cy: &[f64], cz: &[f64]) -> DVector<f64> {
+    let mut f = DVector::zeros(q.len());
+    for (i, (spec, law)) in rotor.spec.ambs.iter().zip(laws).enumerate() {
+        for (dof, ic0) in [(UY, cy[i]), (UZ, cz[i])] {
+            let g = index(spec.node, dof);
+            let x = q[g];
+            f[g] += law.force(x, law.control_current(x, 0.0, ic0));
+        }
+    }
+    f
+}
+
+/// Solve the static equilibrium.
+pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
+    let laws = amb_laws(rotor);
+    let n = rotor.n_dof();
+    let k = &asm.k_sh + &asm.k_sup;
+    let f = &asm.f_gravity;
+    // 1. Reactions of the shaft pinned at the compensated journals.
+    let constrained: Vec<usize> = rotor.spec.ambs.iter().filter(|a| a.gravity_compensation).map(|a| index(a.node, UZ)).collect();
+    let mut cz = vec![0.0; laws.len()];
+    let cy = vec![0.0; laws.len()];
+    if !constrained.is_empty() {
+        // The pinned problem is solved with the other AMBs as linear springs (k_eff at i_c0 = 0).
+        let mut kp = k.clone();
+        for (spec, law) in rotor.spec.ambs.iter().zip(&laws) {
+            let lin = law.linearize(0.0);
+            for dof in [UY, UZ] {
+                let g = index(spec.node, dof);
+                if !(spec.gravity_compensation && dof == UZ) {
+                    kp[(g, g)] += lin.k_eff;
+                }
+            }
+        }
+        let free: Vec<usize> = (0..n).filter(|i| !constrained.contains(i)).collect();
+        let kff = DMatrix::from_fn(free.len(), free.len(), |i, j| kp[(free[i], free[j])]);
+        let ff = DVector::from_fn(free.len(), |i, _| f[free[i]]);
+        let chol = kff.cholesky().ok_or_else(|| {
+            Error::Numerical(
+                "static equilibrium: the rotor pinned at the AMB journals is not supported (axial, torsional or lateral supports missing)"
+                    .into(),
+            )
+        })?;
+        let qf = chol.solve(&ff);
+        let mut q = DVector::zeros(n);
+        for (i, &g) in free.iter().enumerate() {
+            q[g] = qf[i];
+        }
+        let r = &kp * &q - f;
+        for (i, (spec, law)) in rotor.spec.ambs.iter().zip(&laws).enumerate() {
+            if spec.gravity_compensation {
+                cz[i] = law.static_current(r[index(spec.node, UZ)]);
+                let limit = (law.i_max - law.i0).min(law.i0);
+                if cz[i].abs() >= limit {
+                    return Err(Error::invalid(
+                        format!("ambs[{i}] ({})", spec.name),
+                        format!("{:.4} A static current", cz[i]),
+                        format!(
+                            "the weight share {:.3} N needs |i_c0| < {limit} A (coil currents 0..max_coil_current)",
+                            r[index(spec.node, UZ)]
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    // 2. Nonlinear equilibrium by Newton's method, from the linear solution with k_eff.
+    let mut q = DVector::zeros(n);
+    let mut iterations = 0;
+    for it in 0..50 {
+        iterations = it + 1;
+        let fa = amb_forces(rotor, &laws, &q, &cy, &cz);
+        let res = &k * &q - f - &fa;
+        let scale = f.amax().max(1.0);
+        // Jacobian: K − ∂f_amb/∂q (diagonal entries at the journals, central differences).
+        let mut jac = k.clone();
+        for (i, (spec, law)) in rotor.spec.ambs.iter().zip(&laws).enumerate() {
+            for (dof, ic0) in [(UY, cy[i]), (UZ, cz[i])] {
+                let g = index(spec.node, dof);
+                let h = 1e-7 * law.s0;
+                let fx = |x: f64| law.force(x, law.control_current(x, 0.0, ic0));
+                jac[(g, g)] -= (fx(q[g] + h) - fx(q[g] - h)) / (2.0 * h);
+            }
+        }
+        let dq = jac
+            .lu()
+            .solve(&(-&res))
+            .ok_or_else(|| Error::Numerical("static equilibrium: singular Jacobian (rotor not supported in every direction)".into()))?;
+        q += &dq;
+        if res.amax() <= 1e-12 * scale && it > 0 || dq.amax() < 1e-15 {
+            break;
+        }
+    }
+    let fa = amb_forces(rotor, &laws, &q, &cy, &cz);
+    let force_z = rotor.spec.ambs.iter().map(|a| fa[index(a.node, UZ)]).collect();
+    let ambs = laws.iter().zip(&cz).zip(&cy).map(|((l, &z), &y)| (l.linearize(y), l.linearize(z))).collect();
+    Ok(StaticState { q, current_z: cz, current_y: cy, force_z, iterations, ambs })
+}

@@ -1,0 +1,66 @@
+//! Shared fixtures: programmatic test rotors, constrained eigen-solves, tolerances.
+#![allow(dead_code)]
+
+use nalgebra::DMatrix;
+use rotorsweep::model::{MaterialSpec, Rotor, RotorSpec, SectionSpec};
+
+/// Relative difference |a − b| / |b|.
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// A uniform solid shaft of `n` elements, total length `l` [m], diameter `d` [m], steel-like
+/// material with density `rho`, nothing attached.
+pub fn uniform_shaft(n: usize, l: f64, d: f64, rho: f64) -> RotorSpec {
+    RotorSpec {
+        name: "uniform".into(),
+        description: String::new(),
+        material: MaterialSpec { youngs_modulus: 2.1e11, poisson_ratio: 0.3, density: rho, material_damping: 0.0 },
+        shaft: vec![SectionSpec { elements: n, element_length: l / n as f64, diameter: d }],
+        discs: vec![],
+        ambs: vec![],
+        linear_bearings: vec![],
+        axial_supports: vec![],
+        torsional_supports: vec![],
+        external_damping: Default::default(),
+        gravity: 0.0,
+        speed: 0.0,
+        cracks: vec![],
+    }
+}
+
+/// Build a rotor from a spec (panics on invalid test fixtures).
+pub fn rotor(spec: RotorSpec) -> Rotor {
+    Rotor::new(spec).expect("valid test rotor")
+}
+
+/// Remove the DOFs in `fixed` from a square matrix (homogeneous Dirichlet conditions).
+pub fn constrain(m: &DMatrix<f64>, fixed: &[usize]) -> (DMatrix<f64>, Vec<usize>) {
+    let keep: Vec<usize> = (0..m.nrows()).filter(|i| !fixed.contains(i)).collect();
+    (DMatrix::from_fn(keep.len(), keep.len(), |i, j| m[(keep[i], keep[j])]), keep)
+}
+
+/// Number of negative pivots of the LDLᵀ factorization of the symmetric matrix `a` (no pivoting;
+/// FE matrices shifted away from an eigenvalue have no zero pivots). By Sylvester's law of
+/// inertia this counts the eigenvalues of (K, M) below σ when a = K − σM.
+pub fn negative_pivots(a: &DMatrix<f64>) -> usize {
+    let n = a.nrows();
+    let mut l = a.clone();
+    let mut count = 0;
+    for k in 0..n {
+        let d = l[(k, k)];
+        if d < 0.0 {
+            count += 1;
+        }
+        for i in k + 1..n {
+            let f = l[(i, k)] / d;
+            if f == 0.0 {
+                continue;
+            }
+            for j in k + 1..=i {
+                l[(i, j)] -= f * l[(j, k)];
+            }
+        }
+    }
+    count
+}

@@ -1,0 +1,18 @@
+//! The single integration-test binary (linking wgpu once). One module per area.
+
+mod common;
+
+/// Element matrices, assembly structure, mass properties, validation of model files.
+mod model;
+
+/// Modal analysis against analytic beams, rods and the gyroscopic disc.
+mod modal;
+
+/// AMB force law and static equilibrium.
+mod amb;
+
+/// wgpu smoke test on whatever adapter is present (lavapipe in CI).
+mod gpu;
+
+/// The binary: exit codes, JSON output.
+mod cli;
