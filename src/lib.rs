@@ -17,9 +17,11 @@
 //! at `+ω` about `+x` (from `+y` toward `+z`). Every quantity is in SI units.
 
 pub mod cli;
+pub mod crack;
 pub mod error;
 pub mod gpu;
 pub mod modal;
 pub mod model;
+pub mod quadrature;
 
 pub use error::{Error, Result};

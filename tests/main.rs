@@ -11,6 +11,9 @@ mod modal;
 /// AMB force law and static equilibrium.
 mod amb;
 
+/// Crack mechanics: Tada functions, flexibility oracles, closure line, tables, cracked element.
+mod crack;
+
 /// wgpu smoke test on whatever adapter is present (lavapipe in CI).
 mod gpu;
 
