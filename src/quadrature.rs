@@ -15,7 +15,13 @@ pub fn gauss_legendre_01(n: usize) -> Vec<(f64, f64)> {
                 p0 = p1;
                 p1 = p2;
             }
-            let pn = if n == 0 { 1.0 } else if n == 1 { x } else { p1 };
+            let pn = if n == 0 {
+                1.0
+            } else if n == 1 {
+                x
+            } else {
+                p1
+            };
             let pm = if n == 1 { 1.0 } else { p0 };
             dp = n as f64 * (x * pn - pm) / (x * x - 1.0);
             let dx = pn / dp;

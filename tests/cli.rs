@@ -54,3 +54,41 @@ fn bad_input_exits_2_and_names_the_field() {
     let out = bin().args(["modes", "--speed", "abc"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn crack_flex_json_has_si_and_dimensionless_matrices() {
+    // Reference §4.2 (SI) and §4.1 (dimensionless I55 = 1.8922 at a/D = 0.3), fully open.
+    let out = bin().args(["crack-flex", "--depth-ratio", "0.3", "--diameter", "0.02", "--json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let si = v["si"][3][3].as_f64().unwrap();
+    assert!((si - 8.19955e-6).abs() < 1e-5 * 8.19955e-6, "{si}");
+    let dl = v["dimensionless"][3][3].as_f64().unwrap();
+    assert!((dl - 1.8922).abs() < 1e-4, "{dl}");
+    assert_eq!(v["order"][4], "M_eta");
+    // Half open on the x < 0 side: even entries halve, c(F_z, M_eta) E'R² = +H34_half = 0.141554.
+    let out = bin().args(["crack-flex", "--depth-ratio", "0.3", "--open", "-1:0", "--json"]).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((v["dimensionless"][3][3].as_f64().unwrap() - 0.946102).abs() < 2e-5);
+    assert!((v["dimensionless"][2][4].as_f64().unwrap() - 0.141554).abs() < 5e-6);
+    let out = bin().args(["crack-flex", "--depth-ratio", "0.6"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--depth-ratio"));
+    let out = bin().args(["crack-flex", "--depth-ratio", "0.3", "--open", "0.5:0.2"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn crack_table_json_is_the_breathing_cycle() {
+    let out = bin().args(["crack-table", "--depth-ratio", "0.3", "--step", "45", "--json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 9);
+    // Reference §7.3 at 45°: x_c/b = 0.6275, k_ξξ = 0.6068, f = 0.9747; 180°: closed.
+    assert!((pts[1]["closure_line"].as_f64().unwrap() - 0.6275).abs() < 5e-5);
+    assert!((pts[1]["k_xixi"].as_f64().unwrap() - 0.6068).abs() < 5e-5);
+    assert!((pts[1]["breathing"].as_f64().unwrap() - 0.9747).abs() < 5e-5);
+    assert_eq!(pts[4]["open_fraction"].as_f64().unwrap(), 0.0);
+    assert!((v["closure_onset_deg"].as_f64().unwrap() - 23.578).abs() < 1e-3);
+}

@@ -15,16 +15,11 @@ use rotorsweep::model::element::{self, ElementData};
 const NU: f64 = 0.3;
 
 fn section(depth_ratio: f64, radius: f64, kappa: f64) -> CrackSection {
-    CrackSection {
-        radius,
-        depth: 2.0 * radius * depth_ratio,
-        e: 2.1e11,
-        nu: NU,
-        constants: CrackConstants { kappa, ..Default::default() },
-    }
+    CrackSection { radius, depth: 2.0 * radius * depth_ratio, e: 2.1e11, nu: NU, constants: CrackConstants { kappa, ..Default::default() } }
 }
 
 #[test]
+#[allow(clippy::approx_constant)] // F_III(0.5) = sqrt(4/π) happens to equal 2/sqrt(π).
 fn tada_functions_match_the_table() {
     // Reference §2 oracle table (5 decimals).
     let rows = [
@@ -147,7 +142,14 @@ fn cracked_element_oracle_and_identities() {
     let c = section(0.3, 0.01, 1.0).flexibility_open();
     let k = CrackedElement::new(&d, &c, 0.0).stiffness_rotating();
     let j = 6;
-    let ratios = [(UY, 0.62256), (UZ, 0.45796), (UX, 0.90759), (rotorsweep::model::dof::TY, 0.31670), (rotorsweep::model::dof::TZ, 0.54979), (TX, 0.85744)];
+    let ratios = [
+        (UY, 0.62256),
+        (UZ, 0.45796),
+        (UX, 0.90759),
+        (rotorsweep::model::dof::TY, 0.31670),
+        (rotorsweep::model::dof::TZ, 0.54979),
+        (TX, 0.85744),
+    ];
     for (dof, want) in ratios {
         let r = k[(j + dof, j + dof)] / intact[(j + dof, j + dof)];
         assert!((r - want).abs() < 6e-6, "dof {dof}: {r} vs {want}");
@@ -381,19 +383,25 @@ fn closure_line_tables_interpolate_accurately() {
         }
     }
     assert!(worst < 1e-7, "closure-line interpolation error {worst:e}");
-    // Across depths: grid step 0.025 in a/D, Lagrange cubic of C̄/(ā² b̄).
-    let dt = DepthTables::new(0.025, NU, consts).unwrap();
+    // Across depths: grid step 0.0125 in a/D, Lagrange cubic of C̄/(ā² b̄), 200 depths over
+    // 0.005…0.5 and three open intervals; error relative to the fully open diagonal entry.
+    let dt = DepthTables::new(0.0125, NU, consts).unwrap();
     let mut worst_d: f64 = 0.0;
-    for ad in [0.0375, 0.1125, 0.2125, 0.3375, 0.4625, 0.4875] {
+    for k in 0..200 {
+        let ad = 0.005 + 0.495 * (k as f64 + 0.5) / 200.0;
         let s = unit_section(ad, NU, consts);
+        let b = s.half_width();
         let fo = s.dimensionless(&s.flexibility_open());
-        let tab = dt.flexibility(ad, -1.0, 1.0);
-        for i in 0..6 {
-            if fo[(i, i)] > 0.0 {
-                worst_d = worst_d.max((tab[(i, i)] - fo[(i, i)]).abs() / fo[(i, i)]);
+        for (u1, u2) in [(-1.0, 1.0), (-1.0, 0.3), (-0.6, 0.8)] {
+            let direct = s.dimensionless(&s.flexibility_interval(u1 * b, u2 * b));
+            let tab = dt.flexibility(ad, u1, u2);
+            for i in 0..6 {
+                if fo[(i, i)] > 0.0 {
+                    worst_d = worst_d.max((tab[(i, i)] - direct[(i, i)]).abs() / fo[(i, i)]);
+                }
             }
         }
     }
-    assert!(worst_d < 2e-3, "depth interpolation error {worst_d:e}");
+    assert!(worst_d < 1e-4, "depth interpolation error {worst_d:e}");
     eprintln!("closure-line table interpolation error {worst:.2e}, depth interpolation error {worst_d:.2e}");
 }

@@ -1,6 +1,7 @@
 //! The subcommands behind the `rotorsweep` binary (argument definitions with clap, then the work).
 //! The binary only parses, calls [`run`] and maps errors to exit codes (2 for bad input).
 
+pub mod crack;
 pub mod modes;
 
 use crate::error::{Error, Result};
@@ -22,12 +23,18 @@ pub struct Cli {
 pub enum Command {
     /// Modal analysis: undamped modes, damped modes at a speed, critical speeds, Campbell table.
     Modes(modes::ModesArgs),
+    /// The 6×6 local flexibility of a crack (SI and dimensionless), fully or partly open.
+    CrackFlex(crack::FlexArgs),
+    /// The breathing cycle of a crack under a rotating constant moment.
+    CrackTable(crack::TableArgs),
 }
 
 /// Run a parsed command line, writing results to stdout.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Modes(a) => modes::run(&a),
+        Command::CrackFlex(a) => crack::run_flex(&a),
+        Command::CrackTable(a) => crack::run_table(&a),
     }
 }
 

@@ -38,12 +38,7 @@ pub struct BreathingPoint {
 /// Rotational stiffness block (units of EI/l) for a crack flexibility c (SI) and element length l.
 fn rotational_block(sec: &CrackSection, c: &super::flexibility::Mat6, l: f64) -> Matrix2<f64> {
     let ei = sec.e * std::f64::consts::PI * sec.radius.powi(4) / 4.0;
-    let f = Matrix2::new(
-        l / ei + c[(q::MXI, q::MXI)],
-        c[(q::MXI, q::META)],
-        c[(q::META, q::MXI)],
-        l / ei + c[(q::META, q::META)],
-    );
+    let f = Matrix2::new(l / ei + c[(q::MXI, q::MXI)], c[(q::MXI, q::META)], c[(q::META, q::MXI)], l / ei + c[(q::META, q::META)]);
     f.try_inverse().expect("positive definite") * (l / ei)
 }
 
@@ -68,7 +63,7 @@ pub fn cycle(sec: &CrackSection, l: f64, angles_deg: &[f64]) -> Vec<BreathingPoi
             let dist = wrapped.min(360.0 - wrapped);
             BreathingPoint {
                 angle_deg: deg,
-                open_fraction: u.iter().map(|(a, c)| c - a).sum::<f64>() / 2.0,
+                open_fraction: u.iter().map(|(a, c)| c - a).sum::<f64>() / 2.0 + 0.0,
                 open_area_fraction: sec.open_area_fraction(&open),
                 open_intervals: u.clone(),
                 closure_line,

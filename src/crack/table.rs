@@ -82,7 +82,8 @@ fn hermite(g: &[Mat6], w: &[Mat6], th: f64) -> Mat6 {
     let u = ((th + FRAC_PI_2) / h).clamp(0.0, (POSITIONS - 1) as f64);
     let k = (u.floor() as usize).min(POSITIONS - 2);
     let t = u - k as f64;
-    let (h00, h10, h01, h11) = (2.0 * t.powi(3) - 3.0 * t * t + 1.0, t.powi(3) - 2.0 * t * t + t, -2.0 * t.powi(3) + 3.0 * t * t, t.powi(3) - t * t);
+    let (h00, h10, h01, h11) =
+        (2.0 * t.powi(3) - 3.0 * t * t + 1.0, t.powi(3) - 2.0 * t * t + t, -2.0 * t.powi(3) + 3.0 * t * t, t.powi(3) - t * t);
     g[k] * h00 + w[k] * (h10 * h) + g[k + 1] * h01 + w[k + 1] * (h11 * h)
 }
 

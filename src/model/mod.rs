@@ -218,6 +218,18 @@ impl Rotor {
         nonneg("external_damping.mass_proportional", spec.external_damping.mass_proportional, "1/s")?;
         nonneg("gravity", spec.gravity, "m/s^2")?;
         nonneg("speed", spec.speed, "rad/s")?;
+        let cc = &spec.crack_constants;
+        if !(cc.kappa.is_finite() && cc.kappa >= 0.0 && cc.kappa <= 2.0) {
+            return Err(Error::invalid("crack_constants.kappa", cc.kappa, "must be in [0, 2]"));
+        }
+        if let Some(m) = cc.mode3_factor {
+            if !(m.is_finite() && m > 0.0 && m <= 3.0) {
+                return Err(Error::invalid("crack_constants.mode3_factor", m, "must be in (0, 3]"));
+            }
+        }
+        if !(cc.c44_factor.is_finite() && cc.c44_factor > 0.0 && cc.c44_factor <= 2.0) {
+            return Err(Error::invalid("crack_constants.c44_factor", cc.c44_factor, "must be in (0, 2]"));
+        }
         for (i, c) in spec.cracks.iter().enumerate() {
             let f = |s: &str| format!("cracks[{i}].{s}");
             if c.element == 0 || c.element > n_el {

@@ -46,6 +46,10 @@ pub struct RotorSpec {
     /// Transverse surface cracks.
     #[serde(default)]
     pub cracks: Vec<CrackSpec>,
+    /// The open constants of the crack model (shear factor κ, mode-III factor m, c44 factor);
+    /// defaults documented on [`crate::crack::CrackConstants`].
+    #[serde(default)]
+    pub crack_constants: crate::crack::CrackConstants,
 }
 
 /// Isotropic linear-elastic shaft material.

@@ -26,6 +26,7 @@ pub fn uniform_shaft(n: usize, l: f64, d: f64, rho: f64) -> RotorSpec {
         gravity: 0.0,
         speed: 0.0,
         cracks: vec![],
+        crack_constants: Default::default(),
     }
 }
 

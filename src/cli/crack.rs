@@ -1,0 +1,252 @@
+//! `rotorsweep crack-flex` (the 6×6 local flexibility of one crack) and `rotorsweep crack-table`
+//! (its breathing cycle under a rotating constant moment).
+
+use super::Error;
+use crate::crack::breathing::{cycle, BreathingPoint};
+use crate::crack::flexibility::Mat6;
+use crate::crack::{CrackConstants, CrackSection};
+use crate::error::Result;
+use clap::Args;
+use serde::Serialize;
+
+/// Section and material options shared by both commands.
+#[derive(Debug, Args)]
+pub struct SectionArgs {
+    /// Crack depth over shaft diameter a/D, in (0, 0.5].
+    #[arg(long)]
+    pub depth_ratio: f64,
+    /// Shaft diameter D [m].
+    #[arg(long, default_value_t = 0.02)]
+    pub diameter: f64,
+    /// Young's modulus E [Pa].
+    #[arg(long, default_value_t = 2.1e11)]
+    pub youngs_modulus: f64,
+    /// Poisson's ratio ν [-].
+    #[arg(long, default_value_t = 0.3)]
+    pub poisson_ratio: f64,
+    /// Shear factor κ [-].
+    #[arg(long, default_value_t = 1.0)]
+    pub kappa: f64,
+    /// Mode-III factor m [-] (default 1 + ν).
+    #[arg(long)]
+    pub mode3_factor: Option<f64>,
+    /// Factor on c(M_η, M_η) [-] (0.5 reproduces the ROSS table).
+    #[arg(long, default_value_t = 1.0)]
+    pub c44_factor: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl SectionArgs {
+    fn section(&self) -> Result<CrackSection> {
+        if !(self.depth_ratio > 0.0 && self.depth_ratio <= 0.5) {
+            return Err(Error::invalid(
+                "--depth-ratio",
+                self.depth_ratio,
+                "must be in (0, 0.5] (the strip model is valid up to half the diameter)",
+            ));
+        }
+        if !(self.diameter.is_finite() && self.diameter > 0.0) {
+            return Err(Error::invalid("--diameter", self.diameter, "must be > 0 m"));
+        }
+        if !(self.youngs_modulus.is_finite() && self.youngs_modulus > 0.0) {
+            return Err(Error::invalid("--youngs-modulus", self.youngs_modulus, "must be > 0 Pa"));
+        }
+        if !(self.poisson_ratio > 0.0 && self.poisson_ratio < 0.5) {
+            return Err(Error::invalid("--poisson-ratio", self.poisson_ratio, "must be in (0, 0.5)"));
+        }
+        if !(self.kappa >= 0.0 && self.kappa <= 2.0) {
+            return Err(Error::invalid("--kappa", self.kappa, "must be in [0, 2]"));
+        }
+        if let Some(m) = self.mode3_factor {
+            if !(m > 0.0 && m <= 3.0) {
+                return Err(Error::invalid("--mode3-factor", m, "must be in (0, 3]"));
+            }
+        }
+        if !(self.c44_factor > 0.0 && self.c44_factor <= 2.0) {
+            return Err(Error::invalid("--c44-factor", self.c44_factor, "must be in (0, 2]"));
+        }
+        Ok(CrackSection {
+            radius: 0.5 * self.diameter,
+            depth: self.depth_ratio * self.diameter,
+            e: self.youngs_modulus,
+            nu: self.poisson_ratio,
+            constants: CrackConstants { kappa: self.kappa, mode3_factor: self.mode3_factor, c44_factor: self.c44_factor },
+        })
+    }
+}
+
+/// Arguments of `rotorsweep crack-flex`.
+#[derive(Debug, Args)]
+pub struct FlexArgs {
+    /// Section, material, constants.
+    #[command(flatten)]
+    pub section: SectionArgs,
+    /// Open part of the crack edge FROM:TO in units of the half-width b (x/b, −1 ≤ FROM < TO ≤ 1);
+    /// default fully open.
+    #[arg(long, allow_hyphen_values = true)]
+    pub open: Option<String>,
+}
+
+/// Arguments of `rotorsweep crack-table`.
+#[derive(Debug, Args)]
+pub struct TableArgs {
+    /// Section, material, constants.
+    #[command(flatten)]
+    pub section: SectionArgs,
+    /// Angle step [deg] of the cycle 0…360.
+    #[arg(long, default_value_t = 5.0)]
+    pub step: f64,
+    /// Element length l [m] for the stiffness ratios (default: D, as the reference's §7.3).
+    #[arg(long)]
+    pub element_length: Option<f64>,
+}
+
+/// Order of the 6×6 matrices.
+pub const ORDER: [&str; 6] = ["F_xi", "F_eta", "F_z", "M_xi", "M_eta", "M_z"];
+
+#[derive(Debug, Serialize)]
+struct FlexOut {
+    order: [&'static str; 6],
+    units: &'static str,
+    depth_ratio: f64,
+    diameter_m: f64,
+    open: (f64, f64),
+    constants: CrackConstants,
+    mode3_factor_used: f64,
+    si: [[f64; 6]; 6],
+    dimensionless: [[f64; 6]; 6],
+}
+
+fn rows(m: &Mat6) -> [[f64; 6]; 6] {
+    let mut r = [[0.0; 6]; 6];
+    for (i, row) in r.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = m[(i, j)];
+        }
+    }
+    r
+}
+
+/// `rotorsweep crack-flex`.
+pub fn run_flex(a: &FlexArgs) -> Result<()> {
+    let sec = a.section.section()?;
+    let (u1, u2) = match &a.open {
+        None => (-1.0, 1.0),
+        Some(s) => {
+            let bad = || Error::invalid("--open", s, "must be FROM:TO with -1 <= FROM < TO <= 1 (positions x/b along the crack edge)");
+            let p: Vec<&str> = s.split(':').collect();
+            if p.len() != 2 {
+                return Err(bad());
+            }
+            let u1: f64 = p[0].trim().parse().map_err(|_| bad())?;
+            let u2: f64 = p[1].trim().parse().map_err(|_| bad())?;
+            if !(u1 >= -1.0 && u2 <= 1.0 && u1 < u2) {
+                return Err(bad());
+            }
+            (u1, u2)
+        }
+    };
+    let b = sec.half_width();
+    let c = sec.flexibility_interval(u1 * b, u2 * b);
+    let cd = sec.dimensionless(&c);
+    let out = FlexOut {
+        order: ORDER,
+        units: "si: m/N (force-force), 1/N (force-moment), 1/(N m) (moment-moment); dimensionless: c * E' * R^n, n = 1, 2, 3",
+        depth_ratio: a.section.depth_ratio,
+        diameter_m: a.section.diameter,
+        open: (u1, u2),
+        constants: sec.constants,
+        mode3_factor_used: sec.mode3(),
+        si: rows(&c),
+        dimensionless: rows(&cd),
+    };
+    if a.section.json {
+        println!("{}", serde_json::to_string_pretty(&out).map_err(|e| Error::Numerical(e.to_string()))?);
+    } else {
+        println!(
+            "crack a/D = {} on D = {} m, open x/b in [{u1}, {u2}], kappa = {}, m = {}, c44 factor = {}",
+            a.section.depth_ratio,
+            a.section.diameter,
+            sec.constants.kappa,
+            sec.mode3(),
+            sec.constants.c44_factor
+        );
+        for (name, m) in [("SI", &c), ("dimensionless c E' R^n", &cd)] {
+            println!("\n{name} [order {}]:", ORDER.join(", "));
+            for i in 0..6 {
+                let row: Vec<String> = (0..6).map(|j| format!("{:>13.5e}", m[(i, j)])).collect();
+                println!("{:>6} {}", ORDER[i], row.join(" "));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[derive(Debug, Serialize)]
+struct TableOut {
+    depth_ratio: f64,
+    diameter_m: f64,
+    element_length_m: f64,
+    constants: CrackConstants,
+    closure_onset_deg: f64,
+    full_closure_deg: f64,
+    points: Vec<BreathingPoint>,
+}
+
+/// `rotorsweep crack-table`.
+pub fn run_table(a: &TableArgs) -> Result<()> {
+    let sec = a.section.section()?;
+    if !(a.step > 0.0 && a.step <= 90.0) {
+        return Err(Error::invalid("--step", a.step, "must be in (0, 90] deg"));
+    }
+    let l = a.element_length.unwrap_or(a.section.diameter);
+    if !(l.is_finite() && l > 0.0) {
+        return Err(Error::invalid("--element-length", l, "must be > 0 m"));
+    }
+    let n = (360.0 / a.step).round() as usize;
+    let angles: Vec<f64> = (0..=n).map(|k| (k as f64 * a.step).min(360.0)).collect();
+    let pts = cycle(&sec, l, &angles);
+    let abar = 2.0 * a.section.depth_ratio;
+    let onset = ((1.0 - abar) / (abar * (2.0 - abar)).sqrt()).atan().to_degrees();
+    let out = TableOut {
+        depth_ratio: a.section.depth_ratio,
+        diameter_m: a.section.diameter,
+        element_length_m: l,
+        constants: sec.constants,
+        closure_onset_deg: onset,
+        full_closure_deg: 180.0 - onset,
+        points: pts,
+    };
+    if a.section.json {
+        println!("{}", serde_json::to_string_pretty(&out).map_err(|e| Error::Numerical(e.to_string()))?);
+    } else {
+        println!(
+            "breathing of a crack a/D = {} under a rotating moment (0 deg: crack fully open); closure starts at {:.3} deg, complete at {:.3} deg",
+            a.section.depth_ratio, onset, 180.0 - onset
+        );
+        println!("stiffness of an element of length {l} m, in units of the intact EI/l");
+        println!(
+            "{:>7} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>6}",
+            "angle", "open", "x_c/b", "k_xixi", "k_etaeta", "k_xieta", "f", "cosine", "switch"
+        );
+        // Print rounding noise of exact zeros (closed crack, symmetric open region) as 0.
+        let z = |v: f64| if v.abs() < 1e-12 { 0.0 } else { v };
+        for p in &out.points {
+            let xc = p.closure_line.map(|v| format!("{v:>8.4}")).unwrap_or_else(|| format!("{:>8}", "-"));
+            println!(
+                "{:>7.1} {:>8.4} {xc} {:>9.5} {:>9.5} {:>9.5} {:>8.5} {:>8.5} {:>6.1}",
+                p.angle_deg,
+                z(p.open_fraction),
+                z(p.k_xixi),
+                z(p.k_etaeta),
+                z(p.k_xieta),
+                z(p.breathing),
+                z(p.cosine_model),
+                p.switching_model
+            );
+        }
+    }
+    Ok(())
+}
