@@ -22,6 +22,9 @@ pub mod error;
 pub mod gpu;
 pub mod modal;
 pub mod model;
+pub mod plot;
 pub mod quadrature;
+pub mod sim;
+pub mod spectrum;
 
 pub use error::{Error, Result};

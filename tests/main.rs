@@ -14,6 +14,9 @@ mod amb;
 /// Crack mechanics: Tada functions, flexibility oracles, closure line, tables, cracked element.
 mod crack;
 
+/// Full-order reference simulation.
+mod sim;
+
 /// wgpu smoke test on whatever adapter is present (lavapipe in CI).
 mod gpu;
 

@@ -3,6 +3,8 @@
 
 pub mod crack;
 pub mod modes;
+pub mod paper;
+pub mod simulate;
 
 use crate::error::{Error, Result};
 use crate::model::Rotor;
@@ -27,6 +29,10 @@ pub enum Command {
     CrackFlex(crack::FlexArgs),
     /// The breathing cycle of a crack under a rotating constant moment.
     CrackTable(crack::TableArgs),
+    /// One full-order steady-state run with harmonics at a node and at the AMB sensors.
+    Simulate(simulate::SimulateArgs),
+    /// The seed paper's study on the default rig (ψ = 0°, 90°, 180°, 270°): summary, table, pictures.
+    Paper(paper::PaperArgs),
 }
 
 /// Run a parsed command line, writing results to stdout.
@@ -35,6 +41,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Modes(a) => modes::run(&a),
         Command::CrackFlex(a) => crack::run_flex(&a),
         Command::CrackTable(a) => crack::run_table(&a),
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Paper(a) => paper::run(&a),
     }
 }
 

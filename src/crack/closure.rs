@@ -36,13 +36,19 @@ pub fn tip_sif_sign(sec: &CrackSection, f: &ModeIForces, x: f64) -> f64 {
 
 /// The open part of the crack edge as disjoint intervals of x ⊂ [−b, b], sorted.
 pub fn open_intervals(sec: &CrackSection, f: &ModeIForces) -> Vec<(f64, f64)> {
+    open_intervals_sampled(sec, f, SAMPLES)
+}
+
+/// As [`open_intervals`] with `samples` bracketing points (≥ 3).
+pub fn open_intervals_sampled(sec: &CrackSection, f: &ModeIForces, samples: usize) -> Vec<(f64, f64)> {
+    let samples = samples.max(3);
     let b = sec.half_width();
     let g = |th: f64| tip_sif_sign(sec, f, b * th.sin());
-    let th: Vec<f64> = (0..SAMPLES).map(|k| -FRAC_PI_2 + PI * k as f64 / (SAMPLES - 1) as f64).collect();
+    let th: Vec<f64> = (0..samples).map(|k| -FRAC_PI_2 + PI * k as f64 / (samples - 1) as f64).collect();
     let open: Vec<bool> = th.iter().map(|&t| g(t) > 0.0).collect();
     let mut out = Vec::new();
     let mut start = if open[0] { Some(-FRAC_PI_2) } else { None };
-    for k in 0..SAMPLES - 1 {
+    for k in 0..samples - 1 {
         if open[k] != open[k + 1] {
             // Bisection on [th_k, th_k+1] to rounding.
             let (mut lo, mut hi) = (th[k], th[k + 1]);

@@ -5,6 +5,10 @@
 //! and the static currents follow exactly from the force law at x = 0, F = k_i i_c0. The full
 //! nonlinear equilibrium (force law with P feedback and the static currents) is then solved by
 //! Newton's method; with compensation it returns the journals centred, which is checked in tests.
+//! The equilibrium is that of the spinning rotor: the circulatory term ω K_C of material damping
+//! is included. Its forces are self-equilibrated (rigid-body motion is in the null space of
+//! K_bend), so it does not change the bearing reactions, but it bends the shaft sideways (the
+//! classical horizontal deflection of a spinning, internally damped shaft under gravity).
 
 use super::amb::AmbLaw;
 use super::assembly::{amb_laws, AmbOperatingPoint, Assembly};
@@ -47,7 +51,7 @@ fn amb_forces(rotor: &Rotor, laws: &[AmbLaw], q: &DVector<f64>, cy: &[f64], cz: 
 pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
     let laws = amb_laws(rotor);
     let n = rotor.n_dof();
-    let k = &asm.k_sh + &asm.k_sup;
+    let k = &asm.k_sh + &asm.k_sup + &asm.k_c * rotor.spec.speed;
     let f = &asm.f_gravity;
     // 1. Reactions of the shaft pinned at the compensated journals.
     let constrained: Vec<usize> = rotor.spec.ambs.iter().filter(|a| a.gravity_compensation).map(|a| index(a.node, UZ)).collect();
@@ -68,13 +72,12 @@ pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
         let free: Vec<usize> = (0..n).filter(|i| !constrained.contains(i)).collect();
         let kff = DMatrix::from_fn(free.len(), free.len(), |i, j| kp[(free[i], free[j])]);
         let ff = DVector::from_fn(free.len(), |i, _| f[free[i]]);
-        let chol = kff.cholesky().ok_or_else(|| {
+        let qf = kff.lu().solve(&ff).filter(|x| x.iter().all(|v| v.is_finite())).ok_or_else(|| {
             Error::Numerical(
                 "static equilibrium: the rotor pinned at the AMB journals is not supported (axial, torsional or lateral supports missing)"
                     .into(),
             )
         })?;
-        let qf = chol.solve(&ff);
         let mut q = DVector::zeros(n);
         for (i, &g) in free.iter().enumerate() {
             q[g] = qf[i];

@@ -1,0 +1,199 @@
+//! `rotorsweep paper`: the seed paper's study on the default rig — steady state for ψ = 0°, 90°,
+//! 180°, 270°, a summary JSON, a terminal table of the harmonic amplitudes, and pictures (orbits of
+//! D2, spectra of horizontal, vertical, axial and torsional motion, axial and torsional time
+//! histories) as PNG and SVG. Cases run in parallel on the available cores. Everything is computed
+//! before the first file is written, so a failed run leaves no partial output.
+
+use super::simulate::{configure, default_node, render_case, run_case, CaseReport, RunArgs};
+use crate::error::{Error, Result};
+use crate::model::dof::{index, TX, UX, UY, UZ};
+use crate::model::Rotor;
+use crate::plot::{self, Series};
+use crate::sim::steady::SteadyRun;
+use clap::Args;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// The paper's angles between the cracks [deg].
+pub const PAPER_PSI: [f64; 4] = [0.0, 90.0, 180.0, 270.0];
+
+/// Arguments of `rotorsweep paper`.
+#[derive(Debug, Args)]
+pub struct PaperArgs {
+    /// Output directory (created; existing files of the same names are replaced).
+    #[arg(long, default_value = "out/paper")]
+    pub out: PathBuf,
+    /// Model file (JSON); default: the embedded seed-paper rig.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Run options.
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Skip the pictures (JSON and table only).
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct Summary<'a> {
+    schema_version: u32,
+    study: &'static str,
+    psi_convention: &'static str,
+    units: &'static str,
+    cases: &'a [CaseReport],
+}
+
+fn row(run: &SteadyRun, d: usize) -> Vec<f64> {
+    run.record.row(d).iter().copied().collect()
+}
+
+/// Terminal table: D2 harmonic amplitudes 1X…4X per ψ and direction, in µm and µrad.
+pub fn table(cases: &[CaseReport]) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(s, "D2 harmonic amplitudes, steady state (µm for displacements, µrad for torsion)");
+    let _ = writeln!(s, "{:>6} {:>11} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8}", "psi", "direction", "1X", "2X", "3X", "4X", "2X/1X", "3X/1X");
+    for c in cases {
+        let p = &c.positions[0];
+        let dirs = [
+            ("horizontal", &p.horizontal),
+            ("vertical", &p.vertical),
+            ("axial", p.axial.as_ref().unwrap()),
+            ("torsion", p.torsional.as_ref().unwrap()),
+        ];
+        for (name, h) in dirs {
+            let a: Vec<f64> = h.iter().map(|x| x.amplitude * 1e6).collect();
+            let _ = writeln!(
+                s,
+                "{:>6} {:>11} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>8.3} {:>8.3}",
+                format!("{:.0}", c.psi_deg.unwrap_or(0.0)),
+                name,
+                a[1],
+                a[2],
+                a[3],
+                a[4],
+                a[2] / a[1],
+                a[3] / a[1]
+            );
+        }
+    }
+    s
+}
+
+fn plots(dir: &Path, rotor: &Rotor, runs: &[(CaseReport, SteadyRun)]) -> Result<()> {
+    let node = default_node(rotor);
+    let name = rotor.spec.discs.last().map(|d| d.name.clone()).unwrap_or("end".into());
+    let um = 1e6;
+    let mut overlay = Vec::new();
+    for (c, r) in runs {
+        let psi = c.psi_deg.unwrap_or(0.0);
+        let (y, z) = (row(r, index(node, UY)), row(r, index(node, UZ)));
+        let (my, mz) = (y.iter().sum::<f64>() / y.len() as f64, z.iter().sum::<f64>() / z.len() as f64);
+        // One revolution of the (periodic) record, about the mean position.
+        let n = r.samples_per_rev;
+        let pts: Vec<(f64, f64)> = (0..=n).map(|k| ((y[k % n] - my) * um, (z[k % n] - mz) * um)).collect();
+        let s = Series { label: format!("psi = {psi:.0} deg"), points: pts };
+        plot::orbit(
+            &dir.join(format!("orbit_{}_psi{:03.0}", name, psi)),
+            &format!("{name} orbit about its mean, psi = {psi:.0} deg (dot: shaft angle 0)"),
+            "horizontal y [µm]",
+            "vertical z [µm]",
+            std::slice::from_ref(&s),
+        )?;
+        overlay.push(s);
+    }
+    plot::orbit(
+        &dir.join(format!("orbit_{name}_all")),
+        &format!("{name} orbits about the mean (dot: shaft angle 0)"),
+        "horizontal y [µm]",
+        "vertical z [µm]",
+        &overlay,
+    )?;
+    for (label, dof, unit, scale) in
+        [("horizontal", UY, "µm", um), ("vertical", UZ, "µm", um), ("axial", UX, "µm", um), ("torsional", TX, "µrad", um)]
+    {
+        let panels: Vec<(String, Vec<f64>)> = runs
+            .iter()
+            .map(|(c, r)| {
+                let h = crate::spectrum::harmonics(&row(r, index(node, dof)), r.revs, super::simulate::MAX_ORDER);
+                (format!("psi = {:.0} deg", c.psi_deg.unwrap_or(0.0)), h.iter().map(|x| x.amplitude * scale).collect())
+            })
+            .collect();
+        plot::harmonic_panels(
+            &dir.join(format!("spectrum_{name}_{label}")),
+            &format!("{name} {label} motion: harmonic amplitudes"),
+            &format!("amplitude [{unit}]"),
+            &panels,
+        )?;
+    }
+    for (label, dof, unit) in [("axial", UX, "µm"), ("torsion", TX, "µrad")] {
+        let series: Vec<Series> = runs
+            .iter()
+            .map(|(c, r)| {
+                let v = row(r, index(node, dof));
+                let m = v.iter().sum::<f64>() / v.len() as f64;
+                Series {
+                    label: format!("psi = {:.0} deg", c.psi_deg.unwrap_or(0.0)),
+                    points: v.iter().enumerate().map(|(k, &x)| (k as f64 * r.dt, (x - m) * um)).collect(),
+                }
+            })
+            .collect();
+        plot::lines(
+            &dir.join(format!("time_{name}_{label}")),
+            &format!("{name} {label} motion about its mean, steady state"),
+            "time from a whole revolution [s]",
+            &format!("{label} [{unit}]"),
+            &series,
+        )?;
+    }
+    Ok(())
+}
+
+/// `rotorsweep paper`.
+pub fn run(a: &PaperArgs) -> Result<()> {
+    let base = super::load_model(&a.model)?;
+    let opt = a.run.options()?;
+    let rotors: Vec<Rotor> = PAPER_PSI.iter().map(|&p| configure(&base, Some(p), None)).collect::<Result<_>>()?;
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(rotors.len());
+    let mut results: Vec<Option<Result<(CaseReport, SteadyRun)>>> = (0..rotors.len()).map(|_| None).collect();
+    std::thread::scope(|s| {
+        let chunks: Vec<Vec<usize>> = (0..threads).map(|t| (t..rotors.len()).step_by(threads).collect()).collect();
+        let handles: Vec<_> = chunks
+            .into_iter()
+            .map(|idx| {
+                let (rotors, opt) = (&rotors, &opt);
+                s.spawn(move || idx.into_iter().map(|i| (i, run_case(&rotors[i], opt, default_node(&rotors[i])))).collect::<Vec<_>>())
+            })
+            .collect();
+        for h in handles {
+            for (i, r) in h.join().expect("worker thread") {
+                results[i] = Some(r);
+            }
+        }
+    });
+    let runs: Vec<(CaseReport, SteadyRun)> = results.into_iter().map(|r| r.expect("every case ran")).collect::<Result<_>>()?;
+    let reports: Vec<CaseReport> = runs.iter().map(|r| r.0.clone()).collect();
+    let summary = Summary {
+        schema_version: 1,
+        study: "seed paper section 4: steady state of the two-crack rotor on AMBs for psi = 0, 90, 180, 270 deg",
+        psi_convention: "psi = angle of CR2's mouth from CR1's, positive in the direction of rotation (about +x, from +y toward +z)",
+        units: "SI: displacements m, torsion rad, phases rad, speed rad/s, time s",
+        cases: &reports,
+    };
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Numerical(e.to_string()))?;
+    let text: String = reports.iter().map(render_case).collect::<Vec<_>>().join("\n") + "\n" + &table(&reports);
+    fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+        move |source| Error::Io { path: path.to_path_buf(), source }
+    }
+    std::fs::create_dir_all(&a.out).map_err(io(&a.out))?;
+    let p = a.out.join("summary.json");
+    std::fs::write(&p, json).map_err(io(&p))?;
+    let p = a.out.join("table.txt");
+    std::fs::write(&p, &text).map_err(io(&p))?;
+    if !a.no_plots {
+        plots(&a.out, &base, &runs)?;
+    }
+    print!("{text}");
+    println!("\nwrote {}", a.out.display());
+    Ok(())
+}

@@ -1,0 +1,290 @@
+//! `rotorsweep simulate`: one full-order steady-state run, with the harmonics 0X…8X of the
+//! horizontal, vertical, axial and torsional motion at a node (default D2) and at both AMB sensors.
+
+use super::load_model;
+use crate::error::{Error, Result};
+use crate::model::dof::{index, TX, UX, UY, UZ};
+use crate::model::Rotor;
+use crate::sim::crack::CrackMode;
+use crate::sim::integrator::RunStats;
+use crate::sim::steady::{self, SteadyOptions, SteadyRun};
+use crate::spectrum::{harmonics, Harmonic};
+use clap::Args;
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Highest harmonic order reported.
+pub const MAX_ORDER: usize = 8;
+
+/// Run options shared by `simulate` and `paper`.
+#[derive(Debug, Args, Clone)]
+pub struct RunArgs {
+    /// Crack behaviour.
+    #[arg(long, value_enum, default_value_t = CrackMode::Breathing)]
+    pub crack_mode: CrackMode,
+    /// Time steps per revolution (power of two, 64…65536; 512 ⇒ 0.70° per step).
+    #[arg(long, default_value_t = 512)]
+    pub steps_per_rev: usize,
+    /// Recorded revolutions (power of two, 1…64).
+    #[arg(long, default_value_t = 4)]
+    pub record_revs: usize,
+    /// Steady-state tolerance: revolution-to-revolution change over peak-to-peak, every monitored direction.
+    #[arg(long, default_value_t = 1e-6)]
+    pub tolerance: f64,
+    /// Maximum revolutions before recording (the run is flagged not steady beyond it).
+    #[arg(long, default_value_t = 600)]
+    pub max_revs: usize,
+    /// HHT-α parameter in [−1/3, 0].
+    #[arg(long, default_value_t = -0.05, allow_hyphen_values = true)]
+    pub hht_alpha: f64,
+}
+
+impl RunArgs {
+    /// Steady-state options.
+    pub fn options(&self) -> Result<SteadyOptions> {
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(Error::invalid("--tolerance", self.tolerance, "must be in (0, 1)"));
+        }
+        if !(1..=100_000).contains(&self.max_revs) {
+            return Err(Error::invalid("--max-revs", self.max_revs, "must be in 1..=100000"));
+        }
+        let mut o = SteadyOptions::default();
+        o.step.crack_mode = self.crack_mode;
+        o.step.steps_per_rev = self.steps_per_rev;
+        o.step.alpha = self.hht_alpha;
+        o.record_revs = self.record_revs;
+        o.tolerance = self.tolerance;
+        o.max_revs = self.max_revs;
+        Ok(o)
+    }
+}
+
+/// Arguments of `rotorsweep simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Model file (JSON); default: the embedded seed-paper rig.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Angle ψ of CR2 from CR1 [deg], positive in the direction of rotation.
+    #[arg(long, allow_hyphen_values = true)]
+    pub psi: Option<f64>,
+    /// Crack depths A1,A2 [m] of the first and second crack.
+    #[arg(long)]
+    pub depths: Option<String>,
+    /// Node for the node harmonics (default: the last disc, D2).
+    #[arg(long)]
+    pub node: Option<usize>,
+    /// Run options.
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Harmonics of one position.
+#[derive(Debug, Clone, Serialize)]
+pub struct PositionHarmonics {
+    /// Position name (disc, bearing or `node N`).
+    pub name: String,
+    /// Node.
+    pub node: usize,
+    /// Horizontal (y) displacement harmonics [m].
+    pub horizontal: Vec<Harmonic>,
+    /// Vertical (z) displacement harmonics [m].
+    pub vertical: Vec<Harmonic>,
+    /// Axial displacement harmonics [m] (node only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub axial: Option<Vec<Harmonic>>,
+    /// Torsion angle harmonics [rad] (node only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torsional: Option<Vec<Harmonic>>,
+}
+
+/// The result of one case.
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseReport {
+    /// Model name.
+    pub model: String,
+    /// ψ [deg] (angle of the second crack from the first), if two cracks.
+    pub psi_deg: Option<f64>,
+    /// Crack depths [m].
+    pub depths_m: Vec<f64>,
+    /// Crack mode.
+    pub crack_mode: CrackMode,
+    /// Speed [rad/s].
+    pub speed_rad_s: f64,
+    /// Time step [s].
+    pub time_step_s: f64,
+    /// Steps per revolution (= samples per revolution of the record).
+    pub steps_per_rev: usize,
+    /// Recorded revolutions.
+    pub record_revs: usize,
+    /// Revolutions integrated before the record.
+    pub revs_to_steady: usize,
+    /// Steady-state tolerance met.
+    pub steady: bool,
+    /// Last revolution-to-revolution change per monitored direction [-].
+    pub last_change: Vec<(String, f64)>,
+    /// Iteration counters and flags (touchdown, divergence).
+    pub stats: RunStats,
+    /// Mean Newton/crack iterations per step.
+    pub mean_iterations: f64,
+    /// Wall time [s].
+    pub wall_s: f64,
+    /// Phase convention.
+    pub phase_origin: &'static str,
+    /// Harmonics at the node and at the AMB sensors.
+    pub positions: Vec<PositionHarmonics>,
+}
+
+/// Apply `--psi` and `--depths` to a rotor (re-validated).
+pub fn configure(rotor: &Rotor, psi_deg: Option<f64>, depths: Option<&[f64]>) -> Result<Rotor> {
+    let mut spec = rotor.spec.clone();
+    if let Some(psi) = psi_deg {
+        if !psi.is_finite() {
+            return Err(Error::invalid("--psi", psi, "must be finite (deg)"));
+        }
+        if spec.cracks.len() < 2 {
+            return Err(Error::invalid("--psi", psi, format!("needs a model with two cracks (this one has {})", spec.cracks.len())));
+        }
+        spec.cracks[1].angle = spec.cracks[0].angle + psi.to_radians();
+    }
+    if let Some(d) = depths {
+        if d.len() != spec.cracks.len() {
+            return Err(Error::invalid("--depths", format!("{d:?}"), format!("must list one depth [m] per crack ({})", spec.cracks.len())));
+        }
+        for (c, &a) in spec.cracks.iter_mut().zip(d) {
+            c.depth = a;
+        }
+    }
+    Rotor::new(spec)
+}
+
+/// Parse `A1,A2,...` depths [m].
+pub fn parse_depths(s: &str) -> Result<Vec<f64>> {
+    s.split(',')
+        .map(|p| {
+            p.trim().parse::<f64>().map_err(|_| Error::invalid("--depths", s, "must be comma-separated depths in m, e.g. 0.0176,0.0176"))
+        })
+        .collect()
+}
+
+fn signal(run: &SteadyRun, dof: usize) -> Vec<f64> {
+    run.record.row(dof).iter().copied().collect()
+}
+
+/// Harmonics at `node` (with axial and torsion) and at every AMB.
+pub fn positions(rotor: &Rotor, run: &SteadyRun, node: usize) -> Vec<PositionHarmonics> {
+    let h = |d: usize| harmonics(&signal(run, d), run.revs, MAX_ORDER);
+    let name = rotor.spec.discs.iter().find(|d| d.node == node).map(|d| d.name.clone()).unwrap_or(format!("node {node}"));
+    let mut out = vec![PositionHarmonics {
+        name,
+        node,
+        horizontal: h(index(node, UY)),
+        vertical: h(index(node, UZ)),
+        axial: Some(h(index(node, UX))),
+        torsional: Some(h(index(node, TX))),
+    }];
+    for a in &rotor.spec.ambs {
+        out.push(PositionHarmonics {
+            name: a.name.clone(),
+            node: a.node,
+            horizontal: h(index(a.node, UY)),
+            vertical: h(index(a.node, UZ)),
+            axial: None,
+            torsional: None,
+        });
+    }
+    out
+}
+
+/// Run one case and summarize it.
+pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(CaseReport, SteadyRun)> {
+    if node >= rotor.n_nodes() {
+        return Err(Error::invalid("--node", node, format!("must be a node index in 0..={}", rotor.n_nodes() - 1)));
+    }
+    let run = steady::run(rotor, opt)?;
+    let psi = (rotor.spec.cracks.len() >= 2).then(|| (rotor.spec.cracks[1].angle - rotor.spec.cracks[0].angle).to_degrees());
+    let report = CaseReport {
+        model: rotor.spec.name.clone(),
+        psi_deg: psi,
+        depths_m: rotor.spec.cracks.iter().map(|c| c.depth).collect(),
+        crack_mode: opt.step.crack_mode,
+        speed_rad_s: rotor.spec.speed,
+        time_step_s: run.dt,
+        steps_per_rev: run.samples_per_rev,
+        record_revs: run.revs,
+        revs_to_steady: run.revs_to_steady,
+        steady: run.steady,
+        last_change: run.last_change.clone(),
+        stats: run.stats.clone(),
+        mean_iterations: run.stats.iterations as f64 / run.stats.steps.max(1) as f64,
+        wall_s: run.wall_s,
+        phase_origin: "t = 0 at the first recorded sample, a whole revolution: shaft angle 0, CR1's mouth and the unbalance toward +z; x(t) = sum A_k cos(k w t + phase_k)",
+        positions: positions(rotor, &run, node),
+    };
+    Ok((report, run))
+}
+
+/// Default node for the node harmonics: the last disc (D2), else the last node.
+pub fn default_node(rotor: &Rotor) -> usize {
+    rotor.spec.discs.last().map(|d| d.node).unwrap_or(rotor.n_nodes() - 1)
+}
+
+/// Text table of one case.
+pub fn render_case(r: &CaseReport) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: psi = {}, depths {:?} m, {:?} cracks, {} steps/rev (h = {:.3e} s); steady after {} revs ({}), {} steps, {:.2} iterations/step (max {}), wall {:.2} s{}{}",
+        r.model,
+        r.psi_deg.map(|p| format!("{p:.1} deg")).unwrap_or("-".into()),
+        r.depths_m,
+        r.crack_mode,
+        r.steps_per_rev,
+        r.time_step_s,
+        r.revs_to_steady,
+        if r.steady { "tolerance met" } else { "NOT steady" },
+        r.stats.steps,
+        r.mean_iterations,
+        r.stats.max_iterations_in_step,
+        r.wall_s,
+        if r.stats.touchdown { format!(", TOUCHDOWN at {:?}", r.stats.touchdown_bearings) } else { String::new() },
+        if r.stats.diverged { ", DIVERGED" } else { "" },
+    );
+    let _ = writeln!(s, "harmonic amplitudes (0X = mean) [m, rad]:");
+    let hdr: Vec<String> = (0..=MAX_ORDER).map(|k| format!("{:>10}", format!("{k}X"))).collect();
+    let _ = writeln!(s, "{:>18} {}", "", hdr.join(""));
+    for p in &r.positions {
+        let mut rows = vec![("horizontal", &p.horizontal), ("vertical", &p.vertical)];
+        if let Some(a) = &p.axial {
+            rows.push(("axial", a));
+        }
+        if let Some(t) = &p.torsional {
+            rows.push(("torsion", t));
+        }
+        for (label, hs) in rows {
+            let v: Vec<String> = hs.iter().map(|h| format!("{:>10.3e}", h.amplitude)).collect();
+            let _ = writeln!(s, "{:>18} {}", format!("{} {label}", p.name), v.join(""));
+        }
+    }
+    s
+}
+
+/// `rotorsweep simulate`.
+pub fn run(a: &SimulateArgs) -> Result<()> {
+    let base = load_model(&a.model)?;
+    let depths = a.depths.as_deref().map(parse_depths).transpose()?;
+    let rotor = configure(&base, a.psi, depths.as_deref())?;
+    let opt = a.run.options()?;
+    let node = a.node.unwrap_or_else(|| default_node(&rotor));
+    let (report, _) = run_case(&rotor, &opt, node)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Error::Numerical(e.to_string()))?);
+    } else {
+        print!("{}", render_case(&report));
+    }
+    Ok(())
+}

@@ -1,0 +1,386 @@
+//! Full-order f64 time integration of equation (1) of the seed paper by the HHT-α method.
+//!
+//! M q̈ + (B + η_V K_SH + ω G) q̇ + (K_SH + K_sup + ω K_C + ΔK_cracks(q, t)) q
+//!   = f_AMB(q, q̇) + f_unbalance(t) + f_gravity.
+//!
+//! - HHT-α (Hilber, Hughes & Taylor 1977): M a_{n+1} + (1 + α) g_{n+1} − α g_n = 0 with
+//!   g = f_int − f_ext, β = (1 − α)²/4, γ = (1 − 2α)/2, α ∈ [−1/3, 0]. Second-order accurate,
+//!   unconditionally stable, with numerical dissipation of the (unresolved) highest FE modes.
+//! - Nonlinear forces (AMB law with PD control and coil saturation; crack stiffness) are iterated
+//!   by a modified Newton method on the constant banded matrix
+//!   S0 = M/(βh²) + (1 + α)(K_lin + K_AMB + γ/(βh)(C_lin + C_AMB)) (AMBs linearized at the
+//!   operating point), factored once; the cracks' stiffness change, confined to the DOFs of the two
+//!   cracked elements, is added exactly through the Woodbury identity with S0⁻¹P precomputed.
+//! - Algebraic loop of the breathing cracks: in every iteration the crack-section forces are
+//!   recomputed from the current displacements with the current crack stiffness, and the open
+//!   regions from them; a step is accepted only when both the displacement correction and the open
+//!   regions have stopped changing.
+//! - The shaft angle is derived from the integer step counter (no drift of t += h).
+
+use super::banded::{Banded, BandedLu};
+use super::crack::{regions_differ, CrackMode, CrackStatus, SimCrack};
+use crate::error::{Error, Result};
+use crate::model::amb::AmbLaw;
+use crate::model::assembly::{amb_laws, Assembly};
+use crate::model::dof::{index, UY, UZ};
+use crate::model::statics::StaticState;
+use crate::model::Rotor;
+use nalgebra::{DMatrix, DVector};
+use std::f64::consts::TAU;
+
+/// Integrator settings.
+#[derive(Debug, Clone)]
+pub struct StepOptions {
+    /// Time steps per shaft revolution (the step is h = 2π/(ω N)).
+    pub steps_per_rev: usize,
+    /// HHT α ∈ [−1/3, 0] (0: Newmark average acceleration).
+    pub alpha: f64,
+    /// Crack behaviour.
+    pub crack_mode: CrackMode,
+    /// Maximum iterations per step.
+    pub max_iterations: usize,
+}
+
+impl Default for StepOptions {
+    fn default() -> Self {
+        StepOptions { steps_per_rev: 512, alpha: -0.05, crack_mode: CrackMode::Breathing, max_iterations: 30 }
+    }
+}
+
+/// Counters and flags of a run.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RunStats {
+    /// Steps taken.
+    pub steps: u64,
+    /// Newton iterations in total.
+    pub iterations: u64,
+    /// Largest number of iterations of one step.
+    pub max_iterations_in_step: usize,
+    /// Steps that hit the iteration limit (accepted with the last iterate).
+    pub unconverged_steps: u64,
+    /// Steps in which a crack's open region changed during the iterations.
+    pub crack_updates: u64,
+    /// Touchdown: a journal reached its backup clearance.
+    pub touchdown: bool,
+    /// Names of the bearings that touched down.
+    pub touchdown_bearings: Vec<String>,
+    /// The solution diverged (non-finite or a journal beyond the air gap); the run stopped.
+    pub diverged: bool,
+}
+
+struct Amb {
+    name: String,
+    law: AmbLaw,
+    dof_y: usize,
+    dof_z: usize,
+    i_y: f64,
+    i_z: f64,
+    clearance: f64,
+}
+
+/// The full-order integrator state.
+pub struct FullOrder {
+    /// Rotor speed ω [rad/s].
+    pub omega: f64,
+    /// Time step h [s].
+    pub h: f64,
+    /// Steps per revolution.
+    pub steps_per_rev: usize,
+    alpha: f64,
+    beta: f64,
+    gamma: f64,
+    m: Banded,
+    c: Banded,
+    k: Banded,
+    s0: BandedLu,
+    w: DMatrix<f64>,
+    g_pp: DMatrix<f64>,
+    p_dofs: Vec<usize>,
+    f_grav: DVector<f64>,
+    unbalance: Vec<(usize, f64, f64)>,
+    ambs: Vec<Amb>,
+    /// The cracks (empty when `crack_mode` is `Closed`).
+    pub cracks: Vec<SimCrack>,
+    /// Their current status.
+    pub status: Vec<CrackStatus>,
+    crack_mode: CrackMode,
+    max_iterations: usize,
+    /// Displacements [m, rad].
+    pub x: DVector<f64>,
+    /// Velocities.
+    pub v: DVector<f64>,
+    /// Accelerations.
+    pub a: DVector<f64>,
+    g_prev: DVector<f64>,
+    /// Step counter (t = step · h).
+    pub step: u64,
+    /// Statistics.
+    pub stats: RunStats,
+}
+
+impl FullOrder {
+    /// Set up from the static equilibrium `st` (initial state: q = q_static, q̇ = 0).
+    pub fn new(rotor: &Rotor, asm: &Assembly, st: &StaticState, opt: &StepOptions) -> Result<Self> {
+        let omega = rotor.spec.speed;
+        if omega.is_nan() || omega <= 0.0 {
+            return Err(Error::invalid("speed", omega, "must be > 0 rad/s for a time simulation"));
+        }
+        if !(opt.steps_per_rev >= 64 && opt.steps_per_rev.is_power_of_two() && opt.steps_per_rev <= 1 << 16) {
+            return Err(Error::invalid("steps_per_rev", opt.steps_per_rev, "must be a power of two in 64..=65536"));
+        }
+        if !(-1.0 / 3.0..=0.0).contains(&opt.alpha) {
+            return Err(Error::invalid("hht_alpha", opt.alpha, "must be in [-1/3, 0]"));
+        }
+        let n = rotor.n_dof();
+        let h = TAU / (omega * opt.steps_per_rev as f64);
+        let (alpha, beta, gamma) = (opt.alpha, (1.0 - opt.alpha).powi(2) / 4.0, 0.5 - opt.alpha);
+        let eta = rotor.spec.material.material_damping;
+        let c_lin = &asm.b + &asm.k_sh * eta + &asm.g * omega;
+        let k_lin = &asm.k_sh + &asm.k_sup + &asm.k_c * omega;
+        let laws = amb_laws(rotor);
+        let ambs: Vec<Amb> = rotor
+            .spec
+            .ambs
+            .iter()
+            .zip(&laws)
+            .enumerate()
+            .map(|(i, (s, l))| Amb {
+                name: s.name.clone(),
+                law: *l,
+                dof_y: index(s.node, UY),
+                dof_z: index(s.node, UZ),
+                i_y: st.current_y[i],
+                i_z: st.current_z[i],
+                clearance: s.backup_clearance,
+            })
+            .collect();
+        let mut s0 = &asm.m / (beta * h * h) + (&k_lin + &c_lin * (gamma / (beta * h))) * (1.0 + alpha);
+        for (amb, (ly, lz)) in ambs.iter().zip(&st.ambs) {
+            s0[(amb.dof_y, amb.dof_y)] += (1.0 + alpha) * (ly.k_eff + gamma / (beta * h) * ly.c_eff);
+            s0[(amb.dof_z, amb.dof_z)] += (1.0 + alpha) * (lz.k_eff + gamma / (beta * h) * lz.c_eff);
+        }
+        let hb = Banded::bandwidth(&s0).max(Banded::bandwidth(&asm.m));
+        let s0 = Banded::from_dense(&s0, hb)?.lu()?;
+        let cracks: Vec<SimCrack> = if opt.crack_mode == CrackMode::Closed {
+            vec![]
+        } else {
+            (0..rotor.spec.cracks.len()).map(|k| SimCrack::new(rotor, k)).collect()
+        };
+        let mut p_dofs: Vec<usize> = cracks.iter().flat_map(|c| c.dofs).collect();
+        p_dofs.sort_unstable();
+        p_dofs.dedup();
+        let mut w = DMatrix::zeros(n, p_dofs.len());
+        for (j, &d) in p_dofs.iter().enumerate() {
+            let mut e = vec![0.0; n];
+            e[d] = 1.0;
+            s0.solve_in_place(&mut e);
+            w.set_column(j, &DVector::from_vec(e));
+        }
+        let g_pp = DMatrix::from_fn(p_dofs.len(), p_dofs.len(), |i, j| w[(p_dofs[i], j)]);
+        let unbalance = rotor.spec.discs.iter().map(|d| (d.node, d.mass * d.eccentricity, d.eccentricity_angle)).collect();
+        let full_open = vec![(-1.0, 1.0)];
+        let status = cracks.iter().map(|c| c.status(full_open.clone(), 0.0)).collect();
+        let mut me = FullOrder {
+            omega,
+            h,
+            steps_per_rev: opt.steps_per_rev,
+            alpha,
+            beta,
+            gamma,
+            m: Banded::from_dense(&asm.m, hb)?,
+            c: Banded::from_dense(&c_lin, hb)?,
+            k: Banded::from_dense(&k_lin, hb)?,
+            s0,
+            w,
+            g_pp,
+            p_dofs,
+            f_grav: asm.f_gravity.clone(),
+            unbalance,
+            ambs,
+            cracks,
+            status,
+            crack_mode: opt.crack_mode,
+            max_iterations: opt.max_iterations,
+            x: st.q.clone(),
+            v: DVector::zeros(n),
+            a: DVector::zeros(n),
+            g_prev: DVector::zeros(n),
+            step: 0,
+            stats: RunStats::default(),
+        };
+        // Cracks at t = 0 in equilibrium with the initial state, then a_0 from M a_0 = −g_0.
+        me.settle_cracks(0.0);
+        let x0 = me.x.clone();
+        let v0 = me.v.clone();
+        let g0 = me.internal_minus_external(&x0, &v0, 0);
+        let mlu = me.m.lu()?;
+        me.a = mlu.solve(&(-&g0));
+        me.g_prev = g0;
+        Ok(me)
+    }
+
+    /// Shaft angle Ωt at step `s` [rad], from the integer counter.
+    pub fn shaft_angle(&self, s: u64) -> f64 {
+        TAU * (s % self.steps_per_rev as u64) as f64 / self.steps_per_rev as f64
+    }
+
+    fn settle_cracks(&mut self, angle: f64) {
+        for _ in 0..50 {
+            let mut changed = false;
+            for k in 0..self.cracks.len() {
+                let open = self.crack_region(k, &self.x.clone());
+                if regions_differ(&open, &self.status[k].open, 1e-12) {
+                    self.status[k] = self.cracks[k].status(open, angle);
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
+    fn crack_region(&self, k: usize, x: &DVector<f64>) -> Vec<(f64, f64)> {
+        match self.crack_mode {
+            CrackMode::Open => vec![(-1.0, 1.0)],
+            _ => self.cracks[k].open_region(&self.status[k], &self.cracks[k].gather(x)),
+        }
+    }
+
+    /// External force at step `s`: gravity + unbalance.
+    fn external(&self, s: u64) -> DVector<f64> {
+        let mut f = self.f_grav.clone();
+        let th = self.shaft_angle(s);
+        let w2 = self.omega * self.omega;
+        for &(node, me, beta) in &self.unbalance {
+            // Centrifugal force along the rotor-fixed direction (−sin, cos)(Ωt + β).
+            f[index(node, UY)] += -me * w2 * (th + beta).sin();
+            f[index(node, UZ)] += me * w2 * (th + beta).cos();
+        }
+        f
+    }
+
+    /// AMB forces on the rotor and whether a journal is beyond the gap.
+    fn amb_forces(&self, x: &DVector<f64>, v: &DVector<f64>, f: &mut DVector<f64>) -> bool {
+        let mut beyond = false;
+        for amb in &self.ambs {
+            for (d, ic0) in [(amb.dof_y, amb.i_y), (amb.dof_z, amb.i_z)] {
+                if x[d].abs() >= 0.999 * amb.law.s0 {
+                    beyond = true;
+                    continue;
+                }
+                f[d] += amb.law.force(x[d], amb.law.control_current(x[d], v[d], ic0));
+            }
+        }
+        beyond
+    }
+
+    /// g = f_int − f_ext at (x, v), step `s`, with the current crack status.
+    fn internal_minus_external(&self, x: &DVector<f64>, v: &DVector<f64>, s: u64) -> DVector<f64> {
+        let mut g = self.c.mul(v) + self.k.mul(x) - self.external(s);
+        for (c, st) in self.cracks.iter().zip(&self.status) {
+            let fe = st.delta_k * c.gather(x);
+            for i in 0..12 {
+                g[c.dofs[i]] += fe[i];
+            }
+        }
+        let mut fa = DVector::zeros(x.len());
+        self.amb_forces(x, v, &mut fa);
+        g - fa
+    }
+
+    /// Solve (S0 + (1+α) P ΔK Pᵀ) y = r by the Woodbury identity.
+    fn solve(&self, r: &DVector<f64>) -> DVector<f64> {
+        let z = self.s0.solve(r);
+        if self.p_dofs.is_empty() {
+            return z;
+        }
+        let p = self.p_dofs.len();
+        let mut d = DMatrix::zeros(p, p);
+        for (c, st) in self.cracks.iter().zip(&self.status) {
+            for i in 0..12 {
+                let pi = self.p_dofs.binary_search(&c.dofs[i]).unwrap();
+                for j in 0..12 {
+                    let pj = self.p_dofs.binary_search(&c.dofs[j]).unwrap();
+                    d[(pi, pj)] += (1.0 + self.alpha) * st.delta_k[(i, j)];
+                }
+            }
+        }
+        let zp = DVector::from_fn(p, |i, _| z[self.p_dofs[i]]);
+        let cap = DMatrix::identity(p, p) + &d * &self.g_pp;
+        let y = cap.lu().solve(&(&d * zp)).unwrap_or_else(|| DVector::zeros(p));
+        z - &self.w * y
+    }
+
+    /// Advance one step. Returns false (and sets `stats.diverged`) when the run must stop.
+    pub fn advance(&mut self) -> bool {
+        let (h, beta, gamma, alpha) = (self.h, self.beta, self.gamma, self.alpha);
+        let s1 = self.step + 1;
+        let angle = self.shaft_angle(s1);
+        let xt = &self.x + &self.v * h + &self.a * (h * h * (0.5 - beta));
+        let vt = &self.v + &self.a * ((1.0 - gamma) * h);
+        let mut x = &xt + &self.a * (beta * h * h);
+        // Crack frames turn to the new angle with the previous open regions.
+        for k in 0..self.cracks.len() {
+            self.status[k] = self.cracks[k].status(self.status[k].open.clone(), angle);
+        }
+        let mut iters = 0;
+        let mut updated = false;
+        let mut converged = false;
+        while iters < self.max_iterations {
+            iters += 1;
+            let a1 = (&x - &xt) / (beta * h * h);
+            let v1 = &vt + &a1 * (gamma * h);
+            let g1 = self.internal_minus_external(&x, &v1, s1);
+            let r = self.m.mul(&a1) + &g1 * (1.0 + alpha) - &self.g_prev * alpha;
+            let dx = self.solve(&(-r));
+            x += &dx;
+            let scale = x.amax().max(1e-6);
+            let mut changed = false;
+            for k in 0..self.cracks.len() {
+                let open = self.crack_region(k, &x);
+                if regions_differ(&open, &self.status[k].open, 1e-9) {
+                    self.status[k] = self.cracks[k].status(open, angle);
+                    changed = true;
+                }
+            }
+            updated |= changed;
+            if !x.iter().all(|v| v.is_finite()) {
+                break;
+            }
+            if !changed && dx.amax() <= 1e-11 * scale {
+                converged = true;
+                break;
+            }
+        }
+        let a1 = (&x - &xt) / (beta * h * h);
+        let v1 = &vt + &a1 * (gamma * h);
+        self.stats.steps += 1;
+        self.stats.iterations += iters as u64;
+        self.stats.max_iterations_in_step = self.stats.max_iterations_in_step.max(iters);
+        self.stats.crack_updates += updated as u64;
+        if !converged {
+            self.stats.unconverged_steps += 1;
+        }
+        let mut dummy = DVector::zeros(x.len());
+        let beyond = self.amb_forces(&x, &v1, &mut dummy);
+        if beyond || !x.iter().all(|v| v.is_finite()) {
+            self.stats.diverged = true;
+            return false;
+        }
+        for amb in &self.ambs {
+            if (x[amb.dof_y].powi(2) + x[amb.dof_z].powi(2)).sqrt() >= amb.clearance {
+                self.stats.touchdown = true;
+                if !self.stats.touchdown_bearings.contains(&amb.name) {
+                    self.stats.touchdown_bearings.push(amb.name.clone());
+                }
+            }
+        }
+        self.g_prev = self.internal_minus_external(&x, &v1, s1);
+        self.x = x;
+        self.v = v1;
+        self.a = a1;
+        self.step = s1;
+        true
+    }
+}

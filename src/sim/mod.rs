@@ -1,0 +1,9 @@
+//! The full-order f64 reference simulation: banded linear algebra ([`banded`]), the breathing
+//! cracks of a run ([`crack`]), HHT-α time integration with the nonlinear AMBs and the crack
+//! algebraic loop ([`integrator`]), and steady-state detection and recording ([`steady`]).
+
+pub mod banded;
+pub mod crack;
+pub mod harmonic;
+pub mod integrator;
+pub mod steady;

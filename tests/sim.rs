@@ -1,0 +1,150 @@
+//! Full-order reference simulation: frequency-domain check, rest state, crack harmonics,
+//! step convergence, flags.
+
+use crate::common::rel;
+use rotorsweep::model::assembly::Assembly;
+use rotorsweep::model::dof::{index, TX, UX, UY, UZ};
+use rotorsweep::model::statics::equilibrium;
+use rotorsweep::model::Rotor;
+use rotorsweep::sim::crack::CrackMode;
+use rotorsweep::sim::harmonic::unbalance_response;
+use rotorsweep::sim::steady::{run, SteadyOptions, SteadyRun};
+use rotorsweep::spectrum::harmonics;
+
+fn options(mode: CrackMode, tol: f64) -> SteadyOptions {
+    let mut o = SteadyOptions::default();
+    o.step.crack_mode = mode;
+    o.tolerance = tol;
+    o
+}
+
+fn amps(r: &SteadyRun, dof: usize) -> Vec<f64> {
+    let s: Vec<f64> = r.record.row(dof).iter().copied().collect();
+    harmonics(&s, r.revs, 4).iter().map(|h| h.amplitude).collect()
+}
+
+fn rig(eccentricity: Option<f64>) -> Rotor {
+    let mut s = Rotor::default_rig().spec;
+    if let Some(e) = eccentricity {
+        for d in &mut s.discs {
+            d.eccentricity = e;
+        }
+    }
+    Rotor::new(s).unwrap()
+}
+
+#[test]
+fn uncracked_unbalance_response_equals_the_frequency_domain_solution() {
+    // (K − Ω²M + iΩC) X = F at the gravity operating point (AMBs linearized with the static
+    // currents). The AMB law is nonlinear, but at 1e-8 m against a 5e-4 m gap its second-order
+    // terms are ~1e-5 relative; HHT-α at 512 steps/rev errs by ~(Ωh)²/12 = 1.3e-5 in phase.
+    // Both far inside the 0.5 %: asserted at 1e-4 (amplitude) and 1e-4 rad (phase).
+    let r = rig(None);
+    let asm = Assembly::new(&r);
+    let st = equilibrium(&r, &asm).unwrap();
+    let x = unbalance_response(&r, &asm, &st).unwrap();
+    let run = run(&r, &options(CrackMode::Closed, 1e-6)).unwrap();
+    assert!(run.steady && !run.stats.touchdown && !run.stats.diverged, "{} revs, {:?}", run.revs_to_steady, run.last_change);
+    for node in [54, 48, 6, 34, 20] {
+        for dof in [UY, UZ] {
+            let d = index(node, dof);
+            let s: Vec<f64> = run.record.row(d).iter().copied().collect();
+            let h = harmonics(&s, run.revs, 2)[1];
+            assert!(rel(h.amplitude, x[d].norm()) < 1e-4, "node {node} dof {dof}: {} vs {}", h.amplitude, x[d].norm());
+            let dphi = (h.phase - x[d].arg() + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            assert!(dphi.abs() < 1e-4, "node {node} dof {dof}: phase {} vs {}", h.phase, x[d].arg());
+        }
+    }
+    // Axial and torsional motion are decoupled from bending without cracks: exactly zero.
+    for node in 0..r.n_nodes() {
+        for dof in [UX, TX] {
+            assert!(run.record.row(index(node, dof)).amax() == 0.0, "node {node} dof {dof}");
+        }
+    }
+}
+
+#[test]
+fn without_unbalance_and_cracks_the_rotor_rests_at_its_static_equilibrium() {
+    let r = rig(Some(0.0));
+    let asm = Assembly::new(&r);
+    let st = equilibrium(&r, &asm).unwrap();
+    let mut o = options(CrackMode::Closed, 1e-6);
+    o.min_revs = 2;
+    o.max_revs = 3;
+    let run = run(&r, &o).unwrap();
+    let dev = (0..run.record.ncols()).map(|k| (run.record.column(k) - &st.q).amax()).fold(0.0, f64::max);
+    // Static sag is 2e-5 m; the rest state must hold it to the Newton tolerance of the static
+    // solve and the rounding of the banded products (measured 1.2e-14 m, 6e-10 of the sag).
+    assert!(dev < 1e-13, "drift from the static equilibrium {dev:e} m");
+    for a in &r.spec.ambs {
+        assert!(run.record.row(index(a.node, UZ)).amax() < 1e-12, "journal {} not centred", a.name);
+    }
+}
+
+#[test]
+fn open_crack_gives_even_harmonics_breathing_crack_also_odd_ones() {
+    // Without unbalance the only excitation is gravity. A permanently open crack makes the shaft
+    // asymmetric: constant in the rotating frame, so the lateral response in the fixed frame holds
+    // 0X and 2X only (odd harmonics only from the slight anisotropy of the AMBs, < 1e-6 of 2X).
+    // A breathing crack switches its stiffness with the load: 1X, 3X and higher appear.
+    let r = rig(Some(0.0));
+    let open = run(&r, &options(CrackMode::Open, 1e-5)).unwrap();
+    let breathing = run(&r, &options(CrackMode::Breathing, 1e-5)).unwrap();
+    for dof in [index(54, UY), index(54, UZ)] {
+        let o = amps(&open, dof);
+        assert!(o[2] > 1e-8, "open 2X {}", o[2]);
+        assert!(o[1] < 1e-6 * o[2] && o[3] < 1e-6 * o[2], "open crack odd harmonics {o:?}");
+        let b = amps(&breathing, dof);
+        assert!(b[1] > 0.1 * b[2] && b[3] > 0.05 * b[2], "breathing harmonics {b:?}");
+    }
+}
+
+#[test]
+fn cracks_excite_superharmonics_and_axial_and_torsional_motion() {
+    // With unbalance, ψ = 0: 2X and 3X appear in the lateral response, and the cracks couple
+    // bending into axial and torsional motion (zero without cracks, see above).
+    let r = rig(None);
+    let run = run(&r, &options(CrackMode::Breathing, 1e-5)).unwrap();
+    assert!(run.steady && run.stats.unconverged_steps == 0, "{:?}", run.stats);
+    for dof in [index(54, UY), index(54, UZ)] {
+        let a = amps(&run, dof);
+        assert!(a[2] > 0.1 * a[1] && a[3] > 0.05 * a[1], "lateral harmonics {a:?}");
+    }
+    let ax = amps(&run, index(54, UX));
+    let to = amps(&run, index(54, TX));
+    assert!(ax[1] > 1e-9 && to[1] > 1e-10, "axial {ax:?} torsion {to:?}");
+}
+
+#[test]
+fn halving_the_step_changes_1x_and_2x_by_less_than_half_a_percent() {
+    let r = rig(None);
+    let coarse = run(&r, &options(CrackMode::Breathing, 1e-5)).unwrap();
+    let mut o = options(CrackMode::Breathing, 1e-5);
+    o.step.steps_per_rev = 1024;
+    let fine = run(&r, &o).unwrap();
+    for dof in [index(54, UY), index(54, UZ), index(54, UX)] {
+        let (c, f) = (amps(&coarse, dof), amps(&fine, dof));
+        for k in [1, 2] {
+            assert!(rel(c[k], f[k]) < 5e-3, "dof {dof} {k}X: {} (512) vs {} (1024)", c[k], f[k]);
+        }
+    }
+}
+
+#[test]
+fn touchdown_is_flagged_not_dropped() {
+    // Near the first critical speed (148 rad/s) a large unbalance drives the journals into the
+    // 0.25 mm backup clearance: the run is flagged, and nothing it reports is NaN.
+    let mut s = Rotor::default_rig().spec;
+    s.speed = 150.0;
+    for d in &mut s.discs {
+        d.eccentricity = 5e-4;
+    }
+    let r = Rotor::new(s).unwrap();
+    let mut o = options(CrackMode::Closed, 1e-6);
+    o.max_revs = 30;
+    o.step.steps_per_rev = 128;
+    let run = run(&r, &o).unwrap();
+    assert!(run.stats.touchdown, "{:?}", run.stats);
+    assert!(!run.steady || run.stats.touchdown);
+    assert!(run.record.iter().all(|v| v.is_finite()));
+}
