@@ -92,3 +92,51 @@ fn crack_table_json_is_the_breathing_cycle() {
     assert_eq!(pts[4]["open_fraction"].as_f64().unwrap(), 0.0);
     assert!((v["closure_onset_deg"].as_f64().unwrap() - 23.578).abs() < 1e-3);
 }
+
+#[test]
+fn simulate_json_reports_harmonics_and_flags() {
+    let out = bin()
+        .args(["simulate", "--psi", "90", "--depths", "0.0176,0.015", "--steps-per-rev", "256", "--tolerance", "1e-4", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((v["psi_deg"].as_f64().unwrap() - 90.0).abs() < 1e-9);
+    assert_eq!(v["depths_m"][1], 0.015);
+    assert_eq!(v["steady"], true);
+    assert_eq!(v["stats"]["touchdown"], false);
+    let d2 = &v["positions"][0];
+    assert_eq!(d2["name"], "D2");
+    assert_eq!(d2["horizontal"].as_array().unwrap().len(), 9, "0X..8X");
+    for dir in ["horizontal", "vertical", "axial", "torsional"] {
+        let a = d2[dir][2]["amplitude"].as_f64().unwrap();
+        assert!(a.is_finite() && a > 0.0, "{dir} 2X = {a}");
+    }
+    assert_eq!(v["positions"][1]["name"], "MB1");
+    // Bad input: a depth deeper than D/2 names the model field; ψ on a one-crack model.
+    let out = bin().args(["simulate", "--depths", "0.0176,0.05"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cracks[1].depth"));
+    let out = bin().args(["simulate", "--steps-per-rev", "500"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("steps_per_rev"));
+}
+
+#[test]
+fn paper_writes_summary_table_and_pictures() {
+    // A short, coarse run (64 steps/rev, 3 revs, flagged not steady) only to exercise the outputs.
+    let dir = std::env::temp_dir().join(format!("rotorsweep-paper-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = bin().args(["paper", "--steps-per-rev", "64", "--max-revs", "3", "--record-revs", "1", "--out"]).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let psi: Vec<f64> = v["cases"].as_array().unwrap().iter().map(|c| c["psi_deg"].as_f64().unwrap()).collect();
+    assert_eq!(psi, vec![0.0, 90.0, 180.0, 270.0]);
+    for f in ["table.txt", "orbit_D2_psi180.png", "orbit_D2_all.svg", "spectrum_D2_torsional.png", "time_D2_axial.svg"] {
+        let m = std::fs::metadata(dir.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        assert!(m.len() > 500, "{f} is {} bytes", m.len());
+    }
+    let png = std::fs::read(dir.join("orbit_D2_psi000.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
