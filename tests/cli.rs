@@ -96,7 +96,7 @@ fn crack_table_json_is_the_breathing_cycle() {
 #[test]
 fn simulate_json_reports_harmonics_and_flags() {
     let out = bin()
-        .args(["simulate", "--psi", "90", "--depths", "0.0176,0.015", "--steps-per-rev", "256", "--tolerance", "1e-4", "--json"])
+        .args(["simulate", "--psi", "90", "--depths", "0.0176,0.015", "--steps-per-rev", "256", "--tolerance", "1e-4", "--orbit", "--json"])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -113,6 +113,7 @@ fn simulate_json_reports_harmonics_and_flags() {
         assert!(a.is_finite() && a > 0.0, "{dir} 2X = {a}");
     }
     assert_eq!(v["positions"][1]["name"], "MB1");
+    assert_eq!(d2["orbit"]["y"].as_array().unwrap().len(), 256, "one revolution of samples");
     // Bad input: a depth deeper than D/2 names the model field; ψ on a one-crack model.
     let out = bin().args(["simulate", "--depths", "0.0176,0.05"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));

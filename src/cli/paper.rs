@@ -2,7 +2,8 @@
 //! 180°, 270°, a summary JSON, a terminal table of the harmonic amplitudes, and pictures (orbits of
 //! D2, spectra of horizontal, vertical, axial and torsional motion, axial and torsional time
 //! histories) as PNG and SVG. Cases run in parallel on the available cores. Everything is computed
-//! before the first file is written, so a failed run leaves no partial output.
+//! before the first file is written, and files are staged and moved in at the end, so a failed run
+//! leaves no partial output.
 
 use super::simulate::{configure, default_node, render_case, run_case, CaseReport, RunArgs};
 use crate::error::{Error, Result};
@@ -185,14 +186,30 @@ pub fn run(a: &PaperArgs) -> Result<()> {
     fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
         move |source| Error::Io { path: path.to_path_buf(), source }
     }
-    std::fs::create_dir_all(&a.out).map_err(io(&a.out))?;
-    let p = a.out.join("summary.json");
-    std::fs::write(&p, json).map_err(io(&p))?;
-    let p = a.out.join("table.txt");
-    std::fs::write(&p, &text).map_err(io(&p))?;
-    if !a.no_plots {
-        plots(&a.out, &base, &runs)?;
-    }
+    // Write into a staging folder beside the output, then move the files in: a failure while
+    // writing (disk full, a plot error) leaves no half-written set in `--out`.
+    let name = a.out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    let stage = a.out.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&stage);
+    std::fs::create_dir_all(&stage).map_err(io(&stage))?;
+    let written = (|| -> Result<()> {
+        let p = stage.join("summary.json");
+        std::fs::write(&p, &json).map_err(io(&p))?;
+        let p = stage.join("table.txt");
+        std::fs::write(&p, &text).map_err(io(&p))?;
+        if !a.no_plots {
+            plots(&stage, &base, &runs)?;
+        }
+        std::fs::create_dir_all(&a.out).map_err(io(&a.out))?;
+        for e in std::fs::read_dir(&stage).map_err(io(&stage))? {
+            let e = e.map_err(io(&stage))?;
+            let to = a.out.join(e.file_name());
+            std::fs::rename(e.path(), &to).map_err(io(&to))?;
+        }
+        Ok(())
+    })();
+    let _ = std::fs::remove_dir_all(&stage);
+    written?;
     print!("{text}");
     println!("\nwrote {}", a.out.display());
     Ok(())

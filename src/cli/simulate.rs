@@ -77,6 +77,9 @@ pub struct SimulateArgs {
     /// Run options.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Include one revolution of the orbit of every position in the JSON.
+    #[arg(long)]
+    pub orbit: bool,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -99,6 +102,30 @@ pub struct PositionHarmonics {
     /// Torsion angle harmonics [rad] (node only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torsional: Option<Vec<Harmonic>>,
+    /// One revolution of the orbit from shaft angle 0, when asked for (`--orbit`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orbit: Option<Orbit>,
+}
+
+/// Orbit samples over one revolution, first sample at shaft angle 0 [m].
+#[derive(Debug, Clone, Serialize)]
+pub struct Orbit {
+    /// Horizontal displacement y [m].
+    pub y: Vec<f64>,
+    /// Vertical displacement z [m].
+    pub z: Vec<f64>,
+}
+
+fn orbit(run: &SteadyRun, node: usize) -> Orbit {
+    let n = run.samples_per_rev;
+    Orbit { y: signal(run, index(node, UY))[..n].to_vec(), z: signal(run, index(node, UZ))[..n].to_vec() }
+}
+
+/// Add the one-revolution orbits to every position of a report.
+pub fn add_orbits(report: &mut CaseReport, run: &SteadyRun) {
+    for p in &mut report.positions {
+        p.orbit = Some(orbit(run, p.node));
+    }
 }
 
 /// The result of one case.
@@ -185,6 +212,7 @@ pub fn positions(rotor: &Rotor, run: &SteadyRun, node: usize) -> Vec<PositionHar
         vertical: h(index(node, UZ)),
         axial: Some(h(index(node, UX))),
         torsional: Some(h(index(node, TX))),
+        orbit: None,
     }];
     for a in &rotor.spec.ambs {
         out.push(PositionHarmonics {
@@ -194,6 +222,7 @@ pub fn positions(rotor: &Rotor, run: &SteadyRun, node: usize) -> Vec<PositionHar
             vertical: h(index(a.node, UZ)),
             axial: None,
             torsional: None,
+            orbit: None,
         });
     }
     out
@@ -280,7 +309,10 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     let rotor = configure(&base, a.psi, depths.as_deref())?;
     let opt = a.run.options()?;
     let node = a.node.unwrap_or_else(|| default_node(&rotor));
-    let (report, _) = run_case(&rotor, &opt, node)?;
+    let (mut report, run) = run_case(&rotor, &opt, node)?;
+    if a.orbit {
+        add_orbits(&mut report, &run);
+    }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Error::Numerical(e.to_string()))?);
     } else {

@@ -55,15 +55,9 @@ pub fn equilibrium_matrix(l: f64) -> SMatrix<f64, 12, 6> {
     t
 }
 
-/// Permutation matrix P with (P q_frame)[our dof] = q_frame[frame index], for both nodes.
-fn permutation() -> Mat12 {
-    let mut p = Mat12::zeros();
-    for node in 0..2 {
-        for (f, &dof) in FRAME_TO_DOF.iter().enumerate() {
-            p[(6 * node + dof, 6 * node + f)] = 1.0;
-        }
-    }
-    p
+/// Element index (our DOF order) of each crack-frame element index, for both nodes.
+fn frame_index() -> [usize; 12] {
+    std::array::from_fn(|f| 6 * (f / 6) + FRAME_TO_DOF[f % 6])
 }
 
 /// A cracked element with its crack flexibility, in the crack frame.
@@ -92,14 +86,21 @@ impl CrackedElement {
     /// Stiffness in our DOF order, crack frame (crack angle 0).
     pub fn stiffness_rotating(&self) -> Mat12 {
         let kf = self.t * self.stiffness_q * self.t.transpose();
-        let p = permutation();
-        p * kf * p.transpose()
+        let map = frame_index();
+        let mut k = Mat12::zeros();
+        for i in 0..12 {
+            for j in 0..12 {
+                k[(map[i], map[j])] = kf[(i, j)];
+            }
+        }
+        k
     }
 
     /// Crack-section forces Q_crack = S C⁻¹ Tᵀ q from element displacements `q_rot` (our DOF
     /// order, crack frame), in crack-frame order [F_ξ, F_η, F_z, M_ξ, M_η, M_z].
     pub fn section_forces(&self, q_rot: &Vec12) -> nalgebra::SVector<f64, 6> {
-        let qf = permutation().transpose() * q_rot;
+        let map = frame_index();
+        let qf = nalgebra::SVector::<f64, 12>::from_fn(|f, _| q_rot[map[f]]);
         self.section * self.stiffness_q * self.t.transpose() * qf
     }
 }

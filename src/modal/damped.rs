@@ -96,20 +96,8 @@ fn normalize(x: &DVector<Complex64>) -> Vec<Complex64> {
 /// condition numbers of order ω_max/|λ| for the low modes (1e7 and more for fine meshes); the
 /// reduced one stays well conditioned. The guesses are then refined on the full problem.
 fn block_guesses(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>, n_basis: usize) -> Result<Vec<Complex64>> {
-    let n = m.nrows();
-    let d = DVector::from_fn(n, |i, _| 1.0 / m[(i, i)].sqrt());
-    let scale = |a: &DMatrix<f64>| DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[i] * d[j]);
-    let (ms, ks) = (scale(m), scale(&((k + k.transpose()) * 0.5)));
-    let l = ms.cholesky().ok_or_else(|| Error::Numerical("mass matrix is not positive definite".into()))?.l();
-    let x = l.solve_lower_triangular(&ks).ok_or_else(|| Error::Numerical("singular mass factor".into()))?;
-    let a = l.solve_lower_triangular(&x.transpose()).ok_or_else(|| Error::Numerical("singular mass factor".into()))?;
-    let eig = nalgebra::SymmetricEigen::new((&a + a.transpose()) * 0.5);
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-    let nb = n_basis.min(n);
-    let y = DMatrix::from_fn(n, nb, |i, j| eig.eigenvectors[(i, order[j])]);
-    let xs = l.transpose().solve_upper_triangular(&y).ok_or_else(|| Error::Numerical("singular mass factor".into()))?;
-    let phi = DMatrix::from_fn(n, nb, |i, j| xs[(i, j)] * d[i]);
+    let (_, phi) = super::undamped::scaled_symmetric_eigen(m, k, n_basis)?;
+    let nb = phi.ncols();
     let (mr, cr, kr) = (phi.transpose() * m * &phi, phi.transpose() * c * &phi, phi.transpose() * k * &phi);
     let chol = mr.cholesky().ok_or_else(|| Error::Numerical("reduced mass matrix is not positive definite".into()))?;
     let mk = chol.solve(&kr);

@@ -48,6 +48,28 @@ fn refine(k: &DMatrix<f64>, m: &DMatrix<f64>, sigma0: f64, phi0: &DVector<f64>) 
     (sigma, phi / norm)
 }
 
+/// The lowest `count` eigenpairs of the symmetric problem K φ = λ M φ from a dense symmetric
+/// eigensolver on the Jacobi-scaled, Cholesky-reduced matrix L⁻¹ K̃ L⁻ᵀ (K̃ = D K D, M̃ = D M D,
+/// D = diag(M)^(−1/2), M̃ = L Lᵀ): eigenvalues ascending and the mass-normalized vectors as columns.
+/// Unrefined: accurate to about ε·λ_max absolutely.
+pub(super) fn scaled_symmetric_eigen(m: &DMatrix<f64>, k: &DMatrix<f64>, count: usize) -> Result<(Vec<f64>, DMatrix<f64>)> {
+    let n = m.nrows();
+    let d = DVector::from_fn(n, |i, _| 1.0 / m[(i, i)].sqrt());
+    let ms = DMatrix::from_fn(n, n, |i, j| m[(i, j)] * d[i] * d[j]);
+    let ks = DMatrix::from_fn(n, n, |i, j| 0.5 * (k[(i, j)] + k[(j, i)]) * d[i] * d[j]);
+    let l = ms.cholesky().ok_or_else(|| Error::Numerical("mass matrix is not positive definite".into()))?.l();
+    let x = l.solve_lower_triangular(&ks).ok_or_else(|| Error::Numerical("singular mass factor".into()))?;
+    let a = l.solve_lower_triangular(&x.transpose()).ok_or_else(|| Error::Numerical("singular mass factor".into()))?;
+    let eig = SymmetricEigen::new((&a + a.transpose()) * 0.5);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    order.truncate(count.min(n));
+    let y = DMatrix::from_fn(n, order.len(), |i, j| eig.eigenvectors[(i, order[j])]);
+    let xs = l.transpose().solve_upper_triangular(&y).ok_or_else(|| Error::Numerical("singular mass factor".into()))?;
+    let phi = DMatrix::from_fn(n, order.len(), |i, j| xs[(i, j)] * d[i]);
+    Ok((order.iter().map(|&i| eig.eigenvalues[i]).collect(), phi))
+}
+
 /// The lowest `count` undamped modes of (M, K), sorted by frequency.
 pub fn undamped_modes(m: &DMatrix<f64>, k: &DMatrix<f64>, count: usize) -> Result<Vec<UndampedMode>> {
     undamped_modes_constrained(m, k, &[], count)
@@ -61,23 +83,9 @@ pub fn undamped_modes_constrained(m: &DMatrix<f64>, k: &DMatrix<f64>, fixed: &[u
     let all = blocks(&[m, k]);
     for idx in all.into_iter().map(|b| b.into_iter().filter(|i| !fixed.contains(i)).collect::<Vec<_>>()).filter(|b| !b.is_empty()) {
         let (mb, kb) = (sub(m, &idx), sub(k, &idx));
-        let d = DVector::from_fn(idx.len(), |i, _| 1.0 / mb[(i, i)].sqrt());
-        let ms = DMatrix::from_fn(idx.len(), idx.len(), |i, j| mb[(i, j)] * d[i] * d[j]);
-        let ks = DMatrix::from_fn(idx.len(), idx.len(), |i, j| kb[(i, j)] * d[i] * d[j]);
-        let l = ms.cholesky().ok_or_else(|| Error::Numerical("mass matrix is not positive definite".into()))?.l();
-        // A = L⁻¹ K̃ L⁻ᵀ.
-        let x = l.solve_lower_triangular(&ks).ok_or_else(|| Error::Numerical("singular mass factor".into()))?;
-        let a = l.solve_lower_triangular(&x.transpose()).ok_or_else(|| Error::Numerical("singular mass factor".into()))?;
-        let a = (&a + a.transpose()) * 0.5;
-        let eig = SymmetricEigen::new(a);
-        let mut order: Vec<usize> = (0..idx.len()).collect();
-        order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-        for &i in order.iter().take(count) {
-            let lam = eig.eigenvalues[i];
-            let y = eig.eigenvectors.column(i).into_owned();
-            let xs = l.transpose().solve_upper_triangular(&y).unwrap_or(y);
-            let phi_b = xs.component_mul(&d);
-            let (lam, phi_b) = refine(&kb, &mb, lam, &phi_b);
+        let (lams, phis) = scaled_symmetric_eigen(&mb, &kb, count)?;
+        for (j0, &lam) in lams.iter().enumerate() {
+            let (lam, phi_b) = refine(&kb, &mb, lam, &phis.column(j0).into_owned());
             let abs_quad: f64 =
                 (0..idx.len()).map(|i| (0..idx.len()).map(|j| kb[(i, j)].abs() * phi_b[j].abs()).sum::<f64>() * phi_b[i].abs()).sum();
             let lam = if lam.abs() <= RIGID_ULPS * f64::EPSILON * abs_quad { 0.0 } else { lam };

@@ -96,6 +96,8 @@ pub struct FullOrder {
     w: DMatrix<f64>,
     g_pp: DMatrix<f64>,
     p_dofs: Vec<usize>,
+    /// Per crack, the Woodbury index of each of its 12 element DOFs.
+    p_index: Vec<[usize; 12]>,
     f_grav: DVector<f64>,
     unbalance: Vec<(usize, f64, f64)>,
     ambs: Vec<Amb>,
@@ -176,6 +178,7 @@ impl FullOrder {
             s0.solve_in_place(&mut e);
             w.set_column(j, &DVector::from_vec(e));
         }
+        let p_index = cracks.iter().map(|c| std::array::from_fn(|i| p_dofs.binary_search(&c.dofs[i]).expect("crack DOF in P"))).collect();
         let g_pp = DMatrix::from_fn(p_dofs.len(), p_dofs.len(), |i, j| w[(p_dofs[i], j)]);
         let unbalance = rotor.spec.discs.iter().map(|d| (d.node, d.mass * d.eccentricity, d.eccentricity_angle)).collect();
         let full_open = vec![(-1.0, 1.0)];
@@ -194,6 +197,7 @@ impl FullOrder {
             w,
             g_pp,
             p_dofs,
+            p_index,
             f_grav: asm.f_gravity.clone(),
             unbalance,
             ambs,
@@ -297,12 +301,10 @@ impl FullOrder {
         }
         let p = self.p_dofs.len();
         let mut d = DMatrix::zeros(p, p);
-        for (c, st) in self.cracks.iter().zip(&self.status) {
+        for (pix, st) in self.p_index.iter().zip(&self.status) {
             for i in 0..12 {
-                let pi = self.p_dofs.binary_search(&c.dofs[i]).unwrap();
                 for j in 0..12 {
-                    let pj = self.p_dofs.binary_search(&c.dofs[j]).unwrap();
-                    d[(pi, pj)] += (1.0 + self.alpha) * st.delta_k[(i, j)];
+                    d[(pix[i], pix[j])] += (1.0 + self.alpha) * st.delta_k[(i, j)];
                 }
             }
         }
