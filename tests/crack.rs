@@ -405,3 +405,32 @@ fn closure_line_tables_interpolate_accurately() {
     assert!(worst_d < 1e-4, "depth interpolation error {worst_d:e}");
     eprintln!("closure-line table interpolation error {worst:.2e}, depth interpolation error {worst_d:.2e}");
 }
+
+#[test]
+fn axial_tension_with_a_closing_moment_opens_both_ends() {
+    // K_I ∝ F_z F1/(πR²) + 4 M_ξ r(x) F2/(πR⁴): with tension and a closing moment the ends of the
+    // front (small r, s̃ = 0) open while the middle (r = R) stays closed when
+    // −F_z R²/(4(R − a)) < M_ξ < −F_z R F1(s̃0)/(4 F2(s̃0)), here a/D = 0.3: −0.00625 < M_ξ/F_z < −0.00377 m.
+    use rotorsweep::crack::closure::{tip_sif_sign, ModeIForces};
+    let sec = section(0.3, 0.01, 1.0);
+    let f = ModeIForces { f_z: 1000.0, m_xi: -5.0, m_eta: 0.0 };
+    let open = open_intervals(&sec, &f);
+    let b = sec.half_width();
+    assert_eq!(open.len(), 2, "{open:?}");
+    assert!((open[0].0 + b).abs() < 1e-15 && (open[1].1 - b).abs() < 1e-15);
+    // Symmetric about x = 0, roots located to rounding (K_I changes sign across them).
+    assert!((open[0].1 + open[1].0).abs() < 1e-12 * b, "{open:?}");
+    for x in [open[0].1, open[1].0] {
+        let (lo, hi) = (tip_sif_sign(&sec, &f, x - 1e-9 * b), tip_sif_sign(&sec, &f, x + 1e-9 * b));
+        assert!(lo * hi < 0.0, "sign change at {x}");
+    }
+    // The flexibility of the union is the sum over its intervals; odd couplings cancel.
+    let c = sec.flexibility(&open);
+    let c_sum = sec.flexibility_interval(open[0].0, open[0].1) + sec.flexibility_interval(open[1].0, open[1].1);
+    assert!((c - c_sum).amax() < 1e-15 * c.amax());
+    assert!(c[(q::FZ, q::META)].abs() < 1e-9 * c[(q::FZ, q::FZ)].abs() / 0.01);
+    assert!(c[(q::MXI, q::MXI)] > 0.0 && c[(q::MXI, q::MXI)] < sec.flexibility_open()[(q::MXI, q::MXI)]);
+    // Outside the window: one open interval or none.
+    assert_eq!(open_intervals(&sec, &ModeIForces { f_z: 1000.0, m_xi: -3.0, m_eta: 0.0 }).len(), 1);
+    assert!(open_intervals(&sec, &ModeIForces { f_z: 1000.0, m_xi: -7.0, m_eta: 0.0 }).is_empty());
+}
