@@ -10,6 +10,27 @@
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 
+/// Dot product with four independent accumulators (breaks the add latency chain; the summation
+/// order is fixed, so results are deterministic).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (mut s0, mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0, 0.0);
+    let mut k = 0;
+    while k + 4 <= n {
+        s0 += a[k] * b[k];
+        s1 += a[k + 1] * b[k + 1];
+        s2 += a[k + 2] * b[k + 2];
+        s3 += a[k + 3] * b[k + 3];
+        k += 4;
+    }
+    while k < n {
+        s0 += a[k] * b[k];
+        k += 1;
+    }
+    (s0 + s1) + (s2 + s3)
+}
+
 /// A square banded matrix stored by rows: `data[i * w + (j + hb - i)]` holds A[i, j] for
 /// |i − j| ≤ hb, w = 2 hb + 1.
 #[derive(Debug, Clone)]
@@ -53,23 +74,24 @@ impl Banded {
         hb
     }
 
-    fn at(&self, i: usize, j: usize) -> f64 {
-        self.data[i * (2 * self.hb + 1) + (j + self.hb - i)]
-    }
-
     /// y = A x.
     pub fn mul(&self, x: &DVector<f64>) -> DVector<f64> {
         let mut y = DVector::zeros(self.n);
-        for i in 0..self.n {
-            let lo = i.saturating_sub(self.hb);
-            let hi = (i + self.hb).min(self.n - 1);
-            let mut s = 0.0;
-            for j in lo..=hi {
-                s += self.at(i, j) * x[j];
-            }
-            y[i] = s;
-        }
+        self.mul_add(x.as_slice(), y.as_mut_slice(), 1.0);
         y
+    }
+
+    /// y += s A x (row-slice loops that the compiler vectorizes).
+    pub fn mul_add(&self, x: &[f64], y: &mut [f64], s: f64) {
+        let (n, hb) = (self.n, self.hb);
+        let w = 2 * hb + 1;
+        for (i, yi) in y.iter_mut().enumerate().take(n) {
+            let lo = i.saturating_sub(hb);
+            let hi = (i + hb).min(n - 1);
+            let row = &self.data[i * w + (lo + hb - i)..=i * w + (hi + hb - i)];
+            let acc = dot(row, &x[lo..=hi]);
+            *yi += s * acc;
+        }
     }
 
     /// LU factorization (Doolittle, no pivoting), in place in a copy.
@@ -112,19 +134,15 @@ impl BandedLu {
         let w = 2 * hb + 1;
         for i in 0..n {
             let lo = i.saturating_sub(hb);
-            let mut s = b[i];
-            for j in lo..i {
-                s -= self.data[i * w + (j + hb - i)] * b[j];
-            }
-            b[i] = s;
+            let row = &self.data[i * w + (lo + hb - i)..i * w + hb];
+            let s = dot(row, &b[lo..i]);
+            b[i] -= s;
         }
         for i in (0..n).rev() {
             let hi = (i + hb).min(n - 1);
-            let mut s = b[i];
-            for j in i + 1..=hi {
-                s -= self.data[i * w + (j + hb - i)] * b[j];
-            }
-            b[i] = s / self.data[i * w + hb];
+            let row = &self.data[i * w + hb + 1..=i * w + (hi + hb - i)];
+            let s = dot(row, &b[i + 1..=hi]);
+            b[i] = (b[i] - s) / self.data[i * w + hb];
         }
     }
 

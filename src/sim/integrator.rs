@@ -281,7 +281,9 @@ impl FullOrder {
 
     /// g = f_int − f_ext at (x, v), step `s`, with the current crack status.
     fn internal_minus_external(&self, x: &DVector<f64>, v: &DVector<f64>, s: u64) -> DVector<f64> {
-        let mut g = self.c.mul(v) + self.k.mul(x) - self.external(s);
+        let mut g = -self.external(s);
+        self.c.mul_add(v.as_slice(), g.as_mut_slice(), 1.0);
+        self.k.mul_add(x.as_slice(), g.as_mut_slice(), 1.0);
         for (c, st) in self.cracks.iter().zip(&self.status) {
             let fe = st.delta_k * c.gather(x);
             for i in 0..12 {
@@ -334,7 +336,8 @@ impl FullOrder {
             let a1 = (&x - &xt) / (beta * h * h);
             let v1 = &vt + &a1 * (gamma * h);
             let g1 = self.internal_minus_external(&x, &v1, s1);
-            let r = self.m.mul(&a1) + &g1 * (1.0 + alpha) - &self.g_prev * alpha;
+            let mut r = &g1 * (1.0 + alpha) - &self.g_prev * alpha;
+            self.m.mul_add(a1.as_slice(), r.as_mut_slice(), 1.0);
             let dx = self.solve(&(-r));
             x += &dx;
             let scale = x.amax().max(1e-6);
