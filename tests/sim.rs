@@ -148,3 +148,16 @@ fn touchdown_is_flagged_not_dropped() {
     assert!(!run.steady || run.stats.touchdown);
     assert!(run.record.iter().all(|v| v.is_finite()));
 }
+
+#[test]
+fn same_input_gives_bitwise_the_same_result() {
+    // Determinism: no hidden state, no thread-count or timing dependence in the reference.
+    let r = rig(None);
+    let mut o = options(CrackMode::Breathing, 1e-3);
+    o.step.steps_per_rev = 64;
+    o.max_revs = 6;
+    let (a, b) = (run(&r, &o).unwrap(), run(&r, &o).unwrap());
+    assert_eq!(a.revs_to_steady, b.revs_to_steady);
+    assert_eq!(a.stats.iterations, b.stats.iterations);
+    assert!(a.record.iter().zip(b.record.iter()).all(|(x, y)| x.to_bits() == y.to_bits()));
+}

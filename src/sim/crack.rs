@@ -59,6 +59,8 @@ pub struct CrackStatus {
     pub element: CrackedElement,
     /// Crack-frame angle φ [rad] (shaft angle + crack angle).
     pub phi: f64,
+    /// Element stiffness in the crack frame (our DOF order), independent of the angle.
+    pub k_rot: Mat12,
     /// K_fixed − K_intact (fixed frame, element DOFs).
     pub delta_k: Mat12,
 }
@@ -101,8 +103,15 @@ impl SimCrack {
     pub fn status(&self, open: Vec<(f64, f64)>, shaft_angle: f64) -> CrackStatus {
         let phi = shaft_angle + self.angle;
         let element = CrackedElement::new(&self.data, &self.flexibility(&open), self.dist_from_j);
-        let delta_k = to_fixed(&element.stiffness_rotating(), phi) - self.k_intact;
-        CrackStatus { open, element, phi, delta_k }
+        let k_rot = element.stiffness_rotating();
+        let delta_k = to_fixed(&k_rot, phi) - self.k_intact;
+        CrackStatus { open, element, phi, k_rot, delta_k }
+    }
+
+    /// The same open region at a new shaft angle: only the frame rotation is redone.
+    pub fn rotate(&self, status: &mut CrackStatus, shaft_angle: f64) {
+        status.phi = shaft_angle + self.angle;
+        status.delta_k = to_fixed(&status.k_rot, status.phi) - self.k_intact;
     }
 
     /// Element displacements (fixed frame) from the global vector.

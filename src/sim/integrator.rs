@@ -325,8 +325,8 @@ impl FullOrder {
         let vt = &self.v + &self.a * ((1.0 - gamma) * h);
         let mut x = &xt + &self.a * (beta * h * h);
         // Crack frames turn to the new angle with the previous open regions.
-        for k in 0..self.cracks.len() {
-            self.status[k] = self.cracks[k].status(self.status[k].open.clone(), angle);
+        for (c, st) in self.cracks.iter().zip(self.status.iter_mut()) {
+            c.rotate(st, angle);
         }
         let mut iters = 0;
         let mut updated = false;
