@@ -137,6 +137,10 @@ fn paper_writes_summary_table_and_pictures() {
         let m = std::fs::metadata(dir.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
         assert!(m.len() > 500, "{f} is {} bytes", m.len());
     }
+    let csv = std::fs::read_to_string(dir.join("timeseries_psi090.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), "t_s,shaft_angle_rad,D2_y_m,D2_z_m,D2_axial_m,D2_torsion_rad,MB1_y_m,MB1_z_m,MB2_y_m,MB2_z_m");
+    assert_eq!(lines.count(), 64, "one recorded revolution at 64 samples");
     let png = std::fs::read(dir.join("orbit_D2_psi000.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     std::fs::remove_dir_all(&dir).unwrap();

@@ -81,6 +81,39 @@ pub fn table(cases: &[CaseReport]) -> String {
     s
 }
 
+/// The recorded steady-state time series of one case as CSV (loads straight into pandas):
+/// time, shaft angle, then D2 y/z/axial/torsion and every AMB's y/z, SI units in the header.
+pub fn timeseries_csv(rotor: &Rotor, run: &SteadyRun) -> String {
+    use std::fmt::Write;
+    let node = default_node(rotor);
+    let name = rotor.spec.discs.last().map(|d| d.name.clone()).unwrap_or("end".into());
+    let mut cols = vec![
+        (format!("{name}_y_m"), index(node, UY)),
+        (format!("{name}_z_m"), index(node, UZ)),
+        (format!("{name}_axial_m"), index(node, UX)),
+        (format!("{name}_torsion_rad"), index(node, TX)),
+    ];
+    for a in &rotor.spec.ambs {
+        cols.push((format!("{}_y_m", a.name), index(a.node, UY)));
+        cols.push((format!("{}_z_m", a.name), index(a.node, UZ)));
+    }
+    let mut s = String::from("t_s,shaft_angle_rad");
+    for (c, _) in &cols {
+        s.push(',');
+        s.push_str(c);
+    }
+    s.push('\n');
+    let n = run.samples_per_rev;
+    for k in 0..run.record.ncols() {
+        let _ = write!(s, "{:.9e},{:.9e}", k as f64 * run.dt, std::f64::consts::TAU * (k % n) as f64 / n as f64);
+        for (_, d) in &cols {
+            let _ = write!(s, ",{:.12e}", run.record[(*d, k)]);
+        }
+        s.push('\n');
+    }
+    s
+}
+
 fn plots(dir: &Path, rotor: &Rotor, runs: &[(CaseReport, SteadyRun)]) -> Result<()> {
     let node = default_node(rotor);
     let name = rotor.spec.discs.last().map(|d| d.name.clone()).unwrap_or("end".into());
@@ -197,6 +230,10 @@ pub fn run(a: &PaperArgs) -> Result<()> {
         std::fs::write(&p, &json).map_err(io(&p))?;
         let p = stage.join("table.txt");
         std::fs::write(&p, &text).map_err(io(&p))?;
+        for (c, r) in &runs {
+            let p = stage.join(format!("timeseries_psi{:03.0}.csv", c.psi_deg.unwrap_or(0.0)));
+            std::fs::write(&p, timeseries_csv(&base, r)).map_err(io(&p))?;
+        }
         if !a.no_plots {
             plots(&stage, &base, &runs)?;
         }
