@@ -175,7 +175,7 @@ pub fn report(rotor: &Rotor, speed: f64, count: usize, campbell: Option<(f64, f6
         })
         .collect();
     let sys0 = LinearSystem::new(rotor, &asm, 0.0, &st.ambs);
-    let undamped = modal::undamped_modes(&sys0.m, &sys0.k.clone().symmetrize(), count)?
+    let undamped = modal::undamped_modes(&sys0.m, &sys0.k, count)?
         .into_iter()
         .enumerate()
         .map(|(i, m)| UndampedOut { index: i + 1, frequency_hz: m.frequency_hz, omega_rad_s: m.omega, kind: m.kind })
@@ -201,17 +201,6 @@ pub fn report(rotor: &Rotor, speed: f64, count: usize, campbell: Option<(f64, f6
         critical_speeds,
         campbell,
     })
-}
-
-trait Symmetrize {
-    fn symmetrize(self) -> Self;
-}
-
-impl Symmetrize for nalgebra::DMatrix<f64> {
-    /// At zero speed K is symmetric up to rounding; make it exactly so for the symmetric solver.
-    fn symmetrize(self) -> Self {
-        (&self + self.transpose()) * 0.5
-    }
 }
 
 /// Text tables of a report.

@@ -195,14 +195,18 @@ impl CrackSection {
         c * (2.0 * PI / self.e_prime())
     }
 
+    /// The θ range (x = b sin θ) of the edge interval [x1, x2] and its number of 3.75° panels;
+    /// `None` for an empty interval. Shared by every integral along the crack edge.
+    fn edge_panels(&self, x1: f64, x2: f64) -> Option<(f64, f64, usize)> {
+        let b = self.half_width();
+        let (t1, t2) = ((x1 / b).clamp(-1.0, 1.0).asin(), (x2 / b).clamp(-1.0, 1.0).asin());
+        (t2 > t1).then(|| (t1, t2, ((t2 - t1) / (PI / 48.0)).ceil().max(1.0) as usize))
+    }
+
     /// Integral of the strip density over x ∈ [x1, x2] ⊂ [−b, b] [m/N, 1/N, rad/(N·m)].
     pub fn flexibility_interval(&self, x1: f64, x2: f64) -> Mat6 {
         let b = self.half_width();
-        let (t1, t2) = ((x1 / b).clamp(-1.0, 1.0).asin(), (x2 / b).clamp(-1.0, 1.0).asin());
-        if t2 <= t1 {
-            return Mat6::zeros();
-        }
-        let segments = ((t2 - t1) / (PI / 48.0)).ceil().max(1.0) as usize;
+        let Some((t1, t2, segments)) = self.edge_panels(x1, x2) else { return Mat6::zeros() };
         let mut out = Mat6::zeros();
         let h = (t2 - t1) / segments as f64;
         for kseg in 0..segments {
@@ -236,13 +240,9 @@ impl CrackSection {
     pub fn open_area_fraction(&self, open: &[(f64, f64)]) -> f64 {
         let b = self.half_width();
         let rule = outer_rule();
-        let area = |x1: f64, x2: f64| {
-            let (t1, t2) = ((x1 / b).clamp(-1.0, 1.0).asin(), (x2 / b).clamp(-1.0, 1.0).asin());
-            if t2 <= t1 {
-                return 0.0;
-            }
-            let seg = ((t2 - t1) / (PI / 48.0)).ceil().max(1.0) as usize;
-            integrate(rule, t1, t2, seg, |th| self.strip_depth(b * th.sin()) * b * th.cos())
+        let area = |x1: f64, x2: f64| match self.edge_panels(x1, x2) {
+            None => 0.0,
+            Some((t1, t2, seg)) => integrate(rule, t1, t2, seg, |th| self.strip_depth(b * th.sin()) * b * th.cos()),
         };
         open.iter().map(|&(a, c)| area(a, c)).sum::<f64>() / area(-b, b)
     }

@@ -264,19 +264,21 @@ impl FullOrder {
         f
     }
 
-    /// AMB forces on the rotor and whether a journal is beyond the gap.
-    fn amb_forces(&self, x: &DVector<f64>, v: &DVector<f64>, f: &mut DVector<f64>) -> bool {
-        let mut beyond = false;
+    /// True when a journal is (practically) at the magnet: the force law is singular there.
+    fn beyond_gap(&self, x: &DVector<f64>) -> bool {
+        self.ambs.iter().any(|a| [a.dof_y, a.dof_z].iter().any(|&d| x[d].abs() >= 0.999 * a.law.s0))
+    }
+
+    /// Add the AMB forces on the rotor to `f` (axes beyond the gap contribute nothing; the step
+    /// is then flagged as diverged by [`Self::advance`]).
+    fn amb_forces(&self, x: &DVector<f64>, v: &DVector<f64>, f: &mut DVector<f64>) {
         for amb in &self.ambs {
             for (d, ic0) in [(amb.dof_y, amb.i_y), (amb.dof_z, amb.i_z)] {
-                if x[d].abs() >= 0.999 * amb.law.s0 {
-                    beyond = true;
-                    continue;
+                if x[d].abs() < 0.999 * amb.law.s0 {
+                    f[d] += amb.law.force(x[d], amb.law.control_current(x[d], v[d], ic0));
                 }
-                f[d] += amb.law.force(x[d], amb.law.control_current(x[d], v[d], ic0));
             }
         }
-        beyond
     }
 
     /// g = f_int − f_ext at (x, v), step `s`, with the current crack status.
@@ -367,9 +369,7 @@ impl FullOrder {
         if !converged {
             self.stats.unconverged_steps += 1;
         }
-        let mut dummy = DVector::zeros(x.len());
-        let beyond = self.amb_forces(&x, &v1, &mut dummy);
-        if beyond || !x.iter().all(|v| v.is_finite()) {
+        if self.beyond_gap(&x) || !x.iter().all(|v| v.is_finite()) {
             self.stats.diverged = true;
             return false;
         }
