@@ -8,7 +8,7 @@ fn main() {
     let reps = 3;
     let t = Instant::now();
     for _ in 0..reps {
-        let r = rotorsweep::cli::modes::report(&rotor, rotor.spec.speed, 10, None).expect("modes");
+        let r = rotorsweep::modal::analyze(&rotor, rotor.spec.speed, 10, None).expect("modes");
         std::hint::black_box(r);
     }
     let dt = t.elapsed().as_secs_f64() / reps as f64;

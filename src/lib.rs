@@ -2,16 +2,24 @@
 //!
 //! Rotors with breathing transverse cracks on active magnetic bearings (AMBs): the finite-element
 //! model of the seed paper (Ferfecki et al., "Numerical simulations of steady-state of two-crack
-//! rotor system supported by radial active magnetic bearings"), its modal analysis, and (in later
-//! stages) the full-order f64 reference simulation, the reduced model and its WGSL ensembles.
+//! rotor system supported by radial active magnetic bearings"), its modal analysis, crack mechanics and the
+//! full-order f64 reference simulation; the reduced model and its WGSL ensembles come next.
 //!
-//! Layout:
+//! Layout (imports flow one way: model → crack → sim → … → cli):
 //! - [`model`]: the model description (JSON, SI units), its validation, Euler–Bernoulli shaft
-//!   elements, discs, supports, AMB force law, global assembly and static equilibrium.
-//! - [`modal`]: undamped and damped (gyroscopic, AMB-linearized) eigenanalysis, Campbell table and
-//!   critical speeds.
+//!   elements, discs, supports, AMB force law, global assembly (the one definition of the linear
+//!   damping and stiffness) and static equilibrium.
+//! - [`modal`]: undamped and damped (gyroscopic, AMB-linearized) eigenanalysis, Campbell table,
+//!   critical speeds and the modal report of the `modes` command.
+//! - [`crack`]: crack mechanics (Tada functions, Papadopoulos–Dimarogonas flexibility, closure
+//!   line, closure-line tables, the cracked element); it reads the model, never the reverse.
+//! - [`sim`]: the full-order f64 reference simulation (banded HHT-α with nonlinear AMBs and the
+//!   breathing-crack loop), steady state, frequency-domain unbalance response.
+//! - [`spectrum`]: harmonic amplitudes and phases of periodic records.
+//! - [`plot`]: PNG/SVG pictures (orbits, spectra, time histories).
+//! - [`quadrature`]: Gauss–Legendre rules.
 //! - [`gpu`]: the wgpu context and the adapter policy (`ROTORSWEEP_GPU`).
-//! - [`cli`]: the subcommands behind the thin `rotorsweep` binary.
+//! - [`cli`]: the subcommands behind the thin `rotorsweep` binary (the only place clap is used).
 //!
 //! Axes: x along the shaft from the coupling end, y horizontal, z vertical (up). The shaft spins
 //! at `+ω` about `+x` (from `+y` toward `+z`). Every quantity is in SI units.

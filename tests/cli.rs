@@ -114,10 +114,17 @@ fn simulate_json_reports_harmonics_and_flags() {
     }
     assert_eq!(v["positions"][1]["name"], "MB1");
     assert_eq!(d2["orbit"]["y"].as_array().unwrap().len(), 256, "one revolution of samples");
-    // Bad input: a depth deeper than D/2 names the model field; ψ on a one-crack model.
+    // Bad input: a depth deeper than D/2 names the flag, the crack and the allowed range (CR2's
+    // element 19 of the default rig is 0.0951 m in diameter: at most 0.04755 m).
     let out = bin().args(["simulate", "--depths", "0.0176,0.05"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("cracks[1].depth"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--depths") && err.contains("depth 2") && err.contains("0.04755"), "{err}");
+    // A negative depth is read as a value (not as an unknown flag `-0`) and refused by range.
+    let out = bin().args(["simulate", "--depths", "-0.01,0.01"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--depths") && err.contains("-0.01") && err.contains("depth 1"), "{err}");
     let out = bin().args(["simulate", "--steps-per-rev", "500"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("steps_per_rev"));

@@ -175,12 +175,12 @@ fn internal_damping_destabilizes_forward_whirl_above_the_critical_speed() {
 fn default_rig_first_lateral_critical_is_above_twice_the_speed() {
     // The seed paper runs at 18.1 rad/s, "more than twice lower than the first bending critical".
     let r = Rotor::default_rig();
-    let rep = rotorsweep::cli::modes::report(&r, r.spec.speed, 10, None).unwrap();
+    let rep = rotorsweep::modal::analyze(&r, r.spec.speed, 10, None).unwrap();
     let first = rep.critical_speeds.first().expect("a critical speed");
     assert!(first.speed_rad_s > 2.0 * 18.1, "first critical {} rad/s", first.speed_rad_s);
     // Axial rigid mode: sqrt(k_x / m_total); torsional: sqrt(k_t / J_total) (rigid rotor on soft
     // supports: the shaft is 1e4 times stiffer than the supports, so within 1e-4).
-    let ax = rep.undamped.iter().find(|m| m.kind == ModeKind::Axial).unwrap().omega_rad_s;
+    let ax = rep.undamped.iter().find(|m| m.kind == ModeKind::Axial).unwrap().omega;
     assert!(rel(ax, (1e5 / r.total_mass()).sqrt()) < 1e-4, "axial {ax}");
     // The bearing carrying weight is softer vertically (k_s grows with i_c0): its planar z mode is
     // the lowest lateral one.

@@ -1,7 +1,7 @@
 //! `rotorsweep crack-flex` (the 6×6 local flexibility of one crack) and `rotorsweep crack-table`
 //! (its breathing cycle under a rotating constant moment).
 
-use super::Error;
+use super::{emit, Error};
 use crate::crack::breathing::{cycle, BreathingPoint};
 use crate::crack::flexibility::Mat6;
 use crate::crack::{CrackConstants, CrackSection};
@@ -85,8 +85,20 @@ pub struct FlexArgs {
     pub section: SectionArgs,
     /// Open part of the crack edge FROM:TO in units of the half-width b (x/b, −1 ≤ FROM < TO ≤ 1);
     /// default fully open.
-    #[arg(long, allow_hyphen_values = true)]
-    pub open: Option<String>,
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_open)]
+    pub open: Option<(f64, f64)>,
+}
+
+/// `FROM:TO` positions x/b along the crack edge (a clap value parser).
+fn parse_open(s: &str) -> std::result::Result<(f64, f64), String> {
+    let bad = || "must be FROM:TO with -1 <= FROM < TO <= 1 (positions x/b along the crack edge), e.g. -1:0".to_string();
+    let p: Vec<&str> = s.split(':').map(str::trim).collect();
+    let [u1, u2] = p.as_slice() else { return Err(bad()) };
+    let (u1, u2): (f64, f64) = (u1.parse().map_err(|_| bad())?, u2.parse().map_err(|_| bad())?);
+    if !(u1 >= -1.0 && u2 <= 1.0 && u1 < u2) {
+        return Err(bad());
+    }
+    Ok((u1, u2))
 }
 
 /// Arguments of `rotorsweep crack-table`.
@@ -132,22 +144,7 @@ fn rows(m: &Mat6) -> [[f64; 6]; 6] {
 /// `rotorsweep crack-flex`.
 pub fn run_flex(a: &FlexArgs) -> Result<()> {
     let sec = a.section.section()?;
-    let (u1, u2) = match &a.open {
-        None => (-1.0, 1.0),
-        Some(s) => {
-            let bad = || Error::invalid("--open", s, "must be FROM:TO with -1 <= FROM < TO <= 1 (positions x/b along the crack edge)");
-            let p: Vec<&str> = s.split(':').collect();
-            if p.len() != 2 {
-                return Err(bad());
-            }
-            let u1: f64 = p[0].trim().parse().map_err(|_| bad())?;
-            let u2: f64 = p[1].trim().parse().map_err(|_| bad())?;
-            if !(u1 >= -1.0 && u2 <= 1.0 && u1 < u2) {
-                return Err(bad());
-            }
-            (u1, u2)
-        }
-    };
+    let (u1, u2) = a.open.unwrap_or((-1.0, 1.0));
     let b = sec.half_width();
     let c = sec.flexibility_interval(u1 * b, u2 * b);
     let cd = sec.dimensionless(&c);
@@ -162,26 +159,21 @@ pub fn run_flex(a: &FlexArgs) -> Result<()> {
         si: rows(&c),
         dimensionless: rows(&cd),
     };
-    if a.section.json {
-        println!("{}", serde_json::to_string_pretty(&out).map_err(|e| Error::Numerical(e.to_string()))?);
-    } else {
-        println!(
-            "crack a/D = {} on D = {} m, open x/b in [{u1}, {u2}], kappa = {}, m = {}, c44 factor = {}",
-            a.section.depth_ratio,
-            a.section.diameter,
-            sec.constants.kappa,
-            sec.mode3(),
-            sec.constants.c44_factor
+    emit(a.section.json, &out, |o| {
+        use std::fmt::Write;
+        let mut s = format!(
+            "crack a/D = {} on D = {} m, open x/b in [{u1}, {u2}], kappa = {}, m = {}, c44 factor = {}\n",
+            o.depth_ratio, o.diameter_m, o.constants.kappa, o.mode3_factor_used, o.constants.c44_factor
         );
-        for (name, m) in [("SI", &c), ("dimensionless c E' R^n", &cd)] {
-            println!("\n{name} [order {}]:", ORDER.join(", "));
-            for i in 0..6 {
-                let row: Vec<String> = (0..6).map(|j| format!("{:>13.5e}", m[(i, j)])).collect();
-                println!("{:>6} {}", ORDER[i], row.join(" "));
+        for (name, m) in [("SI", &o.si), ("dimensionless c E' R^n", &o.dimensionless)] {
+            let _ = writeln!(s, "\n{name} [order {}]:", ORDER.join(", "));
+            for (label, row) in ORDER.iter().zip(m) {
+                let row: Vec<String> = row.iter().map(|v| format!("{v:>13.5e}")).collect();
+                let _ = writeln!(s, "{label:>6} {}", row.join(" "));
             }
         }
-    }
-    Ok(())
+        s
+    })
 }
 
 #[derive(Debug, Serialize)]
@@ -219,15 +211,17 @@ pub fn run_table(a: &TableArgs) -> Result<()> {
         full_closure_deg: 180.0 - onset,
         points: pts,
     };
-    if a.section.json {
-        println!("{}", serde_json::to_string_pretty(&out).map_err(|e| Error::Numerical(e.to_string()))?);
-    } else {
-        println!(
+    emit(a.section.json, &out, |out| {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
             "breathing of a crack a/D = {} under a rotating moment (0 deg: crack fully open); closure starts at {:.3} deg, complete at {:.3} deg",
-            a.section.depth_ratio, onset, 180.0 - onset
+            out.depth_ratio, out.closure_onset_deg, out.full_closure_deg
         );
-        println!("stiffness of an element of length {l} m, in units of the intact EI/l");
-        println!(
+        let _ = writeln!(s, "stiffness of an element of length {} m, in units of the intact EI/l", out.element_length_m);
+        let _ = writeln!(
+            s,
             "{:>7} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>6}",
             "angle", "open", "x_c/b", "k_xixi", "k_etaeta", "k_xieta", "f", "cosine", "switch"
         );
@@ -235,7 +229,8 @@ pub fn run_table(a: &TableArgs) -> Result<()> {
         let z = |v: f64| if v.abs() < 1e-12 { 0.0 } else { v };
         for p in &out.points {
             let xc = p.closure_line.map(|v| format!("{v:>8.4}")).unwrap_or_else(|| format!("{:>8}", "-"));
-            println!(
+            let _ = writeln!(
+                s,
                 "{:>7.1} {:>8.4} {xc} {:>9.5} {:>9.5} {:>9.5} {:>8.5} {:>8.5} {:>6.1}",
                 p.angle_deg,
                 z(p.open_fraction),
@@ -247,6 +242,6 @@ pub fn run_table(a: &TableArgs) -> Result<()> {
                 p.switching_model
             );
         }
-    }
-    Ok(())
+        s
+    })
 }

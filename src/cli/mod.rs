@@ -54,18 +54,45 @@ pub fn load_model(path: &Option<PathBuf>) -> Result<Rotor> {
     }
 }
 
-/// Parse `FROM:TO:N` (two floats and a count ≥ 2) for the option named `field`.
-pub fn parse_range(field: &str, s: &str) -> Result<(f64, f64, usize)> {
-    let parts: Vec<&str> = s.split(':').collect();
-    let bad = || Error::invalid(field, s, "must be FROM:TO:N with 0 <= FROM < TO (rad/s) and 2 <= N <= 10000");
-    if parts.len() != 3 {
-        return Err(bad());
+/// Print `value` as pretty JSON (`--json`) or as the text `render` makes of it: the one output
+/// branch of every subcommand.
+pub fn emit<T: serde::Serialize>(json: bool, value: &T, render: impl FnOnce(&T) -> String) -> Result<()> {
+    if json {
+        let text = serde_json::to_string_pretty(value).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))?;
+        println!("{text}");
+    } else {
+        print!("{}", render(value));
     }
-    let from: f64 = parts[0].trim().parse().map_err(|_| bad())?;
-    let to: f64 = parts[1].trim().parse().map_err(|_| bad())?;
-    let n: usize = parts[2].trim().parse().map_err(|_| bad())?;
-    if !(from.is_finite() && to.is_finite() && from >= 0.0 && to > from && (2..=10000).contains(&n)) {
-        return Err(bad());
+    Ok(())
+}
+
+/// `FROM:TO:N`: N equally spaced speeds from FROM to TO [rad/s] (a clap value parser).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedRange {
+    /// First speed [rad/s], >= 0.
+    pub from: f64,
+    /// Last speed [rad/s], > FROM.
+    pub to: f64,
+    /// Number of speeds, 2..=10000.
+    pub n: usize,
+}
+
+impl SpeedRange {
+    /// Parse and check `FROM:TO:N`.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        let bad = || "must be FROM:TO:N with 0 <= FROM < TO (finite, rad/s) and 2 <= N <= 10000, e.g. 0:400:41".to_string();
+        let p: Vec<&str> = s.split(':').map(str::trim).collect();
+        let [from, to, n] = p.as_slice() else { return Err(bad()) };
+        let (from, to, n): (f64, f64, usize) =
+            (from.parse().map_err(|_| bad())?, to.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
+        if !(from.is_finite() && to.is_finite() && from >= 0.0 && to > from && (2..=10000).contains(&n)) {
+            return Err(bad());
+        }
+        Ok(SpeedRange { from, to, n })
     }
-    Ok((from, to, n))
+
+    /// The speeds [rad/s].
+    pub fn speeds(&self) -> Vec<f64> {
+        (0..self.n).map(|i| self.from + (self.to - self.from) * i as f64 / (self.n - 1) as f64).collect()
+    }
 }

@@ -5,7 +5,7 @@
 //! before the first file is written, and files are staged and moved in at the end, so a failed run
 //! leaves no partial output.
 
-use super::simulate::{configure, default_node, render_case, run_case, CaseReport, RunArgs};
+use super::simulate::{configure, render_case, run_case, CaseReport, RunArgs};
 use crate::error::{Error, Result};
 use crate::model::dof::{index, TX, UX, UY, UZ};
 use crate::model::Rotor;
@@ -85,8 +85,7 @@ pub fn table(cases: &[CaseReport]) -> String {
 /// time, shaft angle, then D2 y/z/axial/torsion and every AMB's y/z, SI units in the header.
 pub fn timeseries_csv(rotor: &Rotor, run: &SteadyRun) -> String {
     use std::fmt::Write;
-    let node = default_node(rotor);
-    let name = rotor.spec.discs.last().map(|d| d.name.clone()).unwrap_or("end".into());
+    let (name, node) = rotor.response_point();
     let mut cols = vec![
         (format!("{name}_y_m"), index(node, UY)),
         (format!("{name}_z_m"), index(node, UZ)),
@@ -115,8 +114,7 @@ pub fn timeseries_csv(rotor: &Rotor, run: &SteadyRun) -> String {
 }
 
 fn plots(dir: &Path, rotor: &Rotor, runs: &[(CaseReport, SteadyRun)]) -> Result<()> {
-    let node = default_node(rotor);
-    let name = rotor.spec.discs.last().map(|d| d.name.clone()).unwrap_or("end".into());
+    let (name, node) = rotor.response_point();
     let um = 1e6;
     let mut overlay = Vec::new();
     for (c, r) in runs {
@@ -196,7 +194,7 @@ pub fn run(a: &PaperArgs) -> Result<()> {
             .into_iter()
             .map(|idx| {
                 let (rotors, opt) = (&rotors, &opt);
-                s.spawn(move || idx.into_iter().map(|i| (i, run_case(&rotors[i], opt, default_node(&rotors[i])))).collect::<Vec<_>>())
+                s.spawn(move || idx.into_iter().map(|i| (i, run_case(&rotors[i], opt, rotors[i].response_point().1))).collect::<Vec<_>>())
             })
             .collect();
         for h in handles {

@@ -1,7 +1,7 @@
 //! `rotorsweep simulate`: one full-order steady-state run, with the harmonics 0X…8X of the
 //! horizontal, vertical, axial and torsional motion at a node (default D2) and at both AMB sensors.
 
-use super::load_model;
+use super::{emit, load_model};
 use crate::error::{Error, Result};
 use crate::model::dof::{index, TX, UX, UY, UZ};
 use crate::model::Rotor;
@@ -16,12 +16,33 @@ use std::path::PathBuf;
 /// Highest harmonic order reported.
 pub const MAX_ORDER: usize = 8;
 
+/// `--crack-mode` values: the CLI's names for [`CrackMode`] (clap stays in `cli`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CrackModeArg {
+    /// Open part from the sign of the mode-I SIF along the front (crack closure line).
+    Breathing,
+    /// Always fully open (a gaping crack).
+    Open,
+    /// Ignored (intact shaft).
+    Closed,
+}
+
+impl From<CrackModeArg> for CrackMode {
+    fn from(a: CrackModeArg) -> Self {
+        match a {
+            CrackModeArg::Breathing => CrackMode::Breathing,
+            CrackModeArg::Open => CrackMode::Open,
+            CrackModeArg::Closed => CrackMode::Closed,
+        }
+    }
+}
+
 /// Run options shared by `simulate` and `paper`.
 #[derive(Debug, Args, Clone)]
 pub struct RunArgs {
     /// Crack behaviour.
-    #[arg(long, value_enum, default_value_t = CrackMode::Breathing)]
-    pub crack_mode: CrackMode,
+    #[arg(long, value_enum, default_value_t = CrackModeArg::Breathing)]
+    pub crack_mode: CrackModeArg,
     /// Time steps per revolution (power of two, 64…65536; 512 ⇒ 0.70° per step).
     #[arg(long, default_value_t = 512)]
     pub steps_per_rev: usize,
@@ -49,7 +70,7 @@ impl RunArgs {
             return Err(Error::invalid("--max-revs", self.max_revs, "must be in 1..=100000"));
         }
         let mut o = SteadyOptions::default();
-        o.step.crack_mode = self.crack_mode;
+        o.step.crack_mode = self.crack_mode.into();
         o.step.steps_per_rev = self.steps_per_rev;
         o.step.alpha = self.hht_alpha;
         o.record_revs = self.record_revs;
@@ -68,9 +89,9 @@ pub struct SimulateArgs {
     /// Angle ψ of CR2 from CR1 [deg], positive in the direction of rotation.
     #[arg(long, allow_hyphen_values = true)]
     pub psi: Option<f64>,
-    /// Crack depths A1,A2 [m] of the first and second crack.
-    #[arg(long)]
-    pub depths: Option<String>,
+    /// Crack depths A1,A2,... [m], one per crack of the model, comma-separated.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub depths: Option<Vec<f64>>,
     /// Node for the node harmonics (default: the last disc, D2).
     #[arg(long)]
     pub node: Option<usize>,
@@ -181,20 +202,24 @@ pub fn configure(rotor: &Rotor, psi_deg: Option<f64>, depths: Option<&[f64]>) ->
         if d.len() != spec.cracks.len() {
             return Err(Error::invalid("--depths", format!("{d:?}"), format!("must list one depth [m] per crack ({})", spec.cracks.len())));
         }
-        for (c, &a) in spec.cracks.iter_mut().zip(d) {
+        for (k, (c, &a)) in spec.cracks.iter_mut().zip(d).enumerate() {
+            let half = 0.5 * rotor.element_diameter[c.element - 1];
+            if !(a.is_finite() && a > 0.0 && a <= half) {
+                return Err(Error::invalid(
+                    "--depths",
+                    a,
+                    format!(
+                        "depth {} (crack {}, element {} (1-based)) must be in (0, {half}] m (half the shaft diameter)",
+                        k + 1,
+                        c.name,
+                        c.element
+                    ),
+                ));
+            }
             c.depth = a;
         }
     }
     Rotor::new(spec)
-}
-
-/// Parse `A1,A2,...` depths [m].
-pub fn parse_depths(s: &str) -> Result<Vec<f64>> {
-    s.split(',')
-        .map(|p| {
-            p.trim().parse::<f64>().map_err(|_| Error::invalid("--depths", s, "must be comma-separated depths in m, e.g. 0.0176,0.0176"))
-        })
-        .collect()
 }
 
 fn signal(run: &SteadyRun, dof: usize) -> Vec<f64> {
@@ -256,11 +281,6 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
     Ok((report, run))
 }
 
-/// Default node for the node harmonics: the last disc (D2), else the last node.
-pub fn default_node(rotor: &Rotor) -> usize {
-    rotor.spec.discs.last().map(|d| d.node).unwrap_or(rotor.n_nodes() - 1)
-}
-
 /// Text table of one case.
 pub fn render_case(r: &CaseReport) -> String {
     use std::fmt::Write;
@@ -305,18 +325,12 @@ pub fn render_case(r: &CaseReport) -> String {
 /// `rotorsweep simulate`.
 pub fn run(a: &SimulateArgs) -> Result<()> {
     let base = load_model(&a.model)?;
-    let depths = a.depths.as_deref().map(parse_depths).transpose()?;
-    let rotor = configure(&base, a.psi, depths.as_deref())?;
+    let rotor = configure(&base, a.psi, a.depths.as_deref())?;
     let opt = a.run.options()?;
-    let node = a.node.unwrap_or_else(|| default_node(&rotor));
+    let node = a.node.unwrap_or_else(|| rotor.response_point().1);
     let (mut report, run) = run_case(&rotor, &opt, node)?;
     if a.orbit {
         add_orbits(&mut report, &run);
     }
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Error::Numerical(e.to_string()))?);
-    } else {
-        print!("{}", render_case(&report));
-    }
-    Ok(())
+    emit(a.json, &report, render_case)
 }

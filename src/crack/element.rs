@@ -125,27 +125,3 @@ pub fn to_fixed(k_rot: &Mat12, phi: f64) -> Mat12 {
     let r = rotation(phi);
     r.transpose() * k_rot * r
 }
-
-/// The crack section of crack `k` of a rotor (its element's diameter, the rotor's material and
-/// crack constants).
-pub fn rotor_section(rotor: &crate::model::Rotor, k: usize) -> super::CrackSection {
-    let c = &rotor.spec.cracks[k];
-    let m = &rotor.spec.material;
-    super::CrackSection {
-        radius: 0.5 * rotor.element_diameter[c.element - 1],
-        depth: c.depth,
-        e: m.youngs_modulus,
-        nu: m.poisson_ratio,
-        constants: rotor.spec.crack_constants,
-    }
-}
-
-/// Fixed-frame 12×12 stiffness of the element of crack `k` for crack flexibility `c_crack` (SI,
-/// crack frame) at shaft angle `shaft_angle` [rad]: the crack frame turns by shaft angle plus the
-/// crack's own angle, so that CR2 sits at ψ from CR1.
-pub fn rotor_crack_element(rotor: &crate::model::Rotor, k: usize, c_crack: &Mat6, shaft_angle: f64) -> Mat12 {
-    let c = &rotor.spec.cracks[k];
-    let d = crate::model::assembly::element_data(rotor, c.element - 1);
-    let ce = CrackedElement::new(&d, c_crack, d.length - c.position);
-    to_fixed(&ce.stiffness_rotating(), shaft_angle + c.angle)
-}

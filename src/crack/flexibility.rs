@@ -43,33 +43,7 @@ pub mod q {
     pub const MZ: usize = 5;
 }
 
-/// The open constants of the strip model (reference §3.2, §3.3, §11), logged with results.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CrackConstants {
-    /// Shear factor κ in K_II and K_III of the transverse shear forces [-]. Default 1 (matches the
-    /// public ROSS table; 10/9 and 4/3 are other candidates).
-    #[serde(default = "one")]
-    pub kappa: f64,
-    /// Mode-III energy factor m inside (1/E')(K_I² + K_II² + m K_III²) [-]. Default `None` = 1 + ν,
-    /// the literature's convention (the exact 1/(2G) energy is m = 1/(1 − ν)).
-    #[serde(default)]
-    pub mode3_factor: Option<f64>,
-    /// Factor on c(M_η, M_η) [-]. Default 1, what (★) gives (32/π); 0.5 reproduces the ROSS table
-    /// and `crack_ele_papa.m` (16/π).
-    #[serde(default = "one")]
-    pub c44_factor: f64,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-impl Default for CrackConstants {
-    fn default() -> Self {
-        CrackConstants { kappa: 1.0, mode3_factor: None, c44_factor: 1.0 }
-    }
-}
+pub use crate::model::CrackConstants;
 
 /// A cracked cross-section: geometry, material and constants.
 #[derive(Debug, Clone, Copy)]

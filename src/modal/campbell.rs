@@ -10,9 +10,10 @@ use crate::model::Rotor;
 use serde::Serialize;
 
 /// The damped modes at one speed.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize)]
 pub struct CampbellRow {
     /// Speed ω [rad/s].
+    #[serde(rename = "speed_rad_s")]
     pub speed: f64,
     /// Modes, sorted by damped frequency.
     pub modes: Vec<DampedMode>,

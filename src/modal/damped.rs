@@ -8,10 +8,12 @@ use crate::model::assembly::LinearSystem;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
-/// One damped mode (eigenvalue in the upper half plane).
-#[derive(Debug, Clone)]
+/// One damped mode (eigenvalue in the upper half plane). Serialized as it appears in the `modes`
+/// JSON: the eigenvalue as `eigenvalue_re` [1/s] and `eigenvalue_im` [rad/s], the shape omitted.
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct DampedMode {
     /// Eigenvalue λ [1/s].
+    #[serde(flatten, serialize_with = "eigenvalue_parts")]
     pub eigenvalue: Complex64,
     /// Damped natural frequency Im λ / 2π [Hz].
     pub frequency_hz: f64,
@@ -22,9 +24,19 @@ pub struct DampedMode {
     /// Dominant motion (forward/backward whirl for lateral modes that whirl).
     pub kind: ModeKind,
     /// Whirl ratio in [−1, 1], see [`super::classify`].
+    #[serde(rename = "whirl_ratio")]
     pub whirl: f64,
     /// Complex displacement shape, all DOFs, unit Euclidean norm, largest entry real.
+    #[serde(skip)]
     pub shape: Vec<Complex64>,
+}
+
+fn eigenvalue_parts<S: serde::Serializer>(l: &Complex64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut m = s.serialize_map(Some(2))?;
+    m.serialize_entry("eigenvalue_re", &l.re)?;
+    m.serialize_entry("eigenvalue_im", &l.im)?;
+    m.end()
 }
 
 impl DampedMode {

@@ -14,10 +14,12 @@
 pub mod blocks;
 pub mod campbell;
 pub mod damped;
+pub mod report;
 pub mod undamped;
 
 pub use campbell::{campbell, critical_speeds, CampbellRow, CriticalSpeed};
 pub use damped::{damped_modes, DampedMode};
+pub use report::{analyze, AmbStatic, ModalReport};
 pub use undamped::{undamped_modes, undamped_modes_constrained, UndampedMode};
 
 use crate::model::dof::{group, Group, TY, TZ, UY, UZ};

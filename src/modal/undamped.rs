@@ -6,16 +6,18 @@ use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use num_complex::Complex64;
 
-/// One undamped mode.
-#[derive(Debug, Clone)]
+/// One undamped mode (serialized without its shape).
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct UndampedMode {
     /// Natural angular frequency ω [rad/s] (0 for a rigid-body mode).
+    #[serde(rename = "omega_rad_s")]
     pub omega: f64,
     /// Natural frequency ω/2π [Hz].
     pub frequency_hz: f64,
     /// Dominant motion.
     pub kind: ModeKind,
     /// Mass-normalized shape (φᵀ M φ = 1), all DOFs.
+    #[serde(skip)]
     pub shape: DVector<f64>,
 }
 

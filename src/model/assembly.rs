@@ -29,6 +29,8 @@ pub struct Assembly {
     pub k_c: DMatrix<f64>,
     /// Gravity load vector [N, N·m].
     pub f_gravity: DVector<f64>,
+    /// Material damping coefficient η_V [s] the matrices were built with.
+    pub material_damping: f64,
 }
 
 /// Element data of element `e` (0-based).
@@ -101,7 +103,20 @@ impl Assembly {
             b[(index(s.node, TX), index(s.node, TX))] += s.damping;
         }
         b += &m * spec.external_damping.mass_proportional;
-        Assembly { m, k_sh, k_sup, b, g, k_c, f_gravity }
+        Assembly { m, k_sh, k_sup, b, g, k_c, f_gravity, material_damping: eta }
+    }
+
+    /// Linear damping of the spinning uncracked rotor without the AMBs at speed `omega` [rad/s]:
+    /// C_lin = B + η_V K_SH + ω G. The one definition used by statics, modal analysis, the
+    /// full-order integrator and the reduced model.
+    pub fn damping(&self, omega: f64) -> DMatrix<f64> {
+        &self.b + &self.k_sh * self.material_damping + &self.g * omega
+    }
+
+    /// Linear stiffness of the spinning uncracked rotor without the AMBs at speed `omega` [rad/s]:
+    /// K_lin = K_SH + K_sup + ω K_C (the circulatory term of material damping).
+    pub fn stiffness(&self, omega: f64) -> DMatrix<f64> {
+        &self.k_sh + &self.k_sup + &self.k_c * omega
     }
 }
 
@@ -127,9 +142,8 @@ pub type AmbOperatingPoint = Vec<(AmbLinear, AmbLinear)>;
 impl LinearSystem {
     /// The uncracked rotor at speed `omega` [rad/s] with the AMBs linearized as given.
     pub fn new(rotor: &Rotor, asm: &Assembly, omega: f64, ambs: &AmbOperatingPoint) -> Self {
-        let eta = rotor.spec.material.material_damping;
-        let mut c = &asm.b + &asm.k_sh * eta + &asm.g * omega;
-        let mut k = &asm.k_sh + &asm.k_sup + &asm.k_c * omega;
+        let mut c = asm.damping(omega);
+        let mut k = asm.stiffness(omega);
         for (spec, (ly, lz)) in rotor.spec.ambs.iter().zip(ambs) {
             let (iy, iz) = (index(spec.node, UY), index(spec.node, UZ));
             k[(iy, iy)] += ly.k_eff;

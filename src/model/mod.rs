@@ -69,6 +69,16 @@ impl Rotor {
         Ok(Rotor { spec, element_length, element_diameter, node_x })
     }
 
+    /// The position whose motion every command reports by default, the seed paper's D2: the
+    /// last disc in the file (name, node), or the free end (`"end"`, the last node) when the
+    /// rotor has no disc. The one place this choice is made.
+    pub fn response_point(&self) -> (String, usize) {
+        match self.spec.discs.last() {
+            Some(d) => (d.name.clone(), d.node),
+            None => ("end".to_string(), self.n_nodes() - 1),
+        }
+    }
+
     /// Number of shaft elements.
     pub fn n_elements(&self) -> usize {
         self.element_length.len()
@@ -232,19 +242,37 @@ impl Rotor {
         }
         for (i, c) in spec.cracks.iter().enumerate() {
             let f = |s: &str| format!("cracks[{i}].{s}");
+            // `element` is 1-based (element e joins nodes e−1 and e) while nodes are 0-based:
+            // every message that shows an element number says so.
             if c.element == 0 || c.element > n_el {
-                return Err(Error::invalid(f("element"), c.element, format!("must be an element number in 1..={n_el}")));
+                return Err(Error::invalid(
+                    f("element"),
+                    c.element,
+                    format!("must be an element number in 1..={n_el} (1-based: element e joins nodes e-1 and e)"),
+                ));
             }
             let l = len[c.element - 1];
             let d = diam[c.element - 1];
             if !(c.position >= 0.0 && c.position <= l) {
-                return Err(Error::invalid(f("position"), c.position, format!("must be in [0, {l}] m (the element length)")));
+                return Err(Error::invalid(
+                    f("position"),
+                    c.position,
+                    format!(
+                        "must be in [0, {l}] m (the length of element {} (1-based), measured from its node {})",
+                        c.element,
+                        c.element - 1
+                    ),
+                ));
             }
             if !(c.depth > 0.0 && c.depth <= 0.5 * d) {
                 return Err(Error::invalid(
                     f("depth"),
                     c.depth,
-                    format!("must be in (0, {}] m (half the diameter {d} m; the strip model is valid for a/D <= 0.5)", 0.5 * d),
+                    format!(
+                        "must be in (0, {}] m (half the diameter {d} m of element {} (1-based); the strip model is valid for a/D <= 0.5)",
+                        0.5 * d,
+                        c.element
+                    ),
                 ));
             }
             if !c.angle.is_finite() {

@@ -47,9 +47,9 @@ pub struct RotorSpec {
     #[serde(default)]
     pub cracks: Vec<CrackSpec>,
     /// The open constants of the crack model (shear factor κ, mode-III factor m, c44 factor);
-    /// defaults documented on [`crate::crack::CrackConstants`].
+    /// defaults documented on [`CrackConstants`].
     #[serde(default)]
-    pub crack_constants: crate::crack::CrackConstants,
+    pub crack_constants: CrackConstants,
 }
 
 /// Isotropic linear-elastic shaft material.
@@ -192,4 +192,34 @@ pub struct CrackSpec {
     /// Rotor-fixed angle of the crack's symmetry axis (its mouth) [rad], from CR1's axis in the
     /// direction of rotation; CR1 itself has 0, CR2 has ψ.
     pub angle: f64,
+}
+
+/// The open constants of the crack's strip model (reference `crack-mechanics.md` §3.2, §3.3, §11),
+/// part of the model description and logged with results; the mechanics that use them live in
+/// `crate::crack`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrackConstants {
+    /// Shear factor κ in K_II and K_III of the transverse shear forces [-]. Default 1 (matches the
+    /// public ROSS table; 10/9 and 4/3 are other candidates).
+    #[serde(default = "one")]
+    pub kappa: f64,
+    /// Mode-III energy factor m inside (1/E')(K_I² + K_II² + m K_III²) [-]. Default `None` = 1 + ν,
+    /// the literature's convention (the exact 1/(2G) energy is m = 1/(1 − ν)).
+    #[serde(default)]
+    pub mode3_factor: Option<f64>,
+    /// Factor on c(M_η, M_η) [-]. Default 1, what (★) gives (32/π); 0.5 reproduces the ROSS table
+    /// and `crack_ele_papa.m` (16/π).
+    #[serde(default = "one")]
+    pub c44_factor: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for CrackConstants {
+    fn default() -> Self {
+        CrackConstants { kappa: 1.0, mode3_factor: None, c44_factor: 1.0 }
+    }
 }

@@ -51,7 +51,7 @@ fn amb_forces(rotor: &Rotor, laws: &[AmbLaw], q: &DVector<f64>, cy: &[f64], cz: 
 pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
     let laws = amb_laws(rotor);
     let n = rotor.n_dof();
-    let k = &asm.k_sh + &asm.k_sup + &asm.k_c * rotor.spec.speed;
+    let k = asm.stiffness(rotor.spec.speed);
     let f = &asm.f_gravity;
     // 1. Reactions of the shaft pinned at the compensated journals.
     let constrained: Vec<usize> = rotor.spec.ambs.iter().filter(|a| a.gravity_compensation).map(|a| index(a.node, UZ)).collect();

@@ -2,7 +2,7 @@
 //! region and the resulting change of its element's fixed-frame stiffness.
 
 use crate::crack::closure::{open_intervals_sampled, ModeIForces};
-use crate::crack::element::{rotor_section, to_fixed, CrackedElement};
+use crate::crack::element::{to_fixed, CrackedElement};
 use crate::crack::flexibility::Mat6;
 use crate::crack::table::CrackTable;
 use crate::crack::CrackSection;
@@ -12,7 +12,7 @@ use crate::model::Rotor;
 use serde::{Deserialize, Serialize};
 
 /// How the cracks behave.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CrackMode {
     /// Open part from the sign of the mode-I SIF along the front (crack closure line).
@@ -21,6 +21,20 @@ pub enum CrackMode {
     Open,
     /// Ignored (intact shaft).
     Closed,
+}
+
+/// The crack section of crack `k` of a rotor: its element's diameter, the rotor's material and
+/// crack constants. Lives here, where the rotor and the crack mechanics are both known.
+pub fn rotor_section(rotor: &Rotor, k: usize) -> CrackSection {
+    let c = &rotor.spec.cracks[k];
+    let m = &rotor.spec.material;
+    CrackSection {
+        radius: 0.5 * rotor.element_diameter[c.element - 1],
+        depth: c.depth,
+        e: m.youngs_modulus,
+        nu: m.poisson_ratio,
+        constants: rotor.spec.crack_constants,
+    }
 }
 
 /// Sign-change brackets along the crack front used in the simulation (roots are then bisected to

@@ -136,9 +136,8 @@ impl FullOrder {
         let n = rotor.n_dof();
         let h = TAU / (omega * opt.steps_per_rev as f64);
         let (alpha, beta, gamma) = (opt.alpha, (1.0 - opt.alpha).powi(2) / 4.0, 0.5 - opt.alpha);
-        let eta = rotor.spec.material.material_damping;
-        let c_lin = &asm.b + &asm.k_sh * eta + &asm.g * omega;
-        let k_lin = &asm.k_sh + &asm.k_sup + &asm.k_c * omega;
+        let c_lin = asm.damping(omega);
+        let k_lin = asm.stiffness(omega);
         let laws = amb_laws(rotor);
         let ambs: Vec<Amb> = rotor
             .spec

@@ -59,9 +59,9 @@ pub struct SteadyRun {
     pub wall_s: f64,
 }
 
-/// The monitored directions: D2 (last disc, or last node) y, z, axial, torsion; each AMB y, z.
+/// The monitored directions: the response point D2 ([`Rotor::response_point`]) y, z, axial, torsion; each AMB y, z.
 pub fn monitored(rotor: &Rotor) -> Vec<(String, usize)> {
-    let d2 = rotor.spec.discs.last().map(|d| (d.name.clone(), d.node)).unwrap_or(("end".into(), rotor.n_nodes() - 1));
+    let d2 = rotor.response_point();
     let mut m = vec![
         (format!("{} y", d2.0), index(d2.1, UY)),
         (format!("{} z", d2.0), index(d2.1, UZ)),
