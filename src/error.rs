@@ -40,6 +40,10 @@ pub enum Error {
     /// No GPU adapter, or a device error.
     #[error("gpu: {0}")]
     Gpu(String),
+    /// A run completed but its result is flagged (diverged, touched down, not steady): the output
+    /// was written with the flag, and the exit status must say so.
+    #[error("result flagged: {0}")]
+    Flagged(String),
 }
 
 impl Error {
@@ -51,6 +55,16 @@ impl Error {
     /// True when the error is the user's input (exit code 2), not a failure of the engine.
     pub fn is_input_error(&self) -> bool {
         matches!(self, Error::Invalid { .. } | Error::Parse { .. } | Error::Io { .. })
+    }
+
+    /// The process exit code for this error: 2 bad input, 3 a flagged result (written, but
+    /// diverged, touched down or not steady), 1 a failure of the engine.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            e if e.is_input_error() => 2,
+            Error::Flagged(_) => 3,
+            _ => 1,
+        }
     }
 }
 

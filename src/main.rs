@@ -1,5 +1,5 @@
-//! The `rotorsweep` binary: parse the command line, run, map errors to exit codes
-//! (2 for bad input, 1 for failures of the engine).
+//! The `rotorsweep` binary: parse the command line, run, map errors to exit codes (2 for bad
+//! input, 3 for a written but flagged result, 1 for failures of the engine).
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -9,7 +9,7 @@ fn main() -> ExitCode {
     match rotorsweep::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let code = if e.is_input_error() { 2 } else { 1 };
+            let code = e.exit_code();
             eprintln!("error: {:#}", anyhow::Error::new(e));
             ExitCode::from(code)
         }

@@ -124,7 +124,7 @@ fn short_element_rotational_stiffness_ratios() {
     let rows = [(0.1, 0.9509, 0.9966), (0.2, 0.7943, 0.9625), (0.3, 0.5966, 0.8499), (0.4, 0.4132, 0.6283), (0.5, 0.2643, 0.3470)];
     for (ad, k_open, k_edge) in rows {
         let sec = section(ad, 0.01, 1.0);
-        let p = cycle(&sec, 0.02, &[0.0]);
+        let p = cycle(&sec, 0.02, &[0.0]).unwrap();
         assert!((p[0].k_xixi - k_open).abs() < 6e-5, "a/D {ad}: {}", p[0].k_xixi);
         assert!((p[0].k_etaeta - k_edge).abs() < 6e-5, "a/D {ad}: {}", p[0].k_etaeta);
     }
@@ -137,10 +137,10 @@ fn cracked_element_oracle_and_identities() {
     let intact = element::stiffness(&d);
     // A closed crack gives exactly the intact element (the Hermite element and T C0⁻¹ Tᵀ are two
     // independent constructions of the same Euler–Bernoulli matrix).
-    let closed = CrackedElement::new(&d, &Mat6::zeros(), 0.0).stiffness_rotating();
+    let closed = CrackedElement::new(&d, &Mat6::zeros(), 0.0).unwrap().stiffness_rotating();
     assert!((closed - intact).amax() < 1e-9 * intact.amax(), "closed ≠ intact: {:e}", (closed - intact).amax());
     let c = section(0.3, 0.01, 1.0).flexibility_open();
-    let k = CrackedElement::new(&d, &c, 0.0).stiffness_rotating();
+    let k = CrackedElement::new(&d, &c, 0.0).unwrap().stiffness_rotating();
     let j = 6;
     let ratios = [
         (UY, 0.62256),
@@ -212,7 +212,7 @@ fn simply_supported_shaft_with_a_mid_span_crack() {
             let fixed = [index(0, UY), index(0, UZ), index(ne, UY), index(ne, UZ), index(0, UX), index(0, TX)];
             for (kappa, tol) in [(0.0, 6e-5), (1.0, 2e-3)] {
                 let sec = section(ad, dsh / 2.0, kappa);
-                let kc = CrackedElement::new(&d, &sec.flexibility_open(), 0.0).stiffness_rotating();
+                let kc = CrackedElement::new(&d, &sec.flexibility_open(), 0.0).unwrap().stiffness_rotating();
                 let mut kg = a.k_sh.clone();
                 let ki = element::stiffness(&d);
                 for i in 0..12 {
@@ -282,7 +282,7 @@ fn closure_line_table_oracle() {
     let sec = section(0.3, 0.01, 1.0);
     let b = sec.half_width();
     for r in rows {
-        let p = &cycle(&sec, 0.02, &[r[0]])[0];
+        let p = &cycle(&sec, 0.02, &[r[0]]).unwrap()[0];
         let open = open_intervals(&sec, &rotating_moment(1.0, r[0].to_radians()));
         let c = sec.dimensionless(&sec.flexibility(&open));
         let x_c = p.closure_line.expect("one partial interval");
@@ -316,7 +316,7 @@ fn breathing_cycle_shape() {
     for ad in [0.1, 0.2, 0.3, 0.4, 0.5] {
         let sec = section(ad, 0.01, 1.0);
         let angles: Vec<f64> = (0..=360).map(|d| d as f64).collect();
-        let pts = cycle(&sec, 0.02, &angles);
+        let pts = cycle(&sec, 0.02, &angles).unwrap();
         for w in pts.windows(2) {
             assert!((w[1].k_xixi - w[0].k_xixi).abs() < 0.02, "a/D {ad}: jump at {}°", w[1].angle_deg);
         }
@@ -344,18 +344,18 @@ fn breathing_cycle_shape() {
     ] {
         let sec = section(ad, 0.01, 1.0);
         for (deg, f) in pts {
-            let p = &cycle(&sec, 0.02, &[deg])[0];
+            let p = &cycle(&sec, 0.02, &[deg]).unwrap()[0];
             assert!((p.breathing - f).abs() < 5.1e-5, "a/D {ad} at {deg}°: f = {} vs {f}", p.breathing);
         }
     }
     // x_c/b at a/D = 0.2: +0.8188 (45°), +0.5183 (60°), 0 (90°), −0.8188 (135°); closed beyond 143.1°.
     let sec = section(0.2, 0.01, 1.0);
     for (deg, xc) in [(45.0, 0.8188), (60.0, 0.5183), (90.0, 0.0), (135.0, -0.8188)] {
-        let p = &cycle(&sec, 0.02, &[deg])[0];
+        let p = &cycle(&sec, 0.02, &[deg]).unwrap()[0];
         assert!((p.closure_line.unwrap() - xc).abs() < 5.1e-5, "{deg}: {:?}", p.closure_line);
     }
-    assert!(cycle(&sec, 0.02, &[143.2])[0].open_intervals.is_empty());
-    assert!(!cycle(&sec, 0.02, &[143.0])[0].open_intervals.is_empty());
+    assert!(cycle(&sec, 0.02, &[143.2]).unwrap()[0].open_intervals.is_empty());
+    assert!(!cycle(&sec, 0.02, &[143.0]).unwrap()[0].open_intervals.is_empty());
 }
 
 #[test]

@@ -6,6 +6,7 @@ use crate::crack::breathing::{cycle, BreathingPoint};
 use crate::crack::flexibility::Mat6;
 use crate::crack::{CrackConstants, CrackSection};
 use crate::error::Result;
+use crate::model::limits;
 use clap::Args;
 use serde::Serialize;
 
@@ -43,29 +44,25 @@ impl SectionArgs {
         if !(self.depth_ratio > 0.0 && self.depth_ratio <= 0.5) {
             return Err(Error::invalid(
                 "--depth-ratio",
-                self.depth_ratio,
+                limits::num(self.depth_ratio),
                 "must be in (0, 0.5] (the strip model is valid up to half the diameter)",
             ));
         }
-        if !(self.diameter.is_finite() && self.diameter > 0.0) {
-            return Err(Error::invalid("--diameter", self.diameter, "must be > 0 m"));
-        }
-        if !(self.youngs_modulus.is_finite() && self.youngs_modulus > 0.0) {
-            return Err(Error::invalid("--youngs-modulus", self.youngs_modulus, "must be > 0 Pa"));
-        }
+        limits::DIAMETER.check("--diameter", self.diameter)?;
+        limits::YOUNGS_MODULUS.check("--youngs-modulus", self.youngs_modulus)?;
         if !(self.poisson_ratio > 0.0 && self.poisson_ratio < 0.5) {
-            return Err(Error::invalid("--poisson-ratio", self.poisson_ratio, "must be in (0, 0.5)"));
+            return Err(Error::invalid("--poisson-ratio", limits::num(self.poisson_ratio), "must be in (0, 0.5)"));
         }
         if !(self.kappa >= 0.0 && self.kappa <= 2.0) {
-            return Err(Error::invalid("--kappa", self.kappa, "must be in [0, 2]"));
+            return Err(Error::invalid("--kappa", limits::num(self.kappa), "must be in [0, 2]"));
         }
         if let Some(m) = self.mode3_factor {
             if !(m > 0.0 && m <= 3.0) {
-                return Err(Error::invalid("--mode3-factor", m, "must be in (0, 3]"));
+                return Err(Error::invalid("--mode3-factor", limits::num(m), "must be in (0, 3]"));
             }
         }
         if !(self.c44_factor > 0.0 && self.c44_factor <= 2.0) {
-            return Err(Error::invalid("--c44-factor", self.c44_factor, "must be in (0, 2]"));
+            return Err(Error::invalid("--c44-factor", limits::num(self.c44_factor), "must be in (0, 2]"));
         }
         Ok(CrackSection {
             radius: 0.5 * self.diameter,
@@ -190,16 +187,15 @@ struct TableOut {
 /// `rotorsweep crack-table`.
 pub fn run_table(a: &TableArgs) -> Result<()> {
     let sec = a.section.section()?;
-    if !(a.step > 0.0 && a.step <= 90.0) {
-        return Err(Error::invalid("--step", a.step, "must be in (0, 90] deg"));
+    // At least 0.1 deg: 3601 points of the cycle, each a closure line and two strip integrals.
+    if !(a.step.is_finite() && (0.1..=90.0).contains(&a.step)) {
+        return Err(Error::invalid("--step", limits::num(a.step), "must be finite and in [0.1, 90] deg"));
     }
     let l = a.element_length.unwrap_or(a.section.diameter);
-    if !(l.is_finite() && l > 0.0) {
-        return Err(Error::invalid("--element-length", l, "must be > 0 m"));
-    }
+    limits::ELEMENT_LENGTH.check("--element-length", l)?;
     let n = (360.0 / a.step).round() as usize;
     let angles: Vec<f64> = (0..=n).map(|k| (k as f64 * a.step).min(360.0)).collect();
-    let pts = cycle(&sec, l, &angles);
+    let pts = cycle(&sec, l, &angles)?;
     let abar = 2.0 * a.section.depth_ratio;
     let onset = ((1.0 - abar) / (abar * (2.0 - abar)).sqrt()).atan().to_degrees();
     let out = TableOut {

@@ -3,6 +3,7 @@
 
 pub mod crack;
 pub mod modes;
+pub mod output;
 pub mod paper;
 pub mod simulate;
 
@@ -24,14 +25,19 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Modal analysis: undamped modes, damped modes at a speed, critical speeds, Campbell table.
+    #[command(allow_negative_numbers = true)]
     Modes(modes::ModesArgs),
     /// The 6×6 local flexibility of a crack (SI and dimensionless), fully or partly open.
+    #[command(allow_negative_numbers = true)]
     CrackFlex(crack::FlexArgs),
     /// The breathing cycle of a crack under a rotating constant moment.
+    #[command(allow_negative_numbers = true)]
     CrackTable(crack::TableArgs),
     /// One full-order steady-state run with harmonics at a node and at the AMB sensors.
+    #[command(allow_negative_numbers = true)]
     Simulate(simulate::SimulateArgs),
     /// The seed paper's study on the default rig (ψ = 0°, 90°, 180°, 270°): summary, table, pictures.
+    #[command(allow_negative_numbers = true)]
     Paper(paper::PaperArgs),
 }
 

@@ -58,6 +58,21 @@ pub fn render_text(r: &ModalReport) -> String {
             m.kind.label()
         );
     }
+    if r.stability.stable {
+        let _ = writeln!(
+            s,
+            "stable at {} rad/s (lowest {} damped modes checked, min zeta {:.6})",
+            r.speed_rad_s, r.stability.checked_modes, r.stability.min_damping_ratio
+        );
+    } else {
+        let list: Vec<String> = r
+            .stability
+            .unstable_modes
+            .iter()
+            .map(|m| format!("{:.4} Hz {} (zeta {:.4})", m.frequency_hz, m.kind.label(), m.damping_ratio))
+            .collect();
+        let _ = writeln!(s, "WARNING: UNSTABLE at {} rad/s: {} grow(s) (zeta < 0)", r.speed_rad_s, list.join(", "));
+    }
     let _ = writeln!(s, "\nlateral critical speeds (1X):");
     for c in &r.critical_speeds {
         let _ = writeln!(s, "  {:>12.4} rad/s {:>10.1} rpm  {} (zeta {:.4})", c.speed_rad_s, c.speed_rpm, c.kind.label(), c.damping_ratio);
@@ -80,6 +95,15 @@ pub fn render_text(r: &ModalReport) -> String {
             let _ = writeln!(s);
         }
         let _ = writeln!(s, "(F forward, B backward, Y/Z planar lateral, A axial, T torsional)");
+        match r.instability_onset_rad_s {
+            Some(Some(w)) => {
+                let _ = writeln!(s, "WARNING: instability onset at {w:.4} rad/s (a damped mode reaches zeta = 0)");
+            }
+            _ => {
+                let _ =
+                    writeln!(s, "stable over the whole range (lowest {} damped modes checked at every speed)", r.stability.checked_modes);
+            }
+        }
     }
     s
 }

@@ -5,12 +5,13 @@
 //! before the first file is written, and files are staged and moved in at the end, so a failed run
 //! leaves no partial output.
 
+use super::output::StagedDir;
 use super::simulate::{configure, render_case, run_case, CaseReport, RunArgs};
 use crate::error::{Error, Result};
 use crate::model::dof::{index, TX, UX, UY, UZ};
 use crate::model::Rotor;
 use crate::plot::{self, Series};
-use crate::sim::steady::SteadyRun;
+use crate::sim::steady::{RunStatus, SteadyRun};
 use clap::Args;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -21,9 +22,13 @@ pub const PAPER_PSI: [f64; 4] = [0.0, 90.0, 180.0, 270.0];
 /// Arguments of `rotorsweep paper`.
 #[derive(Debug, Args)]
 pub struct PaperArgs {
-    /// Output directory (created; existing files of the same names are replaced).
+    /// Output folder: created, or replaced as a whole with `--force` (a non-empty folder is
+    /// refused without it). Written complete or not at all.
     #[arg(long, default_value = "out/paper")]
     pub out: PathBuf,
+    /// Replace a non-empty `--out` folder.
+    #[arg(long)]
+    pub force: bool,
     /// Model file (JSON); default: the embedded seed-paper rig.
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -55,7 +60,10 @@ pub fn table(cases: &[CaseReport]) -> String {
     let _ = writeln!(s, "D2 harmonic amplitudes, steady state (µm for displacements, µrad for torsion)");
     let _ = writeln!(s, "{:>6} {:>11} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8}", "psi", "direction", "1X", "2X", "3X", "4X", "2X/1X", "3X/1X");
     for c in cases {
-        let p = &c.positions[0];
+        let Some(p) = c.positions.first() else {
+            let _ = writeln!(s, "{:>6} {:>11}", format!("{:.0}", c.psi_deg.unwrap_or(0.0)), "DIVERGED");
+            continue;
+        };
         let dirs = [
             ("horizontal", &p.horizontal),
             ("vertical", &p.vertical),
@@ -184,8 +192,10 @@ fn plots(dir: &Path, rotor: &Rotor, runs: &[(CaseReport, SteadyRun)]) -> Result<
 /// `rotorsweep paper`.
 pub fn run(a: &PaperArgs) -> Result<()> {
     let base = super::load_model(&a.model)?;
-    let opt = a.run.options()?;
+    let opt = a.run.options(base.n_dof())?;
     let rotors: Vec<Rotor> = PAPER_PSI.iter().map(|&p| configure(&base, Some(p), None)).collect::<Result<_>>()?;
+    // The target is checked (and the staging folder made) before the minutes of computation.
+    let out = StagedDir::prepare("--out", &a.out, a.force)?;
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(rotors.len());
     let mut results: Vec<Option<Result<(CaseReport, SteadyRun)>>> = (0..rotors.len()).map(|_| None).collect();
     std::thread::scope(|s| {
@@ -206,7 +216,7 @@ pub fn run(a: &PaperArgs) -> Result<()> {
     let runs: Vec<(CaseReport, SteadyRun)> = results.into_iter().map(|r| r.expect("every case ran")).collect::<Result<_>>()?;
     let reports: Vec<CaseReport> = runs.iter().map(|r| r.0.clone()).collect();
     let summary = Summary {
-        schema_version: 1,
+        schema_version: 2,
         study: "seed paper section 4: steady state of the two-crack rotor on AMBs for psi = 0, 90, 180, 270 deg",
         psi_convention: "psi = angle of CR2's mouth from CR1's, positive in the direction of rotation (about +x, from +y toward +z)",
         units: "SI: displacements m, torsion rad, phases rad, speed rad/s, time s",
@@ -217,35 +227,23 @@ pub fn run(a: &PaperArgs) -> Result<()> {
     fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
         move |source| Error::Io { path: path.to_path_buf(), source }
     }
-    // Write into a staging folder beside the output, then move the files in: a failure while
-    // writing (disk full, a plot error) leaves no half-written set in `--out`.
-    let name = a.out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    let stage = a.out.with_file_name(format!(".{name}.partial-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&stage);
-    std::fs::create_dir_all(&stage).map_err(io(&stage))?;
-    let written = (|| -> Result<()> {
-        let p = stage.join("summary.json");
-        std::fs::write(&p, &json).map_err(io(&p))?;
-        let p = stage.join("table.txt");
-        std::fs::write(&p, &text).map_err(io(&p))?;
-        for (c, r) in &runs {
-            let p = stage.join(format!("timeseries_psi{:03.0}.csv", c.psi_deg.unwrap_or(0.0)));
-            std::fs::write(&p, timeseries_csv(&base, r)).map_err(io(&p))?;
-        }
-        if !a.no_plots {
-            plots(&stage, &base, &runs)?;
-        }
-        std::fs::create_dir_all(&a.out).map_err(io(&a.out))?;
-        for e in std::fs::read_dir(&stage).map_err(io(&stage))? {
-            let e = e.map_err(io(&stage))?;
-            let to = a.out.join(e.file_name());
-            std::fs::rename(e.path(), &to).map_err(io(&to))?;
-        }
-        Ok(())
-    })();
-    let _ = std::fs::remove_dir_all(&stage);
-    written?;
+    let dir = out.path();
+    let p = dir.join("summary.json");
+    std::fs::write(&p, &json).map_err(io(&p))?;
+    let p = dir.join("table.txt");
+    std::fs::write(&p, &text).map_err(io(&p))?;
+    // A diverged case has no record: no time series and no pictures of it (its status is in the
+    // summary and the table).
+    let valid: Vec<(CaseReport, SteadyRun)> = runs.into_iter().filter(|(c, _)| c.status != RunStatus::Diverged).collect();
+    for (c, r) in &valid {
+        let p = dir.join(format!("timeseries_psi{:03.0}.csv", c.psi_deg.unwrap_or(0.0)));
+        std::fs::write(&p, timeseries_csv(&base, r)).map_err(io(&p))?;
+    }
+    if !a.no_plots && !valid.is_empty() {
+        plots(dir, &base, &valid)?;
+    }
+    out.commit()?;
     print!("{text}");
     println!("\nwrote {}", a.out.display());
-    Ok(())
+    reports.iter().try_for_each(CaseReport::flag)
 }

@@ -4,10 +4,10 @@
 use super::{emit, load_model};
 use crate::error::{Error, Result};
 use crate::model::dof::{index, TX, UX, UY, UZ};
-use crate::model::Rotor;
+use crate::model::{limits, Rotor};
 use crate::sim::crack::CrackMode;
 use crate::sim::integrator::RunStats;
-use crate::sim::steady::{self, SteadyOptions, SteadyRun};
+use crate::sim::steady::{self, RunStatus, SteadyOptions, SteadyRun};
 use crate::spectrum::{harmonics, Harmonic};
 use clap::Args;
 use serde::Serialize;
@@ -61,19 +61,49 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
-    /// Steady-state options.
-    pub fn options(&self) -> Result<SteadyOptions> {
+    /// Steady-state options for a rotor of `n_dof` DOFs, checked with the flags' names.
+    pub fn options(&self, n_dof: usize) -> Result<SteadyOptions> {
+        let n = self.steps_per_rev;
+        if !(n.is_power_of_two() && (64..=65536).contains(&n)) {
+            return Err(Error::invalid("--steps-per-rev", n, "must be a power of two in 64..=65536"));
+        }
+        let r = self.record_revs;
+        if !(r.is_power_of_two() && (1..=64).contains(&r)) {
+            return Err(Error::invalid("--record-revs", r, "must be a power of two in 1..=64"));
+        }
+        let bytes = steady::record_bytes(n_dof, n, r);
+        if bytes > steady::MAX_RECORD_BYTES {
+            return Err(Error::invalid(
+                "--steps-per-rev x --record-revs",
+                format!("{n} x {r}"),
+                format!(
+                    "the recorded time series of all {n_dof} DOFs would take {:.2} GB, more than the {:.2} GB allowed: lower either",
+                    bytes as f64 / 1e9,
+                    steady::MAX_RECORD_BYTES as f64 / 1e9
+                ),
+            ));
+        }
         if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
-            return Err(Error::invalid("--tolerance", self.tolerance, "must be in (0, 1)"));
+            return Err(Error::invalid("--tolerance", limits::num(self.tolerance), "must be in (0, 1)"));
         }
         if !(1..=100_000).contains(&self.max_revs) {
             return Err(Error::invalid("--max-revs", self.max_revs, "must be in 1..=100000"));
         }
+        if n.saturating_mul(self.max_revs) > steady::MAX_STEPS {
+            return Err(Error::invalid(
+                "--steps-per-rev x --max-revs",
+                format!("{n} x {}", self.max_revs),
+                format!("must be at most {} steps (about an hour of the full-order model)", steady::MAX_STEPS),
+            ));
+        }
+        if !(-1.0 / 3.0..=0.0).contains(&self.hht_alpha) {
+            return Err(Error::invalid("--hht-alpha", limits::num(self.hht_alpha), "must be in [-1/3, 0]"));
+        }
         let mut o = SteadyOptions::default();
         o.step.crack_mode = self.crack_mode.into();
-        o.step.steps_per_rev = self.steps_per_rev;
+        o.step.steps_per_rev = n;
         o.step.alpha = self.hht_alpha;
-        o.record_revs = self.record_revs;
+        o.record_revs = r;
         o.tolerance = self.tolerance;
         o.max_revs = self.max_revs;
         Ok(o)
@@ -170,6 +200,9 @@ pub struct CaseReport {
     pub record_revs: usize,
     /// Revolutions integrated before the record.
     pub revs_to_steady: usize,
+    /// What the result is worth: `ok`, `not_steady`, `touchdown` or `diverged` (then
+    /// `positions` is empty: a stopped run has no record).
+    pub status: RunStatus,
     /// Steady-state tolerance met.
     pub steady: bool,
     /// Last revolution-to-revolution change per monitored direction [-].
@@ -182,8 +215,24 @@ pub struct CaseReport {
     pub wall_s: f64,
     /// Phase convention.
     pub phase_origin: &'static str,
-    /// Harmonics at the node and at the AMB sensors.
+    /// Harmonics at the node and at the AMB sensors (empty when the run diverged).
     pub positions: Vec<PositionHarmonics>,
+}
+
+impl CaseReport {
+    /// `Err(Error::Flagged)` (exit code 3) unless the status is `ok`.
+    pub fn flag(&self) -> Result<()> {
+        match self.status {
+            RunStatus::Ok => Ok(()),
+            st => Err(Error::Flagged(format!(
+                "{} (psi = {}): {st:?}{}{}",
+                self.model,
+                self.psi_deg.map(|p| format!("{p:.1} deg")).unwrap_or("-".into()),
+                self.stats.failure.as_deref().map(|f| format!(", {f}")).unwrap_or_default(),
+                if self.stats.touchdown { format!(", touchdown at {:?}", self.stats.touchdown_bearings) } else { String::new() },
+            ))),
+        }
+    }
 }
 
 /// Apply `--psi` and `--depths` to a rotor (re-validated).
@@ -270,13 +319,14 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
         steps_per_rev: run.samples_per_rev,
         record_revs: run.revs,
         revs_to_steady: run.revs_to_steady,
+        status: run.status(),
         steady: run.steady,
         last_change: run.last_change.clone(),
         stats: run.stats.clone(),
         mean_iterations: run.stats.iterations as f64 / run.stats.steps.max(1) as f64,
         wall_s: run.wall_s,
         phase_origin: "t = 0 at the first recorded sample, a whole revolution: shaft angle 0, CR1's mouth and the unbalance toward +z; x(t) = sum A_k cos(k w t + phase_k)",
-        positions: positions(rotor, &run, node),
+        positions: if run.status() == RunStatus::Diverged { Vec::new() } else { positions(rotor, &run, node) },
     };
     Ok((report, run))
 }
@@ -303,6 +353,13 @@ pub fn render_case(r: &CaseReport) -> String {
         if r.stats.touchdown { format!(", TOUCHDOWN at {:?}", r.stats.touchdown_bearings) } else { String::new() },
         if r.stats.diverged { ", DIVERGED" } else { "" },
     );
+    if r.positions.is_empty() {
+        let _ = writeln!(s, "no harmonics: the run DIVERGED ({})", r.stats.failure.as_deref().unwrap_or("stopped"));
+        return s;
+    }
+    if r.status != RunStatus::Ok {
+        let _ = writeln!(s, "WARNING: status {:?}: these harmonics are not those of a valid steady state", r.status);
+    }
     let _ = writeln!(s, "harmonic amplitudes (0X = mean) [m, rad]:");
     let hdr: Vec<String> = (0..=MAX_ORDER).map(|k| format!("{:>10}", format!("{k}X"))).collect();
     let _ = writeln!(s, "{:>18} {}", "", hdr.join(""));
@@ -326,11 +383,12 @@ pub fn render_case(r: &CaseReport) -> String {
 pub fn run(a: &SimulateArgs) -> Result<()> {
     let base = load_model(&a.model)?;
     let rotor = configure(&base, a.psi, a.depths.as_deref())?;
-    let opt = a.run.options()?;
+    let opt = a.run.options(base.n_dof())?;
     let node = a.node.unwrap_or_else(|| rotor.response_point().1);
     let (mut report, run) = run_case(&rotor, &opt, node)?;
     if a.orbit {
         add_orbits(&mut report, &run);
     }
-    emit(a.json, &report, render_case)
+    emit(a.json, &report, render_case)?;
+    report.flag()
 }

@@ -5,6 +5,7 @@
 
 use super::closure::{open_intervals, rotating_moment};
 use super::flexibility::{q, CrackSection};
+use crate::error::{Error, Result};
 use nalgebra::Matrix2;
 use serde::Serialize;
 
@@ -36,23 +37,28 @@ pub struct BreathingPoint {
 }
 
 /// Rotational stiffness block (units of EI/l) for a crack flexibility c (SI) and element length l.
-fn rotational_block(sec: &CrackSection, c: &super::flexibility::Mat6, l: f64) -> Matrix2<f64> {
+fn rotational_block(sec: &CrackSection, c: &super::flexibility::Mat6, l: f64) -> Result<Matrix2<f64>> {
     let ei = sec.e * std::f64::consts::PI * sec.radius.powi(4) / 4.0;
     let f = Matrix2::new(l / ei + c[(q::MXI, q::MXI)], c[(q::MXI, q::META)], c[(q::META, q::MXI)], l / ei + c[(q::META, q::META)]);
-    f.try_inverse().expect("positive definite") * (l / ei)
+    // The flexibility is positive definite for every section within the model limits; outside
+    // them (EI overflowing to infinity, say) this is a numerical failure, never a panic.
+    f.try_inverse()
+        .map(|k| k * (l / ei))
+        .filter(|k| k.iter().all(|v| v.is_finite()))
+        .ok_or_else(|| Error::Numerical(format!("cracked-element flexibility is singular (EI = {ei:e} N m^2, l = {l} m)")))
 }
 
 /// The breathing cycle at the given angles [deg] for an element of length `l` [m].
-pub fn cycle(sec: &CrackSection, l: f64, angles_deg: &[f64]) -> Vec<BreathingPoint> {
+pub fn cycle(sec: &CrackSection, l: f64, angles_deg: &[f64]) -> Result<Vec<BreathingPoint>> {
     let b = sec.half_width();
-    let k_open = rotational_block(sec, &sec.flexibility_open(), l);
+    let k_open = rotational_block(sec, &sec.flexibility_open(), l)?;
     angles_deg
         .iter()
         .map(|&deg| {
             let phi = deg.to_radians();
             let open = open_intervals(sec, &rotating_moment(1.0, phi));
             let c = sec.flexibility(&open);
-            let k = rotational_block(sec, &c, l);
+            let k = rotational_block(sec, &c, l)?;
             let u: Vec<(f64, f64)> = open.iter().map(|&(a, c)| (a / b, c / b)).collect();
             let closure_line = match u.as_slice() {
                 [(a, c)] if *a <= -1.0 + 1e-12 && *c < 1.0 - 1e-12 => Some(*c),
@@ -61,7 +67,7 @@ pub fn cycle(sec: &CrackSection, l: f64, angles_deg: &[f64]) -> Vec<BreathingPoi
             };
             let wrapped = deg.rem_euclid(360.0);
             let dist = wrapped.min(360.0 - wrapped);
-            BreathingPoint {
+            Ok(BreathingPoint {
                 angle_deg: deg,
                 open_fraction: u.iter().map(|(a, c)| c - a).sum::<f64>() / 2.0 + 0.0,
                 open_area_fraction: sec.open_area_fraction(&open),
@@ -73,7 +79,7 @@ pub fn cycle(sec: &CrackSection, l: f64, angles_deg: &[f64]) -> Vec<BreathingPoi
                 breathing: (1.0 - k[(0, 0)]) / (1.0 - k_open[(0, 0)]),
                 cosine_model: 0.5 * (1.0 + phi.cos()),
                 switching_model: if dist < 90.0 { 1.0 } else { 0.0 },
-            }
+            })
         })
         .collect()
 }

@@ -11,6 +11,7 @@
 //! The crack's η axis points along (−sin φ, cos φ) in (y, z): +z at φ = 0.
 
 use super::flexibility::Mat6;
+use crate::error::{Error, Result};
 use crate::model::dof::{TX, TY, TZ, UX, UY, UZ};
 use crate::model::element::{ElementData, Mat12, Vec12};
 use nalgebra::SMatrix;
@@ -76,11 +77,17 @@ pub struct CrackedElement {
 impl CrackedElement {
     /// Element `d` with crack flexibility `c_crack` (SI, crack-frame order) at distance
     /// `dist_from_j` [m] from node j.
-    pub fn new(d: &ElementData, c_crack: &Mat6, dist_from_j: f64) -> Self {
+    /// A numerical error (never a panic) if the flexibility cannot be inverted, which does not
+    /// happen for elements within the model limits (C0 is positive definite, Sᵀ C_crack S
+    /// positive semi-definite).
+    pub fn new(d: &ElementData, c_crack: &Mat6, dist_from_j: f64) -> Result<Self> {
         let s = section_map(dist_from_j);
         let c = cantilever_flexibility(d) + s.transpose() * c_crack * s;
-        let k = c.try_inverse().expect("element flexibility is positive definite");
-        CrackedElement { flexibility: c, stiffness_q: k, section: s, t: equilibrium_matrix(d.length) }
+        let k = c
+            .try_inverse()
+            .filter(|k| k.iter().all(|v| v.is_finite()))
+            .ok_or_else(|| Error::Numerical("cracked-element flexibility is singular or not finite".into()))?;
+        Ok(CrackedElement { flexibility: c, stiffness_q: k, section: s, t: equilibrium_matrix(d.length) })
     }
 
     /// Stiffness in our DOF order, crack frame (crack angle 0).

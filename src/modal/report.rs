@@ -56,9 +56,97 @@ pub struct ModalReport {
     pub damped: Vec<DampedMode>,
     /// Lateral critical speeds (1X crossings), ascending.
     pub critical_speeds: Vec<CriticalSpeed>,
+    /// Stability of the operating point at `speed_rad_s` (the lowest [`STABILITY_MODES`] damped
+    /// modes at least, listed or not).
+    pub stability: Stability,
     /// Campbell table, when asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub campbell: Option<Vec<CampbellRow>>,
+    /// With a Campbell table: the lowest speed of its range at which a checked mode becomes
+    /// unstable (ζ < 0) [rad/s], located by bisection between the table's speeds to 1e-6 of their
+    /// spacing; `null` when every row is stable.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub instability_onset_rad_s: Option<Option<f64>>,
+}
+
+/// Damped modes checked for stability at every speed, at least: internal-damping instability
+/// hits forward modes below the running speed, which are among the lowest 20 for any sane mesh.
+pub const STABILITY_MODES: usize = 20;
+
+/// A damped mode with ζ < 0.
+#[derive(Debug, Clone, Serialize)]
+pub struct UnstableMode {
+    /// Damped natural frequency [Hz].
+    pub frequency_hz: f64,
+    /// Damping ratio [-] (< 0).
+    pub damping_ratio: f64,
+    /// Kind of the mode.
+    pub kind: super::ModeKind,
+}
+
+/// Linear stability at one speed: a damped mode with ζ < 0 grows (internal-damping whirl above
+/// the first critical speed, or a destabilizing AMB setting).
+#[derive(Debug, Clone, Serialize)]
+pub struct Stability {
+    /// No checked mode has ζ < 0.
+    pub stable: bool,
+    /// How many of the lowest damped modes were checked.
+    pub checked_modes: usize,
+    /// Smallest damping ratio among them [-].
+    pub min_damping_ratio: f64,
+    /// The modes with ζ < 0.
+    pub unstable_modes: Vec<UnstableMode>,
+}
+
+impl Stability {
+    /// Of a list of damped modes.
+    pub fn of(modes: &[DampedMode]) -> Self {
+        let unstable_modes: Vec<UnstableMode> = modes
+            .iter()
+            .filter(|m| m.damping_ratio < 0.0)
+            .map(|m| UnstableMode { frequency_hz: m.frequency_hz, damping_ratio: m.damping_ratio, kind: m.kind })
+            .collect();
+        Stability { stable: unstable_modes.is_empty(), checked_modes: modes.len(), min_damping_ratio: min_zeta(modes), unstable_modes }
+    }
+}
+
+fn min_zeta(modes: &[DampedMode]) -> f64 {
+    modes.iter().map(|m| m.damping_ratio).fold(f64::INFINITY, f64::min)
+}
+
+/// The `count` lowest modes by natural frequency, sorted by damped frequency (the selection of
+/// [`damped_modes`]).
+fn lowest(mut modes: Vec<DampedMode>, count: usize) -> Vec<DampedMode> {
+    modes.sort_by(|a, b| a.natural_frequency_hz.total_cmp(&b.natural_frequency_hz));
+    modes.truncate(count);
+    modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+    modes
+}
+
+/// The lowest speed of a Campbell table at which min ζ turns negative, by bisection between the
+/// last stable and the first unstable row.
+fn onset(
+    rotor: &Rotor,
+    asm: &Assembly,
+    st: &crate::model::statics::StaticState,
+    rows: &[CampbellRow],
+    n_check: usize,
+) -> Result<Option<f64>> {
+    let Some(first) = rows.iter().position(|r| min_zeta(&r.modes) < 0.0) else { return Ok(None) };
+    if first == 0 {
+        return Ok(Some(rows[0].speed));
+    }
+    let (mut lo, mut hi) = (rows[first - 1].speed, rows[first].speed);
+    let tol = 1e-6 * (hi - lo);
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if min_zeta(&damped_modes(&LinearSystem::new(rotor, asm, mid, &st.ambs), n_check)?) < 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok(Some(hi))
 }
 
 /// The modal report of `rotor` with the damped modes at `speed` [rad/s], `count` modes per list
@@ -96,9 +184,20 @@ pub fn analyze(rotor: &Rotor, speed: f64, count: usize, campbell_speeds: Option<
         .collect();
     let sys0 = LinearSystem::new(rotor, &asm, 0.0, &st.ambs);
     let undamped = undamped_modes(&sys0.m, &sys0.k, count)?;
-    let damped = damped_modes(&LinearSystem::new(rotor, &asm, speed, &st.ambs), count)?;
+    let n_check = count.max(STABILITY_MODES);
+    let checked = damped_modes(&LinearSystem::new(rotor, &asm, speed, &st.ambs), n_check)?;
+    let stability = Stability::of(&checked);
+    let damped = lowest(checked, count);
     let critical_speeds = critical_speeds(rotor, &asm, &st, 4)?;
-    let campbell = campbell_speeds.map(|speeds| campbell(rotor, &asm, &st, speeds, count)).transpose()?;
+    let (campbell, instability_onset_rad_s) = match campbell_speeds {
+        None => (None, None),
+        Some(speeds) => {
+            let rows = campbell(rotor, &asm, &st, speeds, n_check)?;
+            let onset = onset(rotor, &asm, &st, &rows, n_check)?;
+            let rows = rows.into_iter().map(|r| CampbellRow { speed: r.speed, modes: lowest(r.modes, count) }).collect();
+            (Some(rows), Some(onset))
+        }
+    };
     Ok(ModalReport {
         model: rotor.spec.name.clone(),
         n_dof: rotor.n_dof(),
@@ -108,6 +207,8 @@ pub fn analyze(rotor: &Rotor, speed: f64, count: usize, campbell_speeds: Option<
         undamped,
         damped,
         critical_speeds,
+        stability,
         campbell,
+        instability_onset_rad_s,
     })
 }

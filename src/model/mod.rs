@@ -10,6 +10,7 @@ pub mod assembly;
 pub mod disc;
 pub mod dof;
 pub mod element;
+pub mod limits;
 pub mod spec;
 pub mod statics;
 
@@ -19,6 +20,18 @@ use crate::error::{Error, Result};
 
 /// The seed paper's rig with the project's assumed values (see `docs/DEFAULT_RIG.md`).
 pub const DEFAULT_RIG_JSON: &str = include_str!("../../sweeps/default_rig.json");
+
+/// Parse JSON into `T`, naming the JSON path of the offending field in the error
+/// (`ambs[0].backup_clearance: invalid type: null, expected f64 at line 1 column 1053`).
+pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, what: &str) -> Result<T> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let message = if path.is_empty() || path == "." { inner.to_string() } else { format!("`{path}`: {inner}") };
+        Error::Parse { what: what.to_string(), message }
+    })
+}
 
 /// A validated rotor.
 #[derive(Debug, Clone)]
@@ -41,7 +54,7 @@ impl Rotor {
 
     /// Parse and validate a JSON description. `what` names the source in error messages.
     pub fn from_json(text: &str, what: &str) -> Result<Self> {
-        let spec: RotorSpec = serde_json::from_str(text).map_err(|e| Error::Parse { what: what.to_string(), message: e.to_string() })?;
+        let spec: RotorSpec = parse_json(text, what)?;
         Self::new(spec)
     }
 
@@ -108,41 +121,35 @@ impl Rotor {
         shaft + self.spec.discs.iter().map(|d| d.mass).sum::<f64>()
     }
 
-    /// Check every field against its allowed range. Errors name the field.
+    /// Check every field against its allowed range ([`limits`]). Errors name the field.
     pub fn validate(spec: &RotorSpec) -> Result<()> {
-        fn pos(field: &str, v: f64, unit: &str) -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::invalid(field, v, format!("must be finite and > 0 {unit}")))
-            }
-        }
-        fn nonneg(field: &str, v: f64, unit: &str) -> Result<()> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(Error::invalid(field, v, format!("must be finite and >= 0 {unit}")))
-            }
-        }
+        use limits::*;
         let m = &spec.material;
-        pos("material.youngs_modulus", m.youngs_modulus, "Pa")?;
+        YOUNGS_MODULUS.check("material.youngs_modulus", m.youngs_modulus)?;
         if !(m.poisson_ratio > 0.0 && m.poisson_ratio < 0.5) {
-            return Err(Error::invalid("material.poisson_ratio", m.poisson_ratio, "must be in (0, 0.5)"));
+            return Err(Error::invalid("material.poisson_ratio", num(m.poisson_ratio), "must be in (0, 0.5)"));
         }
-        pos("material.density", m.density, "kg/m^3")?;
-        nonneg("material.material_damping", m.material_damping, "s")?;
+        DENSITY.check("material.density", m.density)?;
+        MATERIAL_DAMPING.check("material.material_damping", m.material_damping)?;
         if spec.shaft.is_empty() {
             return Err(Error::invalid("shaft", "[]", "needs at least one section"));
         }
-        let mut n_el = 0;
+        let mut n_el = 0usize;
         let mut diam = Vec::new();
         let mut len = Vec::new();
         for (i, s) in spec.shaft.iter().enumerate() {
-            if s.elements == 0 || s.elements > 10_000 {
-                return Err(Error::invalid(format!("shaft[{i}].elements"), s.elements, "must be in 1..=10000"));
+            if s.elements == 0 || s.elements > MAX_ELEMENTS || n_el + s.elements > MAX_ELEMENTS {
+                return Err(Error::invalid(
+                    format!("shaft[{i}].elements"),
+                    s.elements,
+                    format!(
+                        "must be >= 1, with at most {MAX_ELEMENTS} elements in all sections together ({n_el} before this section; \
+                         the dense assembly and modal analysis grow as the square and cube of the DOF count)"
+                    ),
+                ));
             }
-            pos(&format!("shaft[{i}].element_length"), s.element_length, "m")?;
-            pos(&format!("shaft[{i}].diameter"), s.diameter, "m")?;
+            ELEMENT_LENGTH.check(format!("shaft[{i}].element_length"), s.element_length)?;
+            DIAMETER.check(format!("shaft[{i}].diameter"), s.diameter)?;
             n_el += s.elements;
             for _ in 0..s.elements {
                 diam.push(s.diameter);
@@ -154,43 +161,46 @@ impl Rotor {
             if node < n_nodes {
                 Ok(())
             } else {
-                Err(Error::invalid(field, node, format!("must be a node index in 0..={}", n_nodes - 1)))
+                Err(Error::invalid(field, node, format!("must be a node index in 0..={} (nodes are 0-based)", n_nodes - 1)))
             }
         };
         for (i, d) in spec.discs.iter().enumerate() {
-            node_ok(format!("discs[{i}].node"), d.node)?;
-            nonneg(&format!("discs[{i}].mass"), d.mass, "kg")?;
-            nonneg(&format!("discs[{i}].polar_inertia"), d.polar_inertia, "kg m^2")?;
-            nonneg(&format!("discs[{i}].diametral_inertia"), d.diametral_inertia, "kg m^2")?;
-            nonneg(&format!("discs[{i}].eccentricity"), d.eccentricity, "m")?;
-            if !d.eccentricity_angle.is_finite() {
-                return Err(Error::invalid(format!("discs[{i}].eccentricity_angle"), d.eccentricity_angle, "must be finite (rad)"));
-            }
+            let f = |s: &str| format!("discs[{i}].{s}");
+            node_ok(f("node"), d.node)?;
+            DISC_MASS.check(f("mass"), d.mass)?;
+            DISC_INERTIA.check(f("polar_inertia"), d.polar_inertia)?;
+            DISC_INERTIA.check(f("diametral_inertia"), d.diametral_inertia)?;
+            ECCENTRICITY.check(f("eccentricity"), d.eccentricity)?;
+            ANGLE.check(f("eccentricity_angle"), d.eccentricity_angle)?;
         }
         for (i, a) in spec.ambs.iter().enumerate() {
             let f = |s: &str| format!("ambs[{i}].{s}");
             node_ok(f("node"), a.node)?;
-            pos(&f("turns"), a.turns, "")?;
-            pos(&f("pole_area"), a.pole_area, "m^2")?;
-            if !(a.pole_angle >= 0.0 && a.pole_angle < std::f64::consts::FRAC_PI_2) {
-                return Err(Error::invalid(f("pole_angle"), a.pole_angle, "must be in [0, pi/2) rad"));
+            if let Some(j) = spec.ambs[..i].iter().position(|b| b.node == a.node) {
+                return Err(Error::invalid(f("node"), a.node, format!("node {} already carries ambs[{j}]; one AMB per node", a.node)));
             }
-            pos(&f("nominal_gap"), a.nominal_gap, "m")?;
-            pos(&f("bias_current"), a.bias_current, "A")?;
-            if !(a.max_coil_current.is_finite() && a.max_coil_current > a.bias_current) {
+            TURNS.check(f("turns"), a.turns)?;
+            POLE_AREA.check(f("pole_area"), a.pole_area)?;
+            if !(a.pole_angle >= 0.0 && a.pole_angle < std::f64::consts::FRAC_PI_2) {
+                return Err(Error::invalid(f("pole_angle"), num(a.pole_angle), "must be in [0, pi/2) rad"));
+            }
+            NOMINAL_GAP.check(f("nominal_gap"), a.nominal_gap)?;
+            BIAS_CURRENT.check(f("bias_current"), a.bias_current)?;
+            MAX_COIL_CURRENT.check(f("max_coil_current"), a.max_coil_current)?;
+            if a.max_coil_current <= a.bias_current {
                 return Err(Error::invalid(
                     f("max_coil_current"),
-                    a.max_coil_current,
-                    format!("must be finite and > bias_current = {} A", a.bias_current),
+                    num(a.max_coil_current),
+                    format!("must be > bias_current = {} A", num(a.bias_current)),
                 ));
             }
-            nonneg(&f("p_gain"), a.p_gain, "A/m")?;
-            nonneg(&f("d_gain"), a.d_gain, "A s/m")?;
+            P_GAIN.check(f("p_gain"), a.p_gain)?;
+            D_GAIN.check(f("d_gain"), a.d_gain)?;
             if !(a.backup_clearance > 0.0 && a.backup_clearance < a.nominal_gap) {
                 return Err(Error::invalid(
                     f("backup_clearance"),
-                    a.backup_clearance,
-                    format!("must be in (0, nominal_gap = {} m)", a.nominal_gap),
+                    num(a.backup_clearance),
+                    format!("must be in (0, nominal_gap = {} m)", num(a.nominal_gap)),
                 ));
             }
             let lin = amb::AmbLaw::new(a).linearize(0.0);
@@ -210,24 +220,24 @@ impl Rotor {
         for (i, b) in spec.linear_bearings.iter().enumerate() {
             let f = |s: &str| format!("linear_bearings[{i}].{s}");
             node_ok(f("node"), b.node)?;
-            nonneg(&f("k_yy"), b.k_yy, "N/m")?;
-            nonneg(&f("k_zz"), b.k_zz, "N/m")?;
-            nonneg(&f("c_yy"), b.c_yy, "N s/m")?;
-            nonneg(&f("c_zz"), b.c_zz, "N s/m")?;
+            STIFFNESS.check(f("k_yy"), b.k_yy)?;
+            STIFFNESS.check(f("k_zz"), b.k_zz)?;
+            DAMPING.check(f("c_yy"), b.c_yy)?;
+            DAMPING.check(f("c_zz"), b.c_zz)?;
         }
-        for (list, name, ku, cu) in [
-            (&spec.axial_supports, "axial_supports", "N/m", "N s/m"),
-            (&spec.torsional_supports, "torsional_supports", "N m/rad", "N m s/rad"),
+        for (list, name, k_range, c_range) in [
+            (&spec.axial_supports, "axial_supports", STIFFNESS, DAMPING),
+            (&spec.torsional_supports, "torsional_supports", TORSIONAL_STIFFNESS, TORSIONAL_DAMPING),
         ] {
             for (i, s) in list.iter().enumerate() {
                 node_ok(format!("{name}[{i}].node"), s.node)?;
-                nonneg(&format!("{name}[{i}].stiffness"), s.stiffness, ku)?;
-                nonneg(&format!("{name}[{i}].damping"), s.damping, cu)?;
+                k_range.check(format!("{name}[{i}].stiffness"), s.stiffness)?;
+                c_range.check(format!("{name}[{i}].damping"), s.damping)?;
             }
         }
-        nonneg("external_damping.mass_proportional", spec.external_damping.mass_proportional, "1/s")?;
-        nonneg("gravity", spec.gravity, "m/s^2")?;
-        nonneg("speed", spec.speed, "rad/s")?;
+        MASS_PROPORTIONAL.check("external_damping.mass_proportional", spec.external_damping.mass_proportional)?;
+        GRAVITY.check("gravity", spec.gravity)?;
+        SPEED.check("speed", spec.speed)?;
         let cc = &spec.crack_constants;
         if !(cc.kappa.is_finite() && cc.kappa >= 0.0 && cc.kappa <= 2.0) {
             return Err(Error::invalid("crack_constants.kappa", cc.kappa, "must be in [0, 2]"));
@@ -256,7 +266,7 @@ impl Rotor {
             if !(c.position >= 0.0 && c.position <= l) {
                 return Err(Error::invalid(
                     f("position"),
-                    c.position,
+                    limits::num(c.position),
                     format!(
                         "must be in [0, {l}] m (the length of element {} (1-based), measured from its node {})",
                         c.element,
@@ -267,7 +277,7 @@ impl Rotor {
             if !(c.depth > 0.0 && c.depth <= 0.5 * d) {
                 return Err(Error::invalid(
                     f("depth"),
-                    c.depth,
+                    limits::num(c.depth),
                     format!(
                         "must be in (0, {}] m (half the diameter {d} m of element {} (1-based); the strip model is valid for a/D <= 0.5)",
                         0.5 * d,
@@ -275,8 +285,13 @@ impl Rotor {
                     ),
                 ));
             }
-            if !c.angle.is_finite() {
-                return Err(Error::invalid(f("angle"), c.angle, "must be finite (rad)"));
+            ANGLE.check(f("angle"), c.angle)?;
+            if let Some(j) = spec.cracks[..i].iter().position(|o| o.element == c.element) {
+                return Err(Error::invalid(
+                    f("element"),
+                    c.element,
+                    format!("element {} (1-based) already holds cracks[{j}]; one crack per element", c.element),
+                ));
             }
         }
         Ok(())

@@ -13,6 +13,7 @@
 use super::amb::AmbLaw;
 use super::assembly::{amb_laws, AmbOperatingPoint, Assembly};
 use super::dof::{index, UY, UZ};
+use super::limits::num;
 use super::Rotor;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
@@ -47,8 +48,45 @@ fn amb_forces(rotor: &Rotor, laws: &[AmbLaw], q: &DVector<f64>, cy: &[f64], cz: 
     f
 }
 
-/// Solve the static equilibrium.
+/// Refuse a rotor that has no static equilibrium: lateral supports (AMBs, or linear bearings with
+/// stiffness in that plane) at two different nodes at least in each plane, and a stiff axial and
+/// torsional support. Without them the stiffness matrix is singular and a solve returns garbage
+/// (a rotor "falling" to −1e59 m), so this is an input error naming the field, not a numerical one.
+pub fn check_supported(rotor: &Rotor) -> Result<()> {
+    let spec = &rotor.spec;
+    for (plane, field) in [("y", "k_yy"), ("z", "k_zz")] {
+        let mut nodes: Vec<usize> = spec.ambs.iter().map(|a| a.node).collect();
+        nodes.extend(spec.linear_bearings.iter().filter(|b| if plane == "y" { b.k_yy > 0.0 } else { b.k_zz > 0.0 }).map(|b| b.node));
+        nodes.sort_unstable();
+        nodes.dedup();
+        if nodes.len() < 2 {
+            return Err(Error::invalid(
+                "ambs, linear_bearings",
+                format!("{} supported node(s) in the {plane} plane", nodes.len()),
+                format!(
+                    "the rotor needs lateral supports at two different nodes at least (AMBs, or linear bearings with {field} > 0); \
+                     otherwise it has no static equilibrium (it falls or tilts freely)"
+                ),
+            ));
+        }
+    }
+    for (list, name, what) in
+        [(&spec.axial_supports, "axial_supports", "slide along x"), (&spec.torsional_supports, "torsional_supports", "turn about x")]
+    {
+        if !list.iter().any(|s| s.stiffness > 0.0) {
+            return Err(Error::invalid(
+                name,
+                format!("{} support(s), none with stiffness > 0", list.len()),
+                format!("needs at least one support with stiffness > 0; otherwise the rotor is free to {what} (singular stiffness)"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Solve the static equilibrium (the rotor must pass [`check_supported`]).
 pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
+    check_supported(rotor)?;
     let laws = amb_laws(rotor);
     let n = rotor.n_dof();
     let k = asm.stiffness(rotor.spec.speed);
@@ -90,10 +128,12 @@ pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
                 if cz[i].abs() >= limit {
                     return Err(Error::invalid(
                         format!("ambs[{i}] ({})", spec.name),
-                        format!("{:.4} A static current", cz[i]),
+                        format!("{} A static current", num(cz[i])),
                         format!(
-                            "the weight share {:.3} N needs |i_c0| < {limit} A (coil currents 0..max_coil_current)",
-                            r[index(spec.node, UZ)]
+                            "the weight share {} N it carries needs |i_c0| < {} A (coil currents 0..max_coil_current): \
+                             a stronger bearing (bias_current, max_coil_current, pole_area, turns) or a lighter rotor (discs[].mass) is needed",
+                            num(r[index(spec.node, UZ)]),
+                            num(limit)
                         ),
                     ));
                 }
@@ -103,6 +143,7 @@ pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
     // 2. Nonlinear equilibrium by Newton's method, from the linear solution with k_eff.
     let mut q = DVector::zeros(n);
     let mut iterations = 0;
+    let mut converged = false;
     for it in 0..50 {
         iterations = it + 1;
         let fa = amb_forces(rotor, &laws, &q, &cy, &cz);
@@ -124,7 +165,24 @@ pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
             .ok_or_else(|| Error::Numerical("static equilibrium: singular Jacobian (rotor not supported in every direction)".into()))?;
         q += &dq;
         if res.amax() <= 1e-12 * scale && it > 0 || dq.amax() < 1e-15 {
+            converged = true;
             break;
+        }
+    }
+    if !converged || !q.iter().all(|v| v.is_finite()) {
+        return Err(Error::Numerical(format!("static equilibrium: Newton's method did not converge in {iterations} iterations")));
+    }
+    for (i, spec) in rotor.spec.ambs.iter().enumerate() {
+        let r = q[index(spec.node, UY)].hypot(q[index(spec.node, UZ)]);
+        if r >= spec.backup_clearance {
+            return Err(Error::invalid(
+                format!("ambs[{i}] ({})", spec.name),
+                format!("journal at {} m from the centre in static equilibrium", num(r)),
+                format!(
+                    "must stay inside the backup clearance {} m: the bearing cannot hold the rotor's weight share",
+                    num(spec.backup_clearance)
+                ),
+            ));
         }
     }
     let fa = amb_forces(rotor, &laws, &q, &cy, &cz);

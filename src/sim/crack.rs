@@ -114,12 +114,12 @@ impl SimCrack {
     }
 
     /// Status for an open region at shaft angle `shaft_angle` [rad].
-    pub fn status(&self, open: Vec<(f64, f64)>, shaft_angle: f64) -> CrackStatus {
+    pub fn status(&self, open: Vec<(f64, f64)>, shaft_angle: f64) -> crate::Result<CrackStatus> {
         let phi = shaft_angle + self.angle;
-        let element = CrackedElement::new(&self.data, &self.flexibility(&open), self.dist_from_j);
+        let element = CrackedElement::new(&self.data, &self.flexibility(&open), self.dist_from_j)?;
         let k_rot = element.stiffness_rotating();
         let delta_k = to_fixed(&k_rot, phi) - self.k_intact;
-        CrackStatus { open, element, phi, k_rot, delta_k }
+        Ok(CrackStatus { open, element, phi, k_rot, delta_k })
     }
 
     /// The same open region at a new shaft angle: only the frame rotation is redone.

@@ -64,8 +64,11 @@ pub struct RunStats {
     pub touchdown: bool,
     /// Names of the bearings that touched down.
     pub touchdown_bearings: Vec<String>,
-    /// The solution diverged (non-finite or a journal beyond the air gap); the run stopped.
+    /// The solution diverged (non-finite, a journal beyond the air gap, or a numerical failure);
+    /// the run stopped.
     pub diverged: bool,
+    /// Why the run stopped, when it did (divergence or numerical failure), for the record.
+    pub failure: Option<String>,
 }
 
 struct Amb {
@@ -181,7 +184,7 @@ impl FullOrder {
         let g_pp = DMatrix::from_fn(p_dofs.len(), p_dofs.len(), |i, j| w[(p_dofs[i], j)]);
         let unbalance = rotor.spec.discs.iter().map(|d| (d.node, d.mass * d.eccentricity, d.eccentricity_angle)).collect();
         let full_open = vec![(-1.0, 1.0)];
-        let status = cracks.iter().map(|c| c.status(full_open.clone(), 0.0)).collect();
+        let status = cracks.iter().map(|c| c.status(full_open.clone(), 0.0)).collect::<Result<_>>()?;
         let mut me = FullOrder {
             omega,
             h,
@@ -212,7 +215,7 @@ impl FullOrder {
             stats: RunStats::default(),
         };
         // Cracks at t = 0 in equilibrium with the initial state, then a_0 from M a_0 = −g_0.
-        me.settle_cracks(0.0);
+        me.settle_cracks(0.0)?;
         let x0 = me.x.clone();
         let v0 = me.v.clone();
         let g0 = me.internal_minus_external(&x0, &v0, 0);
@@ -227,13 +230,13 @@ impl FullOrder {
         TAU * (s % self.steps_per_rev as u64) as f64 / self.steps_per_rev as f64
     }
 
-    fn settle_cracks(&mut self, angle: f64) {
+    fn settle_cracks(&mut self, angle: f64) -> Result<()> {
         for _ in 0..50 {
             let mut changed = false;
             for k in 0..self.cracks.len() {
                 let open = self.crack_region(k, &self.x.clone());
                 if regions_differ(&open, &self.status[k].open, 1e-12) {
-                    self.status[k] = self.cracks[k].status(open, angle);
+                    self.status[k] = self.cracks[k].status(open, angle)?;
                     changed = true;
                 }
             }
@@ -241,6 +244,7 @@ impl FullOrder {
                 break;
             }
         }
+        Ok(())
     }
 
     fn crack_region(&self, k: usize, x: &DVector<f64>) -> Vec<(f64, f64)> {
@@ -296,11 +300,12 @@ impl FullOrder {
         g - fa
     }
 
-    /// Solve (S0 + (1+α) P ΔK Pᵀ) y = r by the Woodbury identity.
-    fn solve(&self, r: &DVector<f64>) -> DVector<f64> {
+    /// Solve (S0 + (1+α) P ΔK Pᵀ) y = r by the Woodbury identity; `None` when the capacitance
+    /// matrix I + D G_PP is singular (the step is then flagged, never solved with zeros).
+    fn solve(&self, r: &DVector<f64>) -> Option<DVector<f64>> {
         let z = self.s0.solve(r);
         if self.p_dofs.is_empty() {
-            return z;
+            return Some(z);
         }
         let p = self.p_dofs.len();
         let mut d = DMatrix::zeros(p, p);
@@ -313,8 +318,15 @@ impl FullOrder {
         }
         let zp = DVector::from_fn(p, |i, _| z[self.p_dofs[i]]);
         let cap = DMatrix::identity(p, p) + &d * &self.g_pp;
-        let y = cap.lu().solve(&(&d * zp)).unwrap_or_else(|| DVector::zeros(p));
-        z - &self.w * y
+        let y = cap.lu().solve(&(&d * zp)).filter(|y| y.iter().all(|v| v.is_finite()))?;
+        Some(z - &self.w * y)
+    }
+
+    /// Stop the run with a numerical failure: flagged as diverged with the reason.
+    fn fail(&mut self, reason: &str) -> bool {
+        self.stats.diverged = true;
+        self.stats.failure = Some(format!("step {}: {reason}", self.step + 1));
+        false
     }
 
     /// Advance one step. Returns false (and sets `stats.diverged`) when the run must stop.
@@ -339,14 +351,19 @@ impl FullOrder {
             let g1 = self.internal_minus_external(&x, &v1, s1);
             let mut r = &g1 * (1.0 + alpha) - &self.g_prev * alpha;
             self.m.mul_add(a1.as_slice(), r.as_mut_slice(), 1.0);
-            let dx = self.solve(&(-r));
+            let Some(dx) = self.solve(&(-r)) else {
+                return self.fail("singular Woodbury capacitance matrix in the crack update");
+            };
             x += &dx;
             let scale = x.amax().max(1e-6);
             let mut changed = false;
             for k in 0..self.cracks.len() {
                 let open = self.crack_region(k, &x);
                 if regions_differ(&open, &self.status[k].open, 1e-9) {
-                    self.status[k] = self.cracks[k].status(open, angle);
+                    match self.cracks[k].status(open, angle) {
+                        Ok(st) => self.status[k] = st,
+                        Err(e) => return self.fail(&e.to_string()),
+                    }
                     changed = true;
                 }
             }
@@ -368,9 +385,11 @@ impl FullOrder {
         if !converged {
             self.stats.unconverged_steps += 1;
         }
-        if self.beyond_gap(&x) || !x.iter().all(|v| v.is_finite()) {
-            self.stats.diverged = true;
-            return false;
+        if !x.iter().all(|v| v.is_finite()) {
+            return self.fail("non-finite displacements");
+        }
+        if self.beyond_gap(&x) {
+            return self.fail("a journal reached the magnet (beyond 0.999 of the nominal air gap)");
         }
         for amb in &self.ambs {
             if (x[amb.dof_y].powi(2) + x[amb.dof_z].powi(2)).sqrt() >= amb.clearance {

@@ -36,6 +36,23 @@ impl Default for SteadyOptions {
     }
 }
 
+/// What a run's result is worth, worst first: `Diverged` (stopped; no record), `Touchdown` (a
+/// journal reached its backup clearance: the contact is not modelled, so the record after it is
+/// not physical), `NotSteady` (the tolerance was not met within the revolution limit: harmonics of
+/// a transient), `Ok`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStatus {
+    /// Steady state reached, no touchdown.
+    Ok,
+    /// Stopped at the revolution limit before the steady-state tolerance was met.
+    NotSteady,
+    /// A journal reached its backup clearance.
+    Touchdown,
+    /// Non-finite state, a journal at the magnet, or a numerical failure; the run stopped.
+    Diverged,
+}
+
 /// A steady-state run.
 #[derive(Debug, Clone)]
 pub struct SteadyRun {
@@ -59,6 +76,21 @@ pub struct SteadyRun {
     pub wall_s: f64,
 }
 
+impl SteadyRun {
+    /// The run's status (see [`RunStatus`]).
+    pub fn status(&self) -> RunStatus {
+        if self.stats.diverged {
+            RunStatus::Diverged
+        } else if self.stats.touchdown {
+            RunStatus::Touchdown
+        } else if !self.steady {
+            RunStatus::NotSteady
+        } else {
+            RunStatus::Ok
+        }
+    }
+}
+
 /// The monitored directions: the response point D2 ([`Rotor::response_point`]) y, z, axial, torsion; each AMB y, z.
 pub fn monitored(rotor: &Rotor) -> Vec<(String, usize)> {
     let d2 = rotor.response_point();
@@ -75,11 +107,45 @@ pub fn monitored(rotor: &Rotor) -> Vec<(String, usize)> {
     m
 }
 
+/// Largest recorded time series [bytes]: every DOF at every recorded sample is kept
+/// (n_dof × steps_per_rev × record_revs f64), so the product is bounded before anything is
+/// allocated. 1 GiB is 3.2e5 samples of the default rig's 330 DOFs.
+pub const MAX_RECORD_BYTES: usize = 1 << 30;
+
+/// Most integrated steps of one run (steps_per_rev × max_revs): about an hour of the full-order
+/// model on one core at 30 µs per step.
+pub const MAX_STEPS: usize = 100_000_000;
+
+/// Bytes of the record of a run.
+pub fn record_bytes(n_dof: usize, steps_per_rev: usize, record_revs: usize) -> usize {
+    n_dof.saturating_mul(steps_per_rev).saturating_mul(record_revs).saturating_mul(8)
+}
+
 /// Run to steady state and record.
 pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
     let t0 = std::time::Instant::now();
     if !(opt.record_revs >= 1 && opt.record_revs.is_power_of_two() && opt.record_revs <= 64) {
         return Err(crate::Error::invalid("record_revs", opt.record_revs, "must be a power of two in 1..=64"));
+    }
+    let bytes = record_bytes(rotor.n_dof(), opt.step.steps_per_rev, opt.record_revs);
+    if bytes > MAX_RECORD_BYTES {
+        return Err(crate::Error::invalid(
+            "steps_per_rev x record_revs",
+            format!("{} x {}", opt.step.steps_per_rev, opt.record_revs),
+            format!(
+                "the record of {} DOFs would take {:.2} GB, more than {} GB",
+                rotor.n_dof(),
+                bytes as f64 / 1e9,
+                MAX_RECORD_BYTES as f64 / 1e9
+            ),
+        ));
+    }
+    if opt.step.steps_per_rev.saturating_mul(opt.max_revs) > MAX_STEPS {
+        return Err(crate::Error::invalid(
+            "steps_per_rev x max_revs",
+            format!("{} x {}", opt.step.steps_per_rev, opt.max_revs),
+            format!("must be at most {MAX_STEPS} steps"),
+        ));
     }
     let asm = Assembly::new(rotor);
     let st = equilibrium(rotor, &asm)?;
