@@ -127,19 +127,32 @@ fn simulate_json_reports_harmonics_and_flags() {
     assert!(err.contains("--depths") && err.contains("-0.01") && err.contains("depth 1"), "{err}");
     let out = bin().args(["simulate", "--steps-per-rev", "500"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("steps_per_rev"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--steps-per-rev"));
 }
 
 #[test]
 fn paper_writes_summary_table_and_pictures() {
-    // A short, coarse run (64 steps/rev, 3 revs, flagged not steady) only to exercise the outputs.
+    // A short, coarse run (64 steps/rev, 3 revs, flagged not steady) only to exercise the outputs:
+    // written, each case marked `not_steady`, and exit code 3 because the results are flagged.
     let dir = std::env::temp_dir().join(format!("rotorsweep-paper-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
+    // An earlier output (with its marker) is replaced as a whole, and a staging folder left by a
+    // killed run (PID 999999999 does not exist) is cleaned up.
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(".rotorsweep-output"), "").unwrap();
+    std::fs::write(dir.join("stale.csv"), "old").unwrap();
+    let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+    let stale = dir.with_file_name(format!(".{name}.partial-999999999"));
+    std::fs::create_dir_all(&stale).unwrap();
     let out = bin().args(["paper", "--steps-per-rev", "64", "--max-revs", "3", "--record-revs", "1", "--out"]).arg(&dir).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("status not_steady"));
+    assert!(!dir.join("stale.csv").exists(), "the old folder is replaced as a whole, never mixed");
+    assert!(!stale.exists(), "stale staging folder removed");
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     let psi: Vec<f64> = v["cases"].as_array().unwrap().iter().map(|c| c["psi_deg"].as_f64().unwrap()).collect();
     assert_eq!(psi, vec![0.0, 90.0, 180.0, 270.0]);
+    assert!(v["cases"].as_array().unwrap().iter().all(|c| c["status"] == "not_steady"));
     for f in ["table.txt", "orbit_D2_psi180.png", "orbit_D2_all.svg", "spectrum_D2_torsional.png", "time_D2_axial.svg"] {
         let m = std::fs::metadata(dir.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
         assert!(m.len() > 500, "{f} is {} bytes", m.len());

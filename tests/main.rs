@@ -22,3 +22,6 @@ mod gpu;
 
 /// The binary: exit codes, JSON output.
 mod cli;
+
+/// Hostile and generated input: refusals name the field, flagged results, bounded memory and time.
+mod reliability;

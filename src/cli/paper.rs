@@ -1,9 +1,10 @@
 //! `rotorsweep paper`: the seed paper's study on the default rig — steady state for ψ = 0°, 90°,
 //! 180°, 270°, a summary JSON, a terminal table of the harmonic amplitudes, and pictures (orbits of
 //! D2, spectra of horizontal, vertical, axial and torsional motion, axial and torsional time
-//! histories) as PNG and SVG. Cases run in parallel on the available cores. Everything is computed
-//! before the first file is written, and files are staged and moved in at the end, so a failed run
-//! leaves no partial output.
+//! histories) as PNG and SVG. Cases run in parallel on the available cores. The output folder is
+//! checked before computing and written through [`super::output::StagedDir`]: complete or not at
+//! all. A flagged case (diverged, touchdown, not steady) is written with its status and makes the
+//! exit code 3.
 
 use super::output::StagedDir;
 use super::simulate::{configure, render_case, run_case, CaseReport, RunArgs};

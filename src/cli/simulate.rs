@@ -225,9 +225,10 @@ impl CaseReport {
         match self.status {
             RunStatus::Ok => Ok(()),
             st => Err(Error::Flagged(format!(
-                "{} (psi = {}): {st:?}{}{}",
+                "{} (psi = {}): status {}{}{}",
                 self.model,
                 self.psi_deg.map(|p| format!("{p:.1} deg")).unwrap_or("-".into()),
+                st.as_str(),
                 self.stats.failure.as_deref().map(|f| format!(", {f}")).unwrap_or_default(),
                 if self.stats.touchdown { format!(", touchdown at {:?}", self.stats.touchdown_bearings) } else { String::new() },
             ))),
@@ -358,7 +359,7 @@ pub fn render_case(r: &CaseReport) -> String {
         return s;
     }
     if r.status != RunStatus::Ok {
-        let _ = writeln!(s, "WARNING: status {:?}: these harmonics are not those of a valid steady state", r.status);
+        let _ = writeln!(s, "WARNING: status {}: these harmonics are not those of a valid steady state", r.status.as_str());
     }
     let _ = writeln!(s, "harmonic amplitudes (0X = mean) [m, rad]:");
     let hdr: Vec<String> = (0..=MAX_ORDER).map(|k| format!("{:>10}", format!("{k}X"))).collect();

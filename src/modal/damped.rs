@@ -1,7 +1,6 @@
 //! Damped complex modes of M q̈ + C q̇ + K q = 0 (C and K need not be symmetric: gyroscopic and
 //! circulatory terms, AMB damping). Eigenvalues λ = −ζ ω_n ± i ω_n sqrt(1 − ζ²).
 
-use super::band_lu::{half_bandwidth, BandLu};
 use super::blocks::{blocks, sub};
 use super::{classify, ModeKind};
 use crate::error::{Error, Result};
@@ -73,13 +72,12 @@ pub fn refine(sys: &LinearSystem, lambda0: Complex64, x0: &DVector<Complex64>) -
     let mut v = x0 * lambda0;
     for _stage in 0..2 {
         let p = &k + &c * sigma + &m * (sigma * sigma);
-        let hb = half_bandwidth(&p);
-        let Some(lu) = BandLu::new(p, hb) else { return (sigma, x) };
+        let lu = p.lu();
         let cm = &c + &m * sigma;
         let mut est = sigma;
         for _ in 0..3 {
             let rhs = -(&m * &v) - &cm * &x;
-            let xn = lu.solve(&rhs);
+            let Some(xn) = lu.solve(&rhs) else { return (sigma, x) };
             let vn = &x + &xn * sigma;
             let num = x.dotc(&xn) + v.dotc(&vn);
             let den = x.dotc(&x) + v.dotc(&v);

@@ -11,7 +11,6 @@
 //! the already small shift error. Tests check the refined values against an independent Sturm
 //! sequence count.
 
-pub mod band_lu;
 pub mod blocks;
 pub mod campbell;
 pub mod damped;

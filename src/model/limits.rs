@@ -7,9 +7,10 @@
 //! is computed. [`num`] formats numbers in those messages (no 300-digit numbers).
 
 /// Most shaft elements in total. The assembly is dense: seven n×n f64 matrices with
-/// n = 6 (elements + 1), 7 · 1206² · 8 B ≈ 81 MB at 200 elements, and the modal analysis of a
-/// lateral block of 800 DOFs takes about a minute on 2 cores (`modes` on 108 elements: 31 s,
-/// see `docs/PERFORMANCE.md`). 200 elements of 5 mm still model a 1 m shaft finely.
+/// n = 6 (elements + 1), 7 · 1206² · 8 B ≈ 81 MB at 200 elements (peak resident memory of `modes`
+/// stays under 1 GB). Time grows faster than memory: `modes` takes 5 s on the 54-element default
+/// rig and 4 min on 108 elements on 2 cores (dense complex LUs in the inverse iteration, see
+/// `docs/PERFORMANCE.md`). 200 elements of 5 mm still model a 1 m shaft finely.
 pub const MAX_ELEMENTS: usize = 200;
 
 /// A closed range `lo..=hi` with its unit and why it is bounded there.
@@ -35,8 +36,9 @@ const fn open_lo(lo: f64, hi: f64, unit: &'static str) -> Range {
 
 /// Young's modulus: polymers (1e8) to diamond (1.2e12), with margin.
 pub const YOUNGS_MODULUS: Range = closed(1e6, 1e13, "Pa");
-/// Density: foams (10) to osmium (2.3e4), with margin.
-pub const DENSITY: Range = closed(1.0, 1e5, "kg/m^3");
+/// Density: up to osmium (2.3e4) with margin; down to 1e-6 for the massless-shaft idealization of
+/// textbook checks (a disc on a shaft of negligible mass, ρ = 1e-3 in the tests).
+pub const DENSITY: Range = closed(1e-6, 1e5, "kg/m^3");
 /// Kelvin–Voigt coefficient η_V: steel 1e-5 … 1e-3 s; 1 s already makes every mode overdamped.
 pub const MATERIAL_DAMPING: Range = closed(0.0, 1.0, "s");
 /// Element length: 0.1 mm to 10 m.

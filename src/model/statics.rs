@@ -169,8 +169,14 @@ pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
             break;
         }
     }
-    if !converged || !q.iter().all(|v| v.is_finite()) {
-        return Err(Error::Numerical(format!("static equilibrium: Newton's method did not converge in {iterations} iterations")));
+    // The strict test above can stall at the rounding level of an ill-conditioned K (a soft
+    // torsional drive next to stiff bending); what must hold is the force balance itself.
+    let scale = f.amax().max(1.0);
+    let residual = (&k * &q - f - amb_forces(rotor, &laws, &q, &cy, &cz)).amax();
+    if !(converged || residual <= 1e-8 * scale) || !q.iter().all(|v| v.is_finite()) {
+        return Err(Error::Numerical(format!(
+            "static equilibrium: Newton's method did not converge in {iterations} iterations (force residual {residual:e} N)"
+        )));
     }
     for (i, spec) in rotor.spec.ambs.iter().enumerate() {
         let r = q[index(spec.node, UY)].hypot(q[index(spec.node, UZ)]);

@@ -67,7 +67,9 @@ pub struct RunStats {
     /// The solution diverged (non-finite, a journal beyond the air gap, or a numerical failure);
     /// the run stopped.
     pub diverged: bool,
-    /// Why the run stopped, when it did (divergence or numerical failure), for the record.
+    /// Why the run stopped, when it did (divergence or numerical failure), for the record;
+    /// absent from JSON otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub failure: Option<String>,
 }
 

@@ -76,6 +76,18 @@ pub struct SteadyRun {
     pub wall_s: f64,
 }
 
+impl RunStatus {
+    /// The name used in JSON and messages.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunStatus::Ok => "ok",
+            RunStatus::NotSteady => "not_steady",
+            RunStatus::Touchdown => "touchdown",
+            RunStatus::Diverged => "diverged",
+        }
+    }
+}
+
 impl SteadyRun {
     /// The run's status (see [`RunStatus`]).
     pub fn status(&self) -> RunStatus {
