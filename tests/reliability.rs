@@ -70,6 +70,12 @@ fn extreme_sections_are_refused_not_panics() {
     }
     let err = refused(&["crack-flex", "--depth-ratio", "0.2", "--diameter", "-1"]);
     assert!(err.contains("--diameter") && err.contains("= -1"), "negative values reach the range check: {err}");
+    let err = refused(&["modes", "--speed", "1e300"]);
+    assert!(err.contains("--speed") && err.contains("100000"), "{err}");
+    let err = refused(&["modes", "--campbell", "0:1e300:3"]);
+    assert!(err.contains("--campbell"), "{err}");
+    let err = refused(&["simulate", "--psi", "1e300"]);
+    assert!(err.contains("--psi") && err.contains("3600"), "{err}");
     let err = refused(&["crack-table", "--depth-ratio", "0.2", "--step", "1e-9"]);
     assert!(err.contains("--step") && err.contains("0.1"), "{err}");
 }

@@ -152,9 +152,7 @@ fn onset(
 /// The modal report of `rotor` with the damped modes at `speed` [rad/s], `count` modes per list
 /// (1..=100) and a Campbell table at `campbell_speeds` [rad/s] when given.
 pub fn analyze(rotor: &Rotor, speed: f64, count: usize, campbell_speeds: Option<&[f64]>) -> Result<ModalReport> {
-    if !(speed.is_finite() && speed >= 0.0) {
-        return Err(Error::invalid("--speed", speed, "must be finite and >= 0 rad/s"));
-    }
+    crate::model::limits::SPEED.check("--speed", speed)?;
     if !(1..=100).contains(&count) {
         return Err(Error::invalid("--count", count, "must be in 1..=100"));
     }
