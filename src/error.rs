@@ -26,13 +26,12 @@ pub enum Error {
         message: String,
     },
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The path involved.
         path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        /// The underlying error (shown in the message, not chained, so it is printed once).
+        cause: std::io::Error,
     },
     /// A numerical procedure failed (singular matrix, no convergence).
     #[error("numerical failure: {0}")]

@@ -250,6 +250,72 @@ fn paper_output_folder_is_checked_before_computing() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn probed_edge_inputs_are_refused_by_field() {
+    // Found by a hostile-input probe of the CLI (session of 2026-12-16).
+    let dir = scratch("probe");
+    let write = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    // A second document after the first was silently ignored (it could be the invalid one).
+    let two = write("two.json", format!("{DEFAULT_RIG_JSON}\n{{\"name\": 1}}"));
+    let err = refused(&["modes", "--model", &two]);
+    assert!(err.contains("after the end of the JSON document"), "{err}");
+    // Unbounded reads.
+    let err = refused(&["modes", "--model", "/dev/zero"]);
+    assert!(err.contains("/dev/zero") && err.contains("MiB"), "{err}");
+    // Values that passed the ranges but broke the engine (exit 1) or printed NaN in messages.
+    for (ptr, val, field) in [
+        ("/ambs/0/p_gain", serde_json::json!(4000.0000001), "ambs[0].p_gain"),
+        ("/ambs/0/turns", serde_json::json!(1e-200), "ambs[0].turns"),
+        ("/ambs/0/nominal_gap", serde_json::json!(1e-300), "ambs[0].nominal_gap"),
+        ("/ambs/1/name", serde_json::json!("MB1"), "ambs[1].name"),
+        ("/cracks/0/name", serde_json::json!(""), "cracks[0].name"),
+        ("/name", serde_json::json!("rig\u{1b}[2J"), "name"),
+    ] {
+        let mut v = rig();
+        *v.pointer_mut(ptr).unwrap() = val;
+        let (code, err) = modes_on(&v, "edge");
+        assert_eq!(code, 2, "{field}: {err}");
+        assert!(err.contains(&format!("`{field}`")) && !err.contains("NaN") && !err.contains('\u{1b}'), "{field}: {err}");
+    }
+    let mut v = rig();
+    v["linear_bearings"] =
+        serde_json::json!([{ "node": 6, "k_yy": 1e-300, "k_zz": 1e-300 }, { "node": 34, "k_yy": 1e-300, "k_zz": 1e-300 }]);
+    v["ambs"] = serde_json::json!([]);
+    let (code, err) = modes_on(&v, "weak");
+    assert_eq!(code, 2, "near-zero bearings do not count as supports: {err}");
+    let mut v = rig();
+    v["speed"] = 1e-300.into();
+    let slow = write("slow.json", v.to_string());
+    let err = refused(&["simulate", "--model", &slow]);
+    assert!(err.contains("`speed`") && err.contains("0.1 rad/s"), "{err}");
+    let mut v = rig();
+    v["cracks"] = serde_json::json!([]);
+    let nocrack = write("nocrack.json", v.to_string());
+    let err = refused(&["paper", "--model", &nocrack, "--out", &dir.join("p").display().to_string()]);
+    assert!(err.contains("`cracks`") && !err.contains("--psi"), "{err}");
+    let err = refused(&["modes", "--campbell", "-5:10:2"]);
+    assert!(err.contains("--campbell") && err.contains("FROM"), "negative FROM reaches the range check: {err}");
+    let err = refused(&["modes", "--campbell", "0:400:10000"]);
+    assert!(err.contains("500"), "{err}");
+    let err = refused(&["modes", "--model", "/nonexistent/m.json"]);
+    assert_eq!(err.matches("os error").count(), 1, "the OS message once: {err}");
+    // A model without cracks has no ψ: the key is absent, not null; spaces in --depths are fine.
+    let out = bin().args(["simulate", "--model", &nocrack, "--steps-per-rev", "64", "--max-revs", "1", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(3), "1 revolution is not steady");
+    let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j.get("psi_deg").is_none());
+    assert_no_null(&j, "", &[]);
+    let out =
+        bin().args(["simulate", "--depths", " 0.01 , 0.012 ", "--steps-per-rev", "64", "--max-revs", "1", "--json"]).output().unwrap();
+    let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["depths_m"], serde_json::json!([0.01, 0.012]));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Generated inputs.
 
@@ -434,7 +500,7 @@ fn generated_cli_values_exit_0_or_2_with_the_flag_named() {
             Some(0) => {
                 n_ok += 1;
                 let j: Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{args:?}: {e}"));
-                assert_no_null(&j, "", &["closure_line", "mode3_factor"]);
+                assert_no_null(&j, "", &[]);
             }
             Some(2) => assert!(err.contains("--") && (err.contains('`') || err.contains('\'')), "{args:?}: refusal names no flag: {err}"),
             c => panic!("{args:?}: exit {c:?}: {err}"),

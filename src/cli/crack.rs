@@ -13,7 +13,7 @@ use serde::Serialize;
 /// Section and material options shared by both commands.
 #[derive(Debug, Args)]
 pub struct SectionArgs {
-    /// Crack depth over shaft diameter a/D, in (0, 0.5].
+    /// Crack depth over shaft diameter a/D, in [0.001, 0.5].
     #[arg(long)]
     pub depth_ratio: f64,
     /// Shaft diameter D [m].
@@ -41,11 +41,13 @@ pub struct SectionArgs {
 
 impl SectionArgs {
     fn section(&self) -> Result<CrackSection> {
-        if !(self.depth_ratio > 0.0 && self.depth_ratio <= 0.5) {
+        // Below a/D = 1e-3 the crack changes the stiffness by less than 1e-8 and the breathing
+        // function (1 − k)/(1 − k_open) is a ratio of rounding errors.
+        if !(self.depth_ratio >= 1e-3 && self.depth_ratio <= 0.5) {
             return Err(Error::invalid(
                 "--depth-ratio",
                 limits::num(self.depth_ratio),
-                "must be in (0, 0.5] (the strip model is valid up to half the diameter)",
+                "must be in [0.001, 0.5] (the strip model is valid up to half the diameter; shallower cracks are numerically invisible)",
             ));
         }
         limits::DIAMETER.check("--diameter", self.diameter)?;

@@ -79,19 +79,19 @@ pub struct SpeedRange {
     pub from: f64,
     /// Last speed [rad/s], > FROM.
     pub to: f64,
-    /// Number of speeds, 2..=10000.
+    /// Number of speeds, 2..=500 (each costs a damped modal analysis, up to seconds).
     pub n: usize,
 }
 
 impl SpeedRange {
     /// Parse and check `FROM:TO:N`.
     pub fn parse(s: &str) -> std::result::Result<Self, String> {
-        let bad = || "must be FROM:TO:N with 0 <= FROM < TO <= 1e5 (rad/s) and 2 <= N <= 10000, e.g. 0:400:41".to_string();
+        let bad = || "must be FROM:TO:N with 0 <= FROM < TO <= 1e5 (rad/s) and 2 <= N <= 500, e.g. 0:400:41".to_string();
         let p: Vec<&str> = s.split(':').map(str::trim).collect();
         let [from, to, n] = p.as_slice() else { return Err(bad()) };
         let (from, to, n): (f64, f64, usize) =
             (from.parse().map_err(|_| bad())?, to.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
-        if !(from >= 0.0 && to > from && crate::model::limits::SPEED.contains(to) && (2..=10000).contains(&n)) {
+        if !(from >= 0.0 && to > from && crate::model::limits::SPEED.contains(to) && (2..=500).contains(&n)) {
             return Err(bad());
         }
         Ok(SpeedRange { from, to, n })

@@ -16,8 +16,8 @@ pub struct ModesArgs {
     /// Speed for the damped modes [rad/s]; default: the model's `speed`.
     #[arg(long)]
     pub speed: Option<f64>,
-    /// Campbell table over N equally spaced speeds FROM:TO [rad/s] (0 <= FROM < TO, 2 <= N <= 10000).
-    #[arg(long, value_parser = SpeedRange::parse)]
+    /// Campbell table over N equally spaced speeds FROM:TO [rad/s] (0 <= FROM < TO <= 1e5, 2 <= N <= 500).
+    #[arg(long, allow_hyphen_values = true, value_parser = SpeedRange::parse)]
     pub campbell: Option<SpeedRange>,
     /// Number of modes to list (1..=100).
     #[arg(long, default_value_t = 10)]

@@ -21,7 +21,7 @@ pub struct StagedDir {
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |source| Error::Io { path: path.to_path_buf(), source }
+    move |cause| Error::Io { path: path.to_path_buf(), cause }
 }
 
 /// Whether process `pid` is alive (Linux: /proc; elsewhere assume it is, and keep its folder).

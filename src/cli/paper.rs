@@ -194,6 +194,13 @@ fn plots(dir: &Path, rotor: &Rotor, runs: &[(CaseReport, SteadyRun)]) -> Result<
 pub fn run(a: &PaperArgs) -> Result<()> {
     let base = super::load_model(&a.model)?;
     let opt = a.run.options(base.n_dof())?;
+    if base.spec.cracks.len() != 2 {
+        return Err(Error::invalid(
+            "cracks",
+            format!("{} crack(s)", base.spec.cracks.len()),
+            "the paper's study needs a model with exactly two cracks (CR2 is turned to psi = 0, 90, 180, 270 deg from CR1)",
+        ));
+    }
     let rotors: Vec<Rotor> = PAPER_PSI.iter().map(|&p| configure(&base, Some(p), None)).collect::<Result<_>>()?;
     // The target is checked (and the staging folder made) before the minutes of computation.
     let out = StagedDir::prepare("--out", &a.out, a.force)?;
@@ -226,7 +233,7 @@ pub fn run(a: &PaperArgs) -> Result<()> {
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Numerical(e.to_string()))?;
     let text: String = reports.iter().map(render_case).collect::<Vec<_>>().join("\n") + "\n" + &table(&reports);
     fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-        move |source| Error::Io { path: path.to_path_buf(), source }
+        move |cause| Error::Io { path: path.to_path_buf(), cause }
     }
     let dir = out.path();
     let p = dir.join("summary.json");

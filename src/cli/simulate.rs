@@ -120,7 +120,7 @@ pub struct SimulateArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub psi: Option<f64>,
     /// Crack depths A1,A2,... [m], one per crack of the model, comma-separated.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = parse_f64_trimmed)]
     pub depths: Option<Vec<f64>>,
     /// Node for the node harmonics (default: the last disc, D2).
     #[arg(long)]
@@ -134,6 +134,11 @@ pub struct SimulateArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A float with surrounding spaces allowed (`--depths " 0.01 , 0.01 "`).
+fn parse_f64_trimmed(s: &str) -> std::result::Result<f64, String> {
+    s.trim().parse().map_err(|_| format!("{s:?} is not a number (depths in m, comma-separated)"))
 }
 
 /// Harmonics of one position.
@@ -184,7 +189,9 @@ pub fn add_orbits(report: &mut CaseReport, run: &SteadyRun) {
 pub struct CaseReport {
     /// Model name.
     pub model: String,
-    /// ψ [deg] (angle of the second crack from the first), if two cracks.
+    /// ψ [deg] in [0, 360) (angle of the second crack from the first); absent unless the model
+    /// has two cracks or more.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub psi_deg: Option<f64>,
     /// Crack depths [m].
     pub depths_m: Vec<f64>,
@@ -309,7 +316,15 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
         return Err(Error::invalid("--node", node, format!("must be a node index in 0..={}", rotor.n_nodes() - 1)));
     }
     let run = steady::run(rotor, opt)?;
-    let psi = (rotor.spec.cracks.len() >= 2).then(|| (rotor.spec.cracks[1].angle - rotor.spec.cracks[0].angle).to_degrees());
+    let psi = (rotor.spec.cracks.len() >= 2).then(|| {
+        let p = (rotor.spec.cracks[1].angle - rotor.spec.cracks[0].angle).to_degrees().rem_euclid(360.0);
+        // −1e-15° wraps to 360 − 1e-15 (= 360.0 in f64): that is 0.
+        if 360.0 - p < 1e-9 {
+            0.0
+        } else {
+            p + 0.0
+        }
+    });
     let report = CaseReport {
         model: rotor.spec.name.clone(),
         psi_deg: psi,

@@ -16,7 +16,9 @@ pub struct BreathingPoint {
     pub angle_deg: f64,
     /// Open intervals of the crack edge in units of the half-width b, x/b ∈ [−1, 1].
     pub open_intervals: Vec<(f64, f64)>,
-    /// Closure-line position x_c/b when there is exactly one (partial) open interval.
+    /// Closure-line position x_c/b when there is exactly one (partial) open interval (absent from
+    /// JSON otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub closure_line: Option<f64>,
     /// Open fraction of the crack edge (length of the open intervals / 2b) [-].
     pub open_fraction: f64,
@@ -70,7 +72,7 @@ pub fn cycle(sec: &CrackSection, l: f64, angles_deg: &[f64]) -> Result<Vec<Breat
             Ok(BreathingPoint {
                 angle_deg: deg,
                 open_fraction: u.iter().map(|(a, c)| c - a).sum::<f64>() / 2.0 + 0.0,
-                open_area_fraction: sec.open_area_fraction(&open),
+                open_area_fraction: sec.open_area_fraction(&open) + 0.0,
                 open_intervals: u.clone(),
                 closure_line,
                 k_xixi: k[(0, 0)],

@@ -53,14 +53,14 @@ pub const DISC_INERTIA: Range = closed(0.0, 1e7, "kg m^2");
 pub const ECCENTRICITY: Range = closed(0.0, 0.1, "m");
 /// Rotor-fixed angles: any finite value, but no more than 1000 turns.
 pub const ANGLE: Range = closed(-6283.0, 6283.0, "rad");
-/// Turns per electromagnet.
-pub const TURNS: Range = open_lo(0.0, 1e5, "");
-/// Pole-face area.
-pub const POLE_AREA: Range = open_lo(0.0, 1.0, "m^2");
-/// Nominal air gap: AMBs run at 0.2 … 2 mm.
-pub const NOMINAL_GAP: Range = open_lo(0.0, 0.1, "m");
-/// Bias current.
-pub const BIAS_CURRENT: Range = open_lo(0.0, 1e3, "A");
+/// Turns per electromagnet (a coil has at least one; k_m ∝ N² must not underflow).
+pub const TURNS: Range = closed(1.0, 1e5, "");
+/// Pole-face area: 1 mm² (a micro-bearing) to 1 m².
+pub const POLE_AREA: Range = closed(1e-6, 1.0, "m^2");
+/// Nominal air gap: AMBs run at 0.2 … 2 mm; 10 µm to 0.1 m keeps 1/s0³ finite.
+pub const NOMINAL_GAP: Range = closed(1e-5, 0.1, "m");
+/// Bias current: 1 mA to 1 kA.
+pub const BIAS_CURRENT: Range = closed(1e-3, 1e3, "A");
 /// Coil current limit (must also exceed the bias current).
 pub const MAX_COIL_CURRENT: Range = open_lo(0.0, 1e4, "A");
 /// Proportional gain.
@@ -81,6 +81,17 @@ pub const MASS_PROPORTIONAL: Range = closed(0.0, 1e4, "1/s");
 pub const GRAVITY: Range = closed(0.0, 100.0, "m/s^2");
 /// Shaft speed: up to 1e5 rad/s (about 1 million rpm, beyond any AMB spindle).
 pub const SPEED: Range = closed(0.0, 1e5, "rad/s");
+/// Slowest speed of a time simulation: 0.1 rad/s (about 1 rpm); the step is 2π/(ω N), and a
+/// slower rotor is quasi-static (use `modes` for its statics).
+pub const MIN_SIMULATION_SPEED: f64 = 0.1;
+/// Smallest support stiffness that counts as a support in the static-equilibrium check [N/m or
+/// N m/rad]: below it the rotor is, to rounding, unsupported.
+pub const MIN_SUPPORT_STIFFNESS: f64 = 1.0;
+/// Margin of the AMB closed-loop stiffness: k_i P ≥ (1 + margin) k_s. Just above k_s the
+/// closed-loop stiffness vanishes, the rotor sags without bound and Newton's method stalls.
+pub const AMB_STIFFNESS_MARGIN: f64 = 0.05;
+/// Longest name (discs, bearings, cracks, the model) [characters].
+pub const MAX_NAME: usize = 64;
 
 /// A number as error messages show it: plain for ordinary magnitudes, in exponent form otherwise.
 pub fn num(v: f64) -> String {

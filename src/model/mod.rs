@@ -21,16 +21,34 @@ use crate::error::{Error, Result};
 /// The seed paper's rig with the project's assumed values (see `docs/DEFAULT_RIG.md`).
 pub const DEFAULT_RIG_JSON: &str = include_str!("../../sweeps/default_rig.json");
 
+/// Largest model or sweep file read [bytes]: a rotor is a few kB; this stops `--model /dev/zero`.
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// Read a UTF-8 text file of at most [`MAX_FILE_BYTES`].
+pub fn read_bounded(path: &std::path::Path) -> Result<String> {
+    use std::io::Read;
+    let io = |cause| Error::Io { path: path.to_path_buf(), cause };
+    let mut text = String::new();
+    std::fs::File::open(path).map_err(io)?.take(MAX_FILE_BYTES + 1).read_to_string(&mut text).map_err(io)?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(Error::invalid(path.display().to_string(), "file", format!("must be at most {} MiB", MAX_FILE_BYTES >> 20)));
+    }
+    Ok(text)
+}
+
 /// Parse JSON into `T`, naming the JSON path of the offending field in the error
 /// (`ambs[0].backup_clearance: invalid type: null, expected f64 at line 1 column 1053`).
 pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, what: &str) -> Result<T> {
     let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    let value = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
         let message = if path.is_empty() || path == "." { inner.to_string() } else { format!("`{path}`: {inner}") };
         Error::Parse { what: what.to_string(), message }
-    })
+    })?;
+    // Nothing but whitespace may follow the document (a second object would be ignored).
+    de.end().map_err(|e| Error::Parse { what: what.to_string(), message: format!("{e} (data after the end of the JSON document)") })?;
+    Ok(value)
 }
 
 /// A validated rotor.
@@ -60,8 +78,7 @@ impl Rotor {
 
     /// Read, parse and validate a model file.
     pub fn from_file(path: &std::path::Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
-        Self::from_json(&text, &path.display().to_string())
+        Self::from_json(&read_bounded(path)?, &path.display().to_string())
     }
 
     /// Validate a spec and derive the geometry.
@@ -124,6 +141,37 @@ impl Rotor {
     /// Check every field against its allowed range ([`limits`]). Errors name the field.
     pub fn validate(spec: &RotorSpec) -> Result<()> {
         use limits::*;
+        fn name(field: String, s: &str) -> Result<()> {
+            if s.chars().count() > MAX_NAME || s.chars().any(char::is_control) {
+                return Err(Error::invalid(
+                    field,
+                    format!("{:?}", s.chars().take(MAX_NAME).collect::<String>()),
+                    format!("must be at most {MAX_NAME} characters, none of them control characters"),
+                ));
+            }
+            Ok(())
+        }
+        fn unique<'a>(list: &str, names: impl Iterator<Item = &'a str>) -> Result<()> {
+            let names: Vec<&str> = names.collect();
+            for (i, n) in names.iter().enumerate() {
+                name(format!("{list}[{i}].name"), n)?;
+                if n.is_empty() {
+                    return Err(Error::invalid(format!("{list}[{i}].name"), "\"\"", "must not be empty (it labels outputs)"));
+                }
+                if let Some(j) = names[..i].iter().position(|m| m == n) {
+                    return Err(Error::invalid(
+                        format!("{list}[{i}].name"),
+                        n,
+                        format!("is already the name of {list}[{j}]; names label outputs and must be unique"),
+                    ));
+                }
+            }
+            Ok(())
+        }
+        name("name".into(), &spec.name)?;
+        unique("discs", spec.discs.iter().map(|d| d.name.as_str()))?;
+        unique("ambs", spec.ambs.iter().map(|d| d.name.as_str()))?;
+        unique("cracks", spec.cracks.iter().map(|d| d.name.as_str()))?;
         let m = &spec.material;
         YOUNGS_MODULUS.check("material.youngs_modulus", m.youngs_modulus)?;
         if !(m.poisson_ratio > 0.0 && m.poisson_ratio < 0.5) {
@@ -204,13 +252,14 @@ impl Rotor {
                 ));
             }
             let lin = amb::AmbLaw::new(a).linearize(0.0);
-            if lin.k_i * a.p_gain <= lin.k_s {
+            if lin.k_i * a.p_gain < (1.0 + AMB_STIFFNESS_MARGIN) * lin.k_s || !(lin.k_i * a.p_gain).is_finite() {
                 return Err(Error::invalid(
                     f("p_gain"),
-                    a.p_gain,
+                    num(a.p_gain),
                     format!(
-                        "must exceed k_s/k_i = {:.6e} A/m (closed-loop stiffness k_i P - k_s must be > 0; k_i = {:.6e} N/A, k_s = {:.6e} N/m)",
-                        lin.k_s / lin.k_i,
+                        "must be at least {} k_s/k_i = {:.6e} A/m (closed-loop stiffness k_i P - k_s must be clearly > 0; k_i = {:.6e} N/A, k_s = {:.6e} N/m)",
+                        1.0 + AMB_STIFFNESS_MARGIN,
+                        (1.0 + AMB_STIFFNESS_MARGIN) * lin.k_s / lin.k_i,
                         lin.k_i,
                         lin.k_s
                     ),

@@ -206,7 +206,7 @@ pub struct CrackConstants {
     pub kappa: f64,
     /// Mode-III energy factor m inside (1/E')(K_I² + K_II² + m K_III²) [-]. Default `None` = 1 + ν,
     /// the literature's convention (the exact 1/(2G) energy is m = 1/(1 − ν)).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mode3_factor: Option<f64>,
     /// Factor on c(M_η, M_η) [-]. Default 1, what (★) gives (32/π); 0.5 reproduces the ROSS table
     /// and `crack_ele_papa.m` (16/π).

@@ -13,7 +13,7 @@
 use super::amb::AmbLaw;
 use super::assembly::{amb_laws, AmbOperatingPoint, Assembly};
 use super::dof::{index, UY, UZ};
-use super::limits::num;
+use super::limits::{num, MIN_SUPPORT_STIFFNESS};
 use super::Rotor;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
@@ -56,7 +56,8 @@ pub fn check_supported(rotor: &Rotor) -> Result<()> {
     let spec = &rotor.spec;
     for (plane, field) in [("y", "k_yy"), ("z", "k_zz")] {
         let mut nodes: Vec<usize> = spec.ambs.iter().map(|a| a.node).collect();
-        nodes.extend(spec.linear_bearings.iter().filter(|b| if plane == "y" { b.k_yy > 0.0 } else { b.k_zz > 0.0 }).map(|b| b.node));
+        let k = |b: &crate::model::LinearBearingSpec| if plane == "y" { b.k_yy } else { b.k_zz };
+        nodes.extend(spec.linear_bearings.iter().filter(|b| k(b) >= MIN_SUPPORT_STIFFNESS).map(|b| b.node));
         nodes.sort_unstable();
         nodes.dedup();
         if nodes.len() < 2 {
@@ -64,7 +65,7 @@ pub fn check_supported(rotor: &Rotor) -> Result<()> {
                 "ambs, linear_bearings",
                 format!("{} supported node(s) in the {plane} plane", nodes.len()),
                 format!(
-                    "the rotor needs lateral supports at two different nodes at least (AMBs, or linear bearings with {field} > 0); \
+                    "the rotor needs lateral supports at two different nodes at least (AMBs, or linear bearings with {field} >= {MIN_SUPPORT_STIFFNESS} N/m); \
                      otherwise it has no static equilibrium (it falls or tilts freely)"
                 ),
             ));
@@ -73,11 +74,11 @@ pub fn check_supported(rotor: &Rotor) -> Result<()> {
     for (list, name, what) in
         [(&spec.axial_supports, "axial_supports", "slide along x"), (&spec.torsional_supports, "torsional_supports", "turn about x")]
     {
-        if !list.iter().any(|s| s.stiffness > 0.0) {
+        if !list.iter().any(|s| s.stiffness >= MIN_SUPPORT_STIFFNESS) {
             return Err(Error::invalid(
                 name,
-                format!("{} support(s), none with stiffness > 0", list.len()),
-                format!("needs at least one support with stiffness > 0; otherwise the rotor is free to {what} (singular stiffness)"),
+                format!("{} support(s), none with stiffness >= {MIN_SUPPORT_STIFFNESS}", list.len()),
+                format!("needs at least one support with stiffness >= {MIN_SUPPORT_STIFFNESS} (N/m, N m/rad); otherwise the rotor is free to {what} (singular stiffness)"),
             ));
         }
     }

@@ -129,8 +129,9 @@ impl FullOrder {
     /// Set up from the static equilibrium `st` (initial state: q = q_static, q̇ = 0).
     pub fn new(rotor: &Rotor, asm: &Assembly, st: &StaticState, opt: &StepOptions) -> Result<Self> {
         let omega = rotor.spec.speed;
-        if omega.is_nan() || omega <= 0.0 {
-            return Err(Error::invalid("speed", omega, "must be > 0 rad/s for a time simulation"));
+        let min = crate::model::limits::MIN_SIMULATION_SPEED;
+        if omega.is_nan() || omega < min {
+            return Err(Error::invalid("speed", crate::model::limits::num(omega), format!("must be >= {min} rad/s for a time simulation")));
         }
         if !(opt.steps_per_rev >= 64 && opt.steps_per_rev.is_power_of_two() && opt.steps_per_rev <= 1 << 16) {
             return Err(Error::invalid("steps_per_rev", opt.steps_per_rev, "must be a power of two in 64..=65536"));
