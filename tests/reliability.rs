@@ -288,6 +288,19 @@ fn probed_edge_inputs_are_refused_by_field() {
     let (code, err) = modes_on(&v, "weak");
     assert_eq!(code, 2, "near-zero bearings do not count as supports: {err}");
     let mut v = rig();
+    let c = v["cracks"][0].clone();
+    v["cracks"] = (1..=9)
+        .map(|e| {
+            let mut c = c.clone();
+            c["element"] = (e + 6).into();
+            c["name"] = format!("C{e}").into();
+            c
+        })
+        .collect();
+    let (code, err) = modes_on(&v, "manycracks");
+    assert_eq!(code, 2);
+    assert!(err.contains("`cracks`") && err.contains("at most 8"), "{err}");
+    let mut v = rig();
     v["speed"] = 1e-300.into();
     let slow = write("slow.json", v.to_string());
     let err = refused(&["simulate", "--model", &slow]);

@@ -90,6 +90,10 @@ pub const MIN_SUPPORT_STIFFNESS: f64 = 1.0;
 /// Margin of the AMB closed-loop stiffness: k_i P ≥ (1 + margin) k_s. Just above k_s the
 /// closed-loop stiffness vanishes, the rotor sags without bound and Newton's method stalls.
 pub const AMB_STIFFNESS_MARGIN: f64 = 0.05;
+/// Most cracks in one rotor: each breathing crack adds its closure-line search and element
+/// rebuild to every Newton iteration (54 cracks took 61 s for 3 revolutions at 64 steps).
+pub const MAX_CRACKS: usize = 8;
+
 /// Longest name (discs, bearings, cracks, the model) [characters].
 pub const MAX_NAME: usize = 64;
 

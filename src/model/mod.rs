@@ -299,6 +299,15 @@ impl Rotor {
         if !(cc.c44_factor.is_finite() && cc.c44_factor > 0.0 && cc.c44_factor <= 2.0) {
             return Err(Error::invalid("crack_constants.c44_factor", cc.c44_factor, "must be in (0, 2]"));
         }
+        if spec.cracks.len() > MAX_CRACKS {
+            return Err(Error::invalid(
+                "cracks",
+                format!("{} cracks", spec.cracks.len()),
+                format!(
+                    "at most {MAX_CRACKS}: each breathing crack adds a closure-line search and a 12x12 element rebuild to every iteration"
+                ),
+            ));
+        }
         for (i, c) in spec.cracks.iter().enumerate() {
             let f = |s: &str| format!("cracks[{i}].{s}");
             // `element` is 1-based (element e joins nodes e−1 and e) while nodes are 0-based:
