@@ -51,6 +51,11 @@ impl Error {
         Error::Invalid { field: field.into(), value: value.to_string(), allowed: allowed.into() }
     }
 
+    /// `map_err` adapter for an I/O failure on `path`: `.map_err(Error::io(path))`.
+    pub fn io(path: &std::path::Path) -> impl Fn(std::io::Error) -> Self + '_ {
+        move |cause| Error::Io { path: path.to_path_buf(), cause }
+    }
+
     /// True when the error is the user's input (exit code 2), not a failure of the engine.
     pub fn is_input_error(&self) -> bool {
         matches!(self, Error::Invalid { .. } | Error::Parse { .. } | Error::Io { .. })

@@ -20,10 +20,6 @@ pub struct StagedDir {
     committed: bool,
 }
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |cause| Error::Io { path: path.to_path_buf(), cause }
-}
-
 /// Whether process `pid` is alive (Linux: /proc; elsewhere assume it is, and keep its folder).
 fn alive(pid: u32) -> bool {
     if cfg!(target_os = "linux") {
@@ -41,7 +37,11 @@ impl StagedDir {
         if target.exists() && !target.is_dir() {
             return Err(Error::invalid(flag, &shown, "is an existing file; must be a folder (new, empty, or any with --force)"));
         }
-        if target.is_dir() && !force && !target.join(MARKER).is_file() && std::fs::read_dir(target).map_err(io(target))?.next().is_some() {
+        if target.is_dir()
+            && !force
+            && !target.join(MARKER).is_file()
+            && std::fs::read_dir(target).map_err(Error::io(target))?.next().is_some()
+        {
             return Err(Error::invalid(
                 flag,
                 &shown,
@@ -56,8 +56,8 @@ impl StagedDir {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        std::fs::create_dir_all(&parent).map_err(io(&parent))?;
-        for e in std::fs::read_dir(&parent).map_err(io(&parent))?.flatten() {
+        std::fs::create_dir_all(&parent).map_err(Error::io(&parent))?;
+        for e in std::fs::read_dir(&parent).map_err(Error::io(&parent))?.flatten() {
             let f = e.file_name().to_string_lossy().into_owned();
             let pid = [format!(".{name}.partial-"), format!(".{name}.old-")]
                 .iter()
@@ -69,9 +69,10 @@ impl StagedDir {
             }
         }
         let stage = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        std::fs::create_dir(&stage).map_err(io(&stage))?;
+        std::fs::create_dir(&stage).map_err(Error::io(&stage))?;
         let marker = stage.join(MARKER);
-        std::fs::write(&marker, "written by rotorsweep; the next run into this folder replaces it as a whole\n").map_err(io(&marker))?;
+        std::fs::write(&marker, "written by rotorsweep; the next run into this folder replaces it as a whole\n")
+            .map_err(Error::io(&marker))?;
         Ok(StagedDir { target: target.to_path_buf(), stage, committed: false })
     }
 
@@ -87,14 +88,14 @@ impl StagedDir {
         if self.target.exists() {
             let name = self.target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let old = self.stage.with_file_name(format!(".{name}.old-{}", std::process::id()));
-            std::fs::rename(&self.target, &old).map_err(io(&self.target))?;
+            std::fs::rename(&self.target, &old).map_err(Error::io(&self.target))?;
             if let Err(e) = std::fs::rename(&self.stage, &self.target) {
                 let _ = std::fs::rename(&old, &self.target);
-                return Err(io(&self.target)(e));
+                return Err(Error::io(&self.target)(e));
             }
             let _ = std::fs::remove_dir_all(&old);
         } else {
-            std::fs::rename(&self.stage, &self.target).map_err(io(&self.target))?;
+            std::fs::rename(&self.stage, &self.target).map_err(Error::io(&self.target))?;
         }
         self.committed = true;
         Ok(())

@@ -232,20 +232,17 @@ pub fn run(a: &PaperArgs) -> Result<()> {
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Numerical(e.to_string()))?;
     let text: String = reports.iter().map(render_case).collect::<Vec<_>>().join("\n") + "\n" + &table(&reports);
-    fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-        move |cause| Error::Io { path: path.to_path_buf(), cause }
-    }
     let dir = out.path();
     let p = dir.join("summary.json");
-    std::fs::write(&p, &json).map_err(io(&p))?;
+    std::fs::write(&p, &json).map_err(Error::io(&p))?;
     let p = dir.join("table.txt");
-    std::fs::write(&p, &text).map_err(io(&p))?;
+    std::fs::write(&p, &text).map_err(Error::io(&p))?;
     // A diverged case has no record: no time series and no pictures of it (its status is in the
     // summary and the table).
     let valid: Vec<(CaseReport, SteadyRun)> = runs.into_iter().filter(|(c, _)| c.status != RunStatus::Diverged).collect();
     for (c, r) in &valid {
         let p = dir.join(format!("timeseries_psi{:03.0}.csv", c.psi_deg.unwrap_or(0.0)));
-        std::fs::write(&p, timeseries_csv(&base, r)).map_err(io(&p))?;
+        std::fs::write(&p, timeseries_csv(&base, r)).map_err(Error::io(&p))?;
     }
     if !a.no_plots && !valid.is_empty() {
         plots(dir, &base, &valid)?;

@@ -27,9 +27,9 @@ pub const MAX_FILE_BYTES: u64 = 16 << 20;
 /// Read a UTF-8 text file of at most [`MAX_FILE_BYTES`].
 pub fn read_bounded(path: &std::path::Path) -> Result<String> {
     use std::io::Read;
-    let io = |cause| Error::Io { path: path.to_path_buf(), cause };
+    let io = Error::io(path);
     let mut text = String::new();
-    std::fs::File::open(path).map_err(io)?.take(MAX_FILE_BYTES + 1).read_to_string(&mut text).map_err(io)?;
+    std::fs::File::open(path).map_err(&io)?.take(MAX_FILE_BYTES + 1).read_to_string(&mut text).map_err(&io)?;
     if text.len() as u64 > MAX_FILE_BYTES {
         return Err(Error::invalid(path.display().to_string(), "file", format!("must be at most {} MiB", MAX_FILE_BYTES >> 20)));
     }
