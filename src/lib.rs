@@ -32,6 +32,7 @@ pub mod modal;
 pub mod model;
 pub mod plot;
 pub mod quadrature;
+pub mod reduced;
 pub mod sim;
 pub mod spectrum;
 

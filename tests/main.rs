@@ -25,3 +25,6 @@ mod cli;
 
 /// Hostile and generated input: refusals name the field, flagged results, bounded memory and time.
 mod reliability;
+
+/// Reduced (modal) model: static exactness, frequencies, f32 mirror, chunking, vs the full order.
+mod reduced;

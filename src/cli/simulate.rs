@@ -5,6 +5,8 @@ use super::{emit, load_model};
 use crate::error::{Error, Result};
 use crate::model::dof::{index, TX, UX, UY, UZ};
 use crate::model::{limits, Rotor};
+use crate::reduced::prepare::CaseOptions;
+use crate::reduced::{Precision, ReducedOptions, ReducedRun, Truncation};
 use crate::sim::crack::CrackMode;
 use crate::sim::integrator::RunStats;
 use crate::sim::steady::{self, RunStatus, SteadyOptions, SteadyRun};
@@ -12,6 +14,10 @@ use crate::spectrum::{harmonics, Harmonic};
 use clap::Args;
 use serde::Serialize;
 use std::path::PathBuf;
+
+/// The phase convention written with every case.
+pub const PHASE_ORIGIN: &str =
+    "t = 0 at the first recorded sample, a whole revolution: shaft angle 0, CR1's mouth and the unbalance toward +z; x(t) = sum A_k cos(k w t + phase_k)";
 
 /// Highest harmonic order reported.
 pub const MAX_ORDER: usize = 8;
@@ -128,12 +134,108 @@ pub struct SimulateArgs {
     /// Run options.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Run the reduced (modal) model instead of the full order (same JSON; `docs/REDUCED.md`).
+    #[arg(long)]
+    pub reduced: bool,
+    /// Reduced-model options.
+    #[command(flatten)]
+    pub model_reduction: ReducedArgs,
     /// Include one revolution of the orbit of every position in the JSON.
     #[arg(long)]
     pub orbit: bool,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `--precision` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PrecisionArg {
+    /// Single precision: the CPU mirror of the WGSL kernel.
+    F32,
+    /// Double precision: the reduced model's reference.
+    F64,
+}
+
+/// Options of the reduced model (`simulate --reduced`, `compare`).
+#[derive(Debug, Args, Clone)]
+pub struct ReducedArgs {
+    /// Precision of the reduced model's kernel.
+    #[arg(long, value_enum)]
+    pub precision: Option<PrecisionArg>,
+    /// Keep the lowest N undamped modes (1…32); default: every mode the step integrates stably.
+    #[arg(long, conflicts_with = "cutoff_hz")]
+    pub modes: Option<usize>,
+    /// Keep the modes up to this frequency [Hz]; the step is refined if they need it.
+    #[arg(long, allow_hyphen_values = true)]
+    pub cutoff_hz: Option<f64>,
+}
+
+impl ReducedArgs {
+    fn given(&self) -> bool {
+        self.precision.is_some() || self.modes.is_some() || self.cutoff_hz.is_some()
+    }
+
+    /// The reduced-model options for run settings `o` at `node`.
+    pub fn options(&self, o: &SteadyOptions, node: usize) -> Result<ReducedOptions> {
+        let n = o.step.steps_per_rev;
+        if n < crate::reduced::basis::MIN_STEPS_PER_REV {
+            return Err(Error::invalid(
+                "--steps-per-rev",
+                n,
+                format!("the reduced model needs at least {} steps per revolution", crate::reduced::basis::MIN_STEPS_PER_REV),
+            ));
+        }
+        let truncation = match (self.modes, self.cutoff_hz) {
+            (Some(m), _) => Truncation::Modes(m),
+            (None, Some(f)) => Truncation::CutoffHz(f),
+            (None, None) => Truncation::StepLimit,
+        };
+        Ok(ReducedOptions {
+            steps_per_rev: n,
+            truncation,
+            precision: match self.precision.unwrap_or(PrecisionArg::F64) {
+                PrecisionArg::F32 => Precision::F32,
+                PrecisionArg::F64 => Precision::F64,
+            },
+            case: CaseOptions {
+                crack_mode: o.step.crack_mode,
+                iterations: crate::reduced::prepare::DEFAULT_ITERATIONS,
+                tolerance: o.tolerance,
+                min_revs: o.min_revs,
+                max_revs: o.max_revs,
+                record_revs: o.record_revs,
+                p_scale: 1.0,
+                d_scale: 1.0,
+                node,
+            },
+            chunk: crate::reduced::run::DEFAULT_CHUNK,
+        })
+    }
+}
+
+/// What the reduced model adds to a case's record.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReducedInfo {
+    /// Kernel precision.
+    pub precision: Precision,
+    /// Undamped frequencies of the kept modes [Hz].
+    pub mode_frequencies_hz: Vec<f64>,
+    /// Local-force iterations per RK4 stage.
+    pub iterations_per_stage: usize,
+    /// Closure lines with more than two open intervals (merged).
+    pub closure_overflows: u64,
+    /// Wall time of the integration alone [s].
+    pub integrate_s: f64,
+}
+
+/// Control-current harmonics of an AMB [A]: the PD law's commanded current i_c.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControlCurrent {
+    /// Horizontal (y) channel.
+    pub horizontal: Vec<Harmonic>,
+    /// Vertical (z) channel.
+    pub vertical: Vec<Harmonic>,
 }
 
 /// A float with surrounding spaces allowed (`--depths " 0.01 , 0.01 "`).
@@ -158,6 +260,9 @@ pub struct PositionHarmonics {
     /// Torsion angle harmonics [rad] (node only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torsional: Option<Vec<Harmonic>>,
+    /// Control-current harmonics [A] (AMB positions of reduced runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub control_current: Option<ControlCurrent>,
     /// One revolution of the orbit from shaft angle 0, when asked for (`--orbit`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub orbit: Option<Orbit>,
@@ -224,6 +329,9 @@ pub struct CaseReport {
     pub phase_origin: &'static str,
     /// Harmonics at the node and at the AMB sensors (empty when the run diverged).
     pub positions: Vec<PositionHarmonics>,
+    /// The reduced model's settings (reduced runs only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reduced: Option<ReducedInfo>,
 }
 
 impl CaseReport {
@@ -294,6 +402,7 @@ pub fn positions(rotor: &Rotor, run: &SteadyRun, node: usize) -> Vec<PositionHar
         vertical: h(index(node, UZ)),
         axial: Some(h(index(node, UX))),
         torsional: Some(h(index(node, TX))),
+        control_current: None,
         orbit: None,
     }];
     for a in &rotor.spec.ambs {
@@ -304,6 +413,7 @@ pub fn positions(rotor: &Rotor, run: &SteadyRun, node: usize) -> Vec<PositionHar
             vertical: h(index(a.node, UZ)),
             axial: None,
             torsional: None,
+            control_current: None,
             orbit: None,
         });
     }
@@ -316,15 +426,7 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
         return Err(Error::invalid("--node", node, format!("must be a node index in 0..={}", rotor.n_nodes() - 1)));
     }
     let run = steady::run(rotor, opt)?;
-    let psi = (rotor.spec.cracks.len() >= 2).then(|| {
-        let p = (rotor.spec.cracks[1].angle - rotor.spec.cracks[0].angle).to_degrees().rem_euclid(360.0);
-        // −1e-15° wraps to 360 − 1e-15 (= 360.0 in f64): that is 0.
-        if 360.0 - p < 1e-9 {
-            0.0
-        } else {
-            p + 0.0
-        }
-    });
+    let psi = psi_of(rotor);
     let report = CaseReport {
         model: rotor.spec.name.clone(),
         psi_deg: psi,
@@ -341,8 +443,86 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
         stats: run.stats.clone(),
         mean_iterations: run.stats.iterations as f64 / run.stats.steps.max(1) as f64,
         wall_s: run.wall_s,
-        phase_origin: "t = 0 at the first recorded sample, a whole revolution: shaft angle 0, CR1's mouth and the unbalance toward +z; x(t) = sum A_k cos(k w t + phase_k)",
+        phase_origin: PHASE_ORIGIN,
         positions: if run.status() == RunStatus::Diverged { Vec::new() } else { positions(rotor, &run, node) },
+        reduced: None,
+    };
+    Ok((report, run))
+}
+
+/// ψ [deg] in [0, 360) of a rotor with two cracks or more.
+fn psi_of(rotor: &Rotor) -> Option<f64> {
+    (rotor.spec.cracks.len() >= 2).then(|| {
+        let p = (rotor.spec.cracks[1].angle - rotor.spec.cracks[0].angle).to_degrees().rem_euclid(360.0);
+        // −1e-15° wraps to 360 − 1e-15 (= 360.0 in f64): that is 0.
+        if 360.0 - p < 1e-9 {
+            0.0
+        } else {
+            p + 0.0
+        }
+    })
+}
+
+/// Run one case on the reduced model and summarize it in the full order's format.
+pub fn run_reduced_case(rotor: &Rotor, opt: &ReducedOptions) -> Result<(CaseReport, ReducedRun)> {
+    let run = crate::reduced::run::run(rotor, opt)?;
+    let node = opt.case.node;
+    let status = run.status();
+    let mut positions = Vec::new();
+    if status != RunStatus::Diverged {
+        let d = |k: usize| run.displacement[k].harmonics.clone();
+        let name = rotor.spec.discs.iter().find(|d| d.node == node).map(|d| d.name.clone()).unwrap_or(format!("node {node}"));
+        positions.push(PositionHarmonics {
+            name,
+            node,
+            horizontal: d(0),
+            vertical: d(1),
+            axial: Some(d(2)),
+            torsional: Some(d(3)),
+            control_current: None,
+            orbit: None,
+        });
+        for (a, spec) in rotor.spec.ambs.iter().enumerate() {
+            positions.push(PositionHarmonics {
+                name: spec.name.clone(),
+                node: spec.node,
+                horizontal: d(4 + 2 * a),
+                vertical: d(5 + 2 * a),
+                axial: None,
+                torsional: None,
+                control_current: Some(ControlCurrent {
+                    horizontal: run.current[2 * a].harmonics.clone(),
+                    vertical: run.current[2 * a + 1].harmonics.clone(),
+                }),
+                orbit: None,
+            });
+        }
+    }
+    let report = CaseReport {
+        model: rotor.spec.name.clone(),
+        psi_deg: psi_of(rotor),
+        depths_m: rotor.spec.cracks.iter().map(|c| c.depth).collect(),
+        crack_mode: opt.case.crack_mode,
+        speed_rad_s: rotor.spec.speed,
+        time_step_s: run.h,
+        steps_per_rev: run.steps_per_rev,
+        record_revs: run.record_revs,
+        revs_to_steady: run.revs_to_steady,
+        status,
+        steady: run.steady,
+        last_change: run.last_change.clone(),
+        stats: run.stats.clone(),
+        mean_iterations: run.stats.iterations as f64 / run.stats.steps.max(1) as f64,
+        wall_s: run.wall_s,
+        phase_origin: PHASE_ORIGIN,
+        positions,
+        reduced: Some(ReducedInfo {
+            precision: run.precision,
+            mode_frequencies_hz: run.frequencies_hz.clone(),
+            iterations_per_stage: run.iterations,
+            closure_overflows: run.overflow,
+            integrate_s: run.integrate_s,
+        }),
     };
     Ok((report, run))
 }
@@ -401,6 +581,18 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     let rotor = configure(&base, a.psi, a.depths.as_deref())?;
     let opt = a.run.options(base.n_dof())?;
     let node = a.node.unwrap_or_else(|| rotor.response_point().1);
+    if a.reduced {
+        if a.orbit {
+            return Err(Error::invalid("--orbit", "with --reduced", "the reduced model stores no time series (its harmonics are summed online)"));
+        }
+        let ro = a.model_reduction.options(&opt, node)?;
+        let (report, _) = run_reduced_case(&rotor, &ro)?;
+        emit(a.json, &report, render_case)?;
+        return report.flag();
+    }
+    if a.model_reduction.given() {
+        return Err(Error::invalid("--precision, --modes, --cutoff-hz", "without --reduced", "apply to the reduced model only: add --reduced"));
+    }
     let (mut report, run) = run_case(&rotor, &opt, node)?;
     if a.orbit {
         add_orbits(&mut report, &run);

@@ -57,7 +57,7 @@ pub fn equilibrium_matrix(l: f64) -> SMatrix<f64, 12, 6> {
 }
 
 /// Element index (our DOF order) of each crack-frame element index, for both nodes.
-fn frame_index() -> [usize; 12] {
+pub fn frame_index() -> [usize; 12] {
     std::array::from_fn(|f| 6 * (f / 6) + FRAME_TO_DOF[f % 6])
 }
 

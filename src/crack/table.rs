@@ -90,7 +90,7 @@ fn hermite(g: &[Mat6], w: &[Mat6], th: f64) -> Mat6 {
 /// Leading small-depth behaviour of every dimensionless entry: C̄ ∝ ā² b̄ (ā = a/R = 2 a/D,
 /// b̄ = sqrt(ā(2 − ā))) times a function that is smooth (analytic) in ā. Interpolating
 /// C̄/(ā² b̄) instead of C̄ removes the square-root behaviour near a = 0.
-fn depth_scale(depth_ratio: f64) -> f64 {
+pub fn depth_scale(depth_ratio: f64) -> f64 {
     let a = 2.0 * depth_ratio;
     a * a * (a * (2.0 - a)).sqrt()
 }
@@ -118,22 +118,8 @@ impl DepthTables {
     }
 
     /// Lagrange weights of the 4 grid depths around a/D (first index into `tables`).
-    fn weights(&self, depth_ratio: f64) -> (usize, [f64; 4]) {
-        let n = self.tables.len();
-        // Table k holds depth (k + 1) Δ.
-        let u = depth_ratio / self.step - 1.0;
-        let k0 = (u.floor() as isize - 1).clamp(0, n as isize - 4) as usize;
-        let mut w = [0.0; 4];
-        for (i, wi) in w.iter_mut().enumerate() {
-            let mut p = 1.0;
-            for j in 0..4 {
-                if j != i {
-                    p *= (u - (k0 + j) as f64) / (i as f64 - j as f64);
-                }
-            }
-            *wi = p;
-        }
-        (k0, w)
+    pub fn weights(&self, depth_ratio: f64) -> (usize, [f64; 4]) {
+        grid_weights(self.step, self.tables.len(), depth_ratio)
     }
 
     /// Dimensionless C̄ of the open interval [u1, u2] (x/b) for any a/D ∈ (0, 0.5].
@@ -147,4 +133,23 @@ impl DepthTables {
             .sum();
         g * depth_scale(depth_ratio)
     }
+}
+
+/// Lagrange weights of the 4 grid depths around a/D on the grid Δ, 2Δ, …, nΔ (index of the first,
+/// 0-based: grid index k holds depth (k + 1) Δ), for [`DepthTables`] and the reduced model's kernel.
+pub fn grid_weights(step: f64, n: usize, depth_ratio: f64) -> (usize, [f64; 4]) {
+    // Table k holds depth (k + 1) Δ.
+    let u = depth_ratio / step - 1.0;
+    let k0 = (u.floor() as isize - 1).clamp(0, n as isize - 4) as usize;
+    let mut w = [0.0; 4];
+    for (i, wi) in w.iter_mut().enumerate() {
+        let mut p = 1.0;
+        for j in 0..4 {
+            if j != i {
+                p *= (u - (k0 + j) as f64) / (i as f64 - j as f64);
+            }
+        }
+        *wi = p;
+    }
+    (k0, w)
 }

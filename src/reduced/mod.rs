@@ -1,0 +1,15 @@
+//! The reduced (modal) rotor model with breathing cracks: modes of the uncracked rotor at its
+//! operating point plus the residual flexibility ([`basis`]), the cracks as six massless opening
+//! coordinates each and the exact AMB law as local forces, one RK4 step written as the WGSL
+//! kernel will be ([`kernel`], generic over f32/f64), the host-side preparation of its flat
+//! buffers ([`prepare`]) and the steady-state driver ([`run`]). `docs/REDUCED.md` has the
+//! derivation and the validation against the full order.
+
+pub mod basis;
+pub mod check;
+pub mod kernel;
+pub mod prepare;
+pub mod run;
+
+pub use basis::{Basis, Truncation};
+pub use run::{Precision, ReducedOptions, ReducedRun};

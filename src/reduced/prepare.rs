@@ -1,0 +1,445 @@
+//! From a basis and a rotor to the kernel's flat buffers (host side, f64, then rounded to the
+//! kernel's precision): the crack operators B and H of each cracked element, the crack–crack
+//! couplings W^{ab}, the basis rows the kernel reads, the closure-line tables of the depths in
+//! use, the per-trajectory parameters, and the initial state (the linear steady state of the
+//! uncracked reduced model, then the local forces settled at t = 0).
+
+use super::basis::Basis;
+use super::kernel::{
+    self, Layout, Real, State, StateInts, Traj, TrajAxis, TrajCrack, TrajDisc, TrajInts, CLOSURE_NODES, MAX_AMBS, MAX_CRACKS, MAX_DISCS,
+    SYM,
+};
+use crate::crack::element::{cantilever_flexibility, equilibrium_matrix, frame_index, section_map};
+use crate::crack::table::{depth_scale, grid_weights, CrackTable, POSITIONS};
+use crate::crack::tada::{f1, f2};
+use crate::error::{Error, Result};
+use crate::model::assembly::element_data;
+use crate::model::dof::{index, TX, UX, UY, UZ};
+use crate::model::Rotor;
+use crate::sim::crack::{rotor_section, CrackMode};
+use nalgebra::{DMatrix, SMatrix};
+use num_complex::Complex64;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// Depth grid of the closure-line tables (a/D step; 40 tables to 0.5, built only where used).
+/// Interpolation error 7e-5 relative (`docs/CRACK.md`).
+pub const DEPTH_STEP: f64 = 0.0125;
+
+/// Local-force iterations per stage: warm-started from the previous stage, 3 are enough for
+/// 1X–4X to 1e-5 of the converged loop on the paper's cases (`docs/REDUCED.md`, measured).
+pub const DEFAULT_ITERATIONS: usize = 3;
+
+/// Iterations of the initial settle at t = 0 (cold start from a fully open crack).
+pub const SETTLE_ITERATIONS: usize = 30;
+
+/// Per-trajectory settings of a reduced run.
+#[derive(Debug, Clone)]
+pub struct CaseOptions {
+    /// Crack behaviour.
+    pub crack_mode: CrackMode,
+    /// Local-force iterations per stage.
+    pub iterations: usize,
+    /// Steady-state tolerance [-].
+    pub tolerance: f64,
+    /// Revolutions always integrated.
+    pub min_revs: usize,
+    /// Revolutions before recording at the latest.
+    pub max_revs: usize,
+    /// Recorded revolutions.
+    pub record_revs: usize,
+    /// Scale of every AMB's P gain relative to the basis's (nominal) gains [-].
+    pub p_scale: f64,
+    /// Scale of every AMB's D gain [-].
+    pub d_scale: f64,
+    /// Node of the node channels.
+    pub node: usize,
+}
+
+/// The crack operators of a cracked element (reference-model §1): B = T C0⁻¹ Sᵀ (12 × 6, rows in
+/// our element DOF order, columns crack-frame forces) and H = S C0⁻¹ Sᵀ (6 × 6).
+pub fn crack_operators(rotor: &Rotor, k: usize) -> (SMatrix<f64, 12, 6>, SMatrix<f64, 6, 6>) {
+    let c = &rotor.spec.cracks[k];
+    let d = element_data(rotor, c.element - 1);
+    let c0inv = cantilever_flexibility(&d).try_inverse().expect("the intact cantilever flexibility is positive definite");
+    let s = section_map(d.length - c.position);
+    let t = equilibrium_matrix(d.length);
+    let bf = t * c0inv * s.transpose();
+    let h = s * c0inv * s.transpose();
+    let map = frame_index();
+    let mut b = SMatrix::<f64, 12, 6>::zeros();
+    for f in 0..12 {
+        for j in 0..6 {
+            b[(map[f], j)] = bf[(f, j)];
+        }
+    }
+    (b, 0.5 * (h + h.transpose()))
+}
+
+/// P_a of R(φ) = P0 + cos φ P1 + sin φ P2 on the 12 element DOFs.
+pub fn rotation_parts() -> [SMatrix<f64, 12, 12>; 3] {
+    let mut p = [SMatrix::<f64, 12, 12>::zeros(); 3];
+    for base in [0, 6] {
+        for (a, b) in [(UY, UZ), (2, 3)] {
+            p[1][(base + a, base + a)] = 1.0;
+            p[1][(base + b, base + b)] = 1.0;
+            p[2][(base + a, base + b)] = 1.0;
+            p[2][(base + b, base + a)] = -1.0;
+        }
+        p[0][(base + UX, base + UX)] = 1.0;
+        p[0][(base + TX, base + TX)] = 1.0;
+    }
+    p
+}
+
+/// Names and DOFs of the displacement channels (node y, z, axial, torsion; each AMB y, z) and the
+/// current channels (each AMB y, z).
+pub fn channels(rotor: &Rotor, node: usize) -> (Vec<(String, usize)>, Vec<String>) {
+    let name = rotor.spec.discs.iter().find(|d| d.node == node).map(|d| d.name.clone()).unwrap_or(format!("node {node}"));
+    let mut d = vec![
+        (format!("{name} y"), index(node, UY)),
+        (format!("{name} z"), index(node, UZ)),
+        (format!("{name} axial"), index(node, UX)),
+        (format!("{name} torsion"), index(node, TX)),
+    ];
+    let mut c = Vec::new();
+    for a in &rotor.spec.ambs {
+        d.push((format!("{} y", a.name), index(a.node, UY)));
+        d.push((format!("{} z", a.name), index(a.node, UZ)));
+        c.push(format!("{} current y", a.name));
+        c.push(format!("{} current z", a.name));
+    }
+    (d, c)
+}
+
+/// The kernel's buffers for one trajectory.
+#[derive(Debug, Clone)]
+pub struct Prepared<T: Real> {
+    /// Sizes and offsets.
+    pub layout: Layout,
+    /// Shared data.
+    pub shared: Vec<T>,
+    /// Parameters.
+    pub traj: Traj<T>,
+    /// Integer parameters.
+    pub ints: TrajInts,
+    /// Initial state.
+    pub state: State<T>,
+    /// Initial integer state.
+    pub state_ints: StateInts,
+    /// Displacement channels (name, DOF).
+    pub outputs: Vec<(String, usize)>,
+    /// Current channels.
+    pub currents: Vec<String>,
+    /// q_s at the displacement channels [m, rad] (added to 0X).
+    pub qs_out: Vec<f64>,
+}
+
+fn check_counts(rotor: &Rotor, ncr: usize) -> Result<()> {
+    let s = &rotor.spec;
+    if ncr > MAX_CRACKS {
+        return Err(Error::invalid("cracks", ncr, format!("the reduced model handles at most {MAX_CRACKS} cracks (the full order any number)")));
+    }
+    if s.ambs.len() > MAX_AMBS {
+        return Err(Error::invalid("ambs", s.ambs.len(), format!("the reduced model handles at most {MAX_AMBS} AMBs")));
+    }
+    if s.discs.len() > MAX_DISCS {
+        return Err(Error::invalid("discs", s.discs.len(), format!("the reduced model handles at most {MAX_DISCS} discs")));
+    }
+    Ok(())
+}
+
+impl<T: Real> TrajCrack<T> {
+    fn zero() -> Self {
+        TrajCrack {
+            ca: T::ONE,
+            sa: T::ZERO,
+            w: [T::ZERO; 4],
+            si: [T::ZERO; 3],
+            b: T::ZERO,
+            r2q: T::ZERO,
+            rho: [T::ZERO; CLOSURE_NODES],
+        }
+    }
+}
+
+/// Build the kernel buffers for `rotor` on `basis` (built for the same rotor, possibly with
+/// other crack, unbalance or gain settings: those are per trajectory).
+pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Result<Prepared<T>> {
+    let ncr = if opt.crack_mode == CrackMode::Closed { 0 } else { rotor.spec.cracks.len() };
+    check_counts(rotor, ncr)?;
+    if opt.node >= rotor.n_nodes() {
+        return Err(Error::invalid("--node", opt.node, format!("must be a node index in 0..={}", rotor.n_nodes() - 1)));
+    }
+    if !(1..=64).contains(&opt.iterations) {
+        return Err(Error::invalid("iterations", opt.iterations, "must be in 1..=64"));
+    }
+    for (name, v) in [("p_scale", opt.p_scale), ("d_scale", opt.d_scale)] {
+        if !(v.is_finite() && (0.1..=10.0).contains(&v)) {
+            return Err(Error::invalid(name, v, "must be in [0.1, 10] (a scale of the nominal gain)"));
+        }
+    }
+    let spec = &rotor.spec;
+    let (nm, na, nd) = (basis.n_modes(), spec.ambs.len(), spec.discs.len());
+    let n = basis.steps_per_rev;
+    let g = &basis.g;
+    let qs = &basis.statics.q;
+    let (outputs, currents) = channels(rotor, opt.node);
+    let nout = outputs.len();
+    let crack_dofs: Vec<[usize; 12]> =
+        (0..ncr).map(|k| std::array::from_fn(|i| 6 * (spec.cracks[k].element - 1) + i)).collect();
+    let axis_dofs: Vec<usize> = spec.ambs.iter().flat_map(|a| [index(a.node, UY), index(a.node, UZ)]).collect();
+    let disc_dofs: Vec<usize> = spec.discs.iter().flat_map(|d| [index(d.node, UY), index(d.node, UZ)]).collect();
+    let ops: Vec<_> = (0..ncr).map(|k| crack_operators(rotor, k)).collect();
+
+    let mut lay = Layout {
+        nm: nm as u32,
+        ncr: ncr as u32,
+        na: na as u32,
+        nd: nd as u32,
+        nout: nout as u32,
+        steps_per_rev: n as u32,
+        iterations: opt.iterations as u32,
+        open_mode: (opt.crack_mode == CrackMode::Open) as u32,
+        min_revs: opt.min_revs as u32,
+        max_revs: opt.max_revs as u32,
+        record_revs: opt.record_revs as u32,
+        ..Default::default()
+    };
+    let mut sh: Vec<f64> = Vec::new();
+    let mark = |sh: &Vec<f64>| sh.len() as u32;
+    lay.o_kd = mark(&sh);
+    sh.extend((0..nm * nm).map(|x| basis.kd[(x / nm, x % nm)]));
+    lay.o_cd = mark(&sh);
+    sh.extend((0..nm * nm).map(|x| basis.cd[(x / nm, x % nm)]));
+    lay.o_cos = mark(&sh);
+    sh.extend((0..2 * n).map(|j| (TAU * j as f64 / (2 * n) as f64).cos()));
+    lay.o_sin = mark(&sh);
+    sh.extend((0..2 * n).map(|j| (TAU * j as f64 / (2 * n) as f64).sin()));
+    lay.o_csin = mark(&sh);
+    sh.extend((0..CLOSURE_NODES).map(|k| (-FRAC_PI_2 + PI * k as f64 / (CLOSURE_NODES - 1) as f64).sin()));
+    let parts = rotation_parts();
+    // L_cᵀ X P_aᵀ B for a row block X of G restricted to crack k's DOFs: 3 × (rows × 6).
+    let through = |rows: &[usize], k: usize, m: &DMatrix<f64>| -> Vec<f64> {
+        let mut out = Vec::new();
+        for pa in &parts {
+            let pb = pa.transpose() * ops[k].0;
+            for &r in rows {
+                for jj in 0..6 {
+                    out.push((0..12).map(|i| m[(r, crack_dofs[k][i])] * pb[(i, jj)]).sum());
+                }
+            }
+        }
+        out
+    };
+    for k in 0..ncr {
+        lay.o_crack[k] = mark(&sh);
+        let (b, h) = &ops[k];
+        let dofs = &crack_dofs[k];
+        let bt: Vec<SMatrix<f64, 6, 12>> = parts.iter().map(|pa| b.transpose() * pa).collect();
+        // Bᵀ P_a X for X = Φ_c, q_s, G_cU, G_cA (12-row blocks at the element DOFs).
+        let left = |sh: &mut Vec<f64>, cols: usize, x: &dyn Fn(usize, usize) -> f64| {
+            for m in &bt {
+                for i in 0..6 {
+                    for c in 0..cols {
+                        sh.push((0..12).map(|r| m[(i, r)] * x(dofs[r], c)).sum());
+                    }
+                }
+            }
+        };
+        left(&mut sh, nm, &|d, m| basis.phi[(d, m)]);
+        left(&mut sh, 1, &|d, _| qs[d]);
+        left(&mut sh, 2 * nd, &|d, u| g[(d, disc_dofs[u])]);
+        left(&mut sh, 2 * na, &|d, a| g[(d, axis_dofs[a])]);
+        // Ψ_cᵀ P_aᵀ B and (Ψᵀ C_L G)_c P_aᵀ B (nm × 6 each).
+        for src in [&basis.psi.transpose(), &basis.psi_cg] {
+            for pa in &parts {
+                let pb = pa.transpose() * b;
+                for m in 0..nm {
+                    for jj in 0..6 {
+                        sh.push((0..12).map(|i| src[(m, dofs[i])] * pb[(i, jj)]).sum());
+                    }
+                }
+            }
+        }
+        sh.extend((0..36).map(|x| h[(x / 6, x % 6)]));
+        debug_assert_eq!(sh.len() - lay.o_crack[k] as usize, lay.crack_stride());
+    }
+    lay.o_w = mark(&sh);
+    for k in 0..ncr {
+        for l in 0..ncr {
+            let gkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| g[(crack_dofs[k][i], crack_dofs[l][j])]);
+            for pa in &parts {
+                for pb in &parts {
+                    let w = ops[k].0.transpose() * pa * gkl * pb.transpose() * ops[l].0;
+                    sh.extend((0..36).map(|x| w[(x / 6, x % 6)]));
+                }
+            }
+        }
+    }
+    lay.o_axis = mark(&sh);
+    for &da in &axis_dofs {
+        sh.extend((0..nm).map(|m| basis.phi[(da, m)]));
+        sh.extend((0..nm).map(|m| basis.psi[(da, m)]));
+        sh.extend(disc_dofs.iter().map(|&u| g[(da, u)]));
+        sh.extend(axis_dofs.iter().map(|&b| g[(da, b)]));
+        for k in 0..ncr {
+            sh.extend(through(&[da], k, g));
+        }
+    }
+    lay.o_disc = mark(&sh);
+    for &du in &disc_dofs {
+        sh.extend((0..nm).map(|m| basis.psi[(du, m)]));
+    }
+    lay.o_du = mark(&sh);
+    for m in 0..nm {
+        sh.extend(disc_dofs.iter().map(|&u| basis.psi_cg[(m, u)]));
+    }
+    lay.o_out = mark(&sh);
+    for (_, d) in &outputs {
+        sh.extend((0..nm).map(|m| basis.phi[(*d, m)]));
+        sh.extend(disc_dofs.iter().map(|&u| g[(*d, u)]));
+        sh.extend(axis_dofs.iter().map(|&b| g[(*d, b)]));
+        for k in 0..ncr {
+            sh.extend(through(&[*d], k, g));
+        }
+    }
+    // Closure-line tables of the grid depths the cracks need.
+    lay.o_tab = mark(&sh);
+    let grid_n = (0.5 / DEPTH_STEP).round() as usize;
+    let mut slot_of: Vec<usize> = Vec::new();
+    let mut ints = TrajInts::default();
+    let mut traj = Traj {
+        h: T::of(basis.h),
+        omega: T::of(basis.omega),
+        tol: T::of(opt.tolerance),
+        crack: [TrajCrack::zero(); MAX_CRACKS],
+        disc: [TrajDisc { u: T::ZERO, cb: T::ONE, sb: T::ZERO }; MAX_DISCS],
+        axis: [TrajAxis {
+            xs: T::ZERO,
+            dpx: T::ZERO,
+            p: T::ZERO,
+            d: T::ZERO,
+            up: T::ZERO,
+            um: T::ZERO,
+            s0: T::ONE,
+            km: T::ZERO,
+            imax: T::ZERO,
+            keff: T::ZERO,
+            ceff: T::ZERO,
+            ics: T::ZERO,
+        }; 2 * MAX_AMBS],
+        clearance: [T::ZERO; MAX_AMBS],
+    };
+    let nu = spec.material.poisson_ratio;
+    for k in 0..ncr {
+        let c = &spec.cracks[k];
+        let sec = rotor_section(rotor, k);
+        let ratio = c.depth / (2.0 * sec.radius);
+        let (k0, w) = grid_weights(DEPTH_STEP, grid_n, ratio);
+        for q in 0..4 {
+            let gi = k0 + q;
+            let slot = match slot_of.iter().position(|&s| s == gi) {
+                Some(s) => s,
+                None => {
+                    slot_of.push(gi);
+                    let t = CrackTable::new((gi + 1) as f64 * DEPTH_STEP, nu, spec.crack_constants);
+                    for mats in [&t.cumulative, &t.density] {
+                        for m in mats.iter().take(POSITIONS) {
+                            for i in 0..6 {
+                                for j in i..6 {
+                                    sh.push(m[(i, j)]);
+                                }
+                            }
+                        }
+                    }
+                    slot_of.len() - 1
+                }
+            };
+            ints.slots[k][q] = slot as u32;
+        }
+        let tc = &mut traj.crack[k];
+        tc.ca = T::of(c.angle.cos());
+        tc.sa = T::of(c.angle.sin());
+        for q in 0..4 {
+            let dq = (k0 + q + 1) as f64 * DEPTH_STEP;
+            tc.w[q] = T::of(w[q] * depth_scale(ratio) / depth_scale(dq));
+        }
+        let (ep, r) = (sec.e_prime(), sec.radius);
+        tc.si = [T::of(1.0 / (ep * r)), T::of(1.0 / (ep * r * r)), T::of(1.0 / (ep * r.powi(3)))];
+        let b = sec.half_width();
+        tc.b = T::of(b);
+        tc.r2q = T::of(r * r / 4.0);
+        for kk in 0..CLOSURE_NODES {
+            let x = b * (-FRAC_PI_2 + PI * kk as f64 / (CLOSURE_NODES - 1) as f64).sin();
+            let rr = (r * r - x * x).max(0.0).sqrt();
+            let s = sec.strip_depth(x) / (2.0 * rr).max(f64::MIN_POSITIVE);
+            tc.rho[kk] = T::of(rr * f2(s) / f1(s));
+        }
+    }
+    let _ = SYM;
+    for (d, disc) in spec.discs.iter().enumerate() {
+        traj.disc[d] = TrajDisc {
+            u: T::of(disc.mass * disc.eccentricity * basis.omega * basis.omega),
+            cb: T::of(disc.eccentricity_angle.cos()),
+            sb: T::of(disc.eccentricity_angle.sin()),
+        };
+    }
+    let st = &basis.statics;
+    for (i, a) in spec.ambs.iter().enumerate() {
+        let law = &basis.laws[i];
+        let lins = [st.ambs[i].0, st.ambs[i].1];
+        let ic0 = [st.current_y[i], st.current_z[i]];
+        for ax in 0..2 {
+            let xs = qs[axis_dofs[2 * i + ax]];
+            let ics = ic0[ax] - law.p * xs;
+            let p = law.p * opt.p_scale;
+            traj.axis[2 * i + ax] = TrajAxis {
+                xs: T::of(xs),
+                dpx: T::of((p - law.p) * xs),
+                p: T::of(p),
+                d: T::of(law.d * opt.d_scale),
+                up: T::of(law.i0 + ics),
+                um: T::of(law.i0 - ics),
+                s0: T::of(law.s0),
+                km: T::of(law.k_m),
+                imax: T::of(law.i_max),
+                keff: T::of(lins[ax].k_eff),
+                ceff: T::of(lins[ax].c_eff),
+                ics: T::of(ics),
+            };
+        }
+        traj.clearance[i] = T::of(a.backup_clearance);
+    }
+    let shared: Vec<T> = sh.iter().map(|&v| T::of(v)).collect();
+
+    // Initial state: linear steady unbalance response of the uncracked reduced model,
+    // (Kd − ω² I + iω Cd) H = Ψᵀ F̂, η = Re H, η̇ = Re(iω H).
+    let w = basis.omega;
+    let a = DMatrix::from_fn(nm, nm, |i, j| {
+        Complex64::new(basis.kd[(i, j)] - if i == j { w * w } else { 0.0 }, w * basis.cd[(i, j)])
+    });
+    let mut f = nalgebra::DVector::from_element(nm, Complex64::new(0.0, 0.0));
+    for d in &spec.discs {
+        let amp = Complex64::from_polar(d.mass * d.eccentricity * w * w, d.eccentricity_angle);
+        for m in 0..nm {
+            f[m] += basis.psi[(index(d.node, UY), m)] * Complex64::i() * amp + basis.psi[(index(d.node, UZ), m)] * amp;
+        }
+    }
+    let hres = a.lu().solve(&f).ok_or_else(|| Error::Numerical("reduced model: singular modal dynamic stiffness at the running speed".into()))?;
+    let mut state = State::<T>::zero();
+    for m in 0..nm {
+        state.eta[m] = T::of(hres[m].re);
+        state.v[m] = T::of(-w * hres[m].im);
+    }
+    let mut state_ints = StateInts::default();
+    for k in 0..ncr {
+        state_ints.nint[k] = 1;
+        state.open[k] = [T::ZERO, T::of((POSITIONS - 1) as f64), T::ZERO, T::ZERO];
+        state.cf[k] = kernel::crack_flexibility(&lay, &shared, &traj.crack[k], &ints.slots[k], 1, &state.open[k]);
+    }
+    if lay.open_mode == 0 || ncr > 0 {
+        kernel::settle(&lay, &shared, &traj, &ints, &mut state, &mut state_ints, SETTLE_ITERATIONS);
+    }
+    let qs_out = outputs.iter().map(|(_, d)| qs[*d]).collect();
+    Ok(Prepared { layout: lay, shared, traj, ints, state, state_ints, outputs, currents, qs_out })
+}

@@ -1,0 +1,215 @@
+//! A reduced steady-state run on the CPU: build the basis, prepare the kernel buffers, advance in
+//! chunks until the trajectory has recorded (or stopped), and read its harmonics.
+
+use super::basis::{self, Basis, Truncation};
+use super::kernel::{self, Real, FAIL_GAP, FAIL_NONFINITE, FAIL_SINGULAR, FLAG_DIVERGED, FLAG_TOUCHDOWN, HARMONICS, PHASE_DONE};
+use super::prepare::{prepare, CaseOptions, Prepared};
+use crate::error::{Error, Result};
+use crate::model::Rotor;
+use crate::sim::integrator::RunStats;
+use crate::sim::steady::RunStatus;
+use crate::spectrum::Harmonic;
+
+/// Floating-point precision of the kernel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// Single (the shader's twin).
+    F32,
+    /// Double (the reduced model's reference).
+    F64,
+}
+
+/// Steps per chunk of the driver (the result does not depend on it: tested).
+pub const DEFAULT_CHUNK: u32 = 4096;
+
+/// Settings of a reduced run.
+#[derive(Debug, Clone)]
+pub struct ReducedOptions {
+    /// Requested steps per revolution (raised to a stable power of two when the kept modes need it).
+    pub steps_per_rev: usize,
+    /// Which modes to keep.
+    pub truncation: Truncation,
+    /// Precision.
+    pub precision: Precision,
+    /// Per-trajectory settings.
+    pub case: CaseOptions,
+    /// Steps per chunk.
+    pub chunk: u32,
+}
+
+/// Harmonics of one channel.
+#[derive(Debug, Clone)]
+pub struct ChannelHarmonics {
+    /// Channel name.
+    pub name: String,
+    /// 0X…8X (0X includes the static offset).
+    pub harmonics: Vec<Harmonic>,
+}
+
+/// The result of a reduced run.
+#[derive(Debug, Clone)]
+pub struct ReducedRun {
+    /// Displacement channels (node y, z, axial, torsion; AMB y, z) [m, rad].
+    pub displacement: Vec<ChannelHarmonics>,
+    /// Control-current channels (AMB y, z) [A].
+    pub current: Vec<ChannelHarmonics>,
+    /// Revolutions before recording.
+    pub revs_to_steady: usize,
+    /// Tolerance met.
+    pub steady: bool,
+    /// Last revolution-to-revolution change per displacement channel.
+    pub last_change: Vec<(String, f64)>,
+    /// Counters and flags (iterations are local-loop iterations: 4 stages × iterations per step).
+    pub stats: RunStats,
+    /// Steps per revolution used.
+    pub steps_per_rev: usize,
+    /// Time step [s].
+    pub h: f64,
+    /// Recorded revolutions.
+    pub record_revs: usize,
+    /// Kept modes' frequencies [Hz].
+    pub frequencies_hz: Vec<f64>,
+    /// Precision.
+    pub precision: Precision,
+    /// Local-force iterations per stage.
+    pub iterations: usize,
+    /// Closure lines with more than two open intervals (merged into two).
+    pub overflow: u64,
+    /// Wall time [s] (basis included).
+    pub wall_s: f64,
+    /// Wall time of the integration alone [s].
+    pub integrate_s: f64,
+}
+
+impl ReducedRun {
+    /// The run's status.
+    pub fn status(&self) -> RunStatus {
+        if self.stats.diverged {
+            RunStatus::Diverged
+        } else if self.stats.touchdown {
+            RunStatus::Touchdown
+        } else if !self.steady {
+            RunStatus::NotSteady
+        } else {
+            RunStatus::Ok
+        }
+    }
+}
+
+/// Integrate a prepared trajectory to the end, `chunk` steps per call of the kernel.
+pub fn integrate<T: Real>(p: &mut Prepared<T>, chunk: u32, max_steps: u64) {
+    let mut done = 0u64;
+    while p.state_ints.phase != PHASE_DONE && done < max_steps {
+        kernel::advance(&p.layout, &p.shared, &p.traj, &p.ints, &mut p.state, &mut p.state_ints, chunk);
+        done += chunk as u64;
+    }
+}
+
+/// Harmonics and flags of a finished trajectory.
+pub fn finish<T: Real>(rotor: &Rotor, p: &Prepared<T>) -> (Vec<ChannelHarmonics>, Vec<ChannelHarmonics>, RunStats, bool, usize, Vec<(String, f64)>) {
+    let lay = &p.layout;
+    let si = &p.state_ints;
+    let st = &p.state;
+    let total = (lay.record_revs * lay.steps_per_rev) as f64;
+    let harm = |ch: usize, offset: f64| -> Vec<Harmonic> {
+        (0..HARMONICS)
+            .map(|k| {
+                let (c, s) = (st.rec[ch][2 * k].to_f64(), st.rec[ch][2 * k + 1].to_f64());
+                if k == 0 {
+                    Harmonic { order: 0, amplitude: offset + c / total, phase: 0.0 }
+                } else {
+                    Harmonic { order: k, amplitude: 2.0 * c.hypot(s) / total, phase: (-s).atan2(c) }
+                }
+            })
+            .collect()
+    };
+    let disp =
+        p.outputs.iter().enumerate().map(|(o, (name, _))| ChannelHarmonics { name: name.clone(), harmonics: harm(o, p.qs_out[o]) }).collect();
+    let cur = p
+        .currents
+        .iter()
+        .enumerate()
+        .map(|(a, name)| ChannelHarmonics { name: name.clone(), harmonics: harm(p.outputs.len() + a, 0.0) })
+        .collect();
+    let diverged = si.flags & FLAG_DIVERGED != 0;
+    let touch: Vec<String> =
+        rotor.spec.ambs.iter().enumerate().filter(|(a, _)| si.flags & (FLAG_TOUCHDOWN << a) != 0).map(|(_, s)| s.name.clone()).collect();
+    let failure = diverged.then(|| {
+        format!(
+            "step {}: {}",
+            si.fail_step + 1,
+            match si.fail_code {
+                FAIL_NONFINITE => "non-finite modal state",
+                FAIL_GAP => "a journal reached the magnet (beyond 0.999 of the nominal air gap)",
+                FAIL_SINGULAR => "singular crack compatibility system",
+                _ => "stopped",
+            }
+        )
+    });
+    let stages = 4 * si.steps as u64;
+    let stats = RunStats {
+        steps: si.steps as u64,
+        iterations: stages * lay.iterations as u64,
+        max_iterations_in_step: 4 * lay.iterations as usize,
+        unconverged_steps: si.unconverged as u64,
+        crack_updates: si.updates as u64,
+        touchdown: !touch.is_empty(),
+        touchdown_bearings: touch,
+        diverged,
+        failure,
+    };
+    let last_change = p.outputs.iter().enumerate().map(|(o, (name, _))| (name.clone(), st.chg[o].to_f64())).collect();
+    (disp, cur, stats, si.steady == 1 && !diverged, si.revs as usize, last_change)
+}
+
+fn run_typed<T: Real>(rotor: &Rotor, basis: &Basis, opt: &ReducedOptions, t0: std::time::Instant) -> Result<ReducedRun> {
+    let mut p = prepare::<T>(basis, rotor, &opt.case)?;
+    let ti = std::time::Instant::now();
+    let max_steps = (opt.case.max_revs + opt.case.record_revs + 1) as u64 * basis.steps_per_rev as u64;
+    integrate(&mut p, opt.chunk.max(1), max_steps);
+    let integrate_s = ti.elapsed().as_secs_f64();
+    let (displacement, current, stats, steady, revs, last_change) = finish(rotor, &p);
+    Ok(ReducedRun {
+        displacement,
+        current,
+        revs_to_steady: revs,
+        steady,
+        last_change,
+        stats,
+        steps_per_rev: basis.steps_per_rev,
+        h: basis.h,
+        record_revs: opt.case.record_revs,
+        frequencies_hz: basis.frequencies_hz.clone(),
+        precision: opt.precision,
+        iterations: opt.case.iterations,
+        overflow: p.state_ints.overflow as u64,
+        wall_s: t0.elapsed().as_secs_f64(),
+        integrate_s,
+    })
+}
+
+/// Build the basis and run to steady state.
+pub fn run(rotor: &Rotor, opt: &ReducedOptions) -> Result<ReducedRun> {
+    let t0 = std::time::Instant::now();
+    let basis = basis::build(rotor, opt.steps_per_rev, opt.truncation)?;
+    run_on(rotor, &basis, opt, t0)
+}
+
+/// Run on a basis built beforehand (for the same rotor geometry and speed).
+pub fn run_on(rotor: &Rotor, basis: &Basis, opt: &ReducedOptions, t0: std::time::Instant) -> Result<ReducedRun> {
+    if !(opt.case.record_revs.is_power_of_two() && (1..=64).contains(&opt.case.record_revs)) {
+        return Err(Error::invalid("record_revs", opt.case.record_revs, "must be a power of two in 1..=64"));
+    }
+    if basis.steps_per_rev.saturating_mul(opt.case.max_revs) > crate::sim::steady::MAX_STEPS {
+        return Err(Error::invalid(
+            "steps_per_rev x max_revs",
+            format!("{} x {}", basis.steps_per_rev, opt.case.max_revs),
+            format!("must be at most {} steps", crate::sim::steady::MAX_STEPS),
+        ));
+    }
+    match opt.precision {
+        Precision::F32 => run_typed::<f32>(rotor, basis, opt, t0),
+        Precision::F64 => run_typed::<f64>(rotor, basis, opt, t0),
+    }
+}
