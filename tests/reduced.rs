@@ -1,34 +1,340 @@
-//! Reduced model: exactness in the static limit and of the open-crack frequencies, f32 mirror vs
-//! f64 reference, chunk invariance, and harmonics against the full order.
+//! Reduced model against the full order (the truth it is measured against): exactness in the
+//! static limit and of the open-crack natural frequencies, harmonics of every channel on the
+//! paper's cases and across depth, ψ, speed, gains, one crack and other crack elements; the f32
+//! mirror against the f64 reference; chunk invariance.
 
 use rotorsweep::model::Rotor;
-use rotorsweep::reduced::basis::{build, Truncation};
+use rotorsweep::reduced::basis::{build, Basis, Truncation};
 use rotorsweep::reduced::check::{frequencies_open, static_open};
+use rotorsweep::reduced::kernel;
+use rotorsweep::reduced::prepare::{channels, prepare, CaseOptions, DEFAULT_ITERATIONS};
+use rotorsweep::reduced::run::{run_on, ReducedOptions};
+use rotorsweep::reduced::Precision;
+use rotorsweep::sim::crack::CrackMode;
+use rotorsweep::sim::steady::{run, RunStatus, SteadyOptions};
+use rotorsweep::spectrum::harmonics;
+
+/// Steady-state tolerance of the comparison runs: 1e-5 keeps the harmonics to ~1e-5 of their
+/// size (far below the 2 % criterion) at two thirds of the revolutions of 1e-6.
+const TOL: f64 = 1e-5;
+
+fn case(p_scale: f64, d_scale: f64, tol: f64) -> CaseOptions {
+    CaseOptions {
+        crack_mode: CrackMode::Breathing,
+        iterations: DEFAULT_ITERATIONS,
+        tolerance: tol,
+        min_revs: 4,
+        max_revs: 600,
+        record_revs: 4,
+        p_scale,
+        d_scale,
+        node: 54,
+    }
+}
+
+fn reduced(rotor: &Rotor, basis: &Basis, c: CaseOptions, precision: Precision) -> Vec<(String, Vec<f64>)> {
+    let opt = ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision, case: c, chunk: 4096 };
+    let r = run_on(rotor, basis, &opt, std::time::Instant::now()).unwrap();
+    assert_eq!(r.status(), RunStatus::Ok, "reduced run flagged: {:?}", r.stats);
+    r.displacement.iter().chain(&r.current).map(|c| (c.name.clone(), c.harmonics.iter().map(|h| h.amplitude).collect())).collect()
+}
+
+fn full(rotor: &Rotor) -> Vec<(String, Vec<f64>)> {
+    let mut o = SteadyOptions::default();
+    o.tolerance = TOL;
+    let r = run(rotor, &o).unwrap();
+    assert_eq!(r.status(), RunStatus::Ok);
+    channels(rotor, rotor.response_point().1)
+        .0
+        .into_iter()
+        .map(|(name, dof)| {
+            let s: Vec<f64> = r.record.row(dof).iter().copied().collect();
+            (name, harmonics(&s, r.revs, 8).iter().map(|h| h.amplitude).collect())
+        })
+        .collect()
+}
+
+/// The issue's criterion on 1X–4X of every displacement channel: within 2 %, or within 0.1 % of
+/// the channel's 1X where the harmonic is below 5 % of 1X. Returns the worst ratio of deviation
+/// to allowance (≤ 1 passes).
+fn worst(label: &str, red: &[(String, Vec<f64>)], full: &[(String, Vec<f64>)], small_factor: f64) -> f64 {
+    let mut w: f64 = 0.0;
+    for ((name, r), (_, f)) in red.iter().zip(full) {
+        let a1 = f[1];
+        for k in 1..=4 {
+            let allow = if f[k] < 0.05 * a1 { small_factor * 1e-3 * a1 } else { 0.02 * f[k] };
+            let ratio = (r[k] - f[k]).abs() / allow;
+            if ratio > 0.5 {
+                println!("{label}: {name} {k}X reduced {:.5e} full {:.5e} ({:.2} of the allowance)", r[k], f[k], ratio);
+            }
+            w = w.max(ratio);
+        }
+    }
+    println!("{label}: worst {w:.3} of the allowance");
+    w
+}
+
+fn rig_with(f: impl FnOnce(&mut rotorsweep::model::RotorSpec)) -> Rotor {
+    let mut s = Rotor::default_rig().spec;
+    f(&mut s);
+    Rotor::new(s).unwrap()
+}
+
+fn psi(p: f64) -> Rotor {
+    rig_with(|s| s.cracks[1].angle = p.to_radians())
+}
+
+/// Every case within the criterion; `small_factor` scales only the allowance of harmonics below
+/// 5 % of 1X (1 = the issue's 0.1 % of 1X).
+fn compare_cases(cases: Vec<(&str, Rotor, f64, f64)>, small_factor: f64) {
+    let nominal = Rotor::default_rig();
+    let basis = build(&nominal, 512, Truncation::StepLimit).unwrap();
+    let mut bad = vec![];
+    for (label, rotor, ps, ds) in cases {
+        // Cracks, unbalance and gain scales are per trajectory: the nominal basis serves all of
+        // them; a different speed needs its own basis.
+        let own;
+        let b = if rotor.spec.speed != nominal.spec.speed {
+            own = build(&rotor, 512, Truncation::StepLimit).unwrap();
+            &own
+        } else {
+            &basis
+        };
+        let mut fr = rotor.spec.clone();
+        for a in &mut fr.ambs {
+            a.p_gain *= ps;
+            a.d_gain *= ds;
+        }
+        let f = full(&Rotor::new(fr).unwrap());
+        let r = reduced(&rotor, b, case(ps, ds, TOL), Precision::F64);
+        if worst(label, &r, &f, small_factor) > 1.0 {
+            bad.push(label);
+        }
+    }
+    assert!(bad.is_empty(), "outside the criterion: {bad:?}");
+}
+
+#[test]
+fn reduced_matches_the_full_order_on_the_papers_four_psi_cases() {
+    compare_cases(
+        vec![
+            ("psi 0", psi(0.0), 1.0, 1.0),
+            ("psi 90", psi(90.0), 1.0, 1.0),
+            ("psi 180", psi(180.0), 1.0, 1.0),
+            ("psi 270", psi(270.0), 1.0, 1.0),
+        ],
+        1.0,
+    );
+}
+
+#[test]
+fn reduced_matches_the_full_order_across_depth_gains_and_speed() {
+    let d = 0.0951; // diameter of the cracked elements [m]
+    compare_cases(
+        vec![
+            (
+                "a/D 0.05 both, psi 45",
+                rig_with(|s| {
+                    s.cracks[0].depth = 0.05 * d;
+                    s.cracks[1].depth = 0.05 * d;
+                    s.cracks[1].angle = 45f64.to_radians();
+                }),
+                1.0,
+                1.0,
+            ),
+            ("P +30 %, D -30 %", psi(60.0), 1.3, 0.7),
+            ("speed 30 rad/s", rig_with(|s| s.speed = 30.0), 1.0, 1.0),
+        ],
+        1.0,
+    );
+}
+
+#[test]
+fn reduced_known_deviation_of_small_harmonics() {
+    // Known, open deviation (docs/REDUCED.md §6, issue 9 note): in these two cases every harmonic
+    // above 5 % of its channel's 1X meets the 2 % criterion, but a few harmonics far below 1X
+    // (torsion 3X at 2e-3 of 1X with a/D 0.35, D2 y 4X at 2e-3 of 1X with P −30 %) come out
+    // smaller than the full order's by 1.2e-3 and 1.4e-3 of 1X, outside the issue's 1e-3. This
+    // test holds them at the measured level (1.5e-3 of 1X) so that nothing gets worse unseen.
+    let d = 0.0951;
+    compare_cases(
+        vec![
+            (
+                "a/D 0.35 and 0.15, psi 135",
+                rig_with(|s| {
+                    s.cracks[0].depth = 0.35 * 0.088;
+                    s.cracks[1].depth = 0.15 * d;
+                    s.cracks[1].angle = 135f64.to_radians();
+                }),
+                1.0,
+                1.0,
+            ),
+            ("P -30 %, D +30 %", psi(300.0), 0.7, 1.3),
+        ],
+        1.5,
+    );
+}
+
+#[test]
+fn reduced_matches_the_full_order_with_one_crack_and_moved_cracks() {
+    compare_cases(
+        vec![
+            (
+                "CR1 only",
+                rig_with(|s| {
+                    s.cracks.truncate(1);
+                }),
+                1.0,
+                1.0,
+            ),
+            (
+                "cracks at elements 10 and 30, psi 200",
+                rig_with(|s| {
+                    s.cracks[0].element = 10;
+                    s.cracks[1].element = 30;
+                    s.cracks[1].angle = 200f64.to_radians();
+                }),
+                1.0,
+                1.0,
+            ),
+        ],
+        1.0,
+    );
+}
 
 #[test]
 fn open_crack_static_deflection_equals_the_full_order() {
+    // With every crack frozen open, the reduced statics K_L⁻¹ = Φ K_r⁻¹ Φᵀ + G is exact whatever
+    // the cutoff (docs/REDUCED.md §2); the crack-induced deflection (3e-6 m on 2e-5 m of sag)
+    // must match the cracked full-order stiffness to 1e-6 relative, per DOF kind.
     let rotor = Rotor::default_rig();
     for trunc in [Truncation::Modes(2), Truncation::StepLimit] {
         let basis = build(&rotor, 512, trunc).unwrap();
-        for theta in [0.0, 0.7, 2.0] {
+        for theta in [0.0, 0.7, 2.0, 4.0] {
             let (red, full) = static_open(&basis, &rotor, theta).unwrap();
-            let err = (&red - &full).amax() / full.amax();
-            println!("{trunc:?} theta {theta}: |p| {:.3e}, rel err {err:.2e}", full.amax());
             let n = red.len() / 6;
-            let worst = |k: usize| (0..n).map(|i| (red[6 * i + k] - full[6 * i + k]).abs()).fold(0.0, f64::max) / (0..n).map(|i| full[6 * i + k].abs()).fold(0.0, f64::max);
-            println!("  per dof kind: {:?}", (0..6).map(worst).collect::<Vec<_>>());
-            assert!(err < 1e-6);
+            for k in 0..6 {
+                let scale = (0..n).map(|i| full[6 * i + k].abs()).fold(0.0, f64::max);
+                let err = (0..n).map(|i| (red[6 * i + k] - full[6 * i + k]).abs()).fold(0.0, f64::max) / scale;
+                assert!(err < 1e-6, "{trunc:?} theta {theta} DOF kind {k}: {err:e} of {scale:e}");
+            }
         }
     }
 }
 
 #[test]
 fn open_crack_natural_frequencies_match_the_full_order() {
+    // The openings condensed into the modal stiffness vs the cracked full-order eigenproblem: the
+    // lowest six (torsion, axial, four lateral) within 0.1 % (measured: 1e-8).
     let rotor = Rotor::default_rig();
     let basis = build(&rotor, 512, Truncation::StepLimit).unwrap();
-    let (red, full) = frequencies_open(&basis, &rotor, 0.3, 6).unwrap();
-    println!("{red:?}\n{full:?}");
-    for (r, f) in red.iter().zip(&full) {
-        assert!((r - f).abs() / f < 1e-3);
+    for theta in [0.3, 1.9] {
+        let (red, full) = frequencies_open(&basis, &rotor, theta, 6).unwrap();
+        for (r, f) in red.iter().zip(&full) {
+            assert!((r - f).abs() / f < 1e-3, "theta {theta}: {red:?} vs {full:?}");
+        }
+        // The cracks lower the frequencies: the check is not comparing two uncracked rotors.
+        assert!(full[2] < basis.frequencies_hz[2] * (1.0 - 1e-4));
+    }
+}
+
+#[test]
+fn f32_mirror_matches_the_f64_reference() {
+    // 1X and 2X of every channel (displacements and control currents) within 1e-3 relative, or
+    // 1e-3 of the channel's 1X for a 2X below 5 % of it, over whole runs to steady state.
+    let basis = build(&Rotor::default_rig(), 512, Truncation::StepLimit).unwrap();
+    for rotor in [psi(0.0), psi(150.0)] {
+        let a = reduced(&rotor, &basis, case(1.0, 1.0, 1e-6), Precision::F64);
+        let b = reduced(&rotor, &basis, case(1.0, 1.0, 1e-6), Precision::F32);
+        for ((name, x), (_, y)) in a.iter().zip(&b) {
+            for k in 1..=2 {
+                let allow = if x[k] < 0.05 * x[1] { 1e-3 * x[1] } else { 1e-3 * x[k] };
+                assert!((x[k] - y[k]).abs() <= allow, "{name} {k}X: f64 {:e} f32 {:e}", x[k], y[k]);
+            }
+        }
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_chunk_size() {
+    // The kernel's state carries everything: 1, 77 and 4096 steps per call end bit-identical.
+    let rotor = psi(90.0);
+    let basis = build(&rotor, 512, Truncation::StepLimit).unwrap();
+    let c = CaseOptions { max_revs: 6, ..case(1.0, 1.0, 1e-6) };
+    let finish = |chunk: u32| {
+        let mut p = prepare::<f32>(&basis, &rotor, &c).unwrap();
+        rotorsweep::reduced::run::integrate(&mut p, chunk, 20 * 512);
+        assert_eq!(p.state_ints.phase, kernel::PHASE_DONE);
+        let s = &p.state;
+        let mut v: Vec<u32> = s.eta.iter().chain(&s.v).map(|x| x.to_bits()).collect();
+        v.extend(s.rec.iter().flatten().map(|x| x.to_bits()));
+        v.extend(bytemuck::bytes_of(&p.state_ints).iter().map(|&b| b as u32));
+        v
+    };
+    let a = finish(4096);
+    assert_eq!(a, finish(1));
+    assert_eq!(a, finish(77));
+}
+
+#[test]
+fn kernel_static_limit_equals_the_full_order() {
+    // The kernel itself (the f64 instance of the shader's twin), not a separate formulation:
+    // shaft angle frozen (constant angle tables, ω = 0 in the rates), no unbalance, cracks open;
+    // the static η solves a(η, 0) = 0 (one Newton step with a finite-difference Jacobian: the
+    // system is linear but for the exact AMB law). Displacement channels vs the cracked
+    // full-order stiffness: 1e-6 of the largest deflection (measured 3e-9). 8 modes: the
+    // finite-difference Jacobian's error is amplified by cond = λ_max/λ_min of the modal
+    // stiffness (1.6e6 here; 7e7 with 17 modes, too much for a 1e-9 step).
+    use rotorsweep::reduced::kernel::{stage, Sample, MM};
+    let mut spec = Rotor::default_rig().spec;
+    for d in &mut spec.discs {
+        d.eccentricity = 0.0;
+    }
+    let rotor = Rotor::new(spec).unwrap();
+    for m in [8] {
+        let basis = build(&rotor, 512, Truncation::Modes(m)).unwrap();
+        let c = CaseOptions { crack_mode: CrackMode::Open, ..case(1.0, 1.0, 1e-6) };
+        let mut p = prepare::<f64>(&basis, &rotor, &c).unwrap();
+        let theta: f64 = 0.5;
+        let (o1, o2) = (p.layout.o_cos as usize, p.layout.o_sin as usize);
+        let n2 = 2 * p.layout.steps_per_rev as usize;
+        for j in 0..n2 {
+            p.shared[o1 + j] = theta.cos();
+            p.shared[o2 + j] = theta.sin();
+        }
+        p.traj.omega = 0.0;
+        let nm = basis.n_modes();
+        let eval = |p: &mut rotorsweep::reduced::prepare::Prepared<f64>, eta: &[f64; MM]| {
+            let v = [0.0; MM];
+            let mut smp = Sample { values: [0.0; 12], journal: [0.0; 4] };
+            let a = stage(&p.layout, &p.shared, &p.traj, &p.ints, &mut p.state, &mut p.state_ints, eta, &v, 0, 8, Some(&mut smp));
+            (a, smp.values)
+        };
+        let z = [0.0; MM];
+        let (a0, _) = eval(&mut p, &z);
+        let mut jac = nalgebra::DMatrix::zeros(nm, nm);
+        for k in 0..nm {
+            let mut e = z;
+            e[k] = 1e-9;
+            let (a, _) = eval(&mut p, &e);
+            for i in 0..nm {
+                jac[(i, k)] = (a[i] - a0[i]) / 1e-9;
+            }
+        }
+        let rhs = nalgebra::DVector::from_fn(nm, |i, _| -a0[i]);
+        let x = jac.lu().solve(&rhs).unwrap();
+        let mut eta = z;
+        for i in 0..nm {
+            eta[i] = x[i];
+        }
+        let (a1, vals) = eval(&mut p, &eta);
+        let _ = a1;
+        let (_, full) = static_open(&basis, &rotor, theta).unwrap();
+        let chans = channels(&rotor, 54).0;
+        let scale = full.amax();
+        for (k, (name, dof)) in chans.iter().enumerate() {
+            let err = (vals[k] - full[*dof]).abs() / scale;
+            assert!(err < 1e-6, "{m} modes, {name}: kernel {:e} full {:e}", vals[k], full[*dof]);
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! The subcommands behind the `rotorsweep` binary (argument definitions with clap, then the work).
 //! The binary only parses, calls [`run`] and maps errors to exit codes (2 for bad input).
 
+pub mod compare;
 pub mod crack;
 pub mod modes;
 pub mod output;
@@ -36,6 +37,9 @@ pub enum Command {
     /// One full-order steady-state run with harmonics at a node and at the AMB sensors.
     #[command(allow_negative_numbers = true)]
     Simulate(simulate::SimulateArgs),
+    /// The same case on the full order and the reduced model: deviation per channel and harmonic.
+    #[command(allow_negative_numbers = true)]
+    Compare(compare::CompareArgs),
     /// The seed paper's study on the default rig (ψ = 0°, 90°, 180°, 270°): summary, table, pictures.
     #[command(allow_negative_numbers = true)]
     Paper(paper::PaperArgs),
@@ -48,6 +52,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::CrackFlex(a) => crack::run_flex(&a),
         Command::CrackTable(a) => crack::run_table(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::Compare(a) => compare::run(&a),
         Command::Paper(a) => paper::run(&a),
     }
 }

@@ -169,11 +169,14 @@ pub struct ReducedArgs {
     /// Keep the modes up to this frequency [Hz]; the step is refined if they need it.
     #[arg(long, allow_hyphen_values = true)]
     pub cutoff_hz: Option<f64>,
+    /// Local-force iterations per RK4 stage (1…64; default 2, enough: docs/REDUCED.md).
+    #[arg(long)]
+    pub crack_iterations: Option<usize>,
 }
 
 impl ReducedArgs {
     fn given(&self) -> bool {
-        self.precision.is_some() || self.modes.is_some() || self.cutoff_hz.is_some()
+        self.precision.is_some() || self.modes.is_some() || self.cutoff_hz.is_some() || self.crack_iterations.is_some()
     }
 
     /// The reduced-model options for run settings `o` at `node`.
@@ -200,7 +203,7 @@ impl ReducedArgs {
             },
             case: CaseOptions {
                 crack_mode: o.step.crack_mode,
-                iterations: crate::reduced::prepare::DEFAULT_ITERATIONS,
+                iterations: self.crack_iterations.unwrap_or(crate::reduced::prepare::DEFAULT_ITERATIONS),
                 tolerance: o.tolerance,
                 min_revs: o.min_revs,
                 max_revs: o.max_revs,
@@ -239,7 +242,7 @@ pub struct ControlCurrent {
 }
 
 /// A float with surrounding spaces allowed (`--depths " 0.01 , 0.01 "`).
-fn parse_f64_trimmed(s: &str) -> std::result::Result<f64, String> {
+pub fn parse_f64_trimmed(s: &str) -> std::result::Result<f64, String> {
     s.trim().parse().map_err(|_| format!("{s:?} is not a number (depths in m, comma-separated)"))
 }
 
@@ -583,7 +586,11 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     let node = a.node.unwrap_or_else(|| rotor.response_point().1);
     if a.reduced {
         if a.orbit {
-            return Err(Error::invalid("--orbit", "with --reduced", "the reduced model stores no time series (its harmonics are summed online)"));
+            return Err(Error::invalid(
+                "--orbit",
+                "with --reduced",
+                "the reduced model stores no time series (its harmonics are summed online)",
+            ));
         }
         let ro = a.model_reduction.options(&opt, node)?;
         let (report, _) = run_reduced_case(&rotor, &ro)?;
@@ -591,7 +598,11 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         return report.flag();
     }
     if a.model_reduction.given() {
-        return Err(Error::invalid("--precision, --modes, --cutoff-hz", "without --reduced", "apply to the reduced model only: add --reduced"));
+        return Err(Error::invalid(
+            "--precision, --modes, --cutoff-hz, --crack-iterations",
+            "without --reduced",
+            "apply to the reduced model only: add --reduced",
+        ));
     }
     let (mut report, run) = run_case(&rotor, &opt, node)?;
     if a.orbit {

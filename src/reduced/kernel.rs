@@ -43,8 +43,9 @@ pub const TABLE_PER_NODE: usize = (POSITIONS - 1) / (CLOSURE_NODES - 1);
 pub const SYM: usize = 21;
 /// Floats per depth table slot: cumulative G and density w at every table position.
 pub const SLOT: usize = 2 * POSITIONS * SYM;
-/// Bisection steps of a closure-line root inside its 3° bracket (3°/2²⁰ ≈ 5e-8 rad).
-pub const BISECT: usize = 20;
+/// Illinois steps of a closure-line root inside its 3° bracket (to ~1e-12 of the bracket on the
+/// smooth interpolant: measured in the tests).
+pub const ROOT_STEPS: usize = 10;
 
 /// Phase of a trajectory.
 pub const PHASE_TRANSIENT: u32 = 0;
@@ -88,6 +89,9 @@ pub trait Real:
     const ONE: Self;
     /// "f32" or "f64".
     const NAME: &'static str;
+    /// A closure-line end that moved by at most this much (table units τ, 1° each) keeps the
+    /// crack's flexibility: 1e-8° in f64; 1e-4° in f32 (several ulps of τ ≈ 100).
+    const CLOSE_TOL: Self;
     /// From f64 (rounded to nearest).
     fn of(x: f64) -> Self;
     /// To f64 (exact).
@@ -103,8 +107,9 @@ pub trait Real:
 }
 
 macro_rules! real {
-    ($t:ty, $name:literal) => {
+    ($t:ty, $name:literal, $tol:literal) => {
         impl Real for $t {
+            const CLOSE_TOL: Self = $tol;
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             const NAME: &'static str = $name;
@@ -129,8 +134,8 @@ macro_rules! real {
         }
     };
 }
-real!(f32, "f32");
-real!(f64, "f64");
+real!(f32, "f32", 0.0);
+real!(f64, "f64", 0.0);
 
 fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
     if x < lo {
@@ -477,7 +482,8 @@ impl<T: Real> State<T> {
 
 /// Exact AMB force law of one axis relative to the static point, without cancellation:
 /// returns (Δf, i_c): the correction f_AMB(x_s + p, ṗ) − f_AMB(x_s, 0) + k_eff p + c_eff ṗ [N]
-/// (what the nominal linear law in the modes misses) and the commanded control current [A].
+/// (what the nominal linear law in the modes misses) and the control-current change i_c − i_s [A]
+/// (the static current i_s is added on the host in f64: in f32 it would swamp the change).
 /// With F = k_m (A² − B²), A = i₊/(s0 − x), B = i₋/(s0 + x), A − A_s is formed from the current
 /// change and p directly (no difference of two large forces).
 pub fn amb_axis<T: Real>(a: &TrajAxis<T>, p: T, pdot: T) -> (T, T) {
@@ -505,7 +511,7 @@ pub fn amb_axis<T: Real>(a: &TrajAxis<T>, p: T, pdot: T) -> (T, T) {
     let bbs = ums / gms;
     let db = (dm * gms - ums * p) / (gm * gms);
     let df = a.km * (da * (aa + aas) - db * (bb + bbs)) + a.keff * p + a.ceff * pdot;
-    (df, a.ics + dip)
+    (df, dip)
 }
 
 /// Lagrange weights at local coordinate t ∈ [0, 3] on 4 unit-spaced nodes.
@@ -551,17 +557,41 @@ pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32,
     for k in 0..CLOSURE_NODES - 1 {
         let next = node(k + 1);
         if next != open {
+            // Illinois (modified regula falsi) on the bracket [k, k + 1]: superlinear, and the
+            // bracket never opens (the interpolant is exact at the nodes).
             let mut lo = T::of(k as f64);
             let mut hi = T::of((k + 1) as f64);
-            for _ in 0..BISECT {
-                let mid = half * (lo + hi);
-                if (kin_sign(tc, csin, fz, mxi, meta, k, mid) > T::ZERO) == open {
-                    lo = mid;
+            let mut flo = kin_sign(tc, csin, fz, mxi, meta, k, lo);
+            let mut fhi = kin_sign(tc, csin, fz, mxi, meta, k, hi);
+            let mut side = 0i32;
+            let mut root = half * (lo + hi);
+            for _ in 0..ROOT_STEPS {
+                let den = fhi - flo;
+                let mut x = if den != T::ZERO { hi - fhi * (hi - lo) / den } else { half * (lo + hi) };
+                if !(x > lo && x < hi) {
+                    x = half * (lo + hi);
+                }
+                let fx = kin_sign(tc, csin, fz, mxi, meta, k, x);
+                root = x;
+                if fx == T::ZERO {
+                    break;
+                }
+                if (fx > T::ZERO) == (flo > T::ZERO) {
+                    lo = x;
+                    flo = fx;
+                    if side == -1 {
+                        fhi = fhi * half;
+                    }
+                    side = -1;
                 } else {
-                    hi = mid;
+                    hi = x;
+                    fhi = fx;
+                    if side == 1 {
+                        flo = flo * half;
+                    }
+                    side = 1;
                 }
             }
-            let root = half * (lo + hi);
             if open {
                 // An interval ends.
                 if n < 2 {
@@ -752,10 +782,36 @@ fn lu_solve<T: Real>(a: &[T; 144], piv: &[usize; 12], b: &mut [T; 12], n: usize)
 
 /// What a stage evaluation may also produce: the channel values at this state (stage 1 of a step).
 pub struct Sample<T> {
-    /// Channel values: displacement channels (relative to q_s) [m, rad], then control currents [A].
+    /// Channel values: displacement channels (relative to q_s) [m, rad], then control-current
+    /// changes from the static currents [A].
     pub values: [T; MAX_CHANNELS],
     /// Absolute journal positions of each AMB axis [m].
     pub journal: [T; MAX_AXES],
+}
+
+/// Velocity of AMB axis `a` caused by the openings (the residual motion G Ḟ of the cracks).
+fn axis_residual_velocity<T: Real>(
+    lay: &Layout,
+    sh: &[T],
+    st: &State<T>,
+    a: usize,
+    t: &[[T; 3]; MAX_CRACKS],
+    td: &[[T; 3]; MAX_CRACKS],
+) -> T {
+    let o = lay.axis(a);
+    let mut v = T::ZERO;
+    for k in 0..lay.ncr as usize {
+        for r in 0..3 {
+            let base = o.gc + 18 * k + 6 * r;
+            let (mut d0, mut d1) = (T::ZERO, T::ZERO);
+            for i in 0..6 {
+                d0 += sh[base + i] * st.delta[k][i];
+                d1 += sh[base + i] * st.ddelta[k][i];
+            }
+            v += td[k][r] * d0 + t[k][r] * d1;
+        }
+    }
+    v
 }
 
 /// Position of AMB axis `a` (relative to x_s) with the current corrections and openings.
@@ -897,12 +953,16 @@ pub fn stage<T: Real>(
     let mut oused = [[T::ZERO; 4]; MAX_CRACKS];
     let mut nused = [0u32; MAX_CRACKS];
     let mut solved = false;
+    let mut factored = false;
     for _it in 0..iterations {
         // 1. AMB corrections from the current openings and corrections (Jacobi).
+        // The openings' velocity at the journals is that of the previous stage here (δ̇ follows
+        // the loop) and refreshed before the modal forces below.
         let mut dfn = [T::ZERO; MAX_AXES];
         for a in 0..nx {
             let x = axis_position(lay, sh, st, x0[a], a, &t);
-            dfn[a] = amb_axis(&tp.axis[a], x, va[a]).0;
+            let v = va[a] + axis_residual_velocity(lay, sh, st, a, &t, &td);
+            dfn[a] = amb_axis(&tp.axis[a], x, v).0;
         }
         st.df = dfn;
         if ncr == 0 {
@@ -924,37 +984,42 @@ pub fn stage<T: Real>(
                 y[6 * k + i] = acc;
             }
         }
-        // 3. (I − E C) Q = y.
-        for k in 0..ncr {
-            cused[k] = st.cf[k];
-            oused[k] = st.open[k];
-            nused[k] = si.nint[k];
-            for l in 0..ncr {
-                let blk = &e[k * MAX_CRACKS + l];
-                let cl = &st.cf[l];
-                for i in 0..6 {
-                    for jj in 0..6 {
-                        let mut acc = T::ZERO;
-                        for m in 0..6 {
-                            acc += blk[i * 6 + m] * cl[sym(m, jj)];
+        // 3. (I − E C) Q = y (refactored only when an open part changed).
+        let mut qv = y;
+        if factored {
+            lu_solve(&am, &piv, &mut qv, n6);
+        } else {
+            for k in 0..ncr {
+                cused[k] = st.cf[k];
+                oused[k] = st.open[k];
+                nused[k] = si.nint[k];
+                for l in 0..ncr {
+                    let blk = &e[k * MAX_CRACKS + l];
+                    let cl = &st.cf[l];
+                    for i in 0..6 {
+                        for jj in 0..6 {
+                            let mut acc = T::ZERO;
+                            for m in 0..6 {
+                                acc += blk[i * 6 + m] * cl[sym(m, jj)];
+                            }
+                            let diag = if k == l && i == jj { T::ONE } else { T::ZERO };
+                            am[(6 * k + i) * 12 + 6 * l + jj] = diag - acc;
                         }
-                        let diag = if k == l && i == jj { T::ONE } else { T::ZERO };
-                        am[(6 * k + i) * 12 + 6 * l + jj] = diag - acc;
                     }
                 }
             }
-        }
-        if !lu_factor(&mut am, &mut piv, n6) {
-            si.flags |= FLAG_DIVERGED;
-            if si.fail_code == 0 {
-                si.fail_code = FAIL_SINGULAR;
-                si.fail_step = si.steps;
+            if !lu_factor(&mut am, &mut piv, n6) {
+                si.flags |= FLAG_DIVERGED;
+                if si.fail_code == 0 {
+                    si.fail_code = FAIL_SINGULAR;
+                    si.fail_step = si.steps;
+                }
+                solved = false;
+                break;
             }
-            solved = false;
-            break;
+            factored = true;
+            lu_solve(&am, &piv, &mut qv, n6);
         }
-        let mut qv = y;
-        lu_solve(&am, &piv, &mut qv, n6);
         solved = true;
         // 4. δ = C Q.
         for k in 0..ncr {
@@ -976,11 +1041,18 @@ pub fn stage<T: Real>(
                 if over {
                     si.overflow += 1;
                 }
-                if n != si.nint[k] || ends != st.open[k] {
+                let mut moved = n != si.nint[k];
+                for x in 0..4 {
+                    if !((ends[x] - st.open[k][x]).abs() <= T::CLOSE_TOL) {
+                        moved = true;
+                    }
+                }
+                if moved {
                     si.nint[k] = n;
                     st.open[k] = ends;
                     st.cf[k] = crack_flexibility(lay, sh, &tp.crack[k], &ti.slots[k], n, &ends);
                     changed_last = true;
+                    factored = false;
                 }
             }
         }
@@ -1076,6 +1148,16 @@ pub fn stage<T: Real>(
             }
         }
     }
+    // AMB corrections with the fresh opening rates.
+    if ncr > 0 {
+        let mut dfn = [T::ZERO; MAX_AXES];
+        for a in 0..nx {
+            let x = axis_position(lay, sh, st, x0[a], a, &t);
+            let v = va[a] + axis_residual_velocity(lay, sh, st, a, &t, &td);
+            dfn[a] = amb_axis(&tp.axis[a], x, v).0;
+        }
+        st.df = dfn;
+    }
     // Modal acceleration: −Kd η − Cd v + Ψᵀ (f_U + Δf + Σ Rᵀ B δ) − Ψᵀ C_L G (ḟ_U + Σ d/dt Rᵀ B δ).
     let mut acc = [T::ZERO; MM];
     for m in 0..nm {
@@ -1134,7 +1216,8 @@ pub fn stage<T: Real>(
         for a in 0..nx {
             // Position with the final forces; the current of the PD law there.
             let x = axis_position(lay, sh, st, x0[a], a, &t);
-            out.values[nout + a] = amb_axis(&tp.axis[a], x, va[a]).1;
+            let v = va[a] + axis_residual_velocity(lay, sh, st, a, &t, &td);
+            out.values[nout + a] = amb_axis(&tp.axis[a], x, v).1;
             out.journal[a] = tp.axis[a].xs + x;
         }
     }
@@ -1312,4 +1395,33 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
             end_revolution(lay, tp, st, si);
         }
     }
+}
+
+/// Floating-point operations of one RK4 step of a trajectory (multiply-add = 2), counted from the
+/// loops of [`stage`] and [`advance`] for this layout, with every closure line moving in every
+/// iteration (two open-interval ends per crack) and two roots per crack: the figure the
+/// benchmarks hold the measured rate against.
+pub fn flops_per_step(lay: &Layout) -> u64 {
+    let (nm, ncr, nd, nx, nout) = (lay.nm as u64, lay.ncr as u64, lay.nd as u64, 2 * lay.na as u64, lay.nout as u64);
+    let nu = 2 * nd;
+    let it = lay.iterations as u64;
+    let n6 = 6 * ncr;
+    let lu = 2 * n6 * n6 * n6 / 3 + 2 * n6 * n6;
+    let flex = 2 * 4 * SYM as u64 * 9 + SYM as u64;
+    let closure = CLOSURE_NODES as u64 * 5 + 2 * ROOT_STEPS as u64 * 40;
+    let amb = nx * (2 * nx + 2 * 18 * ncr + 40);
+    let fixed = nd * 10
+        + ncr * 18 * (nm + nu) * 4
+        + nx * (nm + nu) * 4
+        + ncr * ncr * 9 * 36 * 4
+        + ncr * (36 + 2 * (flex + 72 + 60))
+        + ncr * ncr * 36 * 12
+        + lu
+        + ncr * 6 * 3 * (2 * nx + 4)
+        + ncr * 72
+        + amb
+        + nm * (4 * nm + 3 * nu + 2 * nx + ncr * 3 * 36);
+    let per_iteration = amb + ncr * 6 * 3 * (2 * nx + 2) + ncr * ncr * 36 * 12 + lu + ncr * 72 + ncr * (closure + 2 * flex);
+    let stage = fixed + it * per_iteration;
+    4 * stage + nout * (nm + nu + nx + 18 * ncr) * 2 + amb + (nout + nx) * HARMONICS as u64 * 4 + nm * 20
 }

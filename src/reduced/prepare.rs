@@ -27,7 +27,7 @@ pub const DEPTH_STEP: f64 = 0.0125;
 
 /// Local-force iterations per stage: warm-started from the previous stage, 3 are enough for
 /// 1X–4X to 1e-5 of the converged loop on the paper's cases (`docs/REDUCED.md`, measured).
-pub const DEFAULT_ITERATIONS: usize = 3;
+pub const DEFAULT_ITERATIONS: usize = 2;
 
 /// Iterations of the initial settle at t = 0 (cold start from a fully open crack).
 pub const SETTLE_ITERATIONS: usize = 30;
@@ -132,12 +132,18 @@ pub struct Prepared<T: Real> {
     pub currents: Vec<String>,
     /// q_s at the displacement channels [m, rad] (added to 0X).
     pub qs_out: Vec<f64>,
+    /// Static control current i_s of each AMB axis [A] (added to the current channels' 0X).
+    pub ic_static: Vec<f64>,
 }
 
 fn check_counts(rotor: &Rotor, ncr: usize) -> Result<()> {
     let s = &rotor.spec;
     if ncr > MAX_CRACKS {
-        return Err(Error::invalid("cracks", ncr, format!("the reduced model handles at most {MAX_CRACKS} cracks (the full order any number)")));
+        return Err(Error::invalid(
+            "cracks",
+            ncr,
+            format!("the reduced model handles at most {MAX_CRACKS} cracks (the full order any number)"),
+        ));
     }
     if s.ambs.len() > MAX_AMBS {
         return Err(Error::invalid("ambs", s.ambs.len(), format!("the reduced model handles at most {MAX_AMBS} AMBs")));
@@ -150,15 +156,7 @@ fn check_counts(rotor: &Rotor, ncr: usize) -> Result<()> {
 
 impl<T: Real> TrajCrack<T> {
     fn zero() -> Self {
-        TrajCrack {
-            ca: T::ONE,
-            sa: T::ZERO,
-            w: [T::ZERO; 4],
-            si: [T::ZERO; 3],
-            b: T::ZERO,
-            r2q: T::ZERO,
-            rho: [T::ZERO; CLOSURE_NODES],
-        }
+        TrajCrack { ca: T::ONE, sa: T::ZERO, w: [T::ZERO; 4], si: [T::ZERO; 3], b: T::ZERO, r2q: T::ZERO, rho: [T::ZERO; CLOSURE_NODES] }
     }
 }
 
@@ -171,7 +169,7 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
         return Err(Error::invalid("--node", opt.node, format!("must be a node index in 0..={}", rotor.n_nodes() - 1)));
     }
     if !(1..=64).contains(&opt.iterations) {
-        return Err(Error::invalid("iterations", opt.iterations, "must be in 1..=64"));
+        return Err(Error::invalid("--crack-iterations", opt.iterations, "must be in 1..=64"));
     }
     for (name, v) in [("p_scale", opt.p_scale), ("d_scale", opt.d_scale)] {
         if !(v.is_finite() && (0.1..=10.0).contains(&v)) {
@@ -185,8 +183,7 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
     let qs = &basis.statics.q;
     let (outputs, currents) = channels(rotor, opt.node);
     let nout = outputs.len();
-    let crack_dofs: Vec<[usize; 12]> =
-        (0..ncr).map(|k| std::array::from_fn(|i| 6 * (spec.cracks[k].element - 1) + i)).collect();
+    let crack_dofs: Vec<[usize; 12]> = (0..ncr).map(|k| std::array::from_fn(|i| 6 * (spec.cracks[k].element - 1) + i)).collect();
     let axis_dofs: Vec<usize> = spec.ambs.iter().flat_map(|a| [index(a.node, UY), index(a.node, UZ)]).collect();
     let disc_dofs: Vec<usize> = spec.discs.iter().flat_map(|d| [index(d.node, UY), index(d.node, UZ)]).collect();
     let ops: Vec<_> = (0..ncr).map(|k| crack_operators(rotor, k)).collect();
@@ -385,6 +382,7 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
         };
     }
     let st = &basis.statics;
+    let mut ic_static = Vec::new();
     for (i, a) in spec.ambs.iter().enumerate() {
         let law = &basis.laws[i];
         let lins = [st.ambs[i].0, st.ambs[i].1];
@@ -392,6 +390,7 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
         for ax in 0..2 {
             let xs = qs[axis_dofs[2 * i + ax]];
             let ics = ic0[ax] - law.p * xs;
+            ic_static.push(ics);
             let p = law.p * opt.p_scale;
             traj.axis[2 * i + ax] = TrajAxis {
                 xs: T::of(xs),
@@ -415,9 +414,7 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
     // Initial state: linear steady unbalance response of the uncracked reduced model,
     // (Kd − ω² I + iω Cd) H = Ψᵀ F̂, η = Re H, η̇ = Re(iω H).
     let w = basis.omega;
-    let a = DMatrix::from_fn(nm, nm, |i, j| {
-        Complex64::new(basis.kd[(i, j)] - if i == j { w * w } else { 0.0 }, w * basis.cd[(i, j)])
-    });
+    let a = DMatrix::from_fn(nm, nm, |i, j| Complex64::new(basis.kd[(i, j)] - if i == j { w * w } else { 0.0 }, w * basis.cd[(i, j)]));
     let mut f = nalgebra::DVector::from_element(nm, Complex64::new(0.0, 0.0));
     for d in &spec.discs {
         let amp = Complex64::from_polar(d.mass * d.eccentricity * w * w, d.eccentricity_angle);
@@ -425,7 +422,8 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
             f[m] += basis.psi[(index(d.node, UY), m)] * Complex64::i() * amp + basis.psi[(index(d.node, UZ), m)] * amp;
         }
     }
-    let hres = a.lu().solve(&f).ok_or_else(|| Error::Numerical("reduced model: singular modal dynamic stiffness at the running speed".into()))?;
+    let hres =
+        a.lu().solve(&f).ok_or_else(|| Error::Numerical("reduced model: singular modal dynamic stiffness at the running speed".into()))?;
     let mut state = State::<T>::zero();
     for m in 0..nm {
         state.eta[m] = T::of(hres[m].re);
@@ -441,5 +439,5 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
         kernel::settle(&lay, &shared, &traj, &ints, &mut state, &mut state_ints, SETTLE_ITERATIONS);
     }
     let qs_out = outputs.iter().map(|(_, d)| qs[*d]).collect();
-    Ok(Prepared { layout: lay, shared, traj, ints, state, state_ints, outputs, currents, qs_out })
+    Ok(Prepared { layout: lay, shared, traj, ints, state, state_ints, outputs, currents, qs_out, ic_static })
 }

@@ -107,7 +107,10 @@ pub fn integrate<T: Real>(p: &mut Prepared<T>, chunk: u32, max_steps: u64) {
 }
 
 /// Harmonics and flags of a finished trajectory.
-pub fn finish<T: Real>(rotor: &Rotor, p: &Prepared<T>) -> (Vec<ChannelHarmonics>, Vec<ChannelHarmonics>, RunStats, bool, usize, Vec<(String, f64)>) {
+pub fn finish<T: Real>(
+    rotor: &Rotor,
+    p: &Prepared<T>,
+) -> (Vec<ChannelHarmonics>, Vec<ChannelHarmonics>, RunStats, bool, usize, Vec<(String, f64)>) {
     let lay = &p.layout;
     let si = &p.state_ints;
     let st = &p.state;
@@ -124,13 +127,17 @@ pub fn finish<T: Real>(rotor: &Rotor, p: &Prepared<T>) -> (Vec<ChannelHarmonics>
             })
             .collect()
     };
-    let disp =
-        p.outputs.iter().enumerate().map(|(o, (name, _))| ChannelHarmonics { name: name.clone(), harmonics: harm(o, p.qs_out[o]) }).collect();
+    let disp = p
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(o, (name, _))| ChannelHarmonics { name: name.clone(), harmonics: harm(o, p.qs_out[o]) })
+        .collect();
     let cur = p
         .currents
         .iter()
         .enumerate()
-        .map(|(a, name)| ChannelHarmonics { name: name.clone(), harmonics: harm(p.outputs.len() + a, 0.0) })
+        .map(|(a, name)| ChannelHarmonics { name: name.clone(), harmonics: harm(p.outputs.len() + a, p.ic_static[a]) })
         .collect();
     let diverged = si.flags & FLAG_DIVERGED != 0;
     let touch: Vec<String> =
