@@ -165,3 +165,44 @@ fn paper_writes_summary_table_and_pictures() {
     assert_eq!(&png[1..4], b"PNG");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn simulate_reduced_writes_the_full_orders_json_and_compare_reports_deviations() {
+    // Same keys as the full order's record (plus `reduced`), control currents at the AMBs.
+    let red = bin().args(["simulate", "--reduced", "--tolerance", "1e-5", "--json"]).output().unwrap();
+    assert!(red.status.success(), "{}", String::from_utf8_lossy(&red.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&red.stdout).unwrap();
+    let cmp = bin().args(["compare", "--tolerance", "1e-5", "--json"]).output().unwrap();
+    assert!(cmp.status.success(), "{}", String::from_utf8_lossy(&cmp.stderr));
+    let c: serde_json::Value = serde_json::from_slice(&cmp.stdout).unwrap();
+    let f = &c["full"];
+    let keys = |v: &serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<std::collections::BTreeSet<_>>();
+    let mut fk = keys(f);
+    fk.insert("reduced".into());
+    assert_eq!(keys(&r), fk);
+    assert_eq!(r["status"], "ok");
+    assert_eq!(r["reduced"]["precision"], "f64");
+    assert!(r["positions"][1]["control_current"]["vertical"][1]["amplitude"].as_f64().unwrap() > 0.0);
+    assert!(f["positions"][1].get("control_current").is_none());
+    // The paper case meets the acceptance criterion (docs/REDUCED.md §5).
+    assert!(c["worst_over_allowance"].as_f64().unwrap() <= 1.0, "{}", c["worst_over_allowance"]);
+    assert_eq!(c["deviations"].as_array().unwrap().len(), 8 * 9);
+}
+
+#[test]
+fn reduced_options_are_checked() {
+    for (args, field) in [
+        (vec!["simulate", "--modes", "4"], "--reduced"),
+        (vec!["simulate", "--reduced", "--steps-per-rev", "128"], "--steps-per-rev"),
+        (vec!["simulate", "--reduced", "--modes", "40"], "--modes"),
+        (vec!["simulate", "--reduced", "--cutoff-hz", "-5"], "--cutoff-hz"),
+        (vec!["simulate", "--reduced", "--cutoff-hz", "0.1"], "--cutoff-hz"),
+        (vec!["simulate", "--reduced", "--crack-iterations", "0"], "--crack-iterations"),
+        (vec!["simulate", "--reduced", "--orbit"], "--orbit"),
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(field), "{args:?}: {err}");
+    }
+}

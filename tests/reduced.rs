@@ -40,8 +40,7 @@ fn reduced(rotor: &Rotor, basis: &Basis, c: CaseOptions, precision: Precision) -
 }
 
 fn full(rotor: &Rotor) -> Vec<(String, Vec<f64>)> {
-    let mut o = SteadyOptions::default();
-    o.tolerance = TOL;
+    let o = SteadyOptions { tolerance: TOL, ..Default::default() };
     let r = run(rotor, &o).unwrap();
     assert_eq!(r.status(), RunStatus::Ok);
     channels(rotor, rotor.response_point().1)
@@ -241,11 +240,13 @@ fn open_crack_natural_frequencies_match_the_full_order() {
 #[test]
 fn f32_mirror_matches_the_f64_reference() {
     // 1X and 2X of every channel (displacements and control currents) within 1e-3 relative, or
-    // 1e-3 of the channel's 1X for a 2X below 5 % of it, over whole runs to steady state.
+    // 1e-3 of the channel's 1X for a 2X below 5 % of it, over whole runs to steady state. The
+    // steady-state tolerance is 1e-5: f32 rounding puts a floor of ~1e-6 under the
+    // revolution-to-revolution change, which some cases do not get below (docs/REDUCED.md §4).
     let basis = build(&Rotor::default_rig(), 512, Truncation::StepLimit).unwrap();
     for rotor in [psi(0.0), psi(150.0)] {
-        let a = reduced(&rotor, &basis, case(1.0, 1.0, 1e-6), Precision::F64);
-        let b = reduced(&rotor, &basis, case(1.0, 1.0, 1e-6), Precision::F32);
+        let a = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F64);
+        let b = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F32);
         for ((name, x), (_, y)) in a.iter().zip(&b) {
             for k in 1..=2 {
                 let allow = if x[k] < 0.05 * x[1] { 1e-3 * x[1] } else { 1e-3 * x[k] };

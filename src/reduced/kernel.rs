@@ -15,6 +15,9 @@
 //! closure line from the sign of K_I and C of the open part from the tables. The modal
 //! acceleration follows. Derivation: `docs/REDUCED.md`.
 
+// Index loops on purpose: the code mirrors the WGSL kernel loop for loop. Negated comparisons on
+// purpose: `!(x > 0)` is also true for NaN, which must take the failure branch.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 use crate::crack::table::POSITIONS;
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -580,14 +583,14 @@ pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32,
                     lo = x;
                     flo = fx;
                     if side == -1 {
-                        fhi = fhi * half;
+                        fhi *= half;
                     }
                     side = -1;
                 } else {
                     hi = x;
                     fhi = fx;
                     if side == 1 {
-                        flo = flo * half;
+                        flo *= half;
                     }
                     side = 1;
                 }

@@ -357,9 +357,9 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
         let tc = &mut traj.crack[k];
         tc.ca = T::of(c.angle.cos());
         tc.sa = T::of(c.angle.sin());
-        for q in 0..4 {
+        for (q, (tw, wq)) in tc.w.iter_mut().zip(w).enumerate() {
             let dq = (k0 + q + 1) as f64 * DEPTH_STEP;
-            tc.w[q] = T::of(w[q] * depth_scale(ratio) / depth_scale(dq));
+            *tw = T::of(wq * depth_scale(ratio) / depth_scale(dq));
         }
         let (ep, r) = (sec.e_prime(), sec.radius);
         tc.si = [T::of(1.0 / (ep * r)), T::of(1.0 / (ep * r * r)), T::of(1.0 / (ep * r.powi(3)))];

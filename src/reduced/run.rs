@@ -106,11 +106,12 @@ pub fn integrate<T: Real>(p: &mut Prepared<T>, chunk: u32, max_steps: u64) {
     }
 }
 
+/// What [`finish`] reads off a trajectory: displacement and current harmonics, counters, steady,
+/// revolutions before recording, last change per displacement channel.
+pub type Finished = (Vec<ChannelHarmonics>, Vec<ChannelHarmonics>, RunStats, bool, usize, Vec<(String, f64)>);
+
 /// Harmonics and flags of a finished trajectory.
-pub fn finish<T: Real>(
-    rotor: &Rotor,
-    p: &Prepared<T>,
-) -> (Vec<ChannelHarmonics>, Vec<ChannelHarmonics>, RunStats, bool, usize, Vec<(String, f64)>) {
+pub fn finish<T: Real>(rotor: &Rotor, p: &Prepared<T>) -> Finished {
     let lay = &p.layout;
     let si = &p.state_ints;
     let st = &p.state;
