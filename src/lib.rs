@@ -3,7 +3,8 @@
 //! Rotors with breathing transverse cracks on active magnetic bearings (AMBs): the finite-element
 //! model of the seed paper (Ferfecki et al., "Numerical simulations of steady-state of two-crack
 //! rotor system supported by radial active magnetic bearings"), its modal analysis, crack mechanics and the
-//! full-order f64 reference simulation; the reduced model and its WGSL ensembles come next.
+//! full-order f64 reference simulation and the reduced (modal) model with its f32/f64 kernel mirror;
+//! the WGSL ensembles come next.
 //!
 //! Layout (imports flow one way: model → crack → sim → … → cli):
 //! - [`model`]: the model description (JSON, SI units), its validation, Euler–Bernoulli shaft
@@ -15,6 +16,8 @@
 //!   line, closure-line tables, the cracked element); it reads the model, never the reverse.
 //! - [`sim`]: the full-order f64 reference simulation (banded HHT-α with nonlinear AMBs and the
 //!   breathing-crack loop), steady state, frequency-domain unbalance response.
+//! - [`reduced`]: the reduced model: modes + residual flexibility, the cracks as massless opening
+//!   coordinates, the RK4 step written as the WGSL kernel will be (generic over f32/f64).
 //! - [`spectrum`]: harmonic amplitudes and phases of periodic records.
 //! - [`plot`]: PNG/SVG pictures (orbits, spectra, time histories).
 //! - [`quadrature`]: Gauss–Legendre rules.
