@@ -397,7 +397,7 @@ fn signal(run: &SteadyRun, dof: usize) -> Vec<f64> {
 /// Harmonics at `node` (with axial and torsion) and at every AMB.
 pub fn positions(rotor: &Rotor, run: &SteadyRun, node: usize) -> Vec<PositionHarmonics> {
     let h = |d: usize| harmonics(&signal(run, d), run.revs, MAX_ORDER);
-    let name = rotor.spec.discs.iter().find(|d| d.node == node).map(|d| d.name.clone()).unwrap_or(format!("node {node}"));
+    let name = rotor.node_name(node);
     let mut out = vec![PositionHarmonics {
         name,
         node,
@@ -474,7 +474,7 @@ pub fn run_reduced_case(rotor: &Rotor, opt: &ReducedOptions) -> Result<(CaseRepo
     let mut positions = Vec::new();
     if status != RunStatus::Diverged {
         let d = |k: usize| run.displacement[k].harmonics.clone();
-        let name = rotor.spec.discs.iter().find(|d| d.node == node).map(|d| d.name.clone()).unwrap_or(format!("node {node}"));
+        let name = rotor.node_name(node);
         positions.push(PositionHarmonics {
             name,
             node,

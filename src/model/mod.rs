@@ -99,6 +99,11 @@ impl Rotor {
         Ok(Rotor { spec, element_length, element_diameter, node_x })
     }
 
+    /// The name of `node`: the disc sitting there, or "node N".
+    pub fn node_name(&self, node: usize) -> String {
+        self.spec.discs.iter().find(|d| d.node == node).map(|d| d.name.clone()).unwrap_or(format!("node {node}"))
+    }
+
     /// The position whose motion every command reports by default, the seed paper's D2: the
     /// last disc in the file (name, node), or the free end (`"end"`, the last node) when the
     /// rotor has no disc. The one place this choice is made.

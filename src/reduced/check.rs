@@ -4,7 +4,7 @@
 //! frequencies of the open-crack rotor. Dense f64 (nalgebra); used by the tests and `compare`.
 
 use super::basis::Basis;
-use super::prepare::{crack_operators, rotation_parts};
+use super::prepare::crack_operators;
 use crate::crack::element::rotation;
 use crate::error::{Error, Result};
 use crate::modal::undamped::undamped_modes;
@@ -30,6 +30,37 @@ fn frozen(rotor: &Rotor, theta: f64) -> Frozen {
     out
 }
 
+/// The openings' compatibility matrix I − C (W − H) of all cracks, with W_kl = B_kᵀ R_k Z_kl R_lᵀ B_l
+/// for the flexibility `z` between the cracked elements (static Z = Φ K_r⁻¹ Φᵀ + G, or G alone
+/// when the modal part is kept as coordinates).
+fn crack_system(
+    dofs: &[[usize; 12]],
+    bs: &[SMatrix<f64, 12, 6>],
+    hs: &[SMatrix<f64, 6, 6>],
+    cs: &[SMatrix<f64, 6, 6>],
+    rs: &[SMatrix<f64, 12, 12>],
+    z: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let nc = dofs.len();
+    let mut a = DMatrix::<f64>::identity(6 * nc, 6 * nc);
+    for k in 0..nc {
+        for l in 0..nc {
+            let zkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| z[(dofs[k][i], dofs[l][j])]);
+            let mut e = bs[k].transpose() * rs[k] * zkl * rs[l].transpose() * bs[l];
+            if k == l {
+                e -= hs[k];
+            }
+            let ce = cs[k] * e;
+            for i in 0..6 {
+                for j in 0..6 {
+                    a[(6 * k + i, 6 * l + j)] -= ce[(i, j)];
+                }
+            }
+        }
+    }
+    a
+}
+
 /// Crack-induced static deflection p (from the uncracked equilibrium q_s, AMBs linearized) of
 /// the rotor with every crack frozen fully open at shaft angle `theta`: (reduced, full order).
 /// Reduced: δ from (I − C (W − H)) δ = C Bᵀ R q_s with W through Φ K_r⁻¹ Φᵀ + G, then
@@ -43,27 +74,13 @@ pub fn static_open(basis: &Basis, rotor: &Rotor, theta: f64) -> Result<(DVector<
     let kr_inv = kr.try_inverse().ok_or_else(|| Error::Numerical("singular modal stiffness".into()))?;
     let z = &basis.phi * kr_inv * basis.phi.transpose() + &basis.g;
     let qs = &basis.statics.q;
-    let mut a = DMatrix::<f64>::identity(6 * nc, 6 * nc);
+    let a = crack_system(&dofs, &bs, &hs, &cs, &rs, &z);
     let mut rhs = DVector::<f64>::zeros(6 * nc);
     for k in 0..nc {
         let qk = SMatrix::<f64, 12, 1>::from_fn(|i, _| qs[dofs[k][i]]);
-        let yk = bs[k].transpose() * rs[k] * qk;
-        let cy = cs[k] * yk;
+        let cy = cs[k] * (bs[k].transpose() * rs[k] * qk);
         for i in 0..6 {
             rhs[6 * k + i] = cy[i];
-        }
-        for l in 0..nc {
-            let zkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| z[(dofs[k][i], dofs[l][j])]);
-            let mut e = bs[k].transpose() * rs[k] * zkl * rs[l].transpose() * bs[l];
-            if k == l {
-                e -= hs[k];
-            }
-            let ce = cs[k] * e;
-            for i in 0..6 {
-                for j in 0..6 {
-                    a[(6 * k + i, 6 * l + j)] -= ce[(i, j)];
-                }
-            }
         }
     }
     let delta = a.lu().solve(&rhs).ok_or_else(|| Error::Numerical("singular crack system".into()))?;
@@ -104,26 +121,13 @@ pub fn frequencies_open(basis: &Basis, rotor: &Rotor, theta: f64, count: usize) 
     let nc = dofs.len();
     let nm = basis.n_modes();
     let g = &basis.g;
-    let mut a = DMatrix::<f64>::identity(6 * nc, 6 * nc);
+    let a = crack_system(&dofs, &bs, &hs, &cs, &rs, g);
     let mut rhs = DMatrix::<f64>::zeros(6 * nc, nm);
     for k in 0..nc {
         let phik = DMatrix::from_fn(12, nm, |i, m| basis.phi[(dofs[k][i], m)]);
         let y = DMatrix::from_fn(6, 12, |i, j| (bs[k].transpose() * rs[k])[(i, j)]) * phik;
         let cdm = DMatrix::from_fn(6, 6, |i, j| cs[k][(i, j)]);
         rhs.rows_mut(6 * k, 6).copy_from(&(cdm * y));
-        for l in 0..nc {
-            let gkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| g[(dofs[k][i], dofs[l][j])]);
-            let mut e = bs[k].transpose() * rs[k] * gkl * rs[l].transpose() * bs[l];
-            if k == l {
-                e -= hs[k];
-            }
-            let ce = cs[k] * e;
-            for i in 0..6 {
-                for j in 0..6 {
-                    a[(6 * k + i, 6 * l + j)] -= ce[(i, j)];
-                }
-            }
-        }
     }
     let zeta = a.lu().solve(&rhs).ok_or_else(|| Error::Numerical("singular crack system".into()))?;
     let mut kred = basis.ks_r.clone();
@@ -134,7 +138,6 @@ pub fn frequencies_open(basis: &Basis, rotor: &Rotor, theta: f64, count: usize) 
     }
     let kred = (&kred + kred.transpose()) * 0.5;
     let red = undamped_modes(&basis.mr, &kred, count.min(nm))?.iter().map(|m| m.frequency_hz).collect();
-    let _ = rotation_parts;
     let asm = crate::model::assembly::Assembly::new(rotor);
     let mut ks = &basis.k_l - &asm.k_c * basis.omega;
     for (kk, d) in dofs.iter().enumerate() {

@@ -7,7 +7,6 @@
 use super::basis::Basis;
 use super::kernel::{
     self, Layout, Real, State, StateInts, Traj, TrajAxis, TrajCrack, TrajDisc, TrajInts, CLOSURE_NODES, MAX_AMBS, MAX_CRACKS, MAX_DISCS,
-    SYM,
 };
 use crate::crack::element::{cantilever_flexibility, equilibrium_matrix, frame_index, section_map};
 use crate::crack::table::{depth_scale, grid_weights, CrackTable, POSITIONS};
@@ -94,7 +93,7 @@ pub fn rotation_parts() -> [SMatrix<f64, 12, 12>; 3] {
 /// Names and DOFs of the displacement channels (node y, z, axial, torsion; each AMB y, z) and the
 /// current channels (each AMB y, z).
 pub fn channels(rotor: &Rotor, node: usize) -> (Vec<(String, usize)>, Vec<String>) {
-    let name = rotor.spec.discs.iter().find(|d| d.node == node).map(|d| d.name.clone()).unwrap_or(format!("node {node}"));
+    let name = rotor.node_name(node);
     let mut d = vec![
         (format!("{name} y"), index(node, UY)),
         (format!("{name} z"), index(node, UZ)),
@@ -373,7 +372,6 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
             tc.rho[kk] = T::of(rr * f2(s) / f1(s));
         }
     }
-    let _ = SYM;
     for (d, disc) in spec.discs.iter().enumerate() {
         traj.disc[d] = TrajDisc {
             u: T::of(disc.mass * disc.eccentricity * basis.omega * basis.omega),
@@ -435,9 +433,7 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
         state.open[k] = [T::ZERO, T::of((POSITIONS - 1) as f64), T::ZERO, T::ZERO];
         state.cf[k] = kernel::crack_flexibility(&lay, &shared, &traj.crack[k], &ints.slots[k], 1, &state.open[k]);
     }
-    if lay.open_mode == 0 || ncr > 0 {
-        kernel::settle(&lay, &shared, &traj, &ints, &mut state, &mut state_ints, SETTLE_ITERATIONS);
-    }
+    kernel::settle(&lay, &shared, &traj, &ints, &mut state, &mut state_ints, SETTLE_ITERATIONS);
     let qs_out = outputs.iter().map(|(_, d)| qs[*d]).collect();
     Ok(Prepared { layout: lay, shared, traj, ints, state, state_ints, outputs, currents, qs_out, ic_static })
 }

@@ -85,15 +85,7 @@ pub struct ReducedRun {
 impl ReducedRun {
     /// The run's status.
     pub fn status(&self) -> RunStatus {
-        if self.stats.diverged {
-            RunStatus::Diverged
-        } else if self.stats.touchdown {
-            RunStatus::Touchdown
-        } else if !self.steady {
-            RunStatus::NotSteady
-        } else {
-            RunStatus::Ok
-        }
+        RunStatus::from_flags(self.stats.diverged, self.stats.touchdown, self.steady)
     }
 }
 

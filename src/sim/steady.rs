@@ -77,6 +77,20 @@ pub struct SteadyRun {
 }
 
 impl RunStatus {
+    /// The status of a run from its flags, worst first (shared by the full order and the reduced
+    /// model).
+    pub fn from_flags(diverged: bool, touchdown: bool, steady: bool) -> Self {
+        if diverged {
+            RunStatus::Diverged
+        } else if touchdown {
+            RunStatus::Touchdown
+        } else if !steady {
+            RunStatus::NotSteady
+        } else {
+            RunStatus::Ok
+        }
+    }
+
     /// The name used in JSON and messages.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -91,15 +105,7 @@ impl RunStatus {
 impl SteadyRun {
     /// The run's status (see [`RunStatus`]).
     pub fn status(&self) -> RunStatus {
-        if self.stats.diverged {
-            RunStatus::Diverged
-        } else if self.stats.touchdown {
-            RunStatus::Touchdown
-        } else if !self.steady {
-            RunStatus::NotSteady
-        } else {
-            RunStatus::Ok
-        }
+        RunStatus::from_flags(self.stats.diverged, self.stats.touchdown, self.steady)
     }
 }
 
