@@ -36,7 +36,9 @@ pub mod model;
 pub mod plot;
 pub mod quadrature;
 pub mod reduced;
+pub mod report;
 pub mod sim;
 pub mod spectrum;
+pub mod sweep;
 
 pub use error::{Error, Result};

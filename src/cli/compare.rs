@@ -85,9 +85,15 @@ fn channels(p: &PositionHarmonics) -> Vec<(String, &Vec<Harmonic>)> {
 
 /// The deviations between two reports of the same case, and the worst ratio to the allowance.
 pub fn deviations(full: &CaseReport, reduced: &CaseReport) -> (Vec<Deviation>, f64) {
+    position_deviations(&full.positions, &reduced.positions)
+}
+
+/// The deviations of the positions `reduced` from the reference `full` (every channel, 0X…8X),
+/// and the worst ratio to the reduced-model allowance on 1X–4X.
+pub fn position_deviations(full: &[PositionHarmonics], reduced: &[PositionHarmonics]) -> (Vec<Deviation>, f64) {
     let mut out = Vec::new();
     let mut worst: f64 = 0.0;
-    for (pf, pr) in full.positions.iter().zip(&reduced.positions) {
+    for (pf, pr) in full.iter().zip(reduced) {
         for ((name, hf), (_, hr)) in channels(pf).into_iter().zip(channels(pr)) {
             let a1 = hf[1].amplitude;
             for (f, r) in hf.iter().zip(hr.iter()) {

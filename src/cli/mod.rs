@@ -1,12 +1,17 @@
 //! The subcommands behind the `rotorsweep` binary (argument definitions with clap, then the work).
 //! The binary only parses, calls [`run`] and maps errors to exit codes (2 for bad input).
 
+pub mod adapters;
 pub mod compare;
 pub mod crack;
 pub mod modes;
 pub mod output;
 pub mod paper;
 pub mod simulate;
+pub mod sweep_run;
+pub mod validate;
+
+pub use simulate::PrecisionArg;
 
 use crate::error::{Error, Result};
 use crate::model::Rotor;
@@ -40,6 +45,13 @@ pub enum Command {
     /// The same case on the full order and the reduced model: deviation per channel and harmonic.
     #[command(allow_negative_numbers = true)]
     Compare(compare::CompareArgs),
+    /// Run every point of a sweep file as reduced-model ensembles (GPU or CPU) into a JSON dataset.
+    #[command(allow_negative_numbers = true)]
+    Run(sweep_run::RunSweepArgs),
+    /// A few points of a sweep on the backend, the CPU f64 reduced model and the full order: deviations.
+    Validate(validate::ValidateArgs),
+    /// List the GPU adapters wgpu finds and the one `run` would use.
+    Adapters(adapters::AdaptersArgs),
     /// The seed paper's study on the default rig (ψ = 0°, 90°, 180°, 270°): summary, table, pictures.
     #[command(allow_negative_numbers = true)]
     Paper(paper::PaperArgs),
@@ -54,6 +66,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Simulate(a) => simulate::run(&a),
         Command::Compare(a) => compare::run(&a),
         Command::Paper(a) => paper::run(&a),
+        Command::Run(a) => sweep_run::run(&a),
+        Command::Validate(a) => validate::run(&a),
+        Command::Adapters(a) => adapters::run(&a),
     }
 }
 

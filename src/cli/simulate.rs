@@ -10,7 +10,8 @@ use crate::reduced::{Precision, ReducedOptions, ReducedRun, Truncation};
 use crate::sim::crack::CrackMode;
 use crate::sim::integrator::RunStats;
 use crate::sim::steady::{self, RunStatus, SteadyOptions, SteadyRun};
-use crate::spectrum::{harmonics, Harmonic};
+pub use crate::report::{reduced_positions, ControlCurrent, Orbit, PositionHarmonics};
+use crate::spectrum::harmonics;
 use clap::Args;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -157,6 +158,15 @@ pub enum PrecisionArg {
     F64,
 }
 
+impl From<PrecisionArg> for Precision {
+    fn from(a: PrecisionArg) -> Self {
+        match a {
+            PrecisionArg::F32 => Precision::F32,
+            PrecisionArg::F64 => Precision::F64,
+        }
+    }
+}
+
 /// Options of the reduced model (`simulate --reduced`, `compare`).
 #[derive(Debug, Args, Clone)]
 pub struct ReducedArgs {
@@ -232,52 +242,9 @@ pub struct ReducedInfo {
     pub integrate_s: f64,
 }
 
-/// Control-current harmonics of an AMB [A]: the PD law's commanded current i_c.
-#[derive(Debug, Clone, Serialize)]
-pub struct ControlCurrent {
-    /// Horizontal (y) channel.
-    pub horizontal: Vec<Harmonic>,
-    /// Vertical (z) channel.
-    pub vertical: Vec<Harmonic>,
-}
-
 /// A float with surrounding spaces allowed (`--depths " 0.01 , 0.01 "`).
 pub fn parse_f64_trimmed(s: &str) -> std::result::Result<f64, String> {
     s.trim().parse().map_err(|_| format!("{s:?} is not a number (depths in m, comma-separated)"))
-}
-
-/// Harmonics of one position.
-#[derive(Debug, Clone, Serialize)]
-pub struct PositionHarmonics {
-    /// Position name (disc, bearing or `node N`).
-    pub name: String,
-    /// Node.
-    pub node: usize,
-    /// Horizontal (y) displacement harmonics [m].
-    pub horizontal: Vec<Harmonic>,
-    /// Vertical (z) displacement harmonics [m].
-    pub vertical: Vec<Harmonic>,
-    /// Axial displacement harmonics [m] (node only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub axial: Option<Vec<Harmonic>>,
-    /// Torsion angle harmonics [rad] (node only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub torsional: Option<Vec<Harmonic>>,
-    /// Control-current harmonics [A] (AMB positions of reduced runs).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub control_current: Option<ControlCurrent>,
-    /// One revolution of the orbit from shaft angle 0, when asked for (`--orbit`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub orbit: Option<Orbit>,
-}
-
-/// Orbit samples over one revolution, first sample at shaft angle 0 [m].
-#[derive(Debug, Clone, Serialize)]
-pub struct Orbit {
-    /// Horizontal displacement y [m].
-    pub y: Vec<f64>,
-    /// Vertical displacement z [m].
-    pub z: Vec<f64>,
 }
 
 fn orbit(run: &SteadyRun, node: usize) -> Orbit {
@@ -469,56 +436,29 @@ fn psi_of(rotor: &Rotor) -> Option<f64> {
 /// Run one case on the reduced model and summarize it in the full order's format.
 pub fn run_reduced_case(rotor: &Rotor, opt: &ReducedOptions) -> Result<(CaseReport, ReducedRun)> {
     let run = crate::reduced::run::run(rotor, opt)?;
-    let node = opt.case.node;
-    let status = run.status();
-    let mut positions = Vec::new();
-    if status != RunStatus::Diverged {
-        let d = |k: usize| run.displacement[k].harmonics.clone();
-        let name = rotor.node_name(node);
-        positions.push(PositionHarmonics {
-            name,
-            node,
-            horizontal: d(0),
-            vertical: d(1),
-            axial: Some(d(2)),
-            torsional: Some(d(3)),
-            control_current: None,
-            orbit: None,
-        });
-        for (a, spec) in rotor.spec.ambs.iter().enumerate() {
-            positions.push(PositionHarmonics {
-                name: spec.name.clone(),
-                node: spec.node,
-                horizontal: d(4 + 2 * a),
-                vertical: d(5 + 2 * a),
-                axial: None,
-                torsional: None,
-                control_current: Some(ControlCurrent {
-                    horizontal: run.current[2 * a].harmonics.clone(),
-                    vertical: run.current[2 * a + 1].harmonics.clone(),
-                }),
-                orbit: None,
-            });
-        }
-    }
-    let report = CaseReport {
+    Ok((reduced_report(rotor, opt.case.crack_mode, opt.case.node, &run), run))
+}
+
+/// A reduced run summarized in the full order's format.
+pub fn reduced_report(rotor: &Rotor, crack_mode: CrackMode, node: usize, run: &ReducedRun) -> CaseReport {
+    CaseReport {
         model: rotor.spec.name.clone(),
         psi_deg: psi_of(rotor),
         depths_m: rotor.spec.cracks.iter().map(|c| c.depth).collect(),
-        crack_mode: opt.case.crack_mode,
+        crack_mode,
         speed_rad_s: rotor.spec.speed,
         time_step_s: run.h,
         steps_per_rev: run.steps_per_rev,
         record_revs: run.record_revs,
         revs_to_steady: run.revs_to_steady,
-        status,
+        status: run.status(),
         steady: run.steady,
         last_change: run.last_change.clone(),
         stats: run.stats.clone(),
         mean_iterations: run.stats.iterations as f64 / run.stats.steps.max(1) as f64,
         wall_s: run.wall_s,
         phase_origin: PHASE_ORIGIN,
-        positions,
+        positions: reduced_positions(rotor, node, run),
         reduced: Some(ReducedInfo {
             precision: run.precision,
             mode_frequencies_hz: run.frequencies_hz.clone(),
@@ -526,8 +466,7 @@ pub fn run_reduced_case(rotor: &Rotor, opt: &ReducedOptions) -> Result<(CaseRepo
             closure_overflows: run.overflow,
             integrate_s: run.integrate_s,
         }),
-    };
-    Ok((report, run))
+    }
 }
 
 /// Text table of one case.

@@ -50,6 +50,11 @@ pub const SLOT: usize = 2 * POSITIONS * SYM;
 /// smooth interpolant: measured in the tests).
 pub const ROOT_STEPS: usize = 10;
 
+/// A journal beyond this fraction of the nominal air gap stops the run ([`FAIL_GAP`]).
+pub const GAP_FRACTION: f64 = 0.999;
+/// Floor of a channel's peak-to-peak in the steady-state check (a channel that does not move).
+pub const TINY: f64 = 1e-30;
+
 /// Phase of a trajectory.
 pub const PHASE_TRANSIENT: u32 = 0;
 /// Recording the harmonics.
@@ -460,6 +465,17 @@ pub struct StateInts {
     /// Padding.
     pub _pad: [u32; 2],
 }
+
+// SAFETY: `Traj<T>` and `State<T>` are `#[repr(C)]` and, for T = f32 or f64, made of T and
+// arrays and structs of T only: no padding, every bit pattern valid. They are uploaded to the GPU
+// as they are (`shaders/reduced/types.wgsl` declares the same layout; checked against naga).
+macro_rules! pod {
+    ($($t:ty),*) => {$(
+        unsafe impl bytemuck::Zeroable for $t {}
+        unsafe impl bytemuck::Pod for $t {}
+    )*};
+}
+pod!(Traj<f32>, Traj<f64>, State<f32>, State<f64>, TrajCrack<f32>, TrajCrack<f64>, TrajDisc<f32>, TrajDisc<f64>, TrajAxis<f32>, TrajAxis<f64>);
 
 impl<T: Real> State<T> {
     /// All zeros.
@@ -1264,7 +1280,7 @@ fn end_revolution<T: Real>(lay: &Layout, tp: &Traj<T>, st: &mut State<T>, si: &m
                     d += T::of(2.0) * (dc * dc + ds * ds).sqrt() / n;
                 }
                 let mut ptp = st.mx[ch] - st.mn[ch];
-                let tiny = T::of(1e-30);
+                let tiny = T::of(TINY);
                 if ptp < tiny {
                     ptp = tiny;
                 }
@@ -1317,7 +1333,10 @@ pub fn settle<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: 
     si.updates = 0;
 }
 
-/// Advance a trajectory by at most `n_steps` RK4 steps (fewer when it finishes).
+/// Advance a trajectory by at most `n_steps` RK4 steps (fewer when it finishes). The four
+/// stages run as one loop (one call site of [`stage`]: the WGSL twin stays a quarter the size
+/// for the shader compilers); stage i is evaluated at (η + c_i h v_{i−1}, v + c_i h a_{i−1}),
+/// c = (0, ½, ½, 1), shaft-angle half-steps (0, 1, 1, 2).
 pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: &mut State<T>, si: &mut StateInts, n_steps: u32) {
     let nm = lay.nm as usize;
     let n = lay.steps_per_rev as usize;
@@ -1335,47 +1354,50 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
         let eta = st.eta;
         let v = st.v;
         let opens = (si.nint, st.open);
-        let mut smp = Sample { values: [T::ZERO; MAX_CHANNELS], journal: [T::ZERO; MAX_AXES] };
-        let a1 = stage(lay, sh, tp, ti, st, si, &eta, &v, j, it, Some(&mut smp));
-        // Journal checks on the sample.
-        for a in 0..lay.na as usize {
-            let (y, z) = (smp.journal[2 * a], smp.journal[2 * a + 1]);
-            let s0 = tp.axis[2 * a].s0;
-            let lim = T::of(0.999) * s0;
-            if !(y.abs() < lim && z.abs() < lim) {
-                fail(si, FAIL_GAP);
-                return;
+        // Stage velocities and accelerations.
+        let mut vs = [[T::ZERO; MM]; 4];
+        let mut acc = [[T::ZERO; MM]; 4];
+        for i in 0..4 {
+            let mut e = eta;
+            let mut vv = v;
+            if i > 0 {
+                let c = if i == 3 { h } else { hh };
+                for m in 0..nm {
+                    e[m] = eta[m] + c * vs[i - 1][m];
+                    vv[m] = v[m] + c * acc[i - 1][m];
+                }
             }
-            if (y * y + z * z).sqrt() >= tp.clearance[a] {
-                si.flags |= FLAG_TOUCHDOWN << a;
+            let ji = if i == 0 {
+                j
+            } else if i == 3 {
+                (j + 2) % (2 * n)
+            } else {
+                j + 1
+            };
+            let mut smp = Sample { values: [T::ZERO; MAX_CHANNELS], journal: [T::ZERO; MAX_AXES] };
+            acc[i] = stage(lay, sh, tp, ti, st, si, &e, &vv, ji, it, if i == 0 { Some(&mut smp) } else { None });
+            vs[i] = vv;
+            if i == 0 {
+                // Journal checks on the sample.
+                for a in 0..lay.na as usize {
+                    let (y, z) = (smp.journal[2 * a], smp.journal[2 * a + 1]);
+                    let s0 = tp.axis[2 * a].s0;
+                    let lim = T::of(GAP_FRACTION) * s0;
+                    if !(y.abs() < lim && z.abs() < lim) {
+                        fail(si, FAIL_GAP);
+                        return;
+                    }
+                    if (y * y + z * z).sqrt() >= tp.clearance[a] {
+                        si.flags |= FLAG_TOUCHDOWN << a;
+                    }
+                }
+                accumulate(lay, sh, st, s, &smp.values);
             }
         }
-        accumulate(lay, sh, st, s, &smp.values);
-        let mut e2 = [T::ZERO; MM];
-        let mut v2 = [T::ZERO; MM];
-        for m in 0..nm {
-            e2[m] = eta[m] + hh * v[m];
-            v2[m] = v[m] + hh * a1[m];
-        }
-        let a2 = stage(lay, sh, tp, ti, st, si, &e2, &v2, j + 1, it, None);
-        let mut e3 = [T::ZERO; MM];
-        let mut v3 = [T::ZERO; MM];
-        for m in 0..nm {
-            e3[m] = eta[m] + hh * v2[m];
-            v3[m] = v[m] + hh * a2[m];
-        }
-        let a3 = stage(lay, sh, tp, ti, st, si, &e3, &v3, j + 1, it, None);
-        let mut e4 = [T::ZERO; MM];
-        let mut v4 = [T::ZERO; MM];
-        for m in 0..nm {
-            e4[m] = eta[m] + h * v3[m];
-            v4[m] = v[m] + h * a3[m];
-        }
-        let a4 = stage(lay, sh, tp, ti, st, si, &e4, &v4, (j + 2) % (2 * n), it, None);
         let mut ok = true;
         for m in 0..nm {
-            st.eta[m] = eta[m] + h6 * (v[m] + two * v2[m] + two * v3[m] + v4[m]);
-            st.v[m] = v[m] + h6 * (a1[m] + two * a2[m] + two * a3[m] + a4[m]);
+            st.eta[m] = eta[m] + h6 * (vs[0][m] + two * vs[1][m] + two * vs[2][m] + vs[3][m]);
+            st.v[m] = v[m] + h6 * (acc[0][m] + two * acc[1][m] + two * acc[2][m] + acc[3][m]);
             ok = ok && st.eta[m].finite() && st.v[m].finite();
         }
         if (si.nint, st.open) != opens {

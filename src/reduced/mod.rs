@@ -7,6 +7,7 @@
 
 pub mod basis;
 pub mod check;
+pub mod ensemble;
 pub mod kernel;
 pub mod prepare;
 pub mod run;

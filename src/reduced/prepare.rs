@@ -159,9 +159,54 @@ impl<T: Real> TrajCrack<T> {
     }
 }
 
-/// Build the kernel buffers for `rotor` on `basis` (built for the same rotor, possibly with
-/// other crack, unbalance or gain settings: those are per trajectory).
-pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Result<Prepared<T>> {
+/// The data every trajectory of an ensemble shares (one rotor geometry at one speed): the layout,
+/// the shared buffer in f64 (rounded to the kernel precision by [`Shared::cast`]), the depth-grid
+/// index of each table slot, the channels and the static offsets.
+#[derive(Debug, Clone)]
+pub struct Shared {
+    /// Sizes and offsets.
+    pub layout: Layout,
+    /// Shared data in f64.
+    pub data: Vec<f64>,
+    /// Depth-grid index of each table slot (depth (g + 1) · DEPTH_STEP a/D).
+    pub grid: Vec<usize>,
+    /// Displacement channels (name, DOF).
+    pub outputs: Vec<(String, usize)>,
+    /// Current channels.
+    pub currents: Vec<String>,
+    /// q_s at the displacement channels [m, rad] (added to 0X).
+    pub qs_out: Vec<f64>,
+    /// Static control current i_s of each AMB axis [A] (added to the current channels' 0X).
+    pub ic_static: Vec<f64>,
+}
+
+impl Shared {
+    /// The shared buffer in the kernel's precision.
+    pub fn cast<T: Real>(&self) -> Vec<T> {
+        self.data.iter().map(|&v| T::of(v)).collect()
+    }
+}
+
+fn grid_n() -> usize {
+    (0.5 / DEPTH_STEP).round() as usize
+}
+
+/// Depth-grid indices (sorted, unique) of the tables the cracks of `rotor` interpolate between.
+pub fn grid_of(rotor: &Rotor, opt: &CaseOptions) -> Vec<usize> {
+    let ncr = if opt.crack_mode == CrackMode::Closed { 0 } else { rotor.spec.cracks.len().min(MAX_CRACKS) };
+    let mut g: Vec<usize> = (0..ncr)
+        .flat_map(|k| {
+            let ratio = rotor.spec.cracks[k].depth / (2.0 * rotor_section(rotor, k).radius);
+            let k0 = grid_weights(DEPTH_STEP, grid_n(), ratio).0;
+            k0..k0 + 4
+        })
+        .collect();
+    g.sort_unstable();
+    g.dedup();
+    g
+}
+
+fn check_options(rotor: &Rotor, opt: &CaseOptions) -> Result<usize> {
     let ncr = if opt.crack_mode == CrackMode::Closed { 0 } else { rotor.spec.cracks.len() };
     check_counts(rotor, ncr)?;
     if opt.node >= rotor.n_nodes() {
@@ -175,6 +220,35 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
             return Err(Error::invalid(name, v, "must be in [0.1, 10] (a scale of the nominal gain)"));
         }
     }
+    Ok(ncr)
+}
+
+/// Build the kernel buffers for `rotor` on `basis` (built for the same rotor, possibly with
+/// other crack, unbalance or gain settings: those are per trajectory).
+pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Result<Prepared<T>> {
+    let sh = shared(basis, rotor, opt, &grid_of(rotor, opt))?;
+    let shared_t = sh.cast::<T>();
+    let (traj, ints, state, state_ints) = point(basis, rotor, opt, &sh, &shared_t)?;
+    Ok(Prepared {
+        layout: sh.layout,
+        shared: shared_t,
+        traj,
+        ints,
+        state,
+        state_ints,
+        outputs: sh.outputs,
+        currents: sh.currents,
+        qs_out: sh.qs_out,
+        ic_static: sh.ic_static,
+    })
+}
+
+/// The shared data of `rotor`'s geometry on `basis`, with the closure-line tables of the depth-grid
+/// indices `grid` (every depth the ensemble's trajectories need: [`grid_of`]). Cracks (element,
+/// position, count), discs and AMBs come from `rotor`; depths, angles, eccentricities and gain
+/// scales are per trajectory ([`point`]).
+pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -> Result<Shared> {
+    let ncr = check_options(rotor, opt)?;
     let spec = &rotor.spec;
     let (nm, na, nd) = (basis.n_modes(), spec.ambs.len(), spec.discs.len());
     let n = basis.steps_per_rev;
@@ -299,10 +373,56 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
             sh.extend(through(&[*d], k, g));
         }
     }
-    // Closure-line tables of the grid depths the cracks need.
+    // Closure-line tables of the grid depths in use.
     lay.o_tab = mark(&sh);
-    let grid_n = (0.5 / DEPTH_STEP).round() as usize;
-    let mut slot_of: Vec<usize> = Vec::new();
+    let nu = spec.material.poisson_ratio;
+    for &gi in grid {
+        let t = CrackTable::new((gi + 1) as f64 * DEPTH_STEP, nu, spec.crack_constants);
+        for mats in [&t.cumulative, &t.density] {
+            for m in mats.iter().take(POSITIONS) {
+                for i in 0..6 {
+                    for j in i..6 {
+                        sh.push(m[(i, j)]);
+                    }
+                }
+            }
+        }
+    }
+    let st = &basis.statics;
+    let mut ic_static = Vec::new();
+    for (i, _) in spec.ambs.iter().enumerate() {
+        for ax in 0..2 {
+            let ic0 = [st.current_y[i], st.current_z[i]][ax];
+            ic_static.push(ic0 - basis.laws[i].p * qs[axis_dofs[2 * i + ax]]);
+        }
+    }
+    let qs_out = outputs.iter().map(|(_, d)| qs[*d]).collect();
+    Ok(Shared { layout: lay, data: sh, grid: grid.to_vec(), outputs, currents, qs_out, ic_static })
+}
+
+/// Per-trajectory parameters and initial state of `rotor` (its crack depths and angles, disc
+/// unbalance, `opt`'s gain scales and tolerance) on the shared data `sh` (`shared_t` = `sh` in
+/// the kernel precision): the linear steady state of the uncracked reduced model, then the local
+/// forces settled at t = 0.
+pub fn point<T: Real>(
+    basis: &Basis,
+    rotor: &Rotor,
+    opt: &CaseOptions,
+    sh: &Shared,
+    shared_t: &[T],
+) -> Result<(Traj<T>, TrajInts, State<T>, StateInts)> {
+    let ncr = check_options(rotor, opt)?;
+    let lay = sh.layout;
+    if ncr != lay.ncr as usize {
+        return Err(Error::invalid("cracks", ncr, format!("every point of an ensemble needs the same crack count ({})", lay.ncr)));
+    }
+    let spec = &rotor.spec;
+    let (nm, na, nd) = (basis.n_modes(), spec.ambs.len(), spec.discs.len());
+    if na != lay.na as usize || nd != lay.nd as usize || nm != lay.nm as usize {
+        return Err(Error::invalid("model", spec.name.clone(), "every point of an ensemble needs the same discs, AMBs and basis"));
+    }
+    let qs = &basis.statics.q;
+    let axis_dofs: Vec<usize> = spec.ambs.iter().flat_map(|a| [index(a.node, UY), index(a.node, UZ)]).collect();
     let mut ints = TrajInts::default();
     let mut traj = Traj {
         h: T::of(basis.h),
@@ -326,31 +446,15 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
         }; 2 * MAX_AMBS],
         clearance: [T::ZERO; MAX_AMBS],
     };
-    let nu = spec.material.poisson_ratio;
     for k in 0..ncr {
         let c = &spec.cracks[k];
         let sec = rotor_section(rotor, k);
         let ratio = c.depth / (2.0 * sec.radius);
-        let (k0, w) = grid_weights(DEPTH_STEP, grid_n, ratio);
+        let (k0, w) = grid_weights(DEPTH_STEP, grid_n(), ratio);
         for q in 0..4 {
-            let gi = k0 + q;
-            let slot = match slot_of.iter().position(|&s| s == gi) {
-                Some(s) => s,
-                None => {
-                    slot_of.push(gi);
-                    let t = CrackTable::new((gi + 1) as f64 * DEPTH_STEP, nu, spec.crack_constants);
-                    for mats in [&t.cumulative, &t.density] {
-                        for m in mats.iter().take(POSITIONS) {
-                            for i in 0..6 {
-                                for j in i..6 {
-                                    sh.push(m[(i, j)]);
-                                }
-                            }
-                        }
-                    }
-                    slot_of.len() - 1
-                }
-            };
+            let slot = sh.grid.iter().position(|&g| g == k0 + q).ok_or_else(|| {
+                Error::invalid(format!("cracks[{k}].depth"), c.depth, "needs a depth table the ensemble's shared data lacks")
+            })?;
             ints.slots[k][q] = slot as u32;
         }
         let tc = &mut traj.crack[k];
@@ -380,15 +484,12 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
         };
     }
     let st = &basis.statics;
-    let mut ic_static = Vec::new();
     for (i, a) in spec.ambs.iter().enumerate() {
         let law = &basis.laws[i];
         let lins = [st.ambs[i].0, st.ambs[i].1];
-        let ic0 = [st.current_y[i], st.current_z[i]];
         for ax in 0..2 {
             let xs = qs[axis_dofs[2 * i + ax]];
-            let ics = ic0[ax] - law.p * xs;
-            ic_static.push(ics);
+            let ics = sh.ic_static[2 * i + ax];
             let p = law.p * opt.p_scale;
             traj.axis[2 * i + ax] = TrajAxis {
                 xs: T::of(xs),
@@ -407,7 +508,6 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
         }
         traj.clearance[i] = T::of(a.backup_clearance);
     }
-    let shared: Vec<T> = sh.iter().map(|&v| T::of(v)).collect();
 
     // Initial state: linear steady unbalance response of the uncracked reduced model,
     // (Kd − ω² I + iω Cd) H = Ψᵀ F̂, η = Re H, η̇ = Re(iω H).
@@ -431,9 +531,8 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
     for k in 0..ncr {
         state_ints.nint[k] = 1;
         state.open[k] = [T::ZERO, T::of((POSITIONS - 1) as f64), T::ZERO, T::ZERO];
-        state.cf[k] = kernel::crack_flexibility(&lay, &shared, &traj.crack[k], &ints.slots[k], 1, &state.open[k]);
+        state.cf[k] = kernel::crack_flexibility(&lay, shared_t, &traj.crack[k], &ints.slots[k], 1, &state.open[k]);
     }
-    kernel::settle(&lay, &shared, &traj, &ints, &mut state, &mut state_ints, SETTLE_ITERATIONS);
-    let qs_out = outputs.iter().map(|(_, d)| qs[*d]).collect();
-    Ok(Prepared { layout: lay, shared, traj, ints, state, state_ints, outputs, currents, qs_out, ic_static })
+    kernel::settle(&lay, shared_t, &traj, &ints, &mut state, &mut state_ints, SETTLE_ITERATIONS);
+    Ok((traj, ints, state, state_ints))
 }

@@ -2,7 +2,7 @@
 //! chunks until the trajectory has recorded (or stopped), and read its harmonics.
 
 use super::basis::{self, Basis, Truncation};
-use super::kernel::{self, Real, FAIL_GAP, FAIL_NONFINITE, FAIL_SINGULAR, FLAG_DIVERGED, FLAG_TOUCHDOWN, HARMONICS, PHASE_DONE};
+use super::kernel::{self, Layout, Real, State, StateInts, FAIL_GAP, FAIL_NONFINITE, FAIL_SINGULAR, FLAG_DIVERGED, FLAG_TOUCHDOWN, HARMONICS, PHASE_DONE};
 use super::prepare::{prepare, CaseOptions, Prepared};
 use crate::error::{Error, Result};
 use crate::model::Rotor;
@@ -102,11 +102,27 @@ pub fn integrate<T: Real>(p: &mut Prepared<T>, chunk: u32, max_steps: u64) {
 /// revolutions before recording, last change per displacement channel.
 pub type Finished = (Vec<ChannelHarmonics>, Vec<ChannelHarmonics>, RunStats, bool, usize, Vec<(String, f64)>);
 
+/// The channels of a trajectory and the static offsets added to their 0X.
+#[derive(Debug, Clone, Copy)]
+pub struct Channels<'a> {
+    /// Displacement channels (name, DOF).
+    pub outputs: &'a [(String, usize)],
+    /// Current channels.
+    pub currents: &'a [String],
+    /// q_s at the displacement channels [m, rad].
+    pub qs_out: &'a [f64],
+    /// Static control current of each AMB axis [A].
+    pub ic_static: &'a [f64],
+}
+
 /// Harmonics and flags of a finished trajectory.
 pub fn finish<T: Real>(rotor: &Rotor, p: &Prepared<T>) -> Finished {
-    let lay = &p.layout;
-    let si = &p.state_ints;
-    let st = &p.state;
+    let ch = Channels { outputs: &p.outputs, currents: &p.currents, qs_out: &p.qs_out, ic_static: &p.ic_static };
+    finish_state(rotor, &p.layout, ch, &p.state, &p.state_ints)
+}
+
+/// Harmonics and flags of a finished trajectory's state (of an ensemble or a single run).
+pub fn finish_state<T: Real>(rotor: &Rotor, lay: &Layout, p: Channels<'_>, st: &State<T>, si: &StateInts) -> Finished {
     let total = (lay.record_revs * lay.steps_per_rev) as f64;
     let harm = |ch: usize, offset: f64| -> Vec<Harmonic> {
         (0..HARMONICS)
@@ -163,14 +179,10 @@ pub fn finish<T: Real>(rotor: &Rotor, p: &Prepared<T>) -> Finished {
     (disp, cur, stats, si.steady == 1 && !diverged, si.revs as usize, last_change)
 }
 
-fn run_typed<T: Real>(rotor: &Rotor, basis: &Basis, opt: &ReducedOptions, t0: std::time::Instant) -> Result<ReducedRun> {
-    let mut p = prepare::<T>(basis, rotor, &opt.case)?;
-    let ti = std::time::Instant::now();
-    let max_steps = (opt.case.max_revs + opt.case.record_revs + 1) as u64 * basis.steps_per_rev as u64;
-    integrate(&mut p, opt.chunk.max(1), max_steps);
-    let integrate_s = ti.elapsed().as_secs_f64();
-    let (displacement, current, stats, steady, revs, last_change) = finish(rotor, &p);
-    Ok(ReducedRun {
+/// The run record of a finished trajectory.
+pub fn assemble(basis: &Basis, case: &CaseOptions, precision: Precision, fin: Finished, overflow: u32, wall_s: f64, integrate_s: f64) -> ReducedRun {
+    let (displacement, current, stats, steady, revs, last_change) = fin;
+    ReducedRun {
         displacement,
         current,
         revs_to_steady: revs,
@@ -179,14 +191,43 @@ fn run_typed<T: Real>(rotor: &Rotor, basis: &Basis, opt: &ReducedOptions, t0: st
         stats,
         steps_per_rev: basis.steps_per_rev,
         h: basis.h,
-        record_revs: opt.case.record_revs,
+        record_revs: case.record_revs,
         frequencies_hz: basis.frequencies_hz.clone(),
-        precision: opt.precision,
-        iterations: opt.case.iterations,
-        overflow: p.state_ints.overflow as u64,
-        wall_s: t0.elapsed().as_secs_f64(),
+        precision,
+        iterations: case.iterations,
+        overflow: overflow as u64,
+        wall_s,
         integrate_s,
-    })
+    }
+}
+
+/// Most steps a trajectory may take: the transient limit, the record and one revolution.
+pub fn max_steps(basis: &Basis, case: &CaseOptions) -> u64 {
+    (case.max_revs + case.record_revs + 1) as u64 * basis.steps_per_rev as u64
+}
+
+fn run_typed<T: Real>(rotor: &Rotor, basis: &Basis, opt: &ReducedOptions, t0: std::time::Instant) -> Result<ReducedRun> {
+    let mut p = prepare::<T>(basis, rotor, &opt.case)?;
+    let ti = std::time::Instant::now();
+    integrate(&mut p, opt.chunk.max(1), max_steps(basis, &opt.case));
+    let integrate_s = ti.elapsed().as_secs_f64();
+    let fin = finish(rotor, &p);
+    Ok(assemble(basis, &opt.case, opt.precision, fin, p.state_ints.overflow, t0.elapsed().as_secs_f64(), integrate_s))
+}
+
+/// Check the run settings a basis will be integrated with (record length, total steps).
+pub fn check_case(basis: &Basis, case: &CaseOptions) -> Result<()> {
+    if !(case.record_revs.is_power_of_two() && (1..=64).contains(&case.record_revs)) {
+        return Err(Error::invalid("record_revs", case.record_revs, "must be a power of two in 1..=64"));
+    }
+    if basis.steps_per_rev.saturating_mul(case.max_revs) > crate::sim::steady::MAX_STEPS {
+        return Err(Error::invalid(
+            "steps_per_rev x max_revs",
+            format!("{} x {}", basis.steps_per_rev, case.max_revs),
+            format!("must be at most {} steps", crate::sim::steady::MAX_STEPS),
+        ));
+    }
+    Ok(())
 }
 
 /// Build the basis and run to steady state.
@@ -198,16 +239,7 @@ pub fn run(rotor: &Rotor, opt: &ReducedOptions) -> Result<ReducedRun> {
 
 /// Run on a basis built beforehand (for the same rotor geometry and speed).
 pub fn run_on(rotor: &Rotor, basis: &Basis, opt: &ReducedOptions, t0: std::time::Instant) -> Result<ReducedRun> {
-    if !(opt.case.record_revs.is_power_of_two() && (1..=64).contains(&opt.case.record_revs)) {
-        return Err(Error::invalid("record_revs", opt.case.record_revs, "must be a power of two in 1..=64"));
-    }
-    if basis.steps_per_rev.saturating_mul(opt.case.max_revs) > crate::sim::steady::MAX_STEPS {
-        return Err(Error::invalid(
-            "steps_per_rev x max_revs",
-            format!("{} x {}", basis.steps_per_rev, opt.case.max_revs),
-            format!("must be at most {} steps", crate::sim::steady::MAX_STEPS),
-        ));
-    }
+    check_case(basis, &opt.case)?;
     match opt.precision {
         Precision::F32 => run_typed::<f32>(rotor, basis, opt, t0),
         Precision::F64 => run_typed::<f64>(rotor, basis, opt, t0),

@@ -1,0 +1,192 @@
+// The RK4 step, online harmonics and the steady-state check: mirror of `accumulate`,
+// `end_revolution`, `fail` and `advance` in `src/reduced/kernel.rs`; the entry point runs one
+// invocation per trajectory for `ctl.n_steps` steps (fewer when it finishes).
+
+fn accumulate(t: u32, s: u32, values: ptr<function, array<R, MAX_CHANNELS>>) {
+    let nch = lay.nout + 2u * lay.na;
+    let n2 = 2u * lay.steps_per_rev;
+    for (var ch = 0u; ch < nch; ch++) {
+        let x = (*values)[ch];
+        if (s == 0u) {
+            st[t].mn[ch] = x;
+            st[t].mx[ch] = x;
+        } else {
+            if (x < st[t].mn[ch]) {
+                st[t].mn[ch] = x;
+            }
+            if (x > st[t].mx[ch]) {
+                st[t].mx[ch] = x;
+            }
+        }
+        for (var k = 0u; k < HARMONICS; k++) {
+            let idx = (2u * k * s) % n2;
+            st[t].cur[ch][2u * k] += x * sh[lay.o_cos + idx];
+            st[t].cur[ch][2u * k + 1u] += x * sh[lay.o_sin + idx];
+        }
+    }
+}
+
+fn end_revolution(t: u32) {
+    let nch = lay.nout + 2u * lay.na;
+    let nout = lay.nout;
+    let n = R(lay.steps_per_rev);
+    if (si[t].phase == PHASE_TRANSIENT) {
+        si[t].revs += 1u;
+        if (si[t].revs >= 2u) {
+            var all = true;
+            for (var ch = 0u; ch < nout; ch++) {
+                var d = abs(st[t].cur[ch][0] - st[t].prev[ch][0]) / n;
+                for (var k = 1u; k < HARMONICS; k++) {
+                    let dc = st[t].cur[ch][2u * k] - st[t].prev[ch][2u * k];
+                    let ds = st[t].cur[ch][2u * k + 1u] - st[t].prev[ch][2u * k + 1u];
+                    d += R(2.0) * sqrt(dc * dc + ds * ds) / n;
+                }
+                var ptp = st[t].mx[ch] - st[t].mn[ch];
+                let tiny = TINY;
+                if (ptp < tiny) {
+                    ptp = tiny;
+                }
+                let chg = d / ptp;
+                st[t].chg[ch] = chg;
+                if (!(chg <= traj[t].tol)) {
+                    all = false;
+                }
+            }
+            if (all && si[t].revs >= lay.min_revs) {
+                si[t].steady = 1u;
+                si[t].phase = PHASE_RECORD;
+            }
+        }
+        if (si[t].phase == PHASE_TRANSIENT && si[t].revs >= lay.max_revs) {
+            si[t].phase = PHASE_RECORD;
+        }
+    } else if (si[t].phase == PHASE_RECORD) {
+        for (var ch = 0u; ch < nch; ch++) {
+            for (var x = 0u; x < H2; x++) {
+                st[t].rec[ch][x] += st[t].cur[ch][x];
+            }
+        }
+        si[t].recorded += 1u;
+        if (si[t].recorded >= lay.record_revs) {
+            si[t].phase = PHASE_DONE;
+        }
+    }
+    for (var ch = 0u; ch < nch; ch++) {
+        st[t].prev[ch] = st[t].cur[ch];
+        st[t].cur[ch] = array<R, H2>();
+    }
+}
+
+fn fail(t: u32, code: u32) {
+    si[t].flags |= FLAG_DIVERGED;
+    if (si[t].fail_code == 0u) {
+        si[t].fail_code = code;
+        si[t].fail_step = si[t].steps;
+    }
+    si[t].phase = PHASE_DONE;
+}
+
+fn advance(t: u32, n_steps: u32) {
+    let nm = lay.nm;
+    let n = lay.steps_per_rev;
+    let it = lay.iterations;
+    let h = traj[t].h;
+    let hh = R(0.5) * h;
+    let h6 = h / R(6.0);
+    let two = R(2.0);
+    for (var step = 0u; step < n_steps; step++) {
+        if (si[t].phase == PHASE_DONE) {
+            return;
+        }
+        let s = si[t].s;
+        let j = 2u * s;
+        let eta = st[t].eta;
+        let v = st[t].v;
+        let nint0 = si[t].nint;
+        let open0 = st[t].open;
+        var vs: array<array<R, MM>, 4>;
+        var acc: array<array<R, MM>, 4>;
+        for (var i = 0u; i < 4u; i++) {
+            var e = eta;
+            var vv = v;
+            if (i > 0u) {
+                var c = hh;
+                if (i == 3u) {
+                    c = h;
+                }
+                for (var m = 0u; m < nm; m++) {
+                    e[m] = eta[m] + c * vs[i - 1u][m];
+                    vv[m] = v[m] + c * acc[i - 1u][m];
+                }
+            }
+            var ji = j + 1u;
+            if (i == 0u) {
+                ji = j;
+            } else if (i == 3u) {
+                ji = (j + 2u) % (2u * n);
+            }
+            var smp: Sample;
+            acc[i] = stage(t, &e, &vv, ji, it, i == 0u, &smp);
+            vs[i] = vv;
+            if (i == 0u) {
+                for (var a = 0u; a < lay.na; a++) {
+                    let y = smp.journal[2u * a];
+                    let z = smp.journal[2u * a + 1u];
+                    let s0 = traj[t].axis[2u * a].s0;
+                    let lim = GAP_FRACTION * s0;
+                    if (!(abs(y) < lim && abs(z) < lim)) {
+                        fail(t, FAIL_GAP);
+                        return;
+                    }
+                    if (sqrt(y * y + z * z) >= traj[t].clearance[a]) {
+                        si[t].flags |= FLAG_TOUCHDOWN << a;
+                    }
+                }
+                // A copy: naga 30's SPIR-V writer fails on a pointer to a member of a local struct.
+                var vals = smp.values;
+                accumulate(t, s, &vals);
+            }
+        }
+        var ok = true;
+        for (var m = 0u; m < nm; m++) {
+            let en = eta[m] + h6 * (vs[0][m] + two * vs[1][m] + two * vs[2][m] + vs[3][m]);
+            let vn = v[m] + h6 * (acc[0][m] + two * acc[1][m] + two * acc[2][m] + acc[3][m]);
+            st[t].eta[m] = en;
+            st[t].v[m] = vn;
+            ok = ok && finite(en) && finite(vn);
+        }
+        var same = true;
+        for (var k = 0u; k < MAX_CRACKS; k++) {
+            if (si[t].nint[k] != nint0[k]) {
+                same = false;
+            }
+            for (var x = 0u; x < 4u; x++) {
+                if (st[t].open[k][x] != open0[k][x]) {
+                    same = false;
+                }
+            }
+        }
+        if (!same) {
+            si[t].updates += 1u;
+        }
+        if (!ok || (si[t].flags & FLAG_DIVERGED) != 0u) {
+            fail(t, FAIL_NONFINITE);
+            return;
+        }
+        si[t].steps += 1u;
+        si[t].s += 1u;
+        if (si[t].s == n) {
+            si[t].s = 0u;
+            end_revolution(t);
+        }
+    }
+}
+
+@compute @workgroup_size(WORKGROUP)
+fn advance_main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.y * ctl.row + gid.x;
+    if (i >= ctl.count) {
+        return;
+    }
+    advance(ctl.first + i, ctl.n_steps);
+}

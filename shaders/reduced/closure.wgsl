@@ -1,0 +1,167 @@
+// The crack closure line from the sign of K_I: mirror of `lagrange4`, `kin_sign`,
+// `closure_line`, `lagrange4_slope` and `closure_gradient` in `src/reduced/kernel.rs`.
+
+fn lagrange4(t: R) -> array<R, 4> {
+    let one = R(1.0);
+    let two = R(2.0);
+    let three = R(3.0);
+    let six = R(6.0);
+    return array<R, 4>(
+        -((t - one) * (t - two) * (t - three)) / six,
+        t * (t - two) * (t - three) / two,
+        -(t * (t - one) * (t - three)) / two,
+        t * (t - one) * (t - two) / six,
+    );
+}
+
+fn lagrange4_slope(t: R) -> array<R, 4> {
+    let one = R(1.0);
+    let two = R(2.0);
+    let three = R(3.0);
+    let six = R(6.0);
+    let zero = R(0.0);
+    let p0 = (t - one) * (t - two) + (t - one) * (t - three) + (t - two) * (t - three);
+    let p1 = (t - zero) * (t - two) + (t - zero) * (t - three) + (t - two) * (t - three);
+    let p2 = (t - zero) * (t - one) + (t - zero) * (t - three) + (t - one) * (t - three);
+    let p3 = (t - zero) * (t - one) + (t - zero) * (t - two) + (t - one) * (t - two);
+    return array<R, 4>(-p0 / six, p1 / two, -p2 / two, p3 / six);
+}
+
+fn csin_at(k: u32) -> R {
+    return sh[lay.o_csin + k];
+}
+
+// Sign function of K_I at closure-grid coordinate u (interpolated between nodes).
+fn kin_sign(t: u32, c: u32, fz: R, mxi: R, m_eta: R, k: u32, u: R) -> R {
+    var j0 = 0u;
+    if (k != 0u) {
+        j0 = min(k - 1u, CLOSURE_NODES - 4u);
+    }
+    let l = lagrange4(u - R(j0));
+    var sn = R(0.0);
+    var rho = R(0.0);
+    for (var i = 0u; i < 4u; i++) {
+        sn += l[i] * csin_at(j0 + i);
+        rho += l[i] * traj[t].crack[c].rho[j0 + i];
+    }
+    return fz * traj[t].crack[c].r2q - m_eta * traj[t].crack[c].b * sn + mxi * rho;
+}
+
+struct ClosureOut { n: u32, ends: array<R, 4>, overflow: bool }
+
+fn node_open(t: u32, c: u32, fz: R, mxi: R, m_eta: R, k: u32) -> bool {
+    return fz * traj[t].crack[c].r2q - m_eta * traj[t].crack[c].b * csin_at(k) + mxi * traj[t].crack[c].rho[k] > R(0.0);
+}
+
+// The open part of crack c from its section forces q: at most two intervals in τ ∈ [0, 180].
+fn closure_line(t: u32, c: u32, q: array<R, 6>) -> ClosureOut {
+    let fz = q[2];
+    let mxi = q[3];
+    let m_eta = q[4];
+    var ends = array<R, 4>(R(0.0), R(0.0), R(0.0), R(0.0));
+    var n = 0u;
+    var overflow = false;
+    var open = node_open(t, c, fz, mxi, m_eta, 0u);
+    var start = R(0.0);
+    let tpn = R(TABLE_PER_NODE);
+    let half = R(0.5);
+    for (var k = 0u; k < CLOSURE_NODES - 1u; k++) {
+        let next = node_open(t, c, fz, mxi, m_eta, k + 1u);
+        if (next != open) {
+            var lo = R(k);
+            var hi = R(k + 1u);
+            var flo = kin_sign(t, c, fz, mxi, m_eta, k, lo);
+            var fhi = kin_sign(t, c, fz, mxi, m_eta, k, hi);
+            var side = 0i;
+            var root = half * (lo + hi);
+            for (var it = 0u; it < ROOT_STEPS; it++) {
+                let den = fhi - flo;
+                var x = half * (lo + hi);
+                if (den != R(0.0)) {
+                    x = hi - fhi * (hi - lo) / den;
+                }
+                if (!(x > lo && x < hi)) {
+                    x = half * (lo + hi);
+                }
+                let fx = kin_sign(t, c, fz, mxi, m_eta, k, x);
+                root = x;
+                if (fx == R(0.0)) {
+                    break;
+                }
+                if ((fx > R(0.0)) == (flo > R(0.0))) {
+                    lo = x;
+                    flo = fx;
+                    if (side == -1i) {
+                        fhi *= half;
+                    }
+                    side = -1i;
+                } else {
+                    hi = x;
+                    fhi = fx;
+                    if (side == 1i) {
+                        flo *= half;
+                    }
+                    side = 1i;
+                }
+            }
+            if (open) {
+                if (n < 2u) {
+                    ends[2u * n] = start * tpn;
+                    ends[2u * n + 1u] = root * tpn;
+                    n += 1u;
+                } else {
+                    ends[3] = root * tpn;
+                    overflow = true;
+                }
+            } else {
+                start = root;
+            }
+            open = next;
+        }
+    }
+    if (open) {
+        let last = R(CLOSURE_NODES - 1u);
+        if (n < 2u) {
+            ends[2u * n] = start * tpn;
+            ends[2u * n + 1u] = last * tpn;
+            n += 1u;
+        } else {
+            ends[3] = last * tpn;
+            overflow = true;
+        }
+    }
+    return ClosureOut(n, ends, overflow);
+}
+
+struct Gradient { g: array<R, 6>, su: R }
+
+// At the root u of the K_I sign function S: (∂S/∂Q, ∂S/∂u).
+fn closure_gradient(t: u32, c: u32, q: array<R, 6>, u: R) -> Gradient {
+    let f = floor(u);
+    var k = 0u;
+    if (!(f < R(0.0))) {
+        k = min(u32(f), CLOSURE_NODES - 2u);
+    }
+    var j0 = 0u;
+    if (k != 0u) {
+        j0 = min(k - 1u, CLOSURE_NODES - 4u);
+    }
+    let tt = u - R(j0);
+    let l = lagrange4(tt);
+    let ld = lagrange4_slope(tt);
+    var sn = R(0.0);
+    var rho = R(0.0);
+    var snd = R(0.0);
+    var rhod = R(0.0);
+    for (var i = 0u; i < 4u; i++) {
+        let cs = csin_at(j0 + i);
+        let r = traj[t].crack[c].rho[j0 + i];
+        sn += l[i] * cs;
+        rho += l[i] * r;
+        snd += ld[i] * cs;
+        rhod += ld[i] * r;
+    }
+    let b = traj[t].crack[c].b;
+    let g = array<R, 6>(R(0.0), R(0.0), traj[t].crack[c].r2q, rho, -(b * sn), R(0.0));
+    return Gradient(g, q[3] * rhod - q[4] * b * snd);
+}

@@ -1,0 +1,266 @@
+//! The GPU backend of an ensemble: the buffers of [`Ensemble`] uploaded as they are, one
+//! invocation of `advance_main` (`shaders/reduced/advance.wgsl`) per trajectory, integration in
+//! chunks of steps per submission until every trajectory has finished, then the state read back
+//! into the ensemble (from where `Ensemble::result` reads the harmonics, as on the CPU).
+//!
+//! Ensembles larger than one storage binding are split into batches that each fit (the state
+//! buffer is the largest: 3.3 kB per trajectory in f32); grids of more than the adapter's
+//! workgroups per dimension use a 2-D grid. The chunk length adapts so that one submission lasts
+//! about `target_ms` (no submission near a driver watchdog); the result does not depend on it, nor
+//! on the batch or workgroup size (tested).
+
+use super::context::GpuContext;
+use super::shader::{self, ENTRY};
+use crate::error::{Error, Result};
+use crate::reduced::ensemble::Ensemble;
+use crate::reduced::kernel::{Real, State, StateInts, Traj, PHASE_DONE};
+use crate::reduced::Precision;
+use std::time::{Duration, Instant};
+use wgpu::util::DeviceExt;
+
+/// A kernel precision the GPU runs.
+pub trait GpuReal: Real + bytemuck::Pod
+where
+    Traj<Self>: bytemuck::Pod,
+    State<Self>: bytemuck::Pod,
+{
+    /// The precision.
+    const PRECISION: Precision;
+}
+impl GpuReal for f32 {
+    const PRECISION: Precision = Precision::F32;
+}
+impl GpuReal for f64 {
+    const PRECISION: Precision = Precision::F64;
+}
+
+/// Settings of the GPU backend.
+#[derive(Debug, Clone)]
+pub struct GpuOptions {
+    /// Invocations per workgroup.
+    pub workgroup: u32,
+    /// Steps per submission; `None`: adaptive, aiming at `target_ms` per submission.
+    pub chunk_steps: Option<u32>,
+    /// Aimed duration of one submission [ms] (adaptive chunks).
+    pub target_ms: f64,
+    /// Cap on one storage binding [bytes] below the adapter's (tests force small batches).
+    pub max_binding_bytes: Option<u64>,
+    /// Cap on workgroups per grid dimension below the adapter's (tests force 2-D grids).
+    pub max_groups_per_dim: Option<u32>,
+    /// Longest wait for one submission before the device is declared hung (generous: software
+    /// adapters compile the kernel at its first dispatch, minutes on lavapipe).
+    pub timeout: Duration,
+}
+
+impl Default for GpuOptions {
+    fn default() -> Self {
+        GpuOptions {
+            workgroup: shader::DEFAULT_WORKGROUP,
+            chunk_steps: None,
+            target_ms: 50.0,
+            max_binding_bytes: None,
+            max_groups_per_dim: None,
+            timeout: Duration::from_secs(900),
+        }
+    }
+}
+
+/// What a GPU run reports.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct GpuStats {
+    /// GPU time of the compute passes from timestamp queries [s] (`None` where the adapter has none).
+    pub gpu_s: Option<f64>,
+    /// Submissions.
+    pub submissions: u64,
+    /// Batches (ensemble split across bindings).
+    pub batches: usize,
+    /// Trajectories per batch at most.
+    pub batch_size: usize,
+    /// Workgroup grid of the largest batch (x, y).
+    pub grid: (u32, u32),
+}
+
+fn storage(dev: &wgpu::Device, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+    dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::STORAGE | extra })
+}
+
+fn staging(dev: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
+    dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// The compute pipeline of a precision and workgroup size, built once per context (shader errors
+/// are returned, not panicked on).
+pub fn pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32) -> Result<wgpu::ComputePipeline> {
+    let key = (precision == Precision::F64, workgroup);
+    if let Some(p) = ctx.pipelines.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
+        return Ok(p.clone());
+    }
+    let p = build_pipeline(ctx, precision, workgroup)?;
+    ctx.pipelines.lock().unwrap_or_else(|p| p.into_inner()).insert(key, p.clone());
+    Ok(p)
+}
+
+fn build_pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32) -> Result<wgpu::ComputePipeline> {
+    if precision == Precision::F64 && !ctx.has_f64() {
+        return Err(Error::Gpu(format!("{} has no SHADER_F64: run with --precision f32 or on the CPU backend", ctx.info.name)));
+    }
+    let lim = ctx.device.limits();
+    if workgroup == 0 || workgroup > lim.max_compute_workgroup_size_x || workgroup > lim.max_compute_invocations_per_workgroup {
+        return Err(Error::invalid("workgroup", workgroup, format!("must be in 1..={}", lim.max_compute_workgroup_size_x)));
+    }
+    let src = shader::source(precision, workgroup);
+    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let desc = wgpu::ShaderModuleDescriptor { label: Some("reduced"), source: wgpu::ShaderSource::Wgsl(src.into()) };
+    // Checked (bounds checks, loop bounding): a trajectory that goes wrong cannot read or write
+    // outside its buffers, and loops the compiler cannot count are not unrolled (on lavapipe the
+    // unchecked module compiles several times slower).
+    let module = ctx.device.create_shader_module(desc);
+    let pipe = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("reduced"),
+        layout: None,
+        module: &module,
+        entry_point: Some(ENTRY),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(Error::Gpu(format!("{}: the reduced kernel does not compile: {e}", ctx.info.name)));
+    }
+    ctx.check()?;
+    Ok(pipe)
+}
+
+/// Advance every trajectory of `ens` to its end on the GPU.
+pub fn advance_gpu<T: GpuReal>(ctx: &GpuContext, ens: &mut Ensemble<T>, opt: &GpuOptions) -> Result<GpuStats>
+where
+    Traj<T>: bytemuck::Pod,
+    State<T>: bytemuck::Pod,
+{
+    let dev = &ctx.device;
+    let pipe = pipeline(ctx, T::PRECISION, opt.workgroup)?;
+    let lim = dev.limits();
+    let max_bind = (lim.max_storage_buffer_binding_size as u64).min(lim.max_buffer_size).min(opt.max_binding_bytes.unwrap_or(u64::MAX));
+    let per = std::mem::size_of::<State<T>>().max(std::mem::size_of::<Traj<T>>()) as u64;
+    let shared_bytes: &[u8] = bytemuck::cast_slice(&ens.data);
+    if shared_bytes.len() as u64 > max_bind || per > max_bind {
+        return Err(Error::Gpu(format!(
+            "{}: the shared data ({} bytes) or one trajectory ({per} bytes) exceeds the largest storage binding ({max_bind} bytes)",
+            ctx.info.name,
+            shared_bytes.len()
+        )));
+    }
+    let batch = ((max_bind / per) as usize).clamp(1, ens.len().max(1));
+    let max_dim = lim.max_compute_workgroups_per_dimension.min(opt.max_groups_per_dim.unwrap_or(u32::MAX)).max(1);
+    let lay_buf = storage(dev, "layout", bytemuck::bytes_of(&ens.shared.layout), wgpu::BufferUsages::empty());
+    let sh_buf = storage(dev, "shared", shared_bytes, wgpu::BufferUsages::empty());
+    let ctl_buf = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("control"),
+        size: 16,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let timestamps = dev.features().contains(wgpu::Features::TIMESTAMP_QUERY).then(|| {
+        let set = dev.create_query_set(&wgpu::QuerySetDescriptor { label: Some("timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 });
+        let resolve = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("timestamps resolve"),
+            size: 16,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        (set, resolve, staging(dev, "timestamps staging", 16))
+    });
+    let period = ctx.queue.get_timestamp_period() as f64;
+    let mut stats = GpuStats { batches: 0, batch_size: batch, gpu_s: timestamps.as_ref().map(|_| 0.0), ..Default::default() };
+    let mut chunk = opt.chunk_steps.unwrap_or(16).max(1);
+    let n_rev = ens.shared.layout.steps_per_rev.max(1);
+    let mut b0 = 0usize;
+    while b0 < ens.len() {
+        let b1 = (b0 + batch).min(ens.len());
+        let n = (b1 - b0) as u32;
+        stats.batches += 1;
+        let traj_buf = storage(dev, "traj", bytemuck::cast_slice(&ens.traj[b0..b1]), wgpu::BufferUsages::empty());
+        let ints_buf = storage(dev, "traj ints", bytemuck::cast_slice(&ens.ints[b0..b1]), wgpu::BufferUsages::empty());
+        let st_buf = storage(dev, "state", bytemuck::cast_slice(&ens.state[b0..b1]), wgpu::BufferUsages::COPY_SRC);
+        let si_bytes: &[u8] = bytemuck::cast_slice(&ens.state_ints[b0..b1]);
+        let si_buf = storage(dev, "state ints", si_bytes, wgpu::BufferUsages::COPY_SRC);
+        let si_stage = staging(dev, "state ints staging", si_bytes.len() as u64);
+        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("reduced"),
+            layout: &pipe.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: lay_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: sh_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: traj_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: ints_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: st_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 5, resource: si_buf.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 6, resource: ctl_buf.as_entire_binding() },
+            ],
+        });
+        let groups = n.div_ceil(opt.workgroup);
+        let (gx, gy) = if groups <= max_dim { (groups, 1) } else { (max_dim, groups.div_ceil(max_dim)) };
+        if gy > max_dim {
+            return Err(Error::Gpu(format!("{n} trajectories need {gx} x {gy} workgroups: more than the adapter's {max_dim} per dimension")));
+        }
+        stats.grid = (stats.grid.0.max(gx), stats.grid.1.max(gy));
+        let mut steps = 0u64;
+        loop {
+            let ctl = [0u32, n, chunk, gx * opt.workgroup];
+            ctx.queue.write_buffer(&ctl_buf, 0, bytemuck::cast_slice(&ctl));
+            let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("advance") });
+            {
+                let tw = timestamps.as_ref().map(|(set, _, _)| wgpu::ComputePassTimestampWrites {
+                    query_set: set,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                });
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("advance"), timestamp_writes: tw });
+                pass.set_pipeline(&pipe);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+            if let Some((set, resolve, ts_stage)) = &timestamps {
+                enc.resolve_query_set(set, 0..2, resolve, 0);
+                enc.copy_buffer_to_buffer(resolve, 0, ts_stage, 0, 16);
+            }
+            enc.copy_buffer_to_buffer(&si_buf, 0, &si_stage, 0, si_bytes.len() as u64);
+            let t0 = Instant::now();
+            ctx.queue.submit([enc.finish()]);
+            stats.submissions += 1;
+            let si_now: Vec<StateInts> = bytemuck::pod_collect_to_vec(&ctx.read(&si_stage, opt.timeout)?);
+            let dt = t0.elapsed().as_secs_f64() * 1e3;
+            if let Some((_, _, ts_stage)) = &timestamps {
+                let t: Vec<u64> = bytemuck::pod_collect_to_vec(&ctx.read(ts_stage, opt.timeout)?);
+                if t[1] > t[0] {
+                    *stats.gpu_s.get_or_insert(0.0) += (t[1] - t[0]) as f64 * period * 1e-9;
+                }
+            }
+            steps += chunk as u64;
+            if si_now.iter().all(|s| s.phase == PHASE_DONE) || steps >= ens.max_steps {
+                break;
+            }
+            if opt.chunk_steps.is_none() {
+                let scale = (opt.target_ms / dt.max(1e-3)).clamp(0.5, 2.0);
+                chunk = ((chunk as f64 * scale) as u32).clamp(1, 4 * n_rev);
+            }
+        }
+        // Read the state back.
+        let st_bytes = std::mem::size_of_val(&ens.state[b0..b1]) as u64;
+        let st_stage = staging(dev, "state staging", st_bytes);
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
+        enc.copy_buffer_to_buffer(&st_buf, 0, &st_stage, 0, st_bytes);
+        enc.copy_buffer_to_buffer(&si_buf, 0, &si_stage, 0, si_bytes.len() as u64);
+        ctx.queue.submit([enc.finish()]);
+        let st_now: Vec<State<T>> = bytemuck::pod_collect_to_vec(&ctx.read(&st_stage, opt.timeout)?);
+        let si_now: Vec<StateInts> = bytemuck::pod_collect_to_vec(&ctx.read(&si_stage, opt.timeout)?);
+        ens.state[b0..b1].copy_from_slice(&st_now);
+        ens.state_ints[b0..b1].copy_from_slice(&si_now);
+        b0 = b1;
+    }
+    Ok(stats)
+}

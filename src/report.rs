@@ -1,0 +1,88 @@
+//! What a run reports per position, in the JSON `simulate --json` and the sweep records write:
+//! displacement harmonics (and, at AMBs of reduced runs, the control current), SI units.
+
+use crate::model::Rotor;
+use crate::reduced::ReducedRun;
+use crate::sim::steady::RunStatus;
+use crate::spectrum::Harmonic;
+use serde::Serialize;
+
+/// Control-current harmonics of an AMB [A]: the PD law's commanded current i_c.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControlCurrent {
+    /// Horizontal (y) channel.
+    pub horizontal: Vec<Harmonic>,
+    /// Vertical (z) channel.
+    pub vertical: Vec<Harmonic>,
+}
+
+/// Harmonics of one position.
+#[derive(Debug, Clone, Serialize)]
+pub struct PositionHarmonics {
+    /// Position name (disc, bearing or `node N`).
+    pub name: String,
+    /// Node.
+    pub node: usize,
+    /// Horizontal (y) displacement harmonics [m].
+    pub horizontal: Vec<Harmonic>,
+    /// Vertical (z) displacement harmonics [m].
+    pub vertical: Vec<Harmonic>,
+    /// Axial displacement harmonics [m] (node only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub axial: Option<Vec<Harmonic>>,
+    /// Torsion angle harmonics [rad] (node only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torsional: Option<Vec<Harmonic>>,
+    /// Control-current harmonics [A] (AMB positions of reduced runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub control_current: Option<ControlCurrent>,
+    /// One revolution of the orbit from shaft angle 0, when asked for (`--orbit`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orbit: Option<Orbit>,
+}
+
+/// Orbit samples over one revolution, first sample at shaft angle 0 [m].
+#[derive(Debug, Clone, Serialize)]
+pub struct Orbit {
+    /// Horizontal displacement y [m].
+    pub y: Vec<f64>,
+    /// Vertical displacement z [m].
+    pub z: Vec<f64>,
+}
+
+/// The positions of a reduced run as the full order reports them (node, then each AMB with its
+/// control current); empty when the run diverged.
+pub fn reduced_positions(rotor: &Rotor, node: usize, run: &ReducedRun) -> Vec<PositionHarmonics> {
+    let mut positions = Vec::new();
+    if run.status() == RunStatus::Diverged {
+        return positions;
+    }
+    let d = |k: usize| run.displacement[k].harmonics.clone();
+    positions.push(PositionHarmonics {
+        name: rotor.node_name(node),
+        node,
+        horizontal: d(0),
+        vertical: d(1),
+        axial: Some(d(2)),
+        torsional: Some(d(3)),
+        control_current: None,
+        orbit: None,
+    });
+    for (a, spec) in rotor.spec.ambs.iter().enumerate() {
+        positions.push(PositionHarmonics {
+            name: spec.name.clone(),
+            node: spec.node,
+            horizontal: d(4 + 2 * a),
+            vertical: d(5 + 2 * a),
+            axial: None,
+            torsional: None,
+            control_current: Some(ControlCurrent {
+                horizontal: run.current[2 * a].harmonics.clone(),
+                vertical: run.current[2 * a + 1].harmonics.clone(),
+            }),
+            orbit: None,
+        });
+    }
+    positions
+}
+

@@ -1,0 +1,473 @@
+//! The sweep file (`sweeps/README.md` documents every field): which model, the run settings and a
+//! cartesian grid over named parameters. Parsed with unknown fields refused, then validated with
+//! the JSON path of the offending field named in the error.
+
+use crate::error::{Error, Result};
+use crate::model::limits::MIN_SIMULATION_SPEED;
+use crate::model::{parse_json, read_bounded, Rotor, DEFAULT_RIG_JSON};
+use crate::reduced::basis::{MAX_MODES, MAX_STEPS_PER_REV, MIN_STEPS_PER_REV};
+use crate::sim::crack::CrackMode;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Most points one sweep file may expand to (the records of a run are held in memory).
+pub const MAX_POINTS: usize = 1_000_000;
+
+/// A sweep as written in the file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Name (goes into the output header).
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// `"default"` (the embedded rig) or a model file path, relative to the sweep file's folder.
+    #[serde(default = "default_model")]
+    pub model: String,
+    /// A JSON merge patch (RFC 7386) applied to the model before it is validated, e.g.
+    /// `{"speed": 200.0}`.
+    #[serde(default)]
+    pub overrides: Option<serde_json::Value>,
+    /// Run settings.
+    #[serde(default)]
+    pub run: RunSpec,
+    /// The grid.
+    pub grid: GridSpec,
+}
+
+fn default_model() -> String {
+    "default".into()
+}
+
+/// Run settings of every point.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSpec {
+    /// Requested steps per revolution (256…65536; raised to a stable power of two).
+    pub steps_per_rev: usize,
+    /// Steady-state tolerance: revolution-to-revolution change over peak-to-peak [-], (0, 0.1].
+    pub tolerance: f64,
+    /// Revolutions always integrated before the steady-state check.
+    pub min_revs: usize,
+    /// Revolutions before recording at the latest (then the point is `not_steady`).
+    pub max_revs: usize,
+    /// Recorded revolutions (power of two, 1…64).
+    pub record_revs: usize,
+    /// `breathing`, `open` or `closed`.
+    pub crack_mode: CrackMode,
+    /// Local-force iterations per RK4 stage (1…64).
+    pub crack_iterations: usize,
+    /// Keep the lowest N modes (1…32); default: every mode the step integrates.
+    pub modes: Option<usize>,
+    /// Keep the modes up to this frequency [Hz].
+    pub cutoff_hz: Option<f64>,
+    /// Node of the node channels (default: the last disc).
+    pub node: Option<usize>,
+}
+
+impl Default for RunSpec {
+    fn default() -> Self {
+        RunSpec {
+            steps_per_rev: 512,
+            tolerance: 1e-5,
+            min_revs: 4,
+            max_revs: 600,
+            record_revs: 4,
+            crack_mode: CrackMode::Breathing,
+            crack_iterations: crate::reduced::prepare::DEFAULT_ITERATIONS,
+            modes: None,
+            cutoff_hz: None,
+            node: None,
+        }
+    }
+}
+
+/// The grid: each axis a list of values, `{"from", "to", "step"}` or `{"from", "to", "count"}`;
+/// an axis left out keeps the model's value.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    /// Angle ψ of the second crack from the first [deg], positive in the direction of rotation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub psi_deg: Option<serde_json::Value>,
+    /// Depth of each crack [m], one axis per crack (0 < a ≤ D/2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth_m: Option<Vec<serde_json::Value>>,
+    /// Unbalance eccentricity of each disc [m], one axis per disc (0…0.1 m, the model's limit).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eccentricity_m: Option<Vec<serde_json::Value>>,
+    /// Scale of every AMB's P gain [-] (0.1…10).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_scale: Option<serde_json::Value>,
+    /// Scale of every AMB's D gain [-] (0.1…10).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub d_scale: Option<serde_json::Value>,
+    /// Speed [rad/s] (each speed has its own reduced basis).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_rad_s: Option<serde_json::Value>,
+}
+
+/// One point's parameters (every parameter, swept or not: a flat record for datasets).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Params {
+    /// ψ [deg] (absent for models with fewer than two cracks).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub psi_deg: Option<f64>,
+    /// Crack depths [m].
+    pub depth_m: Vec<f64>,
+    /// Disc eccentricities [m].
+    pub eccentricity_m: Vec<f64>,
+    /// P gain scale [-].
+    pub p_scale: f64,
+    /// D gain scale [-].
+    pub d_scale: f64,
+    /// Speed [rad/s].
+    pub speed_rad_s: f64,
+}
+
+/// A validated sweep: the model as run, the axes' values, and the points' count.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The file as parsed.
+    pub spec: SweepSpec,
+    /// The model (overrides applied, validated).
+    pub rotor: Rotor,
+    /// Axis values: ψ, depth per crack, eccentricity per disc, P scale, D scale, speed.
+    pub axes: Axes,
+    /// Node of the node channels.
+    pub node: usize,
+}
+
+/// The values of every axis (a one-value axis for what is not swept).
+#[derive(Debug, Clone)]
+pub struct Axes {
+    /// ψ [deg] (empty: the model has fewer than two cracks).
+    pub psi_deg: Vec<f64>,
+    /// Per crack.
+    pub depth_m: Vec<Vec<f64>>,
+    /// Per disc.
+    pub eccentricity_m: Vec<Vec<f64>>,
+    /// P scale.
+    pub p_scale: Vec<f64>,
+    /// D scale.
+    pub d_scale: Vec<f64>,
+    /// Speed.
+    pub speed_rad_s: Vec<f64>,
+}
+
+fn bad(field: &str, value: impl ToString, allowed: impl Into<String>) -> Error {
+    Error::invalid(field, value, allowed)
+}
+
+/// Most values one axis may have.
+const MAX_AXIS: usize = 100_000;
+
+/// The values of an axis: a list, or a range with `step` or `count`.
+fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
+    use serde_json::Value;
+    let num = |f: &str, x: &Value| -> Result<f64> {
+        x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| bad(f, x, "must be a finite number"))
+    };
+    let vals = match v {
+        Value::Array(a) => a.iter().enumerate().map(|(i, x)| num(&format!("{field}[{i}]"), x)).collect::<Result<Vec<_>>>()?,
+        Value::Object(o) => {
+            for k in o.keys() {
+                if !["from", "to", "step", "count"].contains(&k.as_str()) {
+                    return Err(bad(&format!("{field}.{k}"), k, "unknown field: a range has from, to and step or count"));
+                }
+            }
+            let get = |k: &str| o.get(k).map(|x| num(&format!("{field}.{k}"), x)).transpose();
+            let (Some(from), Some(to)) = (get("from")?, get("to")?) else {
+                return Err(bad(field, v, "a range needs from and to (and step or count)"));
+            };
+            match (get("step")?, o.get("count")) {
+                (Some(step), None) => {
+                    if !(step > 0.0) || !(to >= from) {
+                        return Err(bad(&format!("{field}.step"), step, "must be > 0, with to >= from"));
+                    }
+                    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+                    if n > MAX_AXIS {
+                        return Err(bad(&format!("{field}.step"), step, format!("gives {n} values: at most {MAX_AXIS}")));
+                    }
+                    (0..n).map(|i| from + step * i as f64).collect()
+                }
+                (None, Some(c)) => {
+                    let n = c.as_u64().filter(|&n| (1..=MAX_AXIS as u64).contains(&n)).ok_or_else(|| {
+                        bad(&format!("{field}.count"), c, format!("must be an integer in 1..={MAX_AXIS}"))
+                    })? as usize;
+                    if n == 1 {
+                        vec![from]
+                    } else {
+                        (0..n).map(|i| from + (to - from) * i as f64 / (n - 1) as f64).collect()
+                    }
+                }
+                _ => return Err(bad(field, v, "a range needs exactly one of step and count")),
+            }
+        }
+        other => return Err(bad(field, other, "must be a list of numbers or a range {\"from\", \"to\", \"step\" | \"count\"}")),
+    };
+    if vals.is_empty() {
+        return Err(bad(field, "[]", "must have at least one value"));
+    }
+    if vals.len() > MAX_AXIS {
+        return Err(bad(field, vals.len(), format!("at most {MAX_AXIS} values")));
+    }
+    Ok(vals)
+}
+
+fn check_range(field: &str, vals: &[f64], lo: f64, hi: f64, open_lo: bool, unit: &str) -> Result<()> {
+    for (i, &x) in vals.iter().enumerate() {
+        let ok = if open_lo { x > lo } else { x >= lo } && x <= hi;
+        if !ok {
+            let l = if open_lo { "(" } else { "[" };
+            return Err(bad(&format!("{field}[{i}]"), x, format!("must be in {l}{lo}, {hi}] {unit}")));
+        }
+    }
+    Ok(())
+}
+
+/// RFC 7386 JSON merge patch.
+fn merge_patch(target: &mut serde_json::Value, patch: &serde_json::Value) {
+    use serde_json::Value;
+    if let Value::Object(p) = patch {
+        if !target.is_object() {
+            *target = Value::Object(Default::default());
+        }
+        let t = target.as_object_mut().expect("object");
+        for (k, v) in p {
+            if v.is_null() {
+                t.remove(k);
+            } else {
+                merge_patch(t.entry(k.clone()).or_insert(Value::Null), v);
+            }
+        }
+    } else {
+        *target = patch.clone();
+    }
+}
+
+impl Sweep {
+    /// Read, parse and validate a sweep file.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let text = read_bounded(path)?;
+        let spec: SweepSpec = parse_json(&text, &path.display().to_string())?;
+        Self::new(spec, path.parent())
+    }
+
+    /// Validate a parsed sweep (`dir`: where relative model paths start).
+    pub fn new(spec: SweepSpec, dir: Option<&Path>) -> Result<Self> {
+        let model_text = if spec.model == "default" {
+            DEFAULT_RIG_JSON.to_string()
+        } else {
+            let p = PathBuf::from(&spec.model);
+            let p = if p.is_relative() { dir.map(|d| d.join(&p)).unwrap_or(p) } else { p };
+            read_bounded(&p).map_err(|e| match e {
+                Error::Io { cause, .. } => bad("model", &spec.model, format!("cannot read the model file {}: {cause}", p.display())),
+                other => other,
+            })?
+        };
+        let mut value: serde_json::Value =
+            serde_json::from_str(&model_text).map_err(|e| Error::Parse { what: format!("model {}", spec.model), message: e.to_string() })?;
+        if let Some(o) = &spec.overrides {
+            if !o.is_object() {
+                return Err(bad("overrides", o, "must be an object (a JSON merge patch of the model)"));
+            }
+            merge_patch(&mut value, o);
+        }
+        let rotor = Rotor::from_json(&value.to_string(), &format!("model {} with the sweep's overrides", spec.model))?;
+        let r = &spec.run;
+        if !(MIN_STEPS_PER_REV..=MAX_STEPS_PER_REV).contains(&r.steps_per_rev) {
+            return Err(bad("run.steps_per_rev", r.steps_per_rev, format!("must be in {MIN_STEPS_PER_REV}..={MAX_STEPS_PER_REV}")));
+        }
+        if !(r.tolerance > 0.0 && r.tolerance <= 0.1) {
+            return Err(bad("run.tolerance", r.tolerance, "must be in (0, 0.1]"));
+        }
+        if !(1..=100_000).contains(&r.max_revs) {
+            return Err(bad("run.max_revs", r.max_revs, "must be in 1..=100000"));
+        }
+        if !(1..=r.max_revs).contains(&r.min_revs) {
+            return Err(bad("run.min_revs", r.min_revs, format!("must be in 1..={} (run.max_revs)", r.max_revs)));
+        }
+        if !(r.record_revs.is_power_of_two() && r.record_revs <= 64) {
+            return Err(bad("run.record_revs", r.record_revs, "must be a power of two in 1..=64"));
+        }
+        if !(1..=64).contains(&r.crack_iterations) {
+            return Err(bad("run.crack_iterations", r.crack_iterations, "must be in 1..=64"));
+        }
+        if let Some(m) = r.modes {
+            if !(1..=MAX_MODES).contains(&m) {
+                return Err(bad("run.modes", m, format!("must be in 1..={MAX_MODES}")));
+            }
+            if r.cutoff_hz.is_some() {
+                return Err(bad("run.cutoff_hz", "given with run.modes", "give one of modes and cutoff_hz"));
+            }
+        }
+        if let Some(f) = r.cutoff_hz {
+            if !(f.is_finite() && f > 0.0 && f <= 1e6) {
+                return Err(bad("run.cutoff_hz", f, "must be in (0, 1e6] Hz"));
+            }
+        }
+        let node = r.node.unwrap_or_else(|| rotor.response_point().1);
+        if node >= rotor.n_nodes() {
+            return Err(bad("run.node", node, format!("must be a node index in 0..={}", rotor.n_nodes() - 1)));
+        }
+        let s = &rotor.spec;
+        let g = &spec.grid;
+        let psi_deg = match &g.psi_deg {
+            Some(v) => {
+                if s.cracks.len() < 2 {
+                    return Err(bad("grid.psi_deg", v, format!("needs a model with two cracks (this one has {})", s.cracks.len())));
+                }
+                let a = axis("grid.psi_deg", v)?;
+                check_range("grid.psi_deg", &a, -3600.0, 3600.0, false, "deg")?;
+                a
+            }
+            None if s.cracks.len() >= 2 => {
+                let p = (s.cracks[1].angle - s.cracks[0].angle).to_degrees().rem_euclid(360.0);
+                vec![if 360.0 - p < 1e-9 { 0.0 } else { p }]
+            }
+            None => vec![],
+        };
+        let depth_m = match &g.depth_m {
+            Some(list) => {
+                if list.len() != s.cracks.len() {
+                    return Err(bad("grid.depth_m", list.len(), format!("must have one axis per crack of the model ({})", s.cracks.len())));
+                }
+                let mut out = Vec::new();
+                for (k, v) in list.iter().enumerate() {
+                    let f = format!("grid.depth_m[{k}]");
+                    let a = axis(&f, v)?;
+                    let half = 0.5 * rotor.element_diameter[s.cracks[k].element - 1];
+                    check_range(&f, &a, 0.0, half, true, "m (0 < depth <= half the shaft diameter, a/D <= 0.5)")?;
+                    out.push(a);
+                }
+                out
+            }
+            None => s.cracks.iter().map(|c| vec![c.depth]).collect(),
+        };
+        let eccentricity_m = match &g.eccentricity_m {
+            Some(list) => {
+                if list.len() != s.discs.len() {
+                    return Err(bad("grid.eccentricity_m", list.len(), format!("must have one axis per disc of the model ({})", s.discs.len())));
+                }
+                let mut out = Vec::new();
+                for (d, v) in list.iter().enumerate() {
+                    let f = format!("grid.eccentricity_m[{d}]");
+                    let a = axis(&f, v)?;
+                    check_range(&f, &a, 0.0, 0.1, false, "m")?;
+                    out.push(a);
+                }
+                out
+            }
+            None => s.discs.iter().map(|d| vec![d.eccentricity]).collect(),
+        };
+        let scale = |f: &str, v: &Option<serde_json::Value>| -> Result<Vec<f64>> {
+            match v {
+                Some(v) => {
+                    let a = axis(f, v)?;
+                    check_range(f, &a, 0.1, 10.0, false, "(a scale of the model's gain)")?;
+                    Ok(a)
+                }
+                None => Ok(vec![1.0]),
+            }
+        };
+        let p_scale = scale("grid.p_scale", &g.p_scale)?;
+        let d_scale = scale("grid.d_scale", &g.d_scale)?;
+        let speed_rad_s = match &g.speed_rad_s {
+            Some(v) => {
+                let a = axis("grid.speed_rad_s", v)?;
+                check_range("grid.speed_rad_s", &a, MIN_SIMULATION_SPEED, 1e5, false, "rad/s")?;
+                if a.len() > 1000 {
+                    return Err(bad("grid.speed_rad_s", a.len(), "at most 1000 speeds (each builds a reduced basis)"));
+                }
+                a
+            }
+            None => {
+                if s.speed < MIN_SIMULATION_SPEED {
+                    return Err(bad("speed", s.speed, format!("the model's speed must be >= {MIN_SIMULATION_SPEED} rad/s to simulate")));
+                }
+                vec![s.speed]
+            }
+        };
+        let axes = Axes { psi_deg, depth_m, eccentricity_m, p_scale, d_scale, speed_rad_s };
+        let n = axes.count();
+        if n > MAX_POINTS as u128 {
+            return Err(bad("grid", n, format!("expands to more than {MAX_POINTS} points")));
+        }
+        Ok(Sweep { spec, rotor, axes, node })
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.axes.count() as usize
+    }
+
+    /// True when the sweep has no point (never: every axis has a value).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The parameters of point `id` (row-major over speed, P scale, D scale, each crack's depth,
+    /// each disc's eccentricity, ψ: ψ varies fastest).
+    pub fn params(&self, id: usize) -> Params {
+        let a = &self.axes;
+        let mut sizes: Vec<usize> = vec![a.speed_rad_s.len(), a.p_scale.len(), a.d_scale.len()];
+        sizes.extend(a.depth_m.iter().map(Vec::len));
+        sizes.extend(a.eccentricity_m.iter().map(Vec::len));
+        sizes.push(a.psi_deg.len().max(1));
+        let mut idx = vec![0; sizes.len()];
+        let mut r = id;
+        for k in (0..sizes.len()).rev() {
+            idx[k] = r % sizes[k];
+            r /= sizes[k];
+        }
+        let nc = a.depth_m.len();
+        Params {
+            speed_rad_s: a.speed_rad_s[idx[0]],
+            p_scale: a.p_scale[idx[1]],
+            d_scale: a.d_scale[idx[2]],
+            depth_m: (0..nc).map(|k| a.depth_m[k][idx[3 + k]]).collect(),
+            eccentricity_m: a.eccentricity_m.iter().enumerate().map(|(d, v)| v[idx[3 + nc + d]]).collect(),
+            psi_deg: a.psi_deg.get(idx[sizes.len() - 1]).copied(),
+        }
+    }
+
+    /// The rotor of a point (its speed, ψ, depths and eccentricities applied; gains by scale are
+    /// applied by the caller: the reduced model scales them per trajectory).
+    pub fn rotor_of(&self, p: &Params) -> Result<Rotor> {
+        let mut spec = self.rotor.spec.clone();
+        spec.speed = p.speed_rad_s;
+        if let Some(psi) = p.psi_deg {
+            spec.cracks[1].angle = spec.cracks[0].angle + psi.to_radians();
+        }
+        for (c, &d) in spec.cracks.iter_mut().zip(&p.depth_m) {
+            c.depth = d;
+        }
+        for (disc, &e) in spec.discs.iter_mut().zip(&p.eccentricity_m) {
+            disc.eccentricity = e;
+        }
+        Rotor::new(spec)
+    }
+
+    /// The rotor of a point with the gain scales applied to its AMBs (the full order's input).
+    pub fn full_rotor_of(&self, p: &Params) -> Result<Rotor> {
+        let mut spec = self.rotor_of(p)?.spec;
+        for a in spec.ambs.iter_mut() {
+            a.p_gain *= p.p_scale;
+            a.d_gain *= p.d_scale;
+        }
+        Rotor::new(spec)
+    }
+}
+
+impl Axes {
+    /// Number of points of the grid.
+    pub fn count(&self) -> u128 {
+        let mut n: u128 = (self.speed_rad_s.len() * self.p_scale.len() * self.d_scale.len() * self.psi_deg.len().max(1)) as u128;
+        for v in self.depth_m.iter().chain(&self.eccentricity_m) {
+            n = n.saturating_mul(v.len() as u128);
+        }
+        n
+    }
+}
