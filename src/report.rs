@@ -85,4 +85,3 @@ pub fn reduced_positions(rotor: &Rotor, node: usize, run: &ReducedRun) -> Vec<Po
     }
     positions
 }
-

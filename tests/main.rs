@@ -17,7 +17,7 @@ mod crack;
 /// Full-order reference simulation.
 mod sim;
 
-/// wgpu smoke test on whatever adapter is present (lavapipe in CI).
+/// GPU backend: naga validation and layouts; the reduced kernel against its f32 mirror (lavapipe in CI).
 mod gpu;
 
 /// The binary: exit codes, JSON output.
@@ -25,6 +25,9 @@ mod cli;
 
 /// Hostile and generated input: refusals name the field, flagged results, bounded memory and time.
 mod reliability;
+
+/// Sweep files, `run` on both backends, `adapters`.
+mod sweep;
 
 /// Reduced (modal) model: static exactness, frequencies, f32 mirror, chunking, vs the full order.
 mod reduced;

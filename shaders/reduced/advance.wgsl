@@ -94,9 +94,12 @@ fn advance(t: u32, n_steps: u32) {
     let hh = R(0.5) * h;
     let h6 = h / R(6.0);
     let two = R(2.0);
+    // No `return` inside the loops (a flag and `break`s instead), so that every exit of the
+    // step loop is explicit.
+    var stop = false;
     for (var step = 0u; step < n_steps; step++) {
         if (si[t].phase == PHASE_DONE) {
-            return;
+            break;
         }
         let s = si[t].s;
         let j = 2u * s;
@@ -136,16 +139,23 @@ fn advance(t: u32, n_steps: u32) {
                     let lim = GAP_FRACTION * s0;
                     if (!(abs(y) < lim && abs(z) < lim)) {
                         fail(t, FAIL_GAP);
-                        return;
+                        stop = true;
+                        break;
                     }
                     if (sqrt(y * y + z * z) >= traj[t].clearance[a]) {
                         si[t].flags |= FLAG_TOUCHDOWN << a;
                     }
                 }
+                if (stop) {
+                    break;
+                }
                 // A copy: naga 30's SPIR-V writer fails on a pointer to a member of a local struct.
                 var vals = smp.values;
                 accumulate(t, s, &vals);
             }
+        }
+        if (stop) {
+            break;
         }
         var ok = true;
         for (var m = 0u; m < nm; m++) {
@@ -171,7 +181,7 @@ fn advance(t: u32, n_steps: u32) {
         }
         if (!ok || (si[t].flags & FLAG_DIVERGED) != 0u) {
             fail(t, FAIL_NONFINITE);
-            return;
+            break;
         }
         si[t].steps += 1u;
         si[t].s += 1u;

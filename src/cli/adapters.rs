@@ -57,7 +57,7 @@ pub fn run(a: &AdaptersArgs) -> Result<()> {
                 driver: format!("{} {}", i.driver, i.driver_info).trim().to_string(),
                 f64: f.contains(wgpu::Features::SHADER_F64),
                 timestamps: f.contains(wgpu::Features::TIMESTAMP_QUERY),
-                max_storage_buffer_binding_size: l.max_storage_buffer_binding_size as u64,
+                max_storage_buffer_binding_size: l.max_storage_buffer_binding_size,
                 max_buffer_size: l.max_buffer_size,
                 max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,
                 max_compute_invocations_per_workgroup: l.max_compute_invocations_per_workgroup,

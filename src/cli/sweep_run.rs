@@ -4,7 +4,7 @@
 
 use super::PrecisionArg;
 use crate::error::{Error, Result};
-use crate::gpu::ensemble::GpuOptions;
+use crate::gpu::ensemble::{kernel_enabled, GpuOptions, NOT_VALIDATED};
 use crate::gpu::GpuContext;
 use crate::reduced::Precision;
 use crate::sweep::dataset::{header, write_atomic, Dataset};
@@ -20,7 +20,8 @@ pub enum BackendArg {
     Gpu,
     /// rayon over the CPU kernel.
     Cpu,
-    /// The GPU when `ROTORSWEEP_GPU` allows one and an adapter exists, else the CPU.
+    /// The GPU when `ROTORSWEEP_GPU` allows one, an adapter exists and the kernel is enabled
+    /// (`ROTORSWEEP_GPU_EXPERIMENTAL=1` while it is not validated), else the CPU.
     Auto,
 }
 
@@ -48,10 +49,12 @@ pub fn engine(backend: BackendArg, workgroup: u32) -> Result<Engine> {
     let gpu = |ctx: GpuContext| Engine::Gpu(Box::new(ctx), GpuOptions { workgroup, ..Default::default() });
     match backend {
         BackendArg::Cpu => Ok(Engine::Cpu),
+        BackendArg::Gpu if !kernel_enabled() => Err(Error::Gpu(format!("--backend gpu: {NOT_VALIDATED}"))),
         BackendArg::Gpu => match GpuContext::new()? {
             Some(c) => Ok(gpu(c)),
             None => Err(Error::Gpu("--backend gpu: no adapter found (install a Vulkan driver, or use --backend cpu)".into())),
         },
+        BackendArg::Auto if !kernel_enabled() => Ok(Engine::Cpu),
         BackendArg::Auto => Ok(GpuContext::from_policy()?.map(gpu).unwrap_or(Engine::Cpu)),
     }
 }

@@ -139,7 +139,11 @@ fn render(v: &Validation) -> String {
             "\npoint {} {:?}: status {} / {} / {}; backend vs reduced: worst 1X/2X {:.2e}; reduced vs full: {:.3} of the allowance (<= 1 passes)",
             p.id, p.params, p.status[0], p.status[1], p.status[2], p.backend_worst_1x_2x, p.reduced_worst_over_allowance
         );
-        let _ = writeln!(s, "{:>22} {:>3} {:>11} {:>11} {:>11} {:>10} {:>10}", "channel", "kX", "full", "reduced", "backend", "red/full", "back/red");
+        let _ = writeln!(
+            s,
+            "{:>22} {:>3} {:>11} {:>11} {:>11} {:>10} {:>10}",
+            "channel", "kX", "full", "reduced", "backend", "red/full", "back/red"
+        );
         for (r, b) in p.reduced_vs_full.iter().zip(&p.backend_vs_reduced) {
             let _ = writeln!(
                 s,

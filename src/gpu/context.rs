@@ -158,9 +158,7 @@ impl GpuContext {
             let _ = tx.send(r);
         });
         self.wait(timeout)?;
-        rx.recv()
-            .map_err(|e| Error::Gpu(format!("map callback: {e}")))?
-            .map_err(|e| Error::Gpu(format!("map_async: {e}")))?;
+        rx.recv().map_err(|e| Error::Gpu(format!("map callback: {e}")))?.map_err(|e| Error::Gpu(format!("map_async: {e}")))?;
         let out = {
             let view = slice.get_mapped_range().map_err(|e| Error::Gpu(format!("get_mapped_range: {e}")))?;
             view.to_vec()

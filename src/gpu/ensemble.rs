@@ -18,6 +18,22 @@ use crate::reduced::Precision;
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
 
+/// Environment variable that enables the GPU kernel (`1`) while it is not validated.
+pub const EXPERIMENTAL_ENV: &str = "ROTORSWEEP_GPU_EXPERIMENTAL";
+
+/// Why the GPU kernel is off by default: on lavapipe (the only adapter it has been run on) it
+/// departs from its f32 mirror after the first steps (1-ulp differences after one step, wrong
+/// state by the third: `docs/GPU.md`, issue 10). A wrong result must never look right, so the
+/// GPU backend refuses to run unless asked for explicitly, for debugging.
+pub const NOT_VALIDATED: &str =
+    "the WGSL kernel is not validated yet: on lavapipe it departs from its f32 mirror after the first steps (docs/GPU.md); \
+     use --backend cpu, or set ROTORSWEEP_GPU_EXPERIMENTAL=1 to run it anyway for debugging";
+
+/// True when the GPU kernel may run ([`EXPERIMENTAL_ENV`] = 1).
+pub fn kernel_enabled() -> bool {
+    std::env::var(EXPERIMENTAL_ENV).is_ok_and(|v| v == "1")
+}
+
 /// A kernel precision the GPU runs.
 pub trait GpuReal: Real + bytemuck::Pod
 where
@@ -81,7 +97,11 @@ pub struct GpuStats {
 }
 
 fn storage(dev: &wgpu::Device, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
-    dev.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents: bytes, usage: wgpu::BufferUsages::STORAGE | extra })
+    dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytes,
+        usage: wgpu::BufferUsages::STORAGE | extra,
+    })
 }
 
 fn staging(dev: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
@@ -141,10 +161,13 @@ where
     Traj<T>: bytemuck::Pod,
     State<T>: bytemuck::Pod,
 {
+    if !kernel_enabled() {
+        return Err(Error::Gpu(NOT_VALIDATED.into()));
+    }
     let dev = &ctx.device;
     let pipe = pipeline(ctx, T::PRECISION, opt.workgroup)?;
     let lim = dev.limits();
-    let max_bind = (lim.max_storage_buffer_binding_size as u64).min(lim.max_buffer_size).min(opt.max_binding_bytes.unwrap_or(u64::MAX));
+    let max_bind = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size).min(opt.max_binding_bytes.unwrap_or(u64::MAX));
     let per = std::mem::size_of::<State<T>>().max(std::mem::size_of::<Traj<T>>()) as u64;
     let shared_bytes: &[u8] = bytemuck::cast_slice(&ens.data);
     if shared_bytes.len() as u64 > max_bind || per > max_bind {
@@ -178,6 +201,7 @@ where
     let mut stats = GpuStats { batches: 0, batch_size: batch, gpu_s: timestamps.as_ref().map(|_| 0.0), ..Default::default() };
     let mut chunk = opt.chunk_steps.unwrap_or(16).max(1);
     let n_rev = ens.shared.layout.steps_per_rev.max(1);
+    let trace = std::env::var_os("ROTORSWEEP_GPU_TRACE").is_some();
     let mut b0 = 0usize;
     while b0 < ens.len() {
         let b1 = (b0 + batch).min(ens.len());
@@ -205,7 +229,9 @@ where
         let groups = n.div_ceil(opt.workgroup);
         let (gx, gy) = if groups <= max_dim { (groups, 1) } else { (max_dim, groups.div_ceil(max_dim)) };
         if gy > max_dim {
-            return Err(Error::Gpu(format!("{n} trajectories need {gx} x {gy} workgroups: more than the adapter's {max_dim} per dimension")));
+            return Err(Error::Gpu(format!(
+                "{n} trajectories need {gx} x {gy} workgroups: more than the adapter's {max_dim} per dimension"
+            )));
         }
         stats.grid = (stats.grid.0.max(gx), stats.grid.1.max(gy));
         let mut steps = 0u64;
@@ -241,6 +267,11 @@ where
                 }
             }
             steps += chunk as u64;
+            if trace {
+                let done = si_now.iter().filter(|s| s.phase == PHASE_DONE).count();
+                let min_steps = si_now.iter().map(|s| s.steps).min().unwrap_or(0);
+                eprintln!("gpu batch {}: {chunk} steps in {dt:.1} ms, {done}/{n} done, fewest steps {min_steps}", stats.batches);
+            }
             if si_now.iter().all(|s| s.phase == PHASE_DONE) || steps >= ens.max_steps {
                 break;
             }

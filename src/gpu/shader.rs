@@ -75,11 +75,7 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         s.push_str(&format!("const {name}: u32 = {v}u;\n"));
     }
     s.push_str(&format!("const WORKGROUP: u32 = {workgroup}u;\n"));
-    let reals = [
-        ("HTH", std::f64::consts::PI / (POSITIONS - 1) as f64),
-        ("GAP_FRACTION", GAP_FRACTION),
-        ("TINY", TINY),
-    ];
+    let reals = [("HTH", std::f64::consts::PI / (POSITIONS - 1) as f64), ("GAP_FRACTION", GAP_FRACTION), ("TINY", TINY)];
     for (name, v) in reals {
         s.push_str(&format!("const {name}: R = {};\n", literal(precision, v)));
     }

@@ -70,7 +70,8 @@ impl<T: Real> Ensemble<T> {
         let data = sh.cast::<T>();
         let points: Vec<_> = rotors.par_iter().zip(opts).map(|(r, o)| point(basis, r, o, &sh, &data)).collect::<Result<Vec<_>>>()?;
         let n = points.len();
-        let (mut traj, mut ints, mut state, mut state_ints) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+        let (mut traj, mut ints, mut state, mut state_ints) =
+            (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
         for (t, i, s, si) in points {
             traj.push(t);
             ints.push(i);
@@ -114,7 +115,17 @@ impl<T: Real> Ensemble<T> {
 
     /// The run record of trajectory `i` (`rotor` its point's rotor, `case` its options; the wall
     /// times are the ensemble's, shared by its trajectories).
-    pub fn result(&self, i: usize, rotor: &Rotor, basis: &Basis, case: &CaseOptions, precision: Precision, wall_s: f64, integrate_s: f64) -> ReducedRun {
+    #[allow(clippy::too_many_arguments)]
+    pub fn result(
+        &self,
+        i: usize,
+        rotor: &Rotor,
+        basis: &Basis,
+        case: &CaseOptions,
+        precision: Precision,
+        wall_s: f64,
+        integrate_s: f64,
+    ) -> ReducedRun {
         let sh = &self.shared;
         let ch = Channels { outputs: &sh.outputs, currents: &sh.currents, qs_out: &sh.qs_out, ic_static: &sh.ic_static };
         let fin = finish_state(rotor, &sh.layout, ch, &self.state[i], &self.state_ints[i]);

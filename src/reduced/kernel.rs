@@ -475,7 +475,18 @@ macro_rules! pod {
         unsafe impl bytemuck::Pod for $t {}
     )*};
 }
-pod!(Traj<f32>, Traj<f64>, State<f32>, State<f64>, TrajCrack<f32>, TrajCrack<f64>, TrajDisc<f32>, TrajDisc<f64>, TrajAxis<f32>, TrajAxis<f64>);
+pod!(
+    Traj<f32>,
+    Traj<f64>,
+    State<f32>,
+    State<f64>,
+    TrajCrack<f32>,
+    TrajCrack<f64>,
+    TrajDisc<f32>,
+    TrajDisc<f64>,
+    TrajAxis<f32>,
+    TrajAxis<f64>
+);
 
 impl<T: Real> State<T> {
     /// All zeros.

@@ -2,7 +2,9 @@
 //! chunks until the trajectory has recorded (or stopped), and read its harmonics.
 
 use super::basis::{self, Basis, Truncation};
-use super::kernel::{self, Layout, Real, State, StateInts, FAIL_GAP, FAIL_NONFINITE, FAIL_SINGULAR, FLAG_DIVERGED, FLAG_TOUCHDOWN, HARMONICS, PHASE_DONE};
+use super::kernel::{
+    self, Layout, Real, State, StateInts, FAIL_GAP, FAIL_NONFINITE, FAIL_SINGULAR, FLAG_DIVERGED, FLAG_TOUCHDOWN, HARMONICS, PHASE_DONE,
+};
 use super::prepare::{prepare, CaseOptions, Prepared};
 use crate::error::{Error, Result};
 use crate::model::Rotor;
@@ -180,7 +182,15 @@ pub fn finish_state<T: Real>(rotor: &Rotor, lay: &Layout, p: Channels<'_>, st: &
 }
 
 /// The run record of a finished trajectory.
-pub fn assemble(basis: &Basis, case: &CaseOptions, precision: Precision, fin: Finished, overflow: u32, wall_s: f64, integrate_s: f64) -> ReducedRun {
+pub fn assemble(
+    basis: &Basis,
+    case: &CaseOptions,
+    precision: Precision,
+    fin: Finished,
+    overflow: u32,
+    wall_s: f64,
+    integrate_s: f64,
+) -> ReducedRun {
     let (displacement, current, stats, steady, revs, last_change) = fin;
     ReducedRun {
         displacement,

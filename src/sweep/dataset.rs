@@ -107,7 +107,16 @@ pub fn status_counts(records: &[Record]) -> BTreeMap<String, usize> {
 
 /// The header of a run of `sweep`.
 #[allow(clippy::too_many_arguments)]
-pub fn header(sweep: &Sweep, records: &[Record], backend: &str, adapter: String, precision: Precision, steps: u64, wall_s: f64, gpu_s: Option<f64>) -> Header {
+pub fn header(
+    sweep: &Sweep,
+    records: &[Record],
+    backend: &str,
+    adapter: String,
+    precision: Precision,
+    steps: u64,
+    wall_s: f64,
+    gpu_s: Option<f64>,
+) -> Header {
     Header {
         schema_version: SCHEMA_VERSION,
         rotorsweep_version: env!("CARGO_PKG_VERSION"),

@@ -100,7 +100,10 @@ pub fn record(sweep: &Sweep, id: usize, rotor: &crate::model::Rotor, run: &Reduc
         let mut all = p.horizontal.iter().chain(&p.vertical);
         all.all(|h| h.amplitude.is_finite() && h.phase.is_finite())
             && p.axial.iter().chain(&p.torsional).flatten().all(|h| h.amplitude.is_finite() && h.phase.is_finite())
-            && p.control_current.iter().flat_map(|c| c.horizontal.iter().chain(&c.vertical)).all(|h| h.amplitude.is_finite() && h.phase.is_finite())
+            && p.control_current
+                .iter()
+                .flat_map(|c| c.horizontal.iter().chain(&c.vertical))
+                .all(|h| h.amplitude.is_finite() && h.phase.is_finite())
     });
     if !finite {
         status = RunStatus::Diverged;

@@ -166,9 +166,8 @@ const MAX_AXIS: usize = 100_000;
 /// The values of an axis: a list, or a range with `step` or `count`.
 fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
     use serde_json::Value;
-    let num = |f: &str, x: &Value| -> Result<f64> {
-        x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| bad(f, x, "must be a finite number"))
-    };
+    let num =
+        |f: &str, x: &Value| -> Result<f64> { x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| bad(f, x, "must be a finite number")) };
     let vals = match v {
         Value::Array(a) => a.iter().enumerate().map(|(i, x)| num(&format!("{field}[{i}]"), x)).collect::<Result<Vec<_>>>()?,
         Value::Object(o) => {
@@ -183,7 +182,8 @@ fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
             };
             match (get("step")?, o.get("count")) {
                 (Some(step), None) => {
-                    if !(step > 0.0) || !(to >= from) {
+                    let ordered = step > 0.0 && to >= from;
+                    if !ordered {
                         return Err(bad(&format!("{field}.step"), step, "must be > 0, with to >= from"));
                     }
                     let n = ((to - from) / step + 1e-9).floor() as usize + 1;
@@ -193,9 +193,11 @@ fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
                     (0..n).map(|i| from + step * i as f64).collect()
                 }
                 (None, Some(c)) => {
-                    let n = c.as_u64().filter(|&n| (1..=MAX_AXIS as u64).contains(&n)).ok_or_else(|| {
-                        bad(&format!("{field}.count"), c, format!("must be an integer in 1..={MAX_AXIS}"))
-                    })? as usize;
+                    let n = c
+                        .as_u64()
+                        .filter(|&n| (1..=MAX_AXIS as u64).contains(&n))
+                        .ok_or_else(|| bad(&format!("{field}.count"), c, format!("must be an integer in 1..={MAX_AXIS}")))?
+                        as usize;
                     if n == 1 {
                         vec![from]
                     } else {
@@ -267,8 +269,8 @@ impl Sweep {
                 other => other,
             })?
         };
-        let mut value: serde_json::Value =
-            serde_json::from_str(&model_text).map_err(|e| Error::Parse { what: format!("model {}", spec.model), message: e.to_string() })?;
+        let mut value: serde_json::Value = serde_json::from_str(&model_text)
+            .map_err(|e| Error::Parse { what: format!("model {}", spec.model), message: e.to_string() })?;
         if let Some(o) = &spec.overrides {
             if !o.is_object() {
                 return Err(bad("overrides", o, "must be an object (a JSON merge patch of the model)"));
@@ -349,7 +351,11 @@ impl Sweep {
         let eccentricity_m = match &g.eccentricity_m {
             Some(list) => {
                 if list.len() != s.discs.len() {
-                    return Err(bad("grid.eccentricity_m", list.len(), format!("must have one axis per disc of the model ({})", s.discs.len())));
+                    return Err(bad(
+                        "grid.eccentricity_m",
+                        list.len(),
+                        format!("must have one axis per disc of the model ({})", s.discs.len()),
+                    ));
                 }
                 let mut out = Vec::new();
                 for (d, v) in list.iter().enumerate() {

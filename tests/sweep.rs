@@ -1,0 +1,258 @@
+//! Sweep files and `run`: every file in `sweeps/` parses, validates and expands; bad sweep files
+//! are refused with the field named, exit code 2 and no output; `run` on `sweeps/smoke.json` end
+//! to end on the CPU backend (and on the GPU where there is one), identical on either backend to
+//! the same points run one by one through `simulate --reduced` (same kernel, same records).
+
+use rotorsweep::sweep::Sweep;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
+    if std::env::var_os("GALLIVM_PERF").is_none() {
+        c.env("GALLIVM_PERF", "nopt"); // see tests/gpu.rs: lavapipe compiles faster, same arithmetic
+    }
+    c
+}
+
+fn sweeps_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rotorsweep-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn every_sweep_file_parses_validates_and_expands() {
+    let mut n = 0;
+    for e in std::fs::read_dir(sweeps_dir()).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        if p.extension().is_none_or(|x| x != "json") || name == "default_rig.json" {
+            continue; // default_rig.json is a model file
+        }
+        let s = Sweep::from_file(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!s.is_empty(), "{name}");
+        // Every point's rotor is valid, and ids are unique parameter sets.
+        let mut seen = std::collections::HashSet::new();
+        for id in 0..s.len() {
+            let pr = s.params(id);
+            s.full_rotor_of(&pr).unwrap_or_else(|e| panic!("{name} point {id}: {e}"));
+            assert!(seen.insert(format!("{pr:?}")), "{name}: point {id} repeats {pr:?}");
+        }
+        n += 1;
+    }
+    assert!(n >= 2, "smoke.json and paper-psi.json at least");
+    let paper = Sweep::from_file(&sweeps_dir().join("paper-psi.json")).unwrap();
+    assert_eq!(paper.len(), 36, "psi 0..350 by 10");
+    assert_eq!(paper.params(35).psi_deg, Some(350.0));
+}
+
+#[test]
+fn bad_sweep_files_are_refused_with_the_field_named() {
+    let dir = scratch("bad");
+    let good: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(sweeps_dir().join("smoke.json")).unwrap()).unwrap();
+    let cases: Vec<(&str, serde_json::Value, &str)> = vec![
+        ("unknown field", serde_json::json!({"grid": {"psi_deg": [0.0], "bogus": 1}}), "bogus"),
+        ("wrong type", serde_json::json!({"run": {"steps_per_rev": "many"}}), "run.steps_per_rev"),
+        ("depth too deep", serde_json::json!({"grid": {"depth_m": [[0.05], [0.01]]}}), "grid.depth_m[0][0]"),
+        ("zero depth", serde_json::json!({"grid": {"depth_m": [[0.01], [0.0]]}}), "grid.depth_m[1][0]"),
+        ("negative gain", serde_json::json!({"grid": {"p_scale": [-1.0]}}), "grid.p_scale[0]"),
+        ("negative speed", serde_json::json!({"grid": {"speed_rad_s": {"from": -5.0, "to": 10.0, "count": 3}}}), "grid.speed_rad_s[0]"),
+        ("empty axis", serde_json::json!({"grid": {"psi_deg": []}}), "grid.psi_deg"),
+        ("range without step", serde_json::json!({"grid": {"psi_deg": {"from": 0.0, "to": 10.0}}}), "grid.psi_deg"),
+        ("axes per crack", serde_json::json!({"grid": {"depth_m": [[0.01]]}}), "grid.depth_m"),
+        ("record revs", serde_json::json!({"run": {"record_revs": 3}}), "run.record_revs"),
+        ("model override", serde_json::json!({"overrides": {"speed": -1.0}}), "speed"),
+        ("missing model", serde_json::json!({"model": "nowhere.json"}), "model"),
+    ];
+    for (what, patch, field) in cases {
+        let mut v = good.clone();
+        for (k, x) in patch.as_object().unwrap() {
+            match (v.get_mut(k), x) {
+                (Some(serde_json::Value::Object(t)), serde_json::Value::Object(p)) => {
+                    for (a, b) in p {
+                        t.insert(a.clone(), b.clone());
+                    }
+                }
+                _ => {
+                    v[k] = x.clone();
+                }
+            }
+        }
+        let path = dir.join("bad.json");
+        std::fs::write(&path, v.to_string()).unwrap();
+        let out_file = dir.join("out.json");
+        let out = bin().args(["run", "--backend", "cpu", "--out"]).arg(&out_file).arg(&path).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains(field), "{what}: the error must name `{field}`: {err}");
+        assert!(!out_file.exists(), "{what}: no output file on bad input");
+    }
+    let out = bin().args(["run", "--backend", "cpu", "/nonexistent/sweep.json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+fn run_smoke(backend: &str, dir: &Path) -> serde_json::Value {
+    let out_file = dir.join(format!("smoke-{backend}.json"));
+    let out = bin().args(["run", "--backend", backend, "--out"]).arg(&out_file).arg(sweeps_dir().join("smoke.json")).output().unwrap();
+    assert!(out.status.success(), "{backend}: {}", String::from_utf8_lossy(&out.stderr));
+    let names: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+    assert!(!names.iter().any(|n| n.contains("partial")), "no temporary file left: {names:?}");
+    serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap()
+}
+
+fn check_smoke(v: &serde_json::Value, backend: &str) {
+    let h = &v["header"];
+    assert_eq!(h["schema_version"], 1);
+    assert_eq!(h["backend"], backend);
+    assert_eq!(h["precision"], "f32");
+    assert_eq!(h["points"], 4);
+    assert!(h["sweep_hash"].as_str().unwrap().starts_with("fnv1a64:"));
+    assert_eq!(h["status_counts"]["ok"], 4, "{}", h["status_counts"]);
+    let recs = v["records"].as_array().unwrap();
+    assert_eq!(recs.len(), 4);
+    for (i, r) in recs.iter().enumerate() {
+        assert_eq!(r["id"], i);
+        assert_eq!(r["status"], "ok");
+        let pos = r["positions"].as_array().unwrap();
+        assert_eq!(pos.len(), 3, "D2, MB1, MB2");
+        assert_eq!(pos[0]["horizontal"].as_array().unwrap().len(), 9, "0X..8X");
+        assert!(pos[1]["control_current"]["vertical"][0]["amplitude"].as_f64().unwrap() > 0.0, "static control current");
+        // 1X at D2 of the default rig: 4.6e-8…4.8e-8 m (tests/reduced.rs, full order 4.7e-8).
+        let a1 = pos[0]["horizontal"][1]["amplitude"].as_f64().unwrap();
+        assert!((3e-8..7e-8).contains(&a1), "point {i}: D2 y 1X {a1}");
+    }
+    assert_eq!(recs[1]["params"]["psi_deg"], 180.0);
+    assert_eq!(recs[2]["params"]["p_scale"], 1.1);
+}
+
+#[test]
+fn run_smoke_on_the_cpu_backend_matches_simulate_reduced() {
+    let dir = scratch("cpu");
+    let v = run_smoke("cpu", &dir);
+    check_smoke(&v, "cpu");
+    // Point 1 (ψ 180°, nominal gains) through `simulate --reduced --precision f32` with the
+    // sweep's run settings: the same kernel on the same buffers, so the same record to the bit.
+    let out = bin()
+        .args([
+            "simulate",
+            "--reduced",
+            "--precision",
+            "f32",
+            "--json",
+            "--psi",
+            "180",
+            "--tolerance",
+            "1e-4",
+            "--record-revs",
+            "2",
+            "--max-revs",
+            "200",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["records"][1]["positions"], s["positions"], "sweep point 1 vs simulate --reduced");
+    assert_eq!(v["records"][1]["revs_to_steady"], s["revs_to_steady"]);
+}
+
+#[test]
+fn gpu_backend_refuses_while_the_kernel_is_not_validated() {
+    // A wrong result must never look right: until the WGSL kernel reproduces its mirror, the GPU
+    // backend refuses (exit 1, engine not available), writes nothing, and `auto` uses the CPU.
+    let dir = scratch("refuse");
+    let out_file = dir.join("out.json");
+    let out = bin()
+        .env_remove("ROTORSWEEP_GPU_EXPERIMENTAL")
+        .args(["run", "--backend", "gpu", "--out"])
+        .arg(&out_file)
+        .arg(sweeps_dir().join("smoke.json"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("not validated") && err.contains("--backend cpu"), "{err}");
+    assert!(!out_file.exists());
+}
+
+#[test]
+#[ignore = "known failure (issue 10): the WGSL kernel departs from its f32 mirror on lavapipe; run with --ignored to debug"]
+fn run_smoke_on_the_gpu_backend_matches_the_cpu_backend() {
+    std::env::set_var("ROTORSWEEP_GPU_EXPERIMENTAL", "1");
+    let dir = scratch("gpu");
+    let g = run_smoke("gpu", &dir);
+    check_smoke(&g, "gpu");
+    let c = run_smoke("cpu", &dir);
+    // The GPU runs the f32 mirror's operations: on a CPU adapter (lavapipe) the records are
+    // identical; on hardware (fused multiply-add) within 1e-4 of 1X.
+    let exact = g["header"]["adapter"].as_str().unwrap().contains(", Cpu,");
+    for (rg, rc) in g["records"].as_array().unwrap().iter().zip(c["records"].as_array().unwrap()) {
+        if exact {
+            assert_eq!(rg["positions"], rc["positions"], "point {}", rg["id"]);
+        } else {
+            let (a, b) = (
+                rg["positions"][0]["horizontal"][1]["amplitude"].as_f64().unwrap(),
+                rc["positions"][0]["horizontal"][1]["amplitude"].as_f64().unwrap(),
+            );
+            assert!((a - b).abs() <= 1e-4 * b, "point {}: {a} vs {b}", rg["id"]);
+        }
+    }
+}
+
+#[test]
+fn adapters_lists_as_json() {
+    let out = bin().args(["adapters", "--json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for a in v.as_array().unwrap() {
+        for k in ["name", "backend", "device_type", "f64", "max_storage_buffer_binding_size", "chosen"] {
+            assert!(!a[k].is_null(), "adapter lacks {k}: {a}");
+        }
+    }
+}
+
+#[test]
+fn cpu_ensemble_results_do_not_depend_on_ensemble_chunk_or_threads() {
+    // Six points of paper-psi (ψ 0°…50°), f32 and f64: as one ensemble (chunk 4096, the global
+    // rayon pool), each alone (chunk 333, one thread) and through the single-run driver: the same
+    // state to the last bit.
+    use rotorsweep::reduced::ensemble::Ensemble;
+    use rotorsweep::reduced::prepare::CaseOptions;
+    use rotorsweep::sweep::run::{basis_at, case_options};
+    let s = Sweep::from_file(&sweeps_dir().join("paper-psi.json")).unwrap();
+    let ids: Vec<usize> = (0..6).collect();
+    let basis = basis_at(&s, s.rotor.spec.speed).unwrap();
+    let rotors: Vec<_> = ids.iter().map(|&i| s.rotor_of(&s.params(i)).unwrap()).collect();
+    let mut base = case_options(&s);
+    base.max_revs = 12; // a bounded transient: the comparison is of states, not of steady results
+    let opts: Vec<CaseOptions> = vec![base.clone(); ids.len()];
+    fn check<T: rotorsweep::reduced::kernel::Real>(
+        basis: &rotorsweep::reduced::Basis,
+        rotors: &[rotorsweep::model::Rotor],
+        opts: &[CaseOptions],
+    ) where
+        rotorsweep::reduced::kernel::State<T>: bytemuck::Pod,
+    {
+        let mut all = Ensemble::<T>::new(basis, rotors, opts).unwrap();
+        all.advance_cpu(4096);
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        for i in 0..rotors.len() {
+            let mut one = Ensemble::<T>::new(basis, &rotors[i..i + 1], &opts[i..i + 1]).unwrap();
+            pool.install(|| one.advance_cpu(333));
+            assert!(
+                bytemuck::bytes_of(&one.state[0]) == bytemuck::bytes_of(&all.state[i]),
+                "{}: point {i} alone differs from the ensemble",
+                T::NAME
+            );
+            assert_eq!(bytemuck::bytes_of(&one.state_ints[0]), bytemuck::bytes_of(&all.state_ints[i]));
+        }
+    }
+    check::<f32>(&basis, &rotors, &opts);
+    check::<f64>(&basis, &rotors, &opts);
+}
