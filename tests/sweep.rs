@@ -122,10 +122,15 @@ fn check_smoke(v: &serde_json::Value, backend: &str) {
         let pos = r["positions"].as_array().unwrap();
         assert_eq!(pos.len(), 3, "D2, MB1, MB2");
         assert_eq!(pos[0]["horizontal"].as_array().unwrap().len(), 9, "0X..8X");
-        assert!(pos[1]["control_current"]["vertical"][0]["amplitude"].as_f64().unwrap() > 0.0, "static control current");
-        // 1X at D2 of the default rig: 4.6e-8…4.8e-8 m (tests/reduced.rs, full order 4.7e-8).
-        let a1 = pos[0]["horizontal"][1]["amplitude"].as_f64().unwrap();
-        assert!((3e-8..7e-8).contains(&a1), "point {i}: D2 y 1X {a1}");
+        // Gravity is carried vertically: each AMB's static (0X) control current is vertical
+        // (−0.02 A at MB1, 0.63 A at MB2 on the default rig), the horizontal one ~0.
+        for p in &pos[1..] {
+            let (v0, h0) = (
+                p["control_current"]["vertical"][0]["amplitude"].as_f64().unwrap(),
+                p["control_current"]["horizontal"][0]["amplitude"].as_f64().unwrap(),
+            );
+            assert!(v0.abs() > 1e-3 && v0.abs() > 1e6 * h0.abs(), "point {i} {}: static currents v {v0} h {h0}", p["name"]);
+        }
     }
     assert_eq!(recs[1]["params"]["psi_deg"], 180.0);
     assert_eq!(recs[2]["params"]["p_scale"], 1.1);
@@ -136,30 +141,33 @@ fn run_smoke_on_the_cpu_backend_matches_simulate_reduced() {
     let dir = scratch("cpu");
     let v = run_smoke("cpu", &dir);
     check_smoke(&v, "cpu");
-    // Point 1 (ψ 180°, nominal gains) through `simulate --reduced --precision f32` with the
-    // sweep's run settings: the same kernel on the same buffers, so the same record to the bit.
-    let out = bin()
-        .args([
-            "simulate",
-            "--reduced",
-            "--precision",
-            "f32",
-            "--json",
-            "--psi",
-            "180",
-            "--tolerance",
-            "1e-4",
-            "--record-revs",
-            "2",
-            "--max-revs",
-            "200",
-        ])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["records"][1]["positions"], s["positions"], "sweep point 1 vs simulate --reduced");
-    assert_eq!(v["records"][1]["revs_to_steady"], s["revs_to_steady"]);
+    // Points 0 and 1 (ψ 0° and 180°, nominal gains) through `simulate --reduced --precision f32`
+    // with the sweep's run settings: the same kernel on the same buffers, so the same record to
+    // the bit (the values themselves are checked against the full order in tests/reduced.rs).
+    for (id, psi) in [(0, "0"), (1, "180")] {
+        let out = bin()
+            .args([
+                "simulate",
+                "--reduced",
+                "--precision",
+                "f32",
+                "--json",
+                "--psi",
+                psi,
+                "--tolerance",
+                "1e-4",
+                "--record-revs",
+                "2",
+                "--max-revs",
+                "200",
+            ])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["records"][id]["positions"], s["positions"], "sweep point {id} vs simulate --reduced");
+        assert_eq!(v["records"][id]["revs_to_steady"], s["revs_to_steady"]);
+    }
 }
 
 #[test]
