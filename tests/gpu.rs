@@ -8,6 +8,7 @@
 //! With `ROTORSWEEP_GPU=off`, or in `auto` on a Linux machine without any Vulkan driver, the
 //! device tests are compiled as ignored, so the skip is visible in the test summary (build.rs).
 
+use crate::common::case_options as options;
 use rotorsweep::gpu::ensemble::{advance_gpu, GpuOptions};
 use rotorsweep::gpu::shader;
 use rotorsweep::gpu::{smoke_cpu, GpuContext, Policy};
@@ -15,9 +16,8 @@ use rotorsweep::model::Rotor;
 use rotorsweep::reduced::basis::{build, Basis, Truncation};
 use rotorsweep::reduced::ensemble::Ensemble;
 use rotorsweep::reduced::kernel::{self, Layout, Real, State, StateInts, Traj, TrajAxis, TrajCrack, TrajDisc, TrajInts};
-use rotorsweep::reduced::prepare::{CaseOptions, DEFAULT_ITERATIONS};
+use rotorsweep::reduced::prepare::CaseOptions;
 use rotorsweep::reduced::Precision;
-use rotorsweep::sim::crack::CrackMode;
 use std::mem::{offset_of, size_of};
 
 /// lavapipe compiles the kernel at its first dispatch; LLVM's optimization passes take minutes on
@@ -149,20 +149,6 @@ impl Lcg {
     }
     fn range(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.next()
-    }
-}
-
-fn options(p_scale: f64, d_scale: f64, tolerance: f64) -> CaseOptions {
-    CaseOptions {
-        crack_mode: CrackMode::Breathing,
-        iterations: DEFAULT_ITERATIONS,
-        tolerance,
-        min_revs: 4,
-        max_revs: 600,
-        record_revs: 4,
-        p_scale,
-        d_scale,
-        node: 54,
     }
 }
 

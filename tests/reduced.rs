@@ -3,11 +3,12 @@
 //! paper's cases and across depth, ψ, speed, gains, one crack and other crack elements; the f32
 //! mirror against the f64 reference; chunk invariance.
 
+use crate::common::case_options as case;
 use rotorsweep::model::Rotor;
 use rotorsweep::reduced::basis::{build, Basis, Truncation};
 use rotorsweep::reduced::check::{frequencies_open, static_open};
 use rotorsweep::reduced::kernel;
-use rotorsweep::reduced::prepare::{channels, prepare, CaseOptions, DEFAULT_ITERATIONS};
+use rotorsweep::reduced::prepare::{channels, prepare, CaseOptions};
 use rotorsweep::reduced::run::{run_on, ReducedOptions};
 use rotorsweep::reduced::Precision;
 use rotorsweep::sim::crack::CrackMode;
@@ -17,20 +18,6 @@ use rotorsweep::spectrum::harmonics;
 /// Steady-state tolerance of the comparison runs: 1e-5 keeps the harmonics to ~1e-5 of their
 /// size (far below the 2 % criterion) at two thirds of the revolutions of 1e-6.
 const TOL: f64 = 1e-5;
-
-fn case(p_scale: f64, d_scale: f64, tol: f64) -> CaseOptions {
-    CaseOptions {
-        crack_mode: CrackMode::Breathing,
-        iterations: DEFAULT_ITERATIONS,
-        tolerance: tol,
-        min_revs: 4,
-        max_revs: 600,
-        record_revs: 4,
-        p_scale,
-        d_scale,
-        node: 54,
-    }
-}
 
 fn reduced(rotor: &Rotor, basis: &Basis, c: CaseOptions, precision: Precision) -> Vec<(String, Vec<f64>)> {
     let opt = ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision, case: c, chunk: 4096 };

@@ -7,7 +7,7 @@ use crate::model::dof::{index, TX, UX, UY, UZ};
 use crate::model::{limits, Rotor};
 use crate::reduced::prepare::CaseOptions;
 use crate::reduced::{Precision, ReducedOptions, ReducedRun, Truncation};
-pub use crate::report::{reduced_positions, ControlCurrent, Orbit, PositionHarmonics};
+pub use crate::report::{psi_of, reduced_positions, ControlCurrent, Orbit, PositionHarmonics};
 use crate::sim::crack::CrackMode;
 use crate::sim::integrator::RunStats;
 use crate::sim::steady::{self, RunStatus, SteadyOptions, SteadyRun};
@@ -418,19 +418,6 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
         reduced: None,
     };
     Ok((report, run))
-}
-
-/// ψ [deg] in [0, 360) of a rotor with two cracks or more.
-fn psi_of(rotor: &Rotor) -> Option<f64> {
-    (rotor.spec.cracks.len() >= 2).then(|| {
-        let p = (rotor.spec.cracks[1].angle - rotor.spec.cracks[0].angle).to_degrees().rem_euclid(360.0);
-        // −1e-15° wraps to 360 − 1e-15 (= 360.0 in f64): that is 0.
-        if 360.0 - p < 1e-9 {
-            0.0
-        } else {
-            p + 0.0
-        }
-    })
 }
 
 /// Run one case on the reduced model and summarize it in the full order's format.

@@ -325,11 +325,7 @@ impl Sweep {
                 check_range("grid.psi_deg", &a, -3600.0, 3600.0, false, "deg")?;
                 a
             }
-            None if s.cracks.len() >= 2 => {
-                let p = (s.cracks[1].angle - s.cracks[0].angle).to_degrees().rem_euclid(360.0);
-                vec![if 360.0 - p < 1e-9 { 0.0 } else { p }]
-            }
-            None => vec![],
+            None => crate::report::psi_of(&rotor).into_iter().collect(),
         };
         let depth_m = match &g.depth_m {
             Some(list) => {

@@ -65,3 +65,19 @@ pub fn negative_pivots(a: &DMatrix<f64>) -> usize {
     }
     count
 }
+
+/// Reduced-model run settings of the comparison tests: breathing cracks, the default local
+/// iterations, 4 to 600 revolutions, 4 recorded, node 54 (D2), the given gain scales and tolerance.
+pub fn case_options(p_scale: f64, d_scale: f64, tolerance: f64) -> rotorsweep::reduced::prepare::CaseOptions {
+    rotorsweep::reduced::prepare::CaseOptions {
+        crack_mode: rotorsweep::sim::crack::CrackMode::Breathing,
+        iterations: rotorsweep::reduced::prepare::DEFAULT_ITERATIONS,
+        tolerance,
+        min_revs: 4,
+        max_revs: 600,
+        record_revs: 4,
+        p_scale,
+        d_scale,
+        node: 54,
+    }
+}
