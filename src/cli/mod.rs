@@ -45,9 +45,11 @@ pub enum Command {
     /// The same case on the full order and the reduced model: deviation per channel and harmonic.
     #[command(allow_negative_numbers = true)]
     Compare(compare::CompareArgs),
-    /// Run every point of a sweep file as reduced-model ensembles (GPU or CPU) into a JSON dataset.
+    /// Run every point of a sweep file (or one shard) as reduced-model ensembles (GPU or CPU) into a dataset.
     #[command(allow_negative_numbers = true)]
     Run(sweep_run::RunSweepArgs),
+    /// Join the JSON Lines shards of one sweep into one dataset and its manifest.
+    Merge(sweep_run::MergeArgs),
     /// A few points of a sweep on the backend, the CPU f64 reduced model and the full order: deviations.
     Validate(validate::ValidateArgs),
     /// List the GPU adapters wgpu finds and the one `run` would use.
@@ -67,6 +69,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Compare(a) => compare::run(&a),
         Command::Paper(a) => paper::run(&a),
         Command::Run(a) => sweep_run::run(&a),
+        Command::Merge(a) => sweep_run::merge(&a),
         Command::Validate(a) => validate::run(&a),
         Command::Adapters(a) => adapters::run(&a),
     }

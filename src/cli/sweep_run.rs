@@ -1,14 +1,15 @@
-//! `rotorsweep run SWEEP.json`: every point of a sweep as reduced-model ensembles on the GPU or
-//! the CPU backend, written as one JSON dataset (header + one record per point;
-//! `sweeps/README.md`).
+//! `rotorsweep run SWEEP.json`: every point of a sweep (or of one shard) as reduced-model
+//! ensembles on the GPU or the CPU backend, streamed into a JSON document or JSON Lines with a
+//! manifest (`sweeps/README.md`), resumable; `rotorsweep merge`: shards into one dataset.
 
 use super::PrecisionArg;
 use crate::error::{Error, Result};
 use crate::gpu::ensemble::{kernel_enabled, GpuOptions, NOT_VALIDATED};
 use crate::gpu::GpuContext;
 use crate::reduced::Precision;
-use crate::sweep::dataset::{header, write_atomic, Dataset};
-use crate::sweep::run::{run_points, Engine};
+use crate::sweep::job::{run_job, JobOptions};
+use crate::sweep::output::{Format, Shard};
+use crate::sweep::run::Engine;
 use crate::sweep::Sweep;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -36,9 +37,28 @@ pub struct RunSweepArgs {
     /// Kernel precision (f32: the GPU's; f64 needs SHADER_F64 on the GPU).
     #[arg(long, value_enum, default_value_t = PrecisionArg::F32)]
     pub precision: PrecisionArg,
-    /// Output file (written complete or not at all); default: stdout.
+    /// Output file (written complete or not at all; with a shard, `NAME-KKKKK-of-NNNNN.EXT`);
+    /// default: stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Record layout (default: jsonl when --out ends in .jsonl, else json).
+    #[arg(long, value_enum)]
+    pub format: Option<FormatArg>,
+    /// Run shard K of N (0-based); default: from SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT in a
+    /// Slurm job array, else the whole sweep.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Continue an interrupted run of the same output (kept chunks, the rest recomputed); a
+    /// finished output whose manifest matches is left as it is.
+    #[arg(long)]
+    pub resume: bool,
+    /// Points per chunk, the unit of streaming and of --resume (default: 256 on the CPU, 16384 on
+    /// the GPU; results do not depend on it).
+    #[arg(long)]
+    pub chunk_points: Option<usize>,
+    /// No progress bar and no summary on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
     /// Invocations per workgroup on the GPU (results do not depend on it).
     #[arg(long, default_value_t = crate::gpu::shader::DEFAULT_WORKGROUP)]
     pub workgroup: u32,
@@ -59,6 +79,15 @@ pub fn engine(backend: BackendArg, workgroup: u32) -> Result<Engine> {
     }
 }
 
+/// `--format` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// One JSON document: header and nested records (positions as `simulate --json`).
+    Json,
+    /// JSON Lines: one flat record a line for ML, with a `.manifest.json` beside it.
+    Jsonl,
+}
+
 /// `rotorsweep run`.
 pub fn run(a: &RunSweepArgs) -> Result<()> {
     let sweep = Sweep::from_file(&a.sweep)?;
@@ -69,28 +98,79 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
         if out.is_dir() {
             return Err(Error::invalid("--out", out.display(), "is a directory: give a file name"));
         }
-    }
-    let precision: Precision = a.precision.into();
-    let engine = engine(a.backend, a.workgroup)?;
-    eprintln!("{}: {} points on {} ({}), {:?}", sweep.spec.name, sweep.len(), engine.name(), engine.describe(), precision);
-    let ids: Vec<usize> = (0..sweep.len()).collect();
-    let (records, info) = run_points(&sweep, &ids, precision, &engine)?;
-    let h = header(&sweep, &records, engine.name(), engine.describe(), precision, info.steps, info.wall_s, info.gpu_s);
-    eprintln!(
-        "{} points in {:.2} s ({:.0} trajectory-steps/s): {}",
-        records.len(),
-        info.wall_s,
-        info.steps as f64 / info.wall_s.max(1e-9),
-        h.status_counts.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", ")
-    );
-    let ds = Dataset { header: h, records };
-    let text = serde_json::to_string_pretty(&ds).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))? + "\n";
-    match &a.out {
-        Some(p) => write_atomic(p, &text),
-        None => {
-            use std::io::Write;
-            let mut o = std::io::stdout().lock();
-            o.write_all(text.as_bytes()).map_err(Error::io(std::path::Path::new("<stdout>")))
+        if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+            if !parent.is_dir() {
+                return Err(Error::invalid("--out", out.display(), "its folder does not exist"));
+            }
         }
     }
+    let format = match (a.format, &a.out) {
+        (Some(FormatArg::Json), _) => Format::Json,
+        (Some(FormatArg::Jsonl), _) => Format::Jsonl,
+        (None, Some(o)) if o.extension().is_some_and(|e| e == "jsonl") => Format::Jsonl,
+        (None, _) => Format::Json,
+    };
+    let shard = match &a.shard {
+        Some(s) => Some(Shard::parse(s)?),
+        None => Shard::from_slurm(|k| std::env::var(k).ok())?,
+    };
+    let precision: Precision = a.precision.into();
+    let engine = engine(a.backend, a.workgroup)?;
+    let range = shard.map(|s| s.range(sweep.len())).unwrap_or(0..sweep.len());
+    let which = shard.map(|s| format!(" (shard {}/{}: points {}..{})", s.index, s.count, range.start, range.end)).unwrap_or_default();
+    if !a.quiet {
+        eprintln!(
+            "{}: {} of {} points{which} on {} ({}), {:?}",
+            sweep.spec.name,
+            range.len(),
+            sweep.len(),
+            engine.name(),
+            engine.describe(),
+            precision
+        );
+    }
+    let o = JobOptions { format, shard, out: a.out.clone(), resume: a.resume, chunk_points: a.chunk_points, quiet: a.quiet };
+    let s = run_job(&sweep, &engine, precision, &o)?;
+    if !a.quiet {
+        if s.already_complete {
+            eprintln!(
+                "{} is complete already (its manifest matches this run): nothing to do",
+                s.data.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
+            );
+        } else {
+            eprintln!(
+                "{} points in {:.2} s ({:.0} trajectory-steps/s): {}{}",
+                s.points,
+                s.wall_s,
+                s.steps as f64 / s.wall_s.max(1e-9),
+                s.status_counts.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", "),
+                s.data.as_ref().map(|p| format!(" -> {}", p.display())).unwrap_or_default()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Arguments of `rotorsweep merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Shard folders, manifests or data files (JSON Lines shards of one run).
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// The merged data file (its manifest is written beside it).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `rotorsweep merge`.
+pub fn merge(a: &MergeArgs) -> Result<()> {
+    let s = crate::sweep::merge::merge(&a.inputs, &a.out)?;
+    eprintln!(
+        "{} shards, {} records -> {}: {}",
+        s.shards,
+        s.records,
+        a.out.display(),
+        s.status_counts.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", ")
+    );
+    Ok(())
 }

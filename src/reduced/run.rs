@@ -13,7 +13,7 @@ use crate::sim::steady::RunStatus;
 use crate::spectrum::Harmonic;
 
 /// Floating-point precision of the kernel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Precision {
     /// Single (the shader's twin).
@@ -47,6 +47,8 @@ pub struct ChannelHarmonics {
     pub name: String,
     /// 0X…8X (0X includes the static offset).
     pub harmonics: Vec<Harmonic>,
+    /// Peak-to-peak value over the last recorded revolution (units of the channel).
+    pub peak_to_peak: f64,
 }
 
 /// The result of a reduced run.
@@ -138,17 +140,23 @@ pub fn finish_state<T: Real>(rotor: &Rotor, lay: &Layout, p: Channels<'_>, st: &
             })
             .collect()
     };
+    // The kernel resets min and max at each revolution's first sample: these are the last one's.
+    let ptp = |ch: usize| st.mx[ch].to_f64() - st.mn[ch].to_f64();
     let disp = p
         .outputs
         .iter()
         .enumerate()
-        .map(|(o, (name, _))| ChannelHarmonics { name: name.clone(), harmonics: harm(o, p.qs_out[o]) })
+        .map(|(o, (name, _))| ChannelHarmonics { name: name.clone(), harmonics: harm(o, p.qs_out[o]), peak_to_peak: ptp(o) })
         .collect();
     let cur = p
         .currents
         .iter()
         .enumerate()
-        .map(|(a, name)| ChannelHarmonics { name: name.clone(), harmonics: harm(p.outputs.len() + a, p.ic_static[a]) })
+        .map(|(a, name)| ChannelHarmonics {
+            name: name.clone(),
+            harmonics: harm(p.outputs.len() + a, p.ic_static[a]),
+            peak_to_peak: ptp(p.outputs.len() + a),
+        })
         .collect();
     let diverged = si.flags & FLAG_DIVERGED != 0;
     let touch: Vec<String> =

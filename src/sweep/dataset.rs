@@ -1,20 +1,32 @@
-//! The dataset a sweep run writes: one JSON document, a header (what was run, on what, how long,
-//! how many points of each status) and one record per point. Written to a temporary name beside
-//! the target and renamed when complete, so an interrupted run never leaves a file that looks
-//! finished. `sweeps/README.md` documents every field.
+//! The dataset a sweep run writes: a header or manifest (what was run, on what, how long, how many
+//! points of each status) and one record per point, either nested as `simulate --json` writes
+//! positions (`--format json`) or flat for ML ([`flat_line`], `--format jsonl`: fixed-length
+//! arrays, floats always floats, never NaN). `sweeps/README.md` documents every field.
 
 use super::spec::{Params, Sweep, SweepSpec};
-use crate::error::{Error, Result};
 use crate::model::RotorSpec;
 use crate::reduced::Precision;
 use crate::report::PositionHarmonics;
 use crate::sim::steady::RunStatus;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::path::Path;
 
 /// Version of the dataset layout (bumped on any incompatible change).
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// Harmonic orders in a record (0X…8X).
+pub const ORDERS: usize = crate::reduced::kernel::HARMONICS;
+
+/// One channel's features in a flat record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelFeatures {
+    /// Amplitudes A_0…A_8 (A_0 is the mean: the static offset).
+    pub amp: [f64; ORDERS],
+    /// Phases φ_0…φ_8 [rad] of A_k cos(kΩt + φ_k).
+    pub phase: [f64; ORDERS],
+    /// Peak-to-peak value over the last recorded revolution.
+    pub ptp: f64,
+}
 
 /// One point's result.
 #[derive(Debug, Clone, Serialize)]
@@ -35,6 +47,12 @@ pub struct Record {
     pub touchdown_bearings: Vec<String>,
     /// Harmonics at the node and at each AMB, exactly as `simulate --json` writes them.
     pub positions: Vec<PositionHarmonics>,
+    /// The flat features of every channel ([`channel_columns`] order; empty when diverged).
+    #[serde(skip)]
+    pub channels: Vec<ChannelFeatures>,
+    /// Touchdown flag of each AMB (model order).
+    #[serde(skip)]
+    pub touchdown: Vec<bool>,
 }
 
 /// What was run, on what, and how it went.
@@ -62,6 +80,12 @@ pub struct Header {
     pub precision: Precision,
     /// Points in the sweep.
     pub points: usize,
+    /// The shard this file holds (absent: the whole sweep).
+    pub shard: Option<super::output::Shard>,
+    /// First point id in the file.
+    pub first_id: usize,
+    /// One past the last point id.
+    pub end_id: usize,
     /// Points per status.
     pub status_counts: BTreeMap<String, usize>,
     /// Trajectory steps integrated.
@@ -70,15 +94,6 @@ pub struct Header {
     pub wall_s: f64,
     /// GPU time from timestamp queries [s] (null where not measured).
     pub gpu_s: Option<f64>,
-}
-
-/// A whole dataset.
-#[derive(Debug, Clone, Serialize)]
-pub struct Dataset {
-    /// The header.
-    pub header: Header,
-    /// One record per point, in point order.
-    pub records: Vec<Record>,
 }
 
 /// FNV-1a 64-bit hash of `value`'s JSON (serde_json writes struct fields in declaration order and
@@ -93,29 +108,34 @@ pub fn hash<T: Serialize>(value: &T) -> String {
     format!("fnv1a64:{h:016x}")
 }
 
-/// Points per status.
+/// Points per status (every status present, 0 where none).
 pub fn status_counts(records: &[Record]) -> BTreeMap<String, usize> {
     let mut m = BTreeMap::new();
-    for s in [RunStatus::Ok, RunStatus::NotSteady, RunStatus::Touchdown, RunStatus::Diverged] {
-        m.insert(s.as_str().to_string(), 0);
-    }
     for r in records {
         *m.entry(r.status.as_str().to_string()).or_insert(0) += 1;
+    }
+    status_counts_of(&m)
+}
+
+/// `counts` with every status present (0 where none).
+pub fn status_counts_of(counts: &BTreeMap<String, usize>) -> BTreeMap<String, usize> {
+    let mut m = counts.clone();
+    for s in [RunStatus::Ok, RunStatus::NotSteady, RunStatus::Touchdown, RunStatus::Diverged] {
+        m.entry(s.as_str().to_string()).or_insert(0);
     }
     m
 }
 
-/// The header of a run of `sweep`.
+/// The header of a `--format json` file of `sweep` (the points `range` of `shard`).
 #[allow(clippy::too_many_arguments)]
 pub fn header(
     sweep: &Sweep,
-    records: &[Record],
+    shard: Option<super::output::Shard>,
+    range: std::ops::Range<usize>,
     backend: &str,
     adapter: String,
     precision: Precision,
-    steps: u64,
-    wall_s: f64,
-    gpu_s: Option<f64>,
+    j: &super::output::Journal,
 ) -> Header {
     Header {
         schema_version: SCHEMA_VERSION,
@@ -129,21 +149,208 @@ pub fn header(
         adapter,
         precision,
         points: sweep.len(),
-        status_counts: status_counts(records),
-        trajectory_steps: steps,
-        wall_s,
-        gpu_s,
+        shard,
+        first_id: range.start,
+        end_id: range.end,
+        status_counts: status_counts_of(&j.status_counts),
+        trajectory_steps: j.steps,
+        wall_s: j.wall_s,
+        gpu_s: j.gpu_s,
     }
 }
 
-/// Write `text` to `path` atomically: a temporary file in the same folder, then a rename.
-pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
-    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
-    let tmp = path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
-    let io = Error::io(path);
-    std::fs::write(&tmp, text).map_err(&io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
-    })
+/// Column prefixes of the channels of a flat record, in order: the node's `node_y`, `node_z`,
+/// `node_axial`, `node_torsion`; each AMB a's `amb{a}_y`, `amb{a}_z` (sensor displacement), then
+/// each AMB's `amb{a}_current_y`, `amb{a}_current_z` (control current), a 0-based as in the
+/// model's `ambs`.
+pub fn channel_columns(n_ambs: usize) -> Vec<String> {
+    let mut c: Vec<String> = ["node_y", "node_z", "node_axial", "node_torsion"].iter().map(|s| s.to_string()).collect();
+    for a in 0..n_ambs {
+        c.push(format!("amb{a}_y"));
+        c.push(format!("amb{a}_z"));
+    }
+    for a in 0..n_ambs {
+        c.push(format!("amb{a}_current_y"));
+        c.push(format!("amb{a}_current_z"));
+    }
+    c
+}
+
+/// Unit of a channel column prefix.
+pub fn channel_unit(column: &str) -> &'static str {
+    if column.contains("current") {
+        "A"
+    } else if column == "node_torsion" {
+        "rad"
+    } else {
+        "m"
+    }
+}
+
+fn push_f64(out: &mut String, x: f64) {
+    // serde_json writes finite floats with a fraction or exponent ("1.0", "1e-5"), never as an
+    // integer; non-finite values never reach here (a record with one is `diverged`).
+    out.push_str(&serde_json::to_string(&x).unwrap_or_else(|_| "0.0".into()));
+}
+
+fn push_key(out: &mut String, k: &str) {
+    out.push('"');
+    out.push_str(k);
+    out.push_str("\":");
+}
+
+fn push_arr<T>(out: &mut String, v: &[T], f: impl Fn(&mut String, &T)) {
+    out.push('[');
+    for (i, x) in v.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        f(out, x);
+    }
+    out.push(']');
+}
+
+/// A record as one JSON Lines line (no newline): flat, with fixed-length arrays (`n_crack_slots`
+/// crack slots = the model's cracks, one entry per disc, 9 harmonics per channel) and typed as
+/// pandas, polars and `datasets` read them without glue. Absent cracks: `crack_present` false,
+/// element −1, every other crack field 0.0. Diverged records carry `null` features (never NaN,
+/// never zeros). `sweeps/README.md` has the schema.
+pub fn flat_line(r: &Record, n_crack_slots: usize, columns: &[String]) -> String {
+    let mut o = String::with_capacity(4096);
+    let p = &r.params;
+    o.push('{');
+    push_key(&mut o, "id");
+    o.push_str(&r.id.to_string());
+    o.push(',');
+    push_key(&mut o, "status");
+    o.push_str(&serde_json::to_string(r.status.as_str()).unwrap_or_default());
+    o.push(',');
+    push_key(&mut o, "revs_to_steady");
+    o.push_str(&r.revs_to_steady.to_string());
+    o.push(',');
+    push_key(&mut o, "failure");
+    o.push_str(&serde_json::to_string(r.failure.as_deref().unwrap_or("")).unwrap_or_default());
+    o.push(',');
+    push_key(&mut o, "touchdown");
+    push_arr(&mut o, &r.touchdown, |o, b| o.push_str(if *b { "true" } else { "false" }));
+    o.push(',');
+    push_key(&mut o, "n_cracks");
+    o.push_str(&p.n_cracks.to_string());
+    o.push(',');
+    push_key(&mut o, "psi_deg");
+    push_f64(&mut o, p.psi_deg.unwrap_or(0.0));
+    let slot = |k: usize| p.cracks.get(k);
+    let slots: Vec<usize> = (0..n_crack_slots).collect();
+    o.push(',');
+    push_key(&mut o, "crack_present");
+    push_arr(&mut o, &slots, |o, &k| o.push_str(if slot(k).is_some() { "true" } else { "false" }));
+    o.push(',');
+    push_key(&mut o, "crack_element");
+    push_arr(&mut o, &slots, |o, &k| o.push_str(&slot(k).map(|c| c.element as i64).unwrap_or(-1).to_string()));
+    type Field = fn(&super::spec::CrackParams) -> f64;
+    let fields: [(&str, Field); 5] = [
+        ("crack_position_m", |c| c.position_m),
+        ("crack_z_m", |c| c.z_m),
+        ("crack_depth_m", |c| c.depth_m),
+        ("crack_a_over_d", |c| c.a_over_d),
+        ("crack_angle_rad", |c| c.angle_rad),
+    ];
+    for (name, f) in fields {
+        o.push(',');
+        push_key(&mut o, name);
+        push_arr(&mut o, &slots, |o, &k| push_f64(o, slot(k).map(f).unwrap_or(0.0)));
+    }
+    o.push(',');
+    push_key(&mut o, "eccentricity_m");
+    push_arr(&mut o, &p.eccentricity_m, |o, x| push_f64(o, *x));
+    o.push(',');
+    push_key(&mut o, "eccentricity_angle_rad");
+    push_arr(&mut o, &p.eccentricity_angle_rad, |o, x| push_f64(o, *x));
+    for (k, v) in [("p_scale", p.p_scale), ("d_scale", p.d_scale), ("speed_rad_s", p.speed_rad_s)] {
+        o.push(',');
+        push_key(&mut o, k);
+        push_f64(&mut o, v);
+    }
+    for (i, c) in columns.iter().enumerate() {
+        let f = r.channels.get(i);
+        for (suffix, which) in [("amp", 0), ("phase", 1)] {
+            o.push(',');
+            push_key(&mut o, &format!("{c}_{suffix}"));
+            match f {
+                Some(f) => push_arr(&mut o, if which == 0 { &f.amp } else { &f.phase }, |o, x| push_f64(o, *x)),
+                None => o.push_str("null"),
+            }
+        }
+        o.push(',');
+        push_key(&mut o, &format!("{c}_ptp"));
+        match f {
+            Some(f) => push_f64(&mut o, f.ptp),
+            None => o.push_str("null"),
+        }
+    }
+    o.push('}');
+    o
+}
+
+/// A record as one compact JSON line of `--format json` (the nested record).
+pub fn nested_line(r: &Record) -> String {
+    serde_json::to_string(r).unwrap_or_default()
+}
+
+/// One column of a flat record, for the manifest.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct Column {
+    /// Name.
+    pub name: String,
+    /// `int`, `float`, `bool`, `string`, `list<float>[n]`, `list<int>[n]`, `list<bool>[n]`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// SI unit (`-` for none).
+    pub unit: String,
+    /// What it is.
+    pub description: String,
+}
+
+/// The columns of the flat records of a model with `nc` crack slots, `nd` discs and `na` AMBs.
+pub fn flat_columns(nc: usize, nd: usize, na: usize) -> Vec<Column> {
+    let c = |name: &str, kind: String, unit: &str, d: &str| Column { name: name.into(), kind, unit: unit.into(), description: d.into() };
+    let lf = |n: usize| format!("list<float>[{n}]");
+    let mut v = vec![
+        c("id", "int".into(), "-", "point index in the sweep"),
+        c("status", "string".into(), "-", "ok | not_steady | touchdown | diverged"),
+        c("revs_to_steady", "int".into(), "rev", "revolutions integrated before the record"),
+        c("failure", "string".into(), "-", "why a diverged run stopped (empty otherwise)"),
+        c("touchdown", format!("list<bool>[{na}]"), "-", "journal reached the backup clearance, per AMB"),
+        c("n_cracks", "int".into(), "-", "cracks in this rotor (0 healthy, 1, 2): the class label"),
+        c("psi_deg", "float".into(), "deg", "angle of CR2 from CR1 in the direction of rotation (0.0 when n_cracks < 2)"),
+        c("crack_present", format!("list<bool>[{nc}]"), "-", "crack slot k holds a crack"),
+        c("crack_element", format!("list<int>[{nc}]"), "-", "element of crack k, 1-based (-1 when absent)"),
+        c("crack_position_m", lf(nc), "m", "crack section from the element's first node (0.0 when absent)"),
+        c("crack_z_m", lf(nc), "m", "axial coordinate of the crack section from node 0 (0.0 when absent)"),
+        c("crack_depth_m", lf(nc), "m", "crack depth a (0.0 when absent)"),
+        c("crack_a_over_d", lf(nc), "-", "depth over the element's diameter (0.0 when absent)"),
+        c("crack_angle_rad", lf(nc), "rad", "rotor-fixed angle of the crack's mouth (0.0 when absent)"),
+        c("eccentricity_m", lf(nd), "m", "unbalance eccentricity of each disc"),
+        c("eccentricity_angle_rad", lf(nd), "rad", "rotor-fixed angle of each disc's unbalance"),
+        c("p_scale", "float".into(), "-", "scale of every AMB's P gain"),
+        c("d_scale", "float".into(), "-", "scale of every AMB's D gain"),
+        c("speed_rad_s", "float".into(), "rad/s", "shaft speed"),
+    ];
+    for col in channel_columns(na) {
+        let u = channel_unit(&col);
+        v.push(c(
+            &format!("{col}_amp"),
+            lf(ORDERS),
+            u,
+            "amplitudes A_0..A_8 of A_k cos(k w t + phi_k); A_0 is the mean (static offset); null when diverged",
+        ));
+        v.push(c(&format!("{col}_phase"), lf(ORDERS), "rad", "phases phi_0..phi_8; null when diverged"));
+        v.push(c(
+            &format!("{col}_ptp"),
+            "float".into(),
+            u,
+            "peak-to-peak over the last recorded revolution (orbit size); null when diverged",
+        ));
+    }
+    v
 }

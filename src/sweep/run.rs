@@ -1,12 +1,13 @@
-//! Running a sweep's points: grouped by speed (each speed has its own reduced basis), in blocks
-//! of at most [`BLOCK`] points (bounded memory), each block one ensemble advanced by the chosen
-//! backend; one [`Record`] per point, in point order. A point's record depends only on the point
-//! (not on the block, the batch or the backend's chunking).
+//! Running a sweep's points: a chunk of points grouped by speed (each speed has its own reduced
+//! basis) and crack sites (each has its own shared buffer), in ensembles of at most [`BLOCK`]
+//! points, each advanced by the chosen backend; one [`Record`] per point, in point order. A
+//! point's record depends only on the point (not on the chunk, the group, the batch, the thread
+//! count or the backend's chunking).
 
-use super::dataset::Record;
-use super::spec::Sweep;
+use super::dataset::{ChannelFeatures, Record};
+use super::spec::{Params, Sweep};
 use crate::error::Result;
-use crate::gpu::ensemble::{advance_gpu, GpuOptions, GpuReal, GpuStats};
+use crate::gpu::ensemble::{advance_gpu, GpuOptions, GpuReal};
 use crate::gpu::GpuContext;
 use crate::reduced::basis::{build, Basis, Truncation};
 use crate::reduced::ensemble::Ensemble;
@@ -16,6 +17,9 @@ use crate::reduced::run::DEFAULT_CHUNK;
 use crate::reduced::{Precision, ReducedRun};
 use crate::report::reduced_positions;
 use crate::sim::steady::RunStatus;
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Most points prepared and advanced at once.
@@ -93,7 +97,7 @@ pub fn basis_at(sweep: &Sweep, speed: f64) -> Result<Basis> {
 
 /// A record from a finished run: the positions, or none (and status `diverged`) when the run
 /// diverged or any value is not finite (never NaN in a dataset).
-pub fn record(sweep: &Sweep, id: usize, rotor: &crate::model::Rotor, run: &ReducedRun) -> Record {
+pub fn record(sweep: &Sweep, id: usize, params: Params, rotor: &crate::model::Rotor, run: &ReducedRun) -> Record {
     let mut status = run.status();
     let mut positions = reduced_positions(rotor, sweep.node, run);
     let finite = positions.iter().all(|p| {
@@ -105,22 +109,41 @@ pub fn record(sweep: &Sweep, id: usize, rotor: &crate::model::Rotor, run: &Reduc
                 .flat_map(|c| c.horizontal.iter().chain(&c.vertical))
                 .all(|h| h.amplitude.is_finite() && h.phase.is_finite())
     });
-    if !finite {
+    let channels: Vec<ChannelFeatures> = run
+        .displacement
+        .iter()
+        .chain(&run.current)
+        .map(|c| ChannelFeatures {
+            amp: std::array::from_fn(|k| c.harmonics[k].amplitude),
+            phase: std::array::from_fn(|k| c.harmonics[k].phase),
+            ptp: c.peak_to_peak,
+        })
+        .collect();
+    let features_finite = channels.iter().all(|c| c.ptp.is_finite() && c.amp.iter().chain(&c.phase).all(|x| x.is_finite()));
+    let mut channels = channels;
+    if !finite || !features_finite || status == RunStatus::Diverged {
         status = RunStatus::Diverged;
         positions.clear();
+        channels.clear();
     }
+    let touchdown = rotor.spec.ambs.iter().map(|a| run.stats.touchdown_bearings.contains(&a.name)).collect();
     Record {
         id,
-        params: sweep.params(id),
+        params,
         status,
         revs_to_steady: run.revs_to_steady,
         failure: run.stats.failure.clone(),
         touchdown_bearings: run.stats.touchdown_bearings.clone(),
         positions,
+        channels,
+        touchdown,
     }
 }
 
-fn block<T: GpuReal>(sweep: &Sweep, basis: &Basis, ids: &[usize], engine: &Engine, info: &mut RunInfo) -> Result<Vec<Record>>
+/// What one ensemble gives back: its records, its trajectory steps and its GPU time.
+type BlockOut = (Vec<Record>, u64, Option<f64>);
+
+fn block<T: GpuReal>(sweep: &Sweep, basis: &Basis, ids: &[usize], params: &[Params], engine: &Engine) -> Result<BlockOut>
 where
     Traj<T>: bytemuck::Pod,
     State<T>: bytemuck::Pod,
@@ -128,63 +151,132 @@ where
     let base = case_options(sweep);
     let mut rotors = Vec::with_capacity(ids.len());
     let mut opts = Vec::with_capacity(ids.len());
-    for &id in ids {
-        let p = sweep.params(id);
-        rotors.push(sweep.rotor_of(&p)?);
+    for p in params {
+        rotors.push(sweep.rotor_of(p)?);
         opts.push(CaseOptions { p_scale: p.p_scale, d_scale: p.d_scale, ..base.clone() });
     }
     let t0 = Instant::now();
     let mut ens = Ensemble::<T>::new(basis, &rotors, &opts)?;
     let ti = Instant::now();
+    let mut gpu_s = None;
     match engine {
         Engine::Cpu => ens.advance_cpu(DEFAULT_CHUNK),
-        Engine::Gpu(ctx, o) => {
-            let s: GpuStats = advance_gpu(ctx, &mut ens, o)?;
-            if let Some(g) = s.gpu_s {
-                *info.gpu_s.get_or_insert(0.0) += g;
-            }
-        }
+        Engine::Gpu(ctx, o) => gpu_s = advance_gpu(ctx, &mut ens, o)?.gpu_s,
     }
     let integrate_s = ti.elapsed().as_secs_f64();
     let wall = t0.elapsed().as_secs_f64();
-    info.steps += ens.state_ints.iter().map(|s| s.steps as u64).sum::<u64>();
-    Ok(ids
+    let steps = ens.state_ints.iter().map(|s| s.steps as u64).sum::<u64>();
+    let records = ids
         .iter()
         .enumerate()
         .map(|(i, &id)| {
             let run = ens.result(i, &rotors[i], basis, &opts[i], T::PRECISION, wall, integrate_s);
-            record(sweep, id, &rotors[i], &run)
+            record(sweep, id, params[i].clone(), &rotors[i], &run)
         })
-        .collect())
+        .collect();
+    Ok((records, steps, gpu_s))
+}
+
+/// Most reduced bases a [`Runner`] keeps (one per speed; a basis is a few hundred kB).
+const MAX_BASES: usize = 64;
+
+/// Runs chunks of a sweep's points, keeping the reduced bases of the speeds it has met.
+pub struct Runner<'a> {
+    sweep: &'a Sweep,
+    precision: Precision,
+    engine: &'a Engine,
+    bases: HashMap<u64, Arc<Basis>>,
+}
+
+/// A group of a chunk: (speed bits, crack sites) and the members' indices in the chunk.
+type Group = ((u64, Vec<(usize, u64)>), Vec<usize>);
+
+/// The crack sites of a point: the ensembles' grouping key with the speed.
+fn sites(p: &Params) -> Vec<(usize, u64)> {
+    p.cracks.iter().map(|c| (c.element, c.position_m.to_bits())).collect()
+}
+
+impl<'a> Runner<'a> {
+    /// A runner of `sweep` at `precision` on `engine`.
+    pub fn new(sweep: &'a Sweep, precision: Precision, engine: &'a Engine) -> Self {
+        Runner { sweep, precision, engine, bases: HashMap::new() }
+    }
+
+    /// Run the points `ids` (in this order): grouped by speed (one reduced basis each) and crack
+    /// sites (one shared buffer each), every group one ensemble; on the CPU backend the groups run
+    /// in parallel. Records come back in the order of `ids`.
+    pub fn run(&mut self, ids: &[usize]) -> Result<(Vec<Record>, RunInfo)> {
+        let t0 = Instant::now();
+        let sweep = self.sweep;
+        let params: Vec<Params> = ids.par_iter().map(|&id| sweep.params(id)).collect();
+        // Groups in order of first appearance, each keeping its points' order.
+        let mut groups: Vec<Group> = Vec::new();
+        let mut index: HashMap<(u64, Vec<(usize, u64)>), usize> = HashMap::new();
+        for (i, p) in params.iter().enumerate() {
+            let key = (p.speed_rad_s.to_bits(), sites(p));
+            match index.get(&key) {
+                Some(&g) => groups[g].1.push(i),
+                None => {
+                    index.insert(key.clone(), groups.len());
+                    groups.push((key, vec![i]));
+                }
+            }
+        }
+        // The bases this chunk needs, built in parallel.
+        let mut need: Vec<u64> = groups.iter().map(|((s, _), _)| *s).filter(|s| !self.bases.contains_key(s)).collect();
+        need.sort_unstable();
+        need.dedup();
+        if self.bases.len() + need.len() > MAX_BASES {
+            let keep: std::collections::HashSet<u64> = groups.iter().map(|((s, _), _)| *s).collect();
+            self.bases.retain(|s, _| keep.contains(s));
+        }
+        let built: Vec<(u64, Basis)> =
+            need.par_iter().map(|&s| basis_at(sweep, f64::from_bits(s)).map(|b| (s, b))).collect::<Result<Vec<_>>>()?;
+        for (s, b) in built {
+            self.bases.insert(s, Arc::new(b));
+        }
+        let (precision, engine, bases) = (self.precision, self.engine, &self.bases);
+        let one = |((speed, _), members): &Group| -> Result<BlockOut> {
+            let basis = &bases[speed];
+            let mut recs = Vec::with_capacity(members.len());
+            let (mut steps, mut gpu) = (0u64, None);
+            for part in members.chunks(BLOCK) {
+                let gids: Vec<usize> = part.iter().map(|&i| ids[i]).collect();
+                let gp: Vec<Params> = part.iter().map(|&i| params[i].clone()).collect();
+                let (r, st, g) = match precision {
+                    Precision::F32 => block::<f32>(sweep, basis, &gids, &gp, engine)?,
+                    Precision::F64 => block::<f64>(sweep, basis, &gids, &gp, engine)?,
+                };
+                recs.extend(r);
+                steps += st;
+                if let Some(g) = g {
+                    *gpu.get_or_insert(0.0) += g;
+                }
+            }
+            Ok((recs, steps, gpu))
+        };
+        let outs: Vec<BlockOut> = match engine {
+            Engine::Cpu => groups.par_iter().map(one).collect::<Result<Vec<_>>>()?,
+            Engine::Gpu(..) => groups.iter().map(one).collect::<Result<Vec<_>>>()?,
+        };
+        let mut info = RunInfo::default();
+        let mut out: Vec<Record> = Vec::with_capacity(ids.len());
+        for (r, st, g) in outs {
+            out.extend(r);
+            info.steps += st;
+            if let Some(g) = g {
+                *info.gpu_s.get_or_insert(0.0) += g;
+            }
+        }
+        // Back to the order asked for.
+        let pos: HashMap<usize, usize> = ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+        out.sort_by_key(|r| pos[&r.id]);
+        info.wall_s = t0.elapsed().as_secs_f64();
+        Ok((out, info))
+    }
 }
 
 /// Run the points `ids` of `sweep` (in this order) at `precision` on `engine`.
 pub fn run_points(sweep: &Sweep, ids: &[usize], precision: Precision, engine: &Engine) -> Result<(Vec<Record>, RunInfo)> {
-    let t0 = Instant::now();
-    let mut info = RunInfo::default();
-    // Group by speed, in order of first appearance; every group keeps the points' order.
-    let mut groups: Vec<(f64, Vec<usize>)> = Vec::new();
-    for &id in ids {
-        let s = sweep.params(id).speed_rad_s;
-        match groups.iter_mut().find(|(v, _)| v.to_bits() == s.to_bits()) {
-            Some((_, g)) => g.push(id),
-            None => groups.push((s, vec![id])),
-        }
-    }
-    let mut out: Vec<Record> = Vec::with_capacity(ids.len());
-    for (speed, g) in &groups {
-        let basis = basis_at(sweep, *speed)?;
-        for chunk in g.chunks(BLOCK) {
-            let recs = match precision {
-                Precision::F32 => block::<f32>(sweep, &basis, chunk, engine, &mut info)?,
-                Precision::F64 => block::<f64>(sweep, &basis, chunk, engine, &mut info)?,
-            };
-            out.extend(recs);
-        }
-    }
-    // Back to the order asked for.
-    let pos: std::collections::HashMap<usize, usize> = ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
-    out.sort_by_key(|r| pos[&r.id]);
-    info.wall_s = t0.elapsed().as_secs_f64();
-    Ok((out, info))
+    Runner::new(sweep, precision, engine).run(ids)
 }

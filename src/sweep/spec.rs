@@ -1,6 +1,7 @@
-//! The sweep file (`sweeps/README.md` documents every field): which model, the run settings and a
-//! cartesian grid over named parameters. Parsed with unknown fields refused, then validated with
-//! the JSON path of the offending field named in the error.
+//! The sweep file (`sweeps/README.md` documents every field): which model, the run settings and
+//! either a cartesian grid over named parameters or a sampled design ([`super::sampled`]). Parsed
+//! with unknown fields refused, then validated with the JSON path of the offending field named in
+//! the error. Points are never held in memory: [`Sweep::params`] computes point `id` alone.
 
 use crate::error::{Error, Result};
 use crate::model::limits::MIN_SIMULATION_SPEED;
@@ -10,8 +11,8 @@ use crate::sim::crack::CrackMode;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Most points one sweep file may expand to (the records of a run are held in memory).
-pub const MAX_POINTS: usize = 1_000_000;
+/// Most points one sweep file may expand to (runs stream: memory does not grow with the count).
+pub const MAX_POINTS: usize = 1_000_000_000;
 
 /// A sweep as written in the file.
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -32,8 +33,12 @@ pub struct SweepSpec {
     /// Run settings.
     #[serde(default)]
     pub run: RunSpec,
-    /// The grid.
-    pub grid: GridSpec,
+    /// A cartesian grid (give exactly one of `grid` and `sample`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridSpec>,
+    /// A sampled design (random, Latin hypercube or Sobol', with classes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample: Option<super::sampled::SampleSpec>,
 }
 
 fn default_model() -> String {
@@ -108,22 +113,59 @@ pub struct GridSpec {
     pub speed_rad_s: Option<serde_json::Value>,
 }
 
+/// One crack of a point (labels for crack-detection datasets).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CrackParams {
+    /// Element number, 1-based (element e joins nodes e−1 and e).
+    pub element: usize,
+    /// Distance of the crack section from the element's first node [m].
+    pub position_m: f64,
+    /// Axial coordinate of the crack section from node 0 [m].
+    pub z_m: f64,
+    /// Depth a [m].
+    pub depth_m: f64,
+    /// a/D with D the element's diameter [-].
+    pub a_over_d: f64,
+    /// Rotor-fixed angle of the crack's mouth [rad] (CR1 the model's, CR2 CR1's + ψ).
+    pub angle_rad: f64,
+}
+
 /// One point's parameters (every parameter, swept or not: a flat record for datasets).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Params {
-    /// ψ [deg] (absent for models with fewer than two cracks).
+    /// Cracks in this point's rotor (0: healthy, 1, 2).
+    pub n_cracks: usize,
+    /// ψ [deg] (absent for points with fewer than two cracks).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub psi_deg: Option<f64>,
-    /// Crack depths [m].
-    pub depth_m: Vec<f64>,
+    /// The cracks, CR1 first.
+    pub cracks: Vec<CrackParams>,
     /// Disc eccentricities [m].
     pub eccentricity_m: Vec<f64>,
+    /// Disc eccentricity angles [rad] (rotor-fixed, from CR1's axis).
+    pub eccentricity_angle_rad: Vec<f64>,
     /// P gain scale [-].
     pub p_scale: f64,
     /// D gain scale [-].
     pub d_scale: f64,
     /// Speed [rad/s].
     pub speed_rad_s: f64,
+}
+
+impl Params {
+    /// Crack depths [m].
+    pub fn depth_m(&self) -> Vec<f64> {
+        self.cracks.iter().map(|c| c.depth_m).collect()
+    }
+}
+
+/// How the points are made.
+#[derive(Debug, Clone)]
+pub enum Design {
+    /// The grid's axes.
+    Grid(Axes),
+    /// A sampled design.
+    Sample(Box<super::sampled::Sampled>),
 }
 
 /// A validated sweep: the model as run, the axes' values, and the points' count.
@@ -133,8 +175,8 @@ pub struct Sweep {
     pub spec: SweepSpec,
     /// The model (overrides applied, validated).
     pub rotor: Rotor,
-    /// Axis values: ψ, depth per crack, eccentricity per disc, P scale, D scale, speed.
-    pub axes: Axes,
+    /// The grid's axes or the sampled design.
+    pub design: Design,
     /// Node of the node channels.
     pub node: usize,
 }
@@ -156,7 +198,7 @@ pub struct Axes {
     pub speed_rad_s: Vec<f64>,
 }
 
-fn bad(field: &str, value: impl ToString, allowed: impl Into<String>) -> Error {
+pub(crate) fn bad(field: &str, value: impl ToString, allowed: impl Into<String>) -> Error {
     Error::invalid(field, value, allowed)
 }
 
@@ -218,7 +260,7 @@ fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
     Ok(vals)
 }
 
-fn check_range(field: &str, vals: &[f64], lo: f64, hi: f64, open_lo: bool, unit: &str) -> Result<()> {
+pub(crate) fn check_range(field: &str, vals: &[f64], lo: f64, hi: f64, open_lo: bool, unit: &str) -> Result<()> {
     for (i, &x) in vals.iter().enumerate() {
         let ok = if open_lo { x > lo } else { x >= lo } && x <= hi;
         if !ok {
@@ -247,6 +289,93 @@ fn merge_patch(target: &mut serde_json::Value, patch: &serde_json::Value) {
     } else {
         *target = patch.clone();
     }
+}
+
+/// The axes of a grid on `rotor` (validated).
+fn grid_axes(rotor: &Rotor, g: &GridSpec) -> Result<Axes> {
+    let s = &rotor.spec;
+    let psi_deg = match &g.psi_deg {
+        Some(v) => {
+            if s.cracks.len() < 2 {
+                return Err(bad("grid.psi_deg", v, format!("needs a model with two cracks (this one has {})", s.cracks.len())));
+            }
+            let a = axis("grid.psi_deg", v)?;
+            check_range("grid.psi_deg", &a, -3600.0, 3600.0, false, "deg")?;
+            a
+        }
+        None => crate::report::psi_of(rotor).into_iter().collect(),
+    };
+    let depth_m = match &g.depth_m {
+        Some(list) => {
+            if list.len() != s.cracks.len() {
+                return Err(bad("grid.depth_m", list.len(), format!("must have one axis per crack of the model ({})", s.cracks.len())));
+            }
+            let mut out = Vec::new();
+            for (k, v) in list.iter().enumerate() {
+                let f = format!("grid.depth_m[{k}]");
+                let a = axis(&f, v)?;
+                let half = 0.5 * rotor.element_diameter[s.cracks[k].element - 1];
+                check_range(&f, &a, 0.0, half, true, "m (0 < depth <= half the shaft diameter, a/D <= 0.5)")?;
+                out.push(a);
+            }
+            out
+        }
+        None => s.cracks.iter().map(|c| vec![c.depth]).collect(),
+    };
+    let eccentricity_m = match &g.eccentricity_m {
+        Some(list) => {
+            if list.len() != s.discs.len() {
+                return Err(bad(
+                    "grid.eccentricity_m",
+                    list.len(),
+                    format!("must have one axis per disc of the model ({})", s.discs.len()),
+                ));
+            }
+            let mut out = Vec::new();
+            for (d, v) in list.iter().enumerate() {
+                let f = format!("grid.eccentricity_m[{d}]");
+                let a = axis(&f, v)?;
+                check_range(&f, &a, 0.0, 0.1, false, "m")?;
+                out.push(a);
+            }
+            out
+        }
+        None => s.discs.iter().map(|d| vec![d.eccentricity]).collect(),
+    };
+    let scale = |f: &str, v: &Option<serde_json::Value>| -> Result<Vec<f64>> {
+        match v {
+            Some(v) => {
+                let a = axis(f, v)?;
+                check_range(f, &a, 0.1, 10.0, false, "(a scale of the model's gain)")?;
+                Ok(a)
+            }
+            None => Ok(vec![1.0]),
+        }
+    };
+    let p_scale = scale("grid.p_scale", &g.p_scale)?;
+    let d_scale = scale("grid.d_scale", &g.d_scale)?;
+    let speed_rad_s = match &g.speed_rad_s {
+        Some(v) => {
+            let a = axis("grid.speed_rad_s", v)?;
+            check_range("grid.speed_rad_s", &a, MIN_SIMULATION_SPEED, 1e5, false, "rad/s")?;
+            if a.len() > 1000 {
+                return Err(bad("grid.speed_rad_s", a.len(), "at most 1000 speeds (each builds a reduced basis)"));
+            }
+            a
+        }
+        None => {
+            if s.speed < MIN_SIMULATION_SPEED {
+                return Err(bad("speed", s.speed, format!("the model's speed must be >= {MIN_SIMULATION_SPEED} rad/s to simulate")));
+            }
+            vec![s.speed]
+        }
+    };
+    let axes = Axes { psi_deg, depth_m, eccentricity_m, p_scale, d_scale, speed_rad_s };
+    let n = axes.count();
+    if n > MAX_POINTS as u128 {
+        return Err(bad("grid", n, format!("expands to more than {MAX_POINTS} points")));
+    }
+    Ok(axes)
 }
 
 impl Sweep {
@@ -314,140 +443,53 @@ impl Sweep {
         if node >= rotor.n_nodes() {
             return Err(bad("run.node", node, format!("must be a node index in 0..={}", rotor.n_nodes() - 1)));
         }
-        let s = &rotor.spec;
-        let g = &spec.grid;
-        let psi_deg = match &g.psi_deg {
-            Some(v) => {
-                if s.cracks.len() < 2 {
-                    return Err(bad("grid.psi_deg", v, format!("needs a model with two cracks (this one has {})", s.cracks.len())));
-                }
-                let a = axis("grid.psi_deg", v)?;
-                check_range("grid.psi_deg", &a, -3600.0, 3600.0, false, "deg")?;
-                a
-            }
-            None => crate::report::psi_of(&rotor).into_iter().collect(),
+        let design = match (&spec.grid, &spec.sample) {
+            (Some(g), None) => Design::Grid(grid_axes(&rotor, g)?),
+            (None, Some(sm)) => Design::Sample(Box::new(super::sampled::Sampled::new(&rotor, sm)?)),
+            (Some(_), Some(_)) => return Err(bad("sample", "given with grid", "give exactly one of grid and sample")),
+            (None, None) => return Err(bad("grid", "missing", "give a grid or a sample")),
         };
-        let depth_m = match &g.depth_m {
-            Some(list) => {
-                if list.len() != s.cracks.len() {
-                    return Err(bad("grid.depth_m", list.len(), format!("must have one axis per crack of the model ({})", s.cracks.len())));
-                }
-                let mut out = Vec::new();
-                for (k, v) in list.iter().enumerate() {
-                    let f = format!("grid.depth_m[{k}]");
-                    let a = axis(&f, v)?;
-                    let half = 0.5 * rotor.element_diameter[s.cracks[k].element - 1];
-                    check_range(&f, &a, 0.0, half, true, "m (0 < depth <= half the shaft diameter, a/D <= 0.5)")?;
-                    out.push(a);
-                }
-                out
-            }
-            None => s.cracks.iter().map(|c| vec![c.depth]).collect(),
-        };
-        let eccentricity_m = match &g.eccentricity_m {
-            Some(list) => {
-                if list.len() != s.discs.len() {
-                    return Err(bad(
-                        "grid.eccentricity_m",
-                        list.len(),
-                        format!("must have one axis per disc of the model ({})", s.discs.len()),
-                    ));
-                }
-                let mut out = Vec::new();
-                for (d, v) in list.iter().enumerate() {
-                    let f = format!("grid.eccentricity_m[{d}]");
-                    let a = axis(&f, v)?;
-                    check_range(&f, &a, 0.0, 0.1, false, "m")?;
-                    out.push(a);
-                }
-                out
-            }
-            None => s.discs.iter().map(|d| vec![d.eccentricity]).collect(),
-        };
-        let scale = |f: &str, v: &Option<serde_json::Value>| -> Result<Vec<f64>> {
-            match v {
-                Some(v) => {
-                    let a = axis(f, v)?;
-                    check_range(f, &a, 0.1, 10.0, false, "(a scale of the model's gain)")?;
-                    Ok(a)
-                }
-                None => Ok(vec![1.0]),
-            }
-        };
-        let p_scale = scale("grid.p_scale", &g.p_scale)?;
-        let d_scale = scale("grid.d_scale", &g.d_scale)?;
-        let speed_rad_s = match &g.speed_rad_s {
-            Some(v) => {
-                let a = axis("grid.speed_rad_s", v)?;
-                check_range("grid.speed_rad_s", &a, MIN_SIMULATION_SPEED, 1e5, false, "rad/s")?;
-                if a.len() > 1000 {
-                    return Err(bad("grid.speed_rad_s", a.len(), "at most 1000 speeds (each builds a reduced basis)"));
-                }
-                a
-            }
-            None => {
-                if s.speed < MIN_SIMULATION_SPEED {
-                    return Err(bad("speed", s.speed, format!("the model's speed must be >= {MIN_SIMULATION_SPEED} rad/s to simulate")));
-                }
-                vec![s.speed]
-            }
-        };
-        let axes = Axes { psi_deg, depth_m, eccentricity_m, p_scale, d_scale, speed_rad_s };
-        let n = axes.count();
-        if n > MAX_POINTS as u128 {
-            return Err(bad("grid", n, format!("expands to more than {MAX_POINTS} points")));
-        }
-        Ok(Sweep { spec, rotor, axes, node })
+        Ok(Sweep { spec, rotor, design, node })
     }
 
     /// Number of points.
     pub fn len(&self) -> usize {
-        self.axes.count() as usize
+        match &self.design {
+            Design::Grid(a) => a.count() as usize,
+            Design::Sample(s) => s.count(),
+        }
     }
 
-    /// True when the sweep has no point (never: every axis has a value).
+    /// True when the sweep has no point (never: every axis has a value, a sample at least one).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
 
-    /// The parameters of point `id` (row-major over speed, P scale, D scale, each crack's depth,
-    /// each disc's eccentricity, ψ: ψ varies fastest).
+    /// The parameters of point `id`: a pure function of the sweep and `id` (grid: row-major over
+    /// speed, P scale, D scale, each crack's depth, each disc's eccentricity, ψ, ψ fastest;
+    /// sample: draw `id` of the design).
     pub fn params(&self, id: usize) -> Params {
-        let a = &self.axes;
-        let mut sizes: Vec<usize> = vec![a.speed_rad_s.len(), a.p_scale.len(), a.d_scale.len()];
-        sizes.extend(a.depth_m.iter().map(Vec::len));
-        sizes.extend(a.eccentricity_m.iter().map(Vec::len));
-        sizes.push(a.psi_deg.len().max(1));
-        let mut idx = vec![0; sizes.len()];
-        let mut r = id;
-        for k in (0..sizes.len()).rev() {
-            idx[k] = r % sizes[k];
-            r /= sizes[k];
-        }
-        let nc = a.depth_m.len();
-        Params {
-            speed_rad_s: a.speed_rad_s[idx[0]],
-            p_scale: a.p_scale[idx[1]],
-            d_scale: a.d_scale[idx[2]],
-            depth_m: (0..nc).map(|k| a.depth_m[k][idx[3 + k]]).collect(),
-            eccentricity_m: a.eccentricity_m.iter().enumerate().map(|(d, v)| v[idx[3 + nc + d]]).collect(),
-            psi_deg: a.psi_deg.get(idx[sizes.len() - 1]).copied(),
+        match &self.design {
+            Design::Grid(a) => a.params(&self.rotor, id),
+            Design::Sample(s) => s.params(&self.rotor, id),
         }
     }
 
-    /// The rotor of a point (its speed, ψ, depths and eccentricities applied; gains by scale are
-    /// applied by the caller: the reduced model scales them per trajectory).
+    /// The rotor of a point (its speed, cracks, ψ, depths and unbalance applied; gains by scale
+    /// are applied by the caller: the reduced model scales them per trajectory).
     pub fn rotor_of(&self, p: &Params) -> Result<Rotor> {
         let mut spec = self.rotor.spec.clone();
         spec.speed = p.speed_rad_s;
-        if let Some(psi) = p.psi_deg {
-            spec.cracks[1].angle = spec.cracks[0].angle + psi.to_radians();
+        spec.cracks.truncate(p.n_cracks);
+        for (c, cp) in spec.cracks.iter_mut().zip(&p.cracks) {
+            c.element = cp.element;
+            c.position = cp.position_m;
+            c.depth = cp.depth_m;
+            c.angle = cp.angle_rad;
         }
-        for (c, &d) in spec.cracks.iter_mut().zip(&p.depth_m) {
-            c.depth = d;
-        }
-        for (disc, &e) in spec.discs.iter_mut().zip(&p.eccentricity_m) {
+        for ((disc, &e), &a) in spec.discs.iter_mut().zip(&p.eccentricity_m).zip(&p.eccentricity_angle_rad) {
             disc.eccentricity = e;
+            disc.eccentricity_angle = a;
         }
         Rotor::new(spec)
     }
@@ -463,7 +505,53 @@ impl Sweep {
     }
 }
 
+/// The labels of crack `k` of `rotor` with its depth, angle, element and position replaced.
+pub fn crack_params(rotor: &Rotor, element: usize, position_m: f64, depth_m: f64, angle_rad: f64) -> CrackParams {
+    let d = rotor.element_diameter[element - 1];
+    CrackParams { element, position_m, z_m: rotor.node_x[element - 1] + position_m, depth_m, a_over_d: depth_m / d, angle_rad }
+}
+
 impl Axes {
+    /// The parameters of grid point `id` on `rotor` (the sweep's model).
+    pub fn params(&self, rotor: &Rotor, id: usize) -> Params {
+        let a = self;
+        let mut sizes: Vec<usize> = vec![a.speed_rad_s.len(), a.p_scale.len(), a.d_scale.len()];
+        sizes.extend(a.depth_m.iter().map(Vec::len));
+        sizes.extend(a.eccentricity_m.iter().map(Vec::len));
+        sizes.push(a.psi_deg.len().max(1));
+        let mut idx = vec![0; sizes.len()];
+        let mut r = id;
+        for k in (0..sizes.len()).rev() {
+            idx[k] = r % sizes[k];
+            r /= sizes[k];
+        }
+        let nc = a.depth_m.len();
+        let s = &rotor.spec;
+        let psi_deg = a.psi_deg.get(idx[sizes.len() - 1]).copied();
+        let cracks = s
+            .cracks
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let angle = match (k, psi_deg) {
+                    (1, Some(psi)) => s.cracks[0].angle + psi.to_radians(),
+                    _ => c.angle,
+                };
+                crack_params(rotor, c.element, c.position, a.depth_m[k][idx[3 + k]], angle)
+            })
+            .collect();
+        Params {
+            n_cracks: s.cracks.len(),
+            psi_deg,
+            cracks,
+            eccentricity_m: a.eccentricity_m.iter().enumerate().map(|(d, v)| v[idx[3 + nc + d]]).collect(),
+            eccentricity_angle_rad: s.discs.iter().map(|d| d.eccentricity_angle).collect(),
+            p_scale: a.p_scale[idx[1]],
+            d_scale: a.d_scale[idx[2]],
+            speed_rad_s: a.speed_rad_s[idx[0]],
+        }
+    }
+
     /// Number of points of the grid.
     pub fn count(&self) -> u128 {
         let mut n: u128 = (self.speed_rad_s.len() * self.p_scale.len() * self.d_scale.len() * self.psi_deg.len().max(1)) as u128;

@@ -1,0 +1,369 @@
+//! The `sample` section of a sweep file: a random, Latin-hypercube or Sobol' design over named
+//! parameters (ψ; each crack's depth, element and position; each disc's eccentricity and angle;
+//! gain scales; speed), with classes (healthy, one crack, two cracks) in given proportions.
+//! Sample `id` is a pure function of (seed, id) ([`super::sample`]); validation names the JSON
+//! path of the offending field.
+
+use super::sample::{Design, Distribution, Method, SOBOL_DIMS};
+use super::spec::{bad, crack_params, CrackParams, Params, MAX_POINTS};
+use crate::error::Result;
+use crate::model::limits::MIN_SIMULATION_SPEED;
+use crate::model::Rotor;
+use serde::{Deserialize, Serialize};
+
+/// The `sample` section as written.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampleSpec {
+    /// `random`, `lhs` or `sobol`.
+    pub method: Method,
+    /// Number of samples (1…10⁹).
+    pub count: u64,
+    /// Seed of every draw.
+    pub seed: u64,
+    /// Proportions of the classes (default: every point has the model's cracks).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub classes: Option<Classes>,
+    /// Distributions of the sampled parameters (a parameter left out keeps the model's value).
+    #[serde(default)]
+    pub params: SampleParams,
+}
+
+/// Class proportions (each in [0, 1], summing to 1).
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Classes {
+    /// No crack.
+    #[serde(default)]
+    pub healthy: f64,
+    /// CR1 only.
+    #[serde(default)]
+    pub one_crack: f64,
+    /// CR1 and CR2.
+    #[serde(default)]
+    pub two_cracks: f64,
+}
+
+/// Distribution of each sampled parameter; lists have one entry per crack or per disc of the
+/// model.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampleParams {
+    /// ψ [deg].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub psi_deg: Option<Distribution>,
+    /// Depth of each crack [m] (or give `a_over_d`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth_m: Option<Vec<Distribution>>,
+    /// Depth of each crack over its element's diameter [-], (0, 0.5].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_over_d: Option<Vec<Distribution>>,
+    /// Element of each crack (1-based; `integers`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crack_element: Option<Vec<Distribution>>,
+    /// Position of each crack in its element, as a fraction of the element's length [-], [0, 1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crack_position: Option<Vec<Distribution>>,
+    /// Eccentricity of each disc [m], [0, 0.1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eccentricity_m: Option<Vec<Distribution>>,
+    /// Eccentricity angle of each disc [deg] (rotor-fixed, from CR1's axis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eccentricity_angle_deg: Option<Vec<Distribution>>,
+    /// P gain scale [-], [0.1, 10].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p_scale: Option<Distribution>,
+    /// D gain scale [-], [0.1, 10].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d_scale: Option<Distribution>,
+    /// Speed [rad/s] (each distinct speed builds its own reduced basis: prefer `choice`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_rad_s: Option<Distribution>,
+}
+
+/// A parameter's distribution and its dimension in the design.
+#[derive(Debug, Clone)]
+struct Dim {
+    dist: Distribution,
+    dim: usize,
+}
+
+/// A validated sampled design.
+#[derive(Debug, Clone)]
+pub struct Sampled {
+    design: Design,
+    count: usize,
+    /// Cumulative class proportions (healthy, one crack) and its dimension.
+    classes: Option<([f64; 2], usize)>,
+    psi: Option<Dim>,
+    depth: Vec<Option<Dim>>,
+    /// Depths given as a/D.
+    ratio: bool,
+    element: Vec<Option<Dim>>,
+    position: Vec<Option<Dim>>,
+    ecc: Vec<Option<Dim>>,
+    ecc_angle: Vec<Option<Dim>>,
+    p: Option<Dim>,
+    d: Option<Dim>,
+    speed: Option<Dim>,
+}
+
+fn check_dist(field: &str, d: &Distribution, lo: f64, hi: f64, open_lo: bool, unit: &str) -> Result<()> {
+    d.check().map_err(|m| bad(field, serde_json::to_string(d).unwrap_or_default(), m))?;
+    let (a, b) = d.bounds();
+    let ok = (if open_lo { a > lo } else { a >= lo }) && b <= hi;
+    if !ok {
+        let l = if open_lo { "(" } else { "[" };
+        return Err(bad(field, format!("values {a}..{b}"), format!("must stay in {l}{lo}, {hi}] {unit}")));
+    }
+    Ok(())
+}
+
+fn per<'a>(field: &str, list: &'a Option<Vec<Distribution>>, n: usize, what: &str) -> Result<Vec<Option<&'a Distribution>>> {
+    match list {
+        None => Ok(vec![None; n]),
+        Some(v) if v.len() != n => Err(bad(field, v.len(), format!("must have one entry per {what} of the model ({n})"))),
+        Some(v) => Ok(v.iter().map(Some).collect()),
+    }
+}
+
+impl Sampled {
+    /// Validate `spec` against `rotor` (the sweep's model).
+    pub fn new(rotor: &Rotor, spec: &SampleSpec) -> Result<Self> {
+        let s = &rotor.spec;
+        let (nc, nd, n_el) = (s.cracks.len(), s.discs.len(), rotor.n_elements());
+        if !(1..=MAX_POINTS as u64).contains(&spec.count) {
+            return Err(bad("sample.count", spec.count, format!("must be in 1..={MAX_POINTS}")));
+        }
+        let mut dims = 0usize;
+        let mut take = |dist: &Distribution| {
+            dims += 1;
+            Dim { dist: dist.clone(), dim: dims - 1 }
+        };
+        let classes = match &spec.classes {
+            None => None,
+            Some(c) => {
+                for (name, v) in [("healthy", c.healthy), ("one_crack", c.one_crack), ("two_cracks", c.two_cracks)] {
+                    if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                        return Err(bad(&format!("sample.classes.{name}"), v, "must be a proportion in [0, 1]"));
+                    }
+                }
+                let sum = c.healthy + c.one_crack + c.two_cracks;
+                if (sum - 1.0).abs() > 1e-9 {
+                    return Err(bad("sample.classes", sum, "the proportions must sum to 1"));
+                }
+                if c.one_crack > 0.0 && nc < 1 {
+                    return Err(bad("sample.classes.one_crack", c.one_crack, "needs a model with at least one crack"));
+                }
+                if c.two_cracks > 0.0 && nc < 2 {
+                    return Err(bad(
+                        "sample.classes.two_cracks",
+                        c.two_cracks,
+                        format!("needs a model with two cracks (this one has {nc})"),
+                    ));
+                }
+                let dim = take(&Distribution::Uniform([0.0, 1.0])).dim;
+                Some(([c.healthy, c.healthy + c.one_crack], dim))
+            }
+        };
+        let max_cracks = match &spec.classes {
+            Some(c) if c.two_cracks > 0.0 => 2,
+            Some(c) if c.one_crack > 0.0 => 1,
+            Some(_) => 0,
+            None => nc,
+        };
+        let p = &spec.params;
+        let psi = match &p.psi_deg {
+            Some(d) => {
+                if max_cracks < 2 {
+                    return Err(bad(
+                        "sample.params.psi_deg",
+                        "given",
+                        "needs points with two cracks (a model with two cracks, class two_cracks)",
+                    ));
+                }
+                check_dist("sample.params.psi_deg", d, -3600.0, 3600.0, false, "deg")?;
+                Some(take(d))
+            }
+            None => None,
+        };
+        if p.depth_m.is_some() && p.a_over_d.is_some() {
+            return Err(bad("sample.params.a_over_d", "given with depth_m", "give one of depth_m and a_over_d"));
+        }
+        // Elements first: the depth limits depend on the diameters they can reach.
+        let el = per("sample.params.crack_element", &p.crack_element, nc, "crack")?;
+        let mut reach: Vec<(usize, usize)> = Vec::new();
+        for (k, e) in el.iter().enumerate() {
+            let f = format!("sample.params.crack_element[{k}]");
+            match e {
+                Some(Distribution::Integers([a, b])) => {
+                    if !(*a >= 1 && *b <= n_el as i64 && a <= b) {
+                        return Err(bad(&f, format!("[{a}, {b}]"), format!("must be element numbers lo <= hi in 1..={n_el} (1-based)")));
+                    }
+                    reach.push((*a as usize, *b as usize));
+                }
+                Some(_) => return Err(bad(&f, "not integers", "must be {\"integers\": [lo, hi]} (element numbers, 1-based)")),
+                None => reach.push((s.cracks[k].element, s.cracks[k].element)),
+            }
+        }
+        if nc >= 2 && max_cracks >= 2 && reach[0].0 == reach[0].1 && reach[1].0 == reach[1].1 && reach[0].0 == reach[1].0 {
+            return Err(bad(
+                "sample.params.crack_element[1]",
+                reach[1].0,
+                "both cracks would always share one element (one crack per element)",
+            ));
+        }
+        let dmin = |k: usize| (reach[k].0..=reach[k].1).map(|e| rotor.element_diameter[e - 1]).fold(f64::INFINITY, f64::min);
+        let ratio = p.a_over_d.is_some();
+        let mut depth = Vec::new();
+        let list = if ratio { &p.a_over_d } else { &p.depth_m };
+        let name = if ratio { "a_over_d" } else { "depth_m" };
+        for (k, d) in per(&format!("sample.params.{name}"), list, nc, "crack")?.into_iter().enumerate() {
+            let f = format!("sample.params.{name}[{k}]");
+            match d {
+                Some(d) if ratio => check_dist(&f, d, 0.0, 0.5, true, "(a/D; the strip model is valid to 0.5)")?,
+                Some(d) => {
+                    check_dist(&f, d, 0.0, 0.5 * dmin(k), true, "m (0 < depth <= half the smallest diameter the crack's elements have)")?
+                }
+                None if s.cracks[k].depth > 0.5 * dmin(k) => {
+                    return Err(bad(
+                        &format!("sample.params.crack_element[{k}]"),
+                        format!("{:?}", reach[k]),
+                        format!(
+                            "reaches an element thinner than twice the model's depth {} m: sample depth_m or a_over_d too",
+                            s.cracks[k].depth
+                        ),
+                    ))
+                }
+                None => {}
+            }
+            depth.push(d);
+        }
+        let pos = per("sample.params.crack_position", &p.crack_position, nc, "crack")?;
+        for (k, d) in pos.iter().enumerate() {
+            if let Some(d) = d {
+                check_dist(&format!("sample.params.crack_position[{k}]"), d, 0.0, 1.0, false, "(a fraction of the element's length)")?;
+            }
+        }
+        let ecc = per("sample.params.eccentricity_m", &p.eccentricity_m, nd, "disc")?;
+        for (i, d) in ecc.iter().enumerate() {
+            if let Some(d) = d {
+                check_dist(&format!("sample.params.eccentricity_m[{i}]"), d, 0.0, 0.1, false, "m")?;
+            }
+        }
+        let ea = per("sample.params.eccentricity_angle_deg", &p.eccentricity_angle_deg, nd, "disc")?;
+        for (i, d) in ea.iter().enumerate() {
+            if let Some(d) = d {
+                check_dist(&format!("sample.params.eccentricity_angle_deg[{i}]"), d, -3600.0, 3600.0, false, "deg")?;
+            }
+        }
+        for (f, d) in [("sample.params.p_scale", &p.p_scale), ("sample.params.d_scale", &p.d_scale)] {
+            if let Some(d) = d {
+                check_dist(f, d, 0.1, 10.0, false, "(a scale of the model's gain)")?;
+            }
+        }
+        if let Some(d) = &p.speed_rad_s {
+            check_dist("sample.params.speed_rad_s", d, MIN_SIMULATION_SPEED, 1e5, false, "rad/s")?;
+        } else if s.speed < MIN_SIMULATION_SPEED {
+            return Err(bad("speed", s.speed, format!("the model's speed must be >= {MIN_SIMULATION_SPEED} rad/s to simulate")));
+        }
+        let depth: Vec<Option<Dim>> = depth.into_iter().map(|d| d.map(&mut take)).collect();
+        let element: Vec<Option<Dim>> = el.into_iter().map(|d| d.map(&mut take)).collect();
+        let position: Vec<Option<Dim>> = pos.into_iter().map(|d| d.map(&mut take)).collect();
+        let ecc: Vec<Option<Dim>> = ecc.into_iter().map(|d| d.map(&mut take)).collect();
+        let ecc_angle: Vec<Option<Dim>> = ea.into_iter().map(|d| d.map(&mut take)).collect();
+        let pd = p.p_scale.as_ref().map(&mut take);
+        let dd = p.d_scale.as_ref().map(&mut take);
+        let speed = p.speed_rad_s.as_ref().map(&mut take);
+        if spec.method == Method::Sobol && dims > SOBOL_DIMS {
+            return Err(bad("sample.method", "sobol", format!("{dims} sampled dimensions: sobol has {SOBOL_DIMS}; use lhs or random")));
+        }
+        Ok(Sampled {
+            design: Design::new(spec.method, spec.seed, spec.count as u32, dims),
+            count: spec.count as usize,
+            classes,
+            psi,
+            depth,
+            ratio,
+            element,
+            position,
+            ecc,
+            ecc_angle,
+            p: pd,
+            d: dd,
+            speed,
+        })
+    }
+
+    /// Number of samples.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Sample `id`'s parameters on `rotor` (the sweep's model).
+    pub fn params(&self, rotor: &Rotor, id: usize) -> Params {
+        let i = id as u32;
+        let val = |d: &Option<Dim>| d.as_ref().map(|d| d.dist.at(self.design.unit(i, d.dim)));
+        let s = &rotor.spec;
+        let n_cracks = match &self.classes {
+            None => s.cracks.len(),
+            Some((cum, dim)) => {
+                let u = self.design.unit(i, *dim);
+                if u < cum[0] {
+                    0
+                } else if u < cum[1] {
+                    1
+                } else {
+                    2
+                }
+            }
+        };
+        // Elements (a draw that puts both cracks in one element moves CR2, or else CR1, to the
+        // next element of its range).
+        let range = |k: usize| match self.element[k].as_ref().map(|d| &d.dist) {
+            Some(Distribution::Integers([a, b])) => (*a as usize, *b as usize),
+            _ => (s.cracks[k].element, s.cracks[k].element),
+        };
+        let mut elements: Vec<usize> =
+            (0..n_cracks).map(|k| val(&self.element[k]).map(|e| e as usize).unwrap_or(s.cracks[k].element)).collect();
+        if n_cracks == 2 && elements[0] == elements[1] {
+            let (k, (a, b)) = if range(1).1 > range(1).0 { (1, range(1)) } else { (0, range(0)) };
+            elements[k] = a + (elements[k] - a + 1) % (b - a + 1);
+        }
+        let psi = if n_cracks == 2 { val(&self.psi).or_else(|| crate::report::psi_of(rotor)) } else { None };
+        let cracks: Vec<CrackParams> = (0..n_cracks)
+            .map(|k| {
+                let c = &s.cracks[k];
+                let e = elements[k];
+                let len = rotor.element_length[e - 1];
+                let position_m = match val(&self.position[k]) {
+                    Some(f) => f * len,
+                    None if e == c.element => c.position,
+                    None => c.position / rotor.element_length[c.element - 1] * len,
+                };
+                let depth_m = match val(&self.depth[k]) {
+                    Some(r) if self.ratio => r * rotor.element_diameter[e - 1],
+                    Some(d) => d,
+                    None => c.depth,
+                };
+                let angle = match (k, psi, &self.psi) {
+                    (1, Some(p), Some(_)) => s.cracks[0].angle + p.to_radians(),
+                    _ => c.angle,
+                };
+                crack_params(rotor, e, position_m, depth_m, angle)
+            })
+            .collect();
+        Params {
+            n_cracks,
+            psi_deg: psi,
+            cracks,
+            eccentricity_m: (0..s.discs.len()).map(|d| val(&self.ecc[d]).unwrap_or(s.discs[d].eccentricity)).collect(),
+            eccentricity_angle_rad: (0..s.discs.len())
+                .map(|d| val(&self.ecc_angle[d]).map(f64::to_radians).unwrap_or(s.discs[d].eccentricity_angle))
+                .collect(),
+            p_scale: val(&self.p).unwrap_or(1.0),
+            d_scale: val(&self.d).unwrap_or(1.0),
+            speed_rad_s: val(&self.speed).unwrap_or(s.speed),
+        }
+    }
+}
