@@ -29,5 +29,8 @@ mod reliability;
 /// Sweep files, `run` on both backends, `adapters`.
 mod sweep;
 
+/// Sampled designs, JSON Lines datasets, shards, merge, resume.
+mod dataset;
+
 /// Reduced (modal) model: static exactness, frequencies, f32 mirror, chunking, vs the full order.
 mod reduced;

@@ -108,7 +108,7 @@ fn run_smoke(backend: &str, dir: &Path) -> serde_json::Value {
 
 fn check_smoke(v: &serde_json::Value, backend: &str) {
     let h = &v["header"];
-    assert_eq!(h["schema_version"], 1);
+    assert_eq!(h["schema_version"], 2);
     assert_eq!(h["backend"], backend);
     assert_eq!(h["precision"], "f32");
     assert_eq!(h["points"], 4);

@@ -75,8 +75,7 @@ fn check_data(data: &Path, m: &Manifest) -> Result<()> {
     let mut next = m.first_id;
     for line in f.lines() {
         let line = line.map_err(Error::io(data))?;
-        let id: Option<usize> =
-            line.strip_prefix("{\"id\":").and_then(|r| r.split([',', '}']).next()).and_then(|x| x.parse().ok());
+        let id: Option<usize> = line.strip_prefix("{\"id\":").and_then(|r| r.split([',', '}']).next()).and_then(|x| x.parse().ok());
         if id != Some(next) {
             return Err(bad(format!("record {} has id {id:?}, expected {next}", next - m.first_id)));
         }
