@@ -443,7 +443,8 @@ fn bad_sample_sections_and_shards_are_refused_with_the_field_named() {
     let good = write(&dir, "good.json", &tiny(4, 4));
     let bothp = write(&dir, "both.json", &both);
     let o = dir.join("o.jsonl");
-    let runs: Vec<(Vec<String>, Vec<(&str, &str)>, &str)> = vec![
+    type Case<'a> = (Vec<String>, Vec<(&'a str, &'a str)>, &'a str);
+    let runs: Vec<Case> = vec![
         (vec![bothp.to_string_lossy().into()], vec![], "sample"),
         (vec![good.to_string_lossy().into(), "--shard".into(), "3/3".into()], vec![], "--shard"),
         (vec![good.to_string_lossy().into(), "--shard".into(), "1/0".into()], vec![], "--shard"),

@@ -136,8 +136,10 @@ fn render(v: &Validation) -> String {
     for p in &v.points {
         let _ = writeln!(
             s,
-            "\npoint {} {:?}: status {} / {} / {}; backend vs reduced: worst 1X/2X {:.2e}; reduced vs full: {:.3} of the allowance (<= 1 passes)",
-            p.id, p.params, p.status[0], p.status[1], p.status[2], p.backend_worst_1x_2x, p.reduced_worst_over_allowance
+            "\npoint {} {}: status {} / {} / {}; backend vs reduced: worst 1X/2X {:.2e}; reduced vs full: {:.3} of the allowance (<= 1 passes)",
+            p.id,
+            serde_json::to_string(&p.params).unwrap_or_default(),
+            p.status[0], p.status[1], p.status[2], p.backend_worst_1x_2x, p.reduced_worst_over_allowance
         );
         let _ = writeln!(
             s,
