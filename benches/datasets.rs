@@ -4,6 +4,7 @@
 //! backend's records per second on the same sweep. The bar: the host side at least 10×
 //! faster than the CPU backend computes. Run with `cargo bench --bench datasets`.
 
+use rayon::prelude::*;
 use rotorsweep::reduced::Precision;
 use rotorsweep::sweep::dataset::{channel_columns, flat_line};
 use rotorsweep::sweep::merge::merge;
@@ -52,10 +53,17 @@ fn main() {
         let r = sh.range(n);
         let data = dir.join(format!("d-{k:05}-of-{shards:05}.jsonl"));
         let mut w = std::io::BufWriter::new(std::fs::File::create(&data).unwrap());
-        for id in r.clone() {
-            let mut rec = records[id % records.len()].clone();
-            rec.id = id;
-            let line = flat_line(&rec, s.cracks.len(), &cols);
+        // As `run` does: lines formatted in parallel (rayon), written in order.
+        let lines: Vec<String> = r
+            .clone()
+            .into_par_iter()
+            .map(|id| {
+                let mut rec = records[id % records.len()].clone();
+                rec.id = id;
+                flat_line(&rec, s.cracks.len(), &cols)
+            })
+            .collect();
+        for line in lines {
             bytes += line.len() + 1;
             w.write_all(line.as_bytes()).unwrap();
             w.write_all(b"\n").unwrap();

@@ -9,6 +9,7 @@ use super::run::{Engine, Runner};
 use super::Sweep;
 use crate::error::{Error, Result};
 use crate::reduced::Precision;
+use rayon::prelude::*;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -125,7 +126,7 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
         let ids: Vec<usize> = (start..end).collect();
         let (records, info) = runner.run(&ids)?;
         let lines: Vec<String> = records
-            .iter()
+            .par_iter()
             .map(|r| match o.format {
                 Format::Jsonl => flat_line(r, slots, &columns),
                 Format::Json => nested_line(r),
