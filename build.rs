@@ -1,8 +1,12 @@
-//! Build script: only decides whether GPU tests are compiled as ignored (visible skips).
+//! Build script: only decides whether GPU and Slurm tests are compiled as ignored (visible skips).
 //!
-//! `ROTORSWEEP_GPU=off` ignores them. `auto` (default) ignores them when this Linux machine has no
-//! Vulkan driver manifest (no ICD file), since no adapter can be found then. `require` never
+//! `ROTORSWEEP_GPU=off` ignores the GPU tests. `auto` (default) ignores them when this Linux machine
+//! has no Vulkan driver manifest (no ICD file), since no adapter can be found then. `require` never
 //! ignores them: a missing adapter then fails the test.
+//!
+//! `ROTORSWEEP_SLURM=off` ignores the Slurm test; `auto` (default) ignores it unless `slurmctld`,
+//! `slurmd`, `munged` and `sbatch` are on the PATH and the build runs as root (the test starts the
+//! daemons); `require` never ignores it.
 
 use std::path::Path;
 
@@ -25,5 +29,25 @@ fn main() {
     };
     if skip {
         println!("cargo::rustc-cfg=rotorsweep_gpu_skip");
+    }
+    println!("cargo::rerun-if-env-changed=ROTORSWEEP_SLURM");
+    println!("cargo::rerun-if-env-changed=PATH");
+    println!("cargo::rustc-check-cfg=cfg(rotorsweep_slurm_skip)");
+    let slurm_skip = match std::env::var("ROTORSWEEP_SLURM").unwrap_or_default().as_str() {
+        "off" => true,
+        "require" => false,
+        _ => {
+            let path = std::env::var_os("PATH").unwrap_or_default();
+            let dirs: Vec<_> = std::env::split_paths(&path).chain(["/usr/sbin".into(), "/sbin".into()]).collect();
+            let found = |t: &str| dirs.iter().any(|d| d.join(t).is_file());
+            let root = std::fs::read_to_string("/proc/self/status")
+                .ok()
+                .and_then(|s| s.lines().find(|l| l.starts_with("Uid:")).map(|l| l.split_whitespace().nth(1) == Some("0")))
+                .unwrap_or(false);
+            !(root && ["slurmctld", "slurmd", "munged", "sbatch"].iter().all(|t| found(t)))
+        }
+    };
+    if slurm_skip {
+        println!("cargo::rustc-cfg=rotorsweep_slurm_skip");
     }
 }

@@ -32,5 +32,8 @@ mod sweep;
 /// Sampled designs, JSON Lines datasets, shards, merge, resume.
 mod dataset;
 
+/// Scale-out on a real single-node Slurm (job arrays, dependent merge, killed task resumed).
+mod slurm;
+
 /// Reduced (modal) model: static exactness, frequencies, f32 mirror, chunking, vs the full order.
 mod reduced;

@@ -1,0 +1,23 @@
+//! Scale-out on Slurm: `scripts/slurm/ci-test.sh` starts a real single-node Slurm on loopback
+//! (munge, slurmctld, slurmd), submits `sweeps/smoke.json` as a job array of 3 shards with a
+//! dependent merge and checks the merged data byte-identical to the unsharded run; then kills a
+//! shard task mid-way (SIGKILL), resubmits, and checks the merge identical again. The daemons are
+//! stopped by their PIDs at the end, also on failure. Compiled as ignored (a visible skip) where
+//! Slurm is missing unless `ROTORSWEEP_SLURM=require` (CI), which makes a missing Slurm a failure.
+
+use std::path::Path;
+use std::process::Command;
+
+#[test]
+#[cfg_attr(
+    rotorsweep_slurm_skip,
+    ignore = "no Slurm here (ROTORSWEEP_SLURM=off, not root, or slurmctld/slurmd/munged/sbatch missing); set ROTORSWEEP_SLURM=require to force"
+)]
+fn slurm_job_array_shards_merge_identical_and_a_killed_task_resumes() {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm/ci-test.sh");
+    let out = Command::new("bash").arg(&script).env("ROTORSWEEP", env!("CARGO_BIN_EXE_rotorsweep")).output().unwrap();
+    let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "ci-test.sh failed ({:?}):\n{so}\n{se}", out.status.code());
+    assert!(so.contains("array of 3 shards + merge: identical to the unsharded run"), "{so}");
+    assert!(so.contains("killed shard resubmitted and resumed"), "{so}");
+}
