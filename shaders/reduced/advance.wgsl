@@ -86,6 +86,17 @@ fn fail(t: u32, code: u32) {
     si[t].phase = PHASE_DONE;
 }
 
+// True when a loop of nm + 1 passes ran all of them (llvmpipe ends every loop early once the
+// invocation's 65535 loop passes are spent: a complete last loop proves that every loop before it
+// was complete; see FAIL_LOOP_LIMIT in src/reduced/kernel.rs).
+fn loops_complete(nm: u32) -> bool {
+    var passes = 0u;
+    for (var m = 0u; m <= nm; m++) {
+        passes = m + 1u;
+    }
+    return passes == nm + 1u;
+}
+
 fn advance(t: u32, n_steps: u32) {
     let nm = lay.nm;
     let n = lay.steps_per_rev;
@@ -94,8 +105,8 @@ fn advance(t: u32, n_steps: u32) {
     let hh = R(0.5) * h;
     let h6 = h / R(6.0);
     let two = R(2.0);
-    // No `return` inside the loops (a flag and `break`s instead), so that every exit of the
-    // step loop is explicit.
+    // No `return` inside the loops (a flag and `break`s instead): every exit of the step loop
+    // reaches the final loops_complete check.
     var stop = false;
     for (var step = 0u; step < n_steps; step++) {
         if (si[t].phase == PHASE_DONE) {
@@ -189,6 +200,12 @@ fn advance(t: u32, n_steps: u32) {
             si[t].s = 0u;
             end_revolution(t);
         }
+    }
+    if (!loops_complete(nm)) {
+        si[t].flags |= FLAG_DIVERGED;
+        si[t].fail_code = FAIL_LOOP_LIMIT;
+        si[t].fail_step = si[t].steps;
+        si[t].phase = PHASE_DONE;
     }
 }
 

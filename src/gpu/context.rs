@@ -46,6 +46,8 @@ pub struct GpuContext {
     pub errors: Arc<Mutex<Option<String>>>,
     /// Compute pipelines built so far, by (f64, workgroup size).
     pub pipelines: Mutex<std::collections::HashMap<(bool, u32), wgpu::ComputePipeline>>,
+    /// The adapter's loop-pass limit per invocation, once measured ([`GpuContext::loop_limit`]).
+    pub loop_limit: std::sync::OnceLock<Option<u32>>,
 }
 
 fn instance() -> wgpu::Instance {
@@ -106,7 +108,7 @@ impl GpuContext {
             let mut g = e2.lock().unwrap_or_else(|p| p.into_inner());
             g.get_or_insert_with(|| format!("device lost ({reason:?}): {msg}"));
         });
-        Ok(Some(GpuContext { info, device, queue, errors, pipelines: Mutex::new(Default::default()) }))
+        Ok(Some(GpuContext { info, device, queue, errors, pipelines: Mutex::new(Default::default()), loop_limit: Default::default() }))
     }
 
     /// The adapter the policy `ROTORSWEEP_GPU` allows: `None` under `off`, or under `auto` when

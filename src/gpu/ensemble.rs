@@ -8,12 +8,18 @@
 //! workgroups per dimension use a 2-D grid. The chunk length adapts so that one submission lasts
 //! about `target_ms` (no submission near a driver watchdog); the result does not depend on it, nor
 //! on the batch or workgroup size (tested).
+//!
+//! On an adapter with a loop-pass limit per invocation ([`GpuContext::loop_limit`]: llvmpipe,
+//! 65535 passes for all loops together, then every loop is cut short silently; one RK4 step of
+//! two breathing cracks takes about 20 000) each submission is one dispatch per step, so every
+//! invocation runs a single step. The kernel checks at the end of each dispatch that its loops
+//! ran to their ends (`FAIL_LOOP_LIMIT`); a cut step is an error here, never a result.
 
 use super::context::GpuContext;
 use super::shader::{self, ENTRY};
 use crate::error::{Error, Result};
 use crate::reduced::ensemble::Ensemble;
-use crate::reduced::kernel::{Real, State, StateInts, Traj, PHASE_DONE};
+use crate::reduced::kernel::{Real, State, StateInts, Traj, FAIL_LOOP_LIMIT, PHASE_DONE};
 use crate::reduced::Precision;
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
@@ -94,6 +100,10 @@ pub struct GpuStats {
     pub batch_size: usize,
     /// Workgroup grid of the largest batch (x, y).
     pub grid: (u32, u32),
+    /// Dispatches (one per step where the adapter has a loop-pass limit).
+    pub dispatches: u64,
+    /// The adapter's loop-pass limit per invocation, if any.
+    pub loop_limit: Option<u32>,
 }
 
 fn storage(dev: &wgpu::Device, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -166,6 +176,7 @@ where
     }
     let dev = &ctx.device;
     let pipe = pipeline(ctx, T::PRECISION, opt.workgroup)?;
+    let loop_limit = ctx.loop_limit()?;
     let lim = dev.limits();
     let max_bind = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size).min(opt.max_binding_bytes.unwrap_or(u64::MAX));
     let per = std::mem::size_of::<State<T>>().max(std::mem::size_of::<Traj<T>>()) as u64;
@@ -198,7 +209,7 @@ where
         (set, resolve, staging(dev, "timestamps staging", 16))
     });
     let period = ctx.queue.get_timestamp_period() as f64;
-    let mut stats = GpuStats { batches: 0, batch_size: batch, gpu_s: timestamps.as_ref().map(|_| 0.0), ..Default::default() };
+    let mut stats = GpuStats { batches: 0, batch_size: batch, gpu_s: timestamps.as_ref().map(|_| 0.0), loop_limit, ..Default::default() };
     let mut chunk = opt.chunk_steps.unwrap_or(16).max(1);
     let n_rev = ens.shared.layout.steps_per_rev.max(1);
     let trace = std::env::var_os("ROTORSWEEP_GPU_TRACE").is_some();
@@ -236,7 +247,10 @@ where
         stats.grid = (stats.grid.0.max(gx), stats.grid.1.max(gy));
         let mut steps = 0u64;
         loop {
-            let ctl = [0u32, n, chunk, gx * opt.workgroup];
+            // The last submission stops at `max_steps` exactly.
+            let this = (chunk as u64).min(ens.max_steps.saturating_sub(steps)).max(1) as u32;
+            let (per_dispatch, dispatches) = if loop_limit.is_some() { (1, this) } else { (this, 1) };
+            let ctl = [0u32, n, per_dispatch, gx * opt.workgroup];
             ctx.queue.write_buffer(&ctl_buf, 0, bytemuck::cast_slice(&ctl));
             let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("advance") });
             {
@@ -248,8 +262,11 @@ where
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("advance"), timestamp_writes: tw });
                 pass.set_pipeline(&pipe);
                 pass.set_bind_group(0, &bind, &[]);
-                pass.dispatch_workgroups(gx, gy, 1);
+                for _ in 0..dispatches {
+                    pass.dispatch_workgroups(gx, gy, 1);
+                }
             }
+            stats.dispatches += dispatches as u64;
             if let Some((set, resolve, ts_stage)) = &timestamps {
                 enc.resolve_query_set(set, 0..2, resolve, 0);
                 enc.copy_buffer_to_buffer(resolve, 0, ts_stage, 0, 16);
@@ -266,11 +283,21 @@ where
                     *stats.gpu_s.get_or_insert(0.0) += (t[1] - t[0]) as f64 * period * 1e-9;
                 }
             }
-            steps += chunk as u64;
+            steps += this as u64;
+            if let Some(i) = si_now.iter().position(|s| s.fail_code == FAIL_LOOP_LIMIT) {
+                return Err(Error::Gpu(format!(
+                    "{}: trajectory {}: the adapter cut the kernel's loops short in step {} (it allows {} loop passes per \
+                     invocation; one step needs more): use --backend cpu",
+                    ctx.info.name,
+                    b0 + i,
+                    si_now[i].fail_step + 1,
+                    loop_limit.map_or("a limited number of".to_string(), |l| l.to_string())
+                )));
+            }
             if trace {
                 let done = si_now.iter().filter(|s| s.phase == PHASE_DONE).count();
                 let min_steps = si_now.iter().map(|s| s.steps).min().unwrap_or(0);
-                eprintln!("gpu batch {}: {chunk} steps in {dt:.1} ms, {done}/{n} done, fewest steps {min_steps}", stats.batches);
+                eprintln!("gpu batch {}: {this} steps in {dt:.1} ms, {done}/{n} done, fewest steps {min_steps}", stats.batches);
             }
             if si_now.iter().all(|s| s.phase == PHASE_DONE) || steps >= ens.max_steps {
                 break;

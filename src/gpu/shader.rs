@@ -44,7 +44,7 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         Precision::F32 => s.push_str("alias R = f32;\n"),
         Precision::F64 => s.push_str("alias R = f64;\n"),
     }
-    let ints: [(&str, usize); 25] = [
+    let ints: [(&str, usize); 26] = [
         ("MM", MM),
         ("MAX_CRACKS", MAX_CRACKS),
         ("MAX_PAIRS", MAX_CRACKS * MAX_CRACKS),
@@ -70,6 +70,7 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         ("FAIL_NONFINITE", FAIL_NONFINITE as usize),
         ("FAIL_GAP", FAIL_GAP as usize),
         ("FAIL_SINGULAR", FAIL_SINGULAR as usize),
+        ("FAIL_LOOP_LIMIT", FAIL_LOOP_LIMIT as usize),
     ];
     for (name, v) in ints {
         s.push_str(&format!("const {name}: u32 = {v}u;\n"));

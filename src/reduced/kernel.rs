@@ -73,6 +73,11 @@ pub const FAIL_NONFINITE: u32 = 1;
 pub const FAIL_GAP: u32 = 2;
 /// Failure code: singular crack system.
 pub const FAIL_SINGULAR: u32 = 3;
+/// Failure code: the device cut the kernel's loops short (never set by this mirror). Mesa's
+/// llvmpipe (lavapipe) gives all the loops of one shader invocation 65535 passes in all
+/// (`LP_MAX_TGSI_LOOP_ITERATIONS`, one shared counter) and then silently ends every loop after
+/// its current pass; [`loops_complete`] at the end of [`advance`] detects it.
+pub const FAIL_LOOP_LIMIT: u32 = 4;
 
 /// The floating-point type of a kernel instance.
 pub trait Real:
@@ -1344,10 +1349,22 @@ pub fn settle<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: 
     si.updates = 0;
 }
 
+/// True when a loop of `nm + 1` passes ran all of them. On a device whose loops share one budget
+/// of passes that ends every loop early once spent (llvmpipe: [`FAIL_LOOP_LIMIT`]), a complete
+/// last loop proves that every loop before it was complete; the mirror's always are.
+pub fn loops_complete(nm: usize) -> bool {
+    let mut passes = 0;
+    for m in 0..=nm {
+        passes = m + 1;
+    }
+    passes == nm + 1
+}
+
 /// Advance a trajectory by at most `n_steps` RK4 steps (fewer when it finishes). The four
 /// stages run as one loop (one call site of [`stage`]: the WGSL twin stays a quarter the size
 /// for the shader compilers); stage i is evaluated at (η + c_i h v_{i−1}, v + c_i h a_{i−1}),
-/// c = (0, ½, ½, 1), shaft-angle half-steps (0, 1, 1, 2).
+/// c = (0, ½, ½, 1), shaft-angle half-steps (0, 1, 1, 2). Every exit of the step loop is a
+/// `break` to the final [`loops_complete`] check (as in the WGSL twin).
 pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: &mut State<T>, si: &mut StateInts, n_steps: u32) {
     let nm = lay.nm as usize;
     let n = lay.steps_per_rev as usize;
@@ -1356,9 +1373,9 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
     let hh = T::of(0.5) * h;
     let h6 = h / T::of(6.0);
     let two = T::of(2.0);
-    for _ in 0..n_steps {
+    'steps: for _ in 0..n_steps {
         if si.phase == PHASE_DONE {
-            return;
+            break;
         }
         let s = si.s as usize;
         let j = 2 * s;
@@ -1396,7 +1413,7 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
                     let lim = T::of(GAP_FRACTION) * s0;
                     if !(y.abs() < lim && z.abs() < lim) {
                         fail(si, FAIL_GAP);
-                        return;
+                        break 'steps;
                     }
                     if (y * y + z * z).sqrt() >= tp.clearance[a] {
                         si.flags |= FLAG_TOUCHDOWN << a;
@@ -1416,7 +1433,7 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
         }
         if !ok || si.flags & FLAG_DIVERGED != 0 {
             fail(si, FAIL_NONFINITE);
-            return;
+            break;
         }
         si.steps += 1;
         si.s += 1;
@@ -1424,6 +1441,12 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
             si.s = 0;
             end_revolution(lay, tp, st, si);
         }
+    }
+    if !loops_complete(nm) {
+        si.flags |= FLAG_DIVERGED;
+        si.fail_code = FAIL_LOOP_LIMIT;
+        si.fail_step = si.steps;
+        si.phase = PHASE_DONE;
     }
 }
 

@@ -3,7 +3,8 @@
 
 use super::basis::{self, Basis, Truncation};
 use super::kernel::{
-    self, Layout, Real, State, StateInts, FAIL_GAP, FAIL_NONFINITE, FAIL_SINGULAR, FLAG_DIVERGED, FLAG_TOUCHDOWN, HARMONICS, PHASE_DONE,
+    self, Layout, Real, State, StateInts, FAIL_GAP, FAIL_LOOP_LIMIT, FAIL_NONFINITE, FAIL_SINGULAR, FLAG_DIVERGED, FLAG_TOUCHDOWN,
+    HARMONICS, PHASE_DONE,
 };
 use super::prepare::{prepare, CaseOptions, Prepared};
 use crate::error::{Error, Result};
@@ -169,6 +170,7 @@ pub fn finish_state<T: Real>(rotor: &Rotor, lay: &Layout, p: Channels<'_>, st: &
                 FAIL_NONFINITE => "non-finite modal state",
                 FAIL_GAP => "a journal reached the magnet (beyond 0.999 of the nominal air gap)",
                 FAIL_SINGULAR => "singular crack compatibility system",
+                FAIL_LOOP_LIMIT => "the device cut the kernel's loops short (loop-pass limit)",
                 _ => "stopped",
             }
         )
