@@ -212,6 +212,43 @@ fn sampled_sweeps_label_classes_and_crack_sites() {
     }
     // The class is one LHS dimension: its proportions are met to one sample per stratum edge.
     assert!(counts[0].abs_diff(40) <= 1 && counts[1].abs_diff(60) <= 1 && counts[2].abs_diff(100) <= 1, "{counts:?}");
+    // The other designs give valid points too; Sobol' with 2^m points stratifies the classes as
+    // well (one dimension of a (0, m, 1)-net), random only on average.
+    for method in ["random", "sobol"] {
+        v["sample"]["method"] = serde_json::json!(method);
+        v["sample"]["count"] = serde_json::json!(256);
+        let s = Sweep::from_file(&write(&dir, "m.json", &v)).unwrap();
+        let mut counts = [0usize; 3];
+        for id in 0..s.len() {
+            let p = s.params(id);
+            counts[p.n_cracks] += 1;
+            assert!((0.7..=1.3).contains(&p.p_scale) && [0.9, 1.0, 1.1].contains(&p.d_scale), "{method} {p:?}");
+            s.full_rotor_of(&p).unwrap_or_else(|e| panic!("{method} point {id}: {e}"));
+        }
+        if method == "sobol" {
+            assert!(counts[0].abs_diff(51) <= 1 && counts[1].abs_diff(77) <= 1, "{method}: {counts:?}");
+        } else {
+            assert!(counts.iter().all(|&c| c > 25), "{method}: {counts:?}");
+        }
+    }
+}
+
+#[test]
+fn a_sweep_of_ten_million_points_runs_one_shard_without_expanding() {
+    // Points are computed from their id alone, so one 3-point shard of a 10^7-point LHS design
+    // runs in about the time of its 3 points (the design is never held in memory).
+    let dir = scratch("huge");
+    let sweep = write(&dir, "huge.json", &tiny(10_000_000, 4));
+    let t0 = std::time::Instant::now();
+    let out = dir.join("h.jsonl");
+    let o = bin().args(["run", "--backend", "cpu", "-q", "--shard", "1234567/3333333", "--out"]).arg(&out).arg(&sweep).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stderr.is_empty(), "--quiet: nothing on stderr");
+    let text = std::fs::read_to_string(dir.join("h-1234567-of-3333333.jsonl")).unwrap();
+    let ids: Vec<u64> = text.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].as_u64().unwrap()).collect();
+    // ⌊K·n/N⌋ for K = 1234567, 1234568: 3703701..3703704.
+    assert_eq!(ids, vec![3703701, 3703702, 3703703]);
+    assert!(t0.elapsed().as_secs() < 60, "took {:?}", t0.elapsed());
 }
 
 /// The columns a flat record has, from the manifest, checked against one parsed line.

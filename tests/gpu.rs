@@ -184,7 +184,7 @@ where
 }
 
 #[test]
-#[ignore = "known failure (issue 10): on lavapipe the WGSL kernel departs from its f32 mirror after the first steps; run with --ignored to debug"]
+#[ignore = "known failure (issue 10): on lavapipe the WGSL kernel differs from its f32 mirror by 1 ulp from stage 2 of step 1 (docs/GPU.md), and one step per dispatch makes this test ~20 min there; run with --ignored to debug"]
 fn reduced_kernel_matches_f32_mirror_and_is_invariant() {
     // 64 random points, 1024 steps (2 revolutions at 512 steps/rev: every crack breathes twice,
     // its closure line moving through open, partly open and closed), on the f32 mirror and on the
@@ -273,7 +273,7 @@ fn worst_1x_2x(a: &rotorsweep::reduced::ReducedRun, b: &rotorsweep::reduced::Red
 }
 
 #[test]
-#[ignore = "known failure (issue 10): on lavapipe the WGSL kernel departs from its f32 mirror after the first steps; run with --ignored to debug"]
+#[ignore = "known failure (issue 10): on lavapipe the WGSL kernel differs from its f32 mirror by 1 ulp from stage 2 of step 1 (docs/GPU.md), and one step per dispatch makes this test ~20 min there; run with --ignored to debug"]
 fn gpu_f32_and_f64_match_the_cpu_f64_reduced_model() {
     // Steady state of 3 points spanning ψ, depth and gains: 1X and 2X of every displacement
     // channel within 1e-3 relative of the CPU f64 reduced model (the f32 mirror's own deviation

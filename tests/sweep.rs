@@ -190,7 +190,7 @@ fn gpu_backend_refuses_while_the_kernel_is_not_validated() {
 }
 
 #[test]
-#[ignore = "known failure (issue 10): the WGSL kernel departs from its f32 mirror on lavapipe; run with --ignored to debug"]
+#[ignore = "known failure (issue 10): the WGSL kernel differs from its f32 mirror by 1 ulp on lavapipe (docs/GPU.md); run with --ignored to debug"]
 fn run_smoke_on_the_gpu_backend_matches_the_cpu_backend() {
     std::env::set_var("ROTORSWEEP_GPU_EXPERIMENTAL", "1");
     let dir = scratch("gpu");

@@ -32,7 +32,7 @@ pub const EXPERIMENTAL_ENV: &str = "ROTORSWEEP_GPU_EXPERIMENTAL";
 /// state by the third: `docs/GPU.md`, issue 10). A wrong result must never look right, so the
 /// GPU backend refuses to run unless asked for explicitly, for debugging.
 pub const NOT_VALIDATED: &str =
-    "the WGSL kernel is not validated yet: on lavapipe it departs from its f32 mirror after the first steps (docs/GPU.md); \
+    "the WGSL kernel is not validated yet: on lavapipe it differs from its f32 mirror by 1 ulp from the first step on (docs/GPU.md); \
      use --backend cpu, or set ROTORSWEEP_GPU_EXPERIMENTAL=1 to run it anyway for debugging";
 
 /// True when the GPU kernel may run ([`EXPERIMENTAL_ENV`] = 1).
