@@ -387,8 +387,53 @@ fn merge_refuses_missing_duplicate_foreign_and_damaged_shards() {
     std::fs::write(&s1, &text[..text.len() / 2]).unwrap();
     refused(&[d("a")], "truncated shard", "data_hash");
     std::fs::write(&s1, text).unwrap();
+    // --out must not be an input, nor a manifest.
+    for bad_out in [d("a/x-00000-of-00002.manifest.json"), s0.clone()] {
+        let o = merge(&[d("a")], &bad_out);
+        assert_eq!(o.status.code(), Some(2), "{bad_out}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--out"));
+    }
+    // A damaged manifest (shard index out of range) is refused, not a panic.
+    let mpath = d("a/x-00001-of-00002.manifest.json");
+    let good_m = std::fs::read_to_string(&mpath).unwrap();
+    let mut m: serde_json::Value = serde_json::from_str(&good_m).unwrap();
+    m["shard"]["index"] = serde_json::json!(9);
+    std::fs::write(&mpath, m.to_string()).unwrap();
+    refused(&[d("a")], "damaged manifest", "damaged manifest");
+    std::fs::write(&mpath, good_m).unwrap();
     let o = merge(&[d("a")], &d("m.jsonl"));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn shards_cover_the_sweep_and_come_from_slurm_variables() {
+    use rotorsweep::sweep::output::{shard_path, Shard};
+    // Disjoint, contiguous, covering, for any count (also more shards than points).
+    for (len, n) in [(7usize, 3usize), (4, 8), (1000, 7), (1001, 64)] {
+        let mut next = 0;
+        for k in 0..n {
+            let r = Shard::new(k, n, "t").unwrap().range(len);
+            assert_eq!(r.start, next, "len {len} shard {k}/{n}");
+            next = r.end;
+        }
+        assert_eq!(next, len);
+    }
+    let env = |vars: &'static [(&'static str, &'static str)]| move |k: &str| vars.iter().find(|(a, _)| *a == k).map(|(_, v)| v.to_string());
+    assert_eq!(Shard::from_slurm(env(&[])).unwrap(), None);
+    assert_eq!(
+        Shard::from_slurm(env(&[("SLURM_ARRAY_TASK_ID", "7"), ("SLURM_ARRAY_TASK_COUNT", "3"), ("SLURM_ARRAY_TASK_MIN", "5")])).unwrap(),
+        Some(Shard { index: 2, count: 3 })
+    );
+    // --array=0-10:5 → tasks 0, 5, 10.
+    const STEPPED: &[(&str, &str)] =
+        &[("SLURM_ARRAY_TASK_ID", "10"), ("SLURM_ARRAY_TASK_COUNT", "3"), ("SLURM_ARRAY_TASK_MIN", "0"), ("SLURM_ARRAY_TASK_STEP", "5")];
+    assert_eq!(Shard::from_slurm(env(STEPPED)).unwrap(), Some(Shard { index: 2, count: 3 }));
+    assert!(Shard::from_slurm(env(&[("SLURM_ARRAY_TASK_ID", "3")])).is_err(), "an ID without a COUNT");
+    assert!(Shard::from_slurm(env(&[("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_COUNT", "3")])).is_err());
+    // Names sort in shard order at any count.
+    let p = Path::new("out/train.jsonl");
+    assert_eq!(shard_path(p, Some(Shard { index: 3, count: 8 })), Path::new("out/train-00003-of-00008.jsonl"));
+    assert_eq!(shard_path(p, Some(Shard { index: 99_999, count: 200_000 })), Path::new("out/train-099999-of-200000.jsonl"));
 }
 
 #[test]
@@ -543,6 +588,22 @@ fn a_killed_run_leaves_no_finished_file_and_resume_completes_it_byte_identical()
     let out = bin().args(["run", &sw, "--backend", "cpu", "--resume", "--out", &p("cut.jsonl")]).output().unwrap();
     assert!(out.status.success() && String::from_utf8_lossy(&out.stderr).contains("complete already"));
     assert_eq!(std::fs::read(p("cut.manifest.json")).unwrap(), before);
+    // A partial file cut shorter than its journal is refused, not padded.
+    let mut c2 = bin().args(["run", &sw, "--backend", "cpu", "-q", "--chunk-points", "1", "--out", &p("cut2.jsonl")]).spawn().unwrap();
+    let j2 = dir.join(".cut2.jsonl.partial.json");
+    let t0 = std::time::Instant::now();
+    while !std::fs::read_to_string(&j2).is_ok_and(|t| t.contains("\"done\":2")) {
+        assert!(c2.try_wait().unwrap().is_none() && t0.elapsed().as_secs() < 120, "no progress");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    c2.kill().unwrap();
+    c2.wait().unwrap();
+    let part = dir.join(".cut2.jsonl.partial");
+    let len = std::fs::metadata(&part).unwrap().len();
+    std::fs::OpenOptions::new().write(true).open(&part).unwrap().set_len(len / 3).unwrap();
+    let out = bin().args(["run", &sw, "--backend", "cpu", "--resume", "--out", &p("cut2.jsonl")]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!dir.join("cut2.jsonl").exists());
     // A journal of another run is refused, not silently mixed in.
     let mut other = tiny(8, 24);
     other["sample"]["seed"] = serde_json::json!(9);

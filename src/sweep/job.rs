@@ -124,7 +124,16 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
     while start < range.end {
         let end = (start + chunk).min(range.end);
         let ids: Vec<usize> = (start..end).collect();
-        let (records, info) = runner.run(&ids)?;
+        let (records, info) = match runner.run(&ids) {
+            Ok(x) => x,
+            Err(e) => {
+                if partial.journal.done == 0 {
+                    // Nothing of value yet: leave no file behind.
+                    let _ = partial.finish();
+                }
+                return Err(e);
+            }
+        };
         let lines: Vec<String> = records
             .par_iter()
             .map(|r| match o.format {

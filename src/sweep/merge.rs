@@ -92,10 +92,27 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     if out.is_dir() {
         return Err(Error::invalid("--out", out.display(), "is a directory: give a file name"));
     }
+    if out.to_string_lossy().ends_with(".manifest.json") {
+        return Err(Error::invalid("--out", out.display(), "names a manifest: give the merged data file (NAME.jsonl)"));
+    }
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if !parent.is_dir() {
+            return Err(Error::invalid("--out", out.display(), "its folder does not exist"));
+        }
+    }
     let paths = manifests(inputs, &manifest_path(out))?;
     let mut shards: Vec<(PathBuf, Manifest)> = Vec::new();
     for p in &paths {
         shards.push((p.clone(), read_manifest(p)?));
+    }
+    let canon = |p: &Path| std::fs::canonicalize(p).ok();
+    let (out_c, out_m) = (canon(out), canon(&manifest_path(out)));
+    for (p, m) in &shards {
+        let data = p.with_file_name(&m.data_file);
+        let clash = |x: &Option<PathBuf>| x.is_some() && (*x == canon(p) || *x == canon(&data));
+        if clash(&out_c) || clash(&out_m) {
+            return Err(Error::invalid("--out", out.display(), format!("is one of the inputs ({}): give a new file name", data.display())));
+        }
     }
     let (p0, m0) = &shards[0];
     for (p, m) in &shards {
@@ -106,18 +123,37 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         let Some(s) = m.shard else {
             return Err(Error::invalid(field, "no shard", "is a whole-sweep file, not a shard"));
         };
+        if !(1..=super::output::MAX_SHARDS).contains(&s.count) || s.index >= s.count {
+            return Err(Error::invalid(
+                field,
+                format!("shard {}/{}", s.index, s.count),
+                "a damaged manifest: the shard must be K/N with K < N",
+            ));
+        }
+        let r = s.range(m.points);
+        if m.first_id != r.start || m.end_id != r.end || m.records != r.len() {
+            return Err(Error::invalid(
+                field,
+                format!("ids {}..{} ({} records)", m.first_id, m.end_id, m.records),
+                format!("a damaged manifest: shard {}/{} of {} points holds ids {}..{}", s.index, s.count, m.points, r.start, r.end),
+            ));
+        }
         let same = m.sweep_hash == m0.sweep_hash
             && m.model_hash == m0.model_hash
             && m.backend == m0.backend
             && m.precision == m0.precision
             && m.schema_version == m0.schema_version
+            && m.rotorsweep_version == m0.rotorsweep_version
             && m.points == m0.points
             && m.shard.map(|x| x.count) == m0.shard.map(|x| x.count);
         if !same {
             return Err(Error::invalid(
                 field,
                 format!("shard {}/{}", s.index, s.count),
-                format!("belongs to another run than {} (sweep, model, backend, precision, schema or shard count differ)", p0.display()),
+                format!(
+                    "belongs to another run than {} (sweep, model, backend, precision, schema, rotorsweep version or shard count differ)",
+                    p0.display()
+                ),
             ));
         }
     }

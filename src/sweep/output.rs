@@ -63,8 +63,16 @@ impl Shard {
     /// The shard of this Slurm array task: `SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN` of
     /// `SLURM_ARRAY_TASK_COUNT`; `None` outside a job array.
     pub fn from_slurm(env: impl Fn(&str) -> Option<String>) -> Result<Option<Shard>> {
-        let (Some(id), Some(count)) = (env("SLURM_ARRAY_TASK_ID"), env("SLURM_ARRAY_TASK_COUNT")) else {
-            return Ok(None);
+        let (id, count) = match (env("SLURM_ARRAY_TASK_ID"), env("SLURM_ARRAY_TASK_COUNT")) {
+            (Some(id), Some(count)) => (id, count),
+            (None, _) => return Ok(None),
+            (Some(id), None) => {
+                return Err(Error::invalid(
+                    "SLURM_ARRAY_TASK_COUNT",
+                    format!("unset (SLURM_ARRAY_TASK_ID = {id})"),
+                    "must be set with SLURM_ARRAY_TASK_ID (Slurm sets both in a job array): or give --shard K/N",
+                ))
+            }
         };
         let num = |name: &str, v: &str| -> Result<usize> {
             v.trim().parse().map_err(|_| Error::invalid(name, v, "must be a non-negative integer (set by Slurm)"))
@@ -78,7 +86,19 @@ impl Shard {
         if id < min {
             return Err(Error::invalid("SLURM_ARRAY_TASK_ID", id, format!("must be >= SLURM_ARRAY_TASK_MIN ({min})")));
         }
-        Shard::new(id - min, count, "SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT").map(Some)
+        // A stepped array (--array=0-10:5) numbers its tasks min, min + step, …
+        let step = match env("SLURM_ARRAY_TASK_STEP") {
+            Some(s) => num("SLURM_ARRAY_TASK_STEP", &s)?.max(1),
+            None => 1,
+        };
+        if (id - min) % step != 0 {
+            return Err(Error::invalid(
+                "SLURM_ARRAY_TASK_ID",
+                id,
+                format!("must be SLURM_ARRAY_TASK_MIN ({min}) + k x SLURM_ARRAY_TASK_STEP ({step})"),
+            ));
+        }
+        Shard::new((id - min) / step, count, "SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT").map(Some)
     }
 
     /// The points of this shard of a sweep of `len` points.
@@ -93,9 +113,12 @@ impl Shard {
 pub fn shard_path(out: &Path, shard: Option<Shard>) -> PathBuf {
     let Some(s) = shard else { return out.to_path_buf() };
     let stem = out.file_stem().map(|x| x.to_string_lossy().to_string()).unwrap_or_else(|| "data".into());
+    // Five digits (the Hub's convention) up to 99 999 shards, more beyond: one width per run, so
+    // the names sort in shard order.
+    let w = s.count.to_string().len().max(5);
     let name = match out.extension() {
-        Some(e) => format!("{stem}-{:05}-of-{:05}.{}", s.index, s.count, e.to_string_lossy()),
-        None => format!("{stem}-{:05}-of-{:05}", s.index, s.count),
+        Some(e) => format!("{stem}-{:0w$}-of-{:0w$}.{}", s.index, s.count, e.to_string_lossy()),
+        None => format!("{stem}-{:0w$}-of-{:0w$}", s.index, s.count),
     };
     out.with_file_name(name)
 }
@@ -264,7 +287,28 @@ impl Partial {
             }
             journal = j;
         }
-        let file = std::fs::OpenOptions::new().create(true).write(true).truncate(false).open(&path).map_err(Error::io(&path))?;
+        let file = std::fs::OpenOptions::new().create(true).read(true).write(true).truncate(false).open(&path).map_err(Error::io(&path))?;
+        if journal.bytes > 0 {
+            // The journal commits whole chunks: the file holds at least that many bytes and the
+            // last committed one ends a line. Anything else was damaged after the fact.
+            use std::io::{Read, Seek};
+            let len = file.metadata().map_err(Error::io(&path))?.len();
+            let mut last = [0u8; 1];
+            let ok = len >= journal.bytes && {
+                let mut f = &file;
+                f.seek(std::io::SeekFrom::Start(journal.bytes - 1)).and_then(|_| f.read_exact(&mut last)).is_ok() && last[0] == b'\n'
+            };
+            if !ok {
+                return Err(Error::invalid(
+                    "--resume",
+                    path.display(),
+                    format!(
+                        "the partial file ({len} bytes) does not hold the {} bytes of whole records its journal commits: delete it and its journal, or run without --resume",
+                        journal.bytes
+                    ),
+                ));
+            }
+        }
         file.set_len(journal.bytes).map_err(Error::io(&path))?;
         let mut p = Partial { path, journal_path, file, journal };
         use std::io::Seek;

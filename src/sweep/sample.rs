@@ -193,6 +193,11 @@ impl Design {
 
     /// Coordinate `d` of sample `i`, in [0, 1).
     pub fn unit(&self, i: u32, d: usize) -> f64 {
+        // (cell + u) / n and (bits + tail) / 2^32 can round up to 1.0: keep the contract [0, 1).
+        self.raw(i, d).min(1.0 - f64::EPSILON / 2.0)
+    }
+
+    fn raw(&self, i: u32, d: usize) -> f64 {
         let stream = d as u64;
         match self.method {
             Method::Random => uniform(self.seed, stream, i as u64),

@@ -163,7 +163,8 @@ impl Sampled {
                     ));
                 }
                 let dim = take(&Distribution::Uniform([0.0, 1.0])).dim;
-                Some(([c.healthy, c.healthy + c.one_crack], dim))
+                // Normalised, so that a class of proportion 0 is never drawn (x / x is exactly 1).
+                Some(([c.healthy / sum, (c.healthy + c.one_crack) / sum], dim))
             }
         };
         let max_cracks = match &spec.classes {
