@@ -235,19 +235,19 @@ fn sampled_sweeps_label_classes_and_crack_sites() {
 
 #[test]
 fn a_sweep_of_ten_million_points_runs_one_shard_without_expanding() {
-    // Points are computed from their id alone, so one 3-point shard of a 10^7-point LHS design
-    // runs in about the time of its 3 points (the design is never held in memory).
+    // Points are computed from their id alone, so one 10-point shard of a 10^7-point LHS design
+    // runs in about the time of its 10 points (the design is never held in memory).
     let dir = scratch("huge");
     let sweep = write(&dir, "huge.json", &tiny(10_000_000, 4));
     let t0 = std::time::Instant::now();
     let out = dir.join("h.jsonl");
-    let o = bin().args(["run", "--backend", "cpu", "-q", "--shard", "1234567/3333333", "--out"]).arg(&out).arg(&sweep).output().unwrap();
+    let o = bin().args(["run", "--backend", "cpu", "-q", "--shard", "370370/1000000", "--out"]).arg(&out).arg(&sweep).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.stderr.is_empty(), "--quiet: nothing on stderr");
-    let text = std::fs::read_to_string(dir.join("h-1234567-of-3333333.jsonl")).unwrap();
+    let text = std::fs::read_to_string(dir.join("h-0370370-of-1000000.jsonl")).unwrap();
     let ids: Vec<u64> = text.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["id"].as_u64().unwrap()).collect();
-    // ⌊K·n/N⌋ for K = 1234567, 1234568: 3703701..3703704.
-    assert_eq!(ids, vec![3703701, 3703702, 3703703]);
+    // ⌊K·n/N⌋ for K = 370370, 370371: 3703700..3703710.
+    assert_eq!(ids, (3703700..3703710).collect::<Vec<u64>>());
     assert!(t0.elapsed().as_secs() < 60, "took {:?}", t0.elapsed());
 }
 

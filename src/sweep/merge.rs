@@ -26,8 +26,8 @@ fn read_manifest(path: &Path) -> Result<Manifest> {
 }
 
 /// The manifests named by `inputs`: folders (every `*.manifest.json` in them), manifests, or data
-/// files (their manifest beside them). `skip` (the output's own manifest) is left out.
-fn manifests(inputs: &[PathBuf], skip: &Path) -> Result<Vec<PathBuf>> {
+/// files (their manifest beside them).
+fn manifests(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for p in inputs {
         if p.is_dir() {
@@ -52,8 +52,6 @@ fn manifests(inputs: &[PathBuf], skip: &Path) -> Result<Vec<PathBuf>> {
             out.push(m);
         }
     }
-    let skip = std::fs::canonicalize(skip).ok();
-    out.retain(|m| skip.is_none() || std::fs::canonicalize(m).ok() != skip);
     out.sort();
     out.dedup();
     if out.is_empty() {
@@ -100,13 +98,20 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
             return Err(Error::invalid("--out", out.display(), "its folder does not exist"));
         }
     }
-    let paths = manifests(inputs, &manifest_path(out))?;
-    let mut shards: Vec<(PathBuf, Manifest)> = Vec::new();
-    for p in &paths {
-        shards.push((p.clone(), read_manifest(p)?));
-    }
     let canon = |p: &Path| std::fs::canonicalize(p).ok();
     let (out_c, out_m) = (canon(out), canon(&manifest_path(out)));
+    let mut shards: Vec<(PathBuf, Manifest)> = Vec::new();
+    for p in manifests(inputs)? {
+        let m = read_manifest(&p)?;
+        // The output's own manifest, from an earlier merge into the same folder, is not an input.
+        if m.shard.is_none() && out_m.is_some() && canon(&p) == out_m {
+            continue;
+        }
+        shards.push((p, m));
+    }
+    if shards.is_empty() {
+        return Err(Error::invalid("FILES", format!("{inputs:?}"), "no shard manifests (*.manifest.json) found"));
+    }
     for (p, m) in &shards {
         let data = p.with_file_name(&m.data_file);
         let clash = |x: &Option<PathBuf>| x.is_some() && (*x == canon(p) || *x == canon(&data));
