@@ -344,6 +344,18 @@ fn jsonl_records_are_identical_for_any_chunk_shard_and_thread_count() {
     for (k, v) in man["status_counts"].as_object().unwrap() {
         assert_eq!(statuses.get(k).copied().unwrap_or(0), v.as_u64().unwrap() as usize, "status {k}");
     }
+    // `points` writes the realised design: the records' parameter columns, line for line.
+    let o = bin().args(["points", sw, "--out", &p("points.jsonl")]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pts = std::fs::read_to_string(p("points.jsonl")).unwrap();
+    assert_eq!(pts.lines().count(), 7);
+    for (pl, rl) in pts.lines().zip(&lines) {
+        let (pv, rv): (serde_json::Value, serde_json::Value) = (serde_json::from_str(pl).unwrap(), serde_json::from_str(rl).unwrap());
+        for (k, v) in pv.as_object().unwrap() {
+            assert_eq!(&rv[k], v, "column {k}");
+        }
+        assert_eq!(pv.as_object().unwrap().len(), 15, "id + 14 parameter columns");
+    }
     // No temporary or partial file left anywhere.
     for d in [dir.clone(), dir.join("shards")] {
         for e in std::fs::read_dir(d).unwrap() {

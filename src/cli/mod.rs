@@ -50,6 +50,9 @@ pub enum Command {
     Run(sweep_run::RunSweepArgs),
     /// Join the JSON Lines shards of one sweep into one dataset and its manifest.
     Merge(sweep_run::MergeArgs),
+    /// The points of a sweep (parameters and labels, JSON Lines) without running them.
+    #[command(allow_negative_numbers = true)]
+    Points(sweep_run::PointsArgs),
     /// A few points of a sweep on the backend, the CPU f64 reduced model and the full order: deviations.
     Validate(validate::ValidateArgs),
     /// List the GPU adapters wgpu finds and the one `run` would use.
@@ -70,6 +73,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Paper(a) => paper::run(&a),
         Command::Run(a) => sweep_run::run(&a),
         Command::Merge(a) => sweep_run::merge(&a),
+        Command::Points(a) => sweep_run::points(&a),
         Command::Validate(a) => validate::run(&a),
         Command::Adapters(a) => adapters::run(&a),
     }

@@ -174,3 +174,53 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
     );
     Ok(())
 }
+
+/// Arguments of `rotorsweep points`.
+#[derive(Debug, Args)]
+pub struct PointsArgs {
+    /// The sweep file.
+    pub sweep: PathBuf,
+    /// Only shard K of N (0-based).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Output file (JSON Lines, written complete or not at all); default: stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `rotorsweep points`: the realised design, one JSON line of parameters and labels per point
+/// (the same columns as the dataset's, without results), streamed.
+pub fn points(a: &PointsArgs) -> Result<()> {
+    use std::io::Write;
+    let sweep = Sweep::from_file(&a.sweep)?;
+    let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
+    let range = shard.map(|s| s.range(sweep.len())).unwrap_or(0..sweep.len());
+    let slots = sweep.rotor.spec.cracks.len();
+    let write = |w: &mut dyn Write| -> std::io::Result<()> {
+        let mut w = std::io::BufWriter::new(w);
+        for id in range.clone() {
+            w.write_all(crate::sweep::dataset::params_line(id, &sweep.params(id), slots).as_bytes())?;
+            w.write_all(b"\n")?;
+        }
+        w.flush()
+    };
+    match &a.out {
+        None => write(&mut std::io::stdout().lock()).map_err(Error::io(std::path::Path::new("<stdout>"))),
+        Some(out) => {
+            if out.is_dir() {
+                return Err(Error::invalid("--out", out.display(), "is a directory: give a file name"));
+            }
+            let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "points.jsonl".into());
+            let tmp = out.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+            let r = std::fs::File::create(&tmp).and_then(|mut f| {
+                write(&mut f)?;
+                f.sync_all()
+            });
+            if let Err(e) = r {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(Error::io(out)(e));
+            }
+            std::fs::rename(&tmp, out).map_err(Error::io(out))
+        }
+    }
+}

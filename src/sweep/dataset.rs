@@ -210,6 +210,59 @@ fn push_arr<T>(out: &mut String, v: &[T], f: impl Fn(&mut String, &T)) {
     out.push(']');
 }
 
+/// The parameters and labels of a point, as flat columns (from `n_cracks` to `speed_rad_s`).
+fn push_params(o: &mut String, p: &Params, n_crack_slots: usize) {
+    push_key(o, "n_cracks");
+    o.push_str(&p.n_cracks.to_string());
+    o.push(',');
+    push_key(o, "psi_deg");
+    push_f64(o, p.psi_deg.unwrap_or(0.0));
+    let slot = |k: usize| p.cracks.get(k);
+    let slots: Vec<usize> = (0..n_crack_slots).collect();
+    o.push(',');
+    push_key(o, "crack_present");
+    push_arr(o, &slots, |o, &k| o.push_str(if slot(k).is_some() { "true" } else { "false" }));
+    o.push(',');
+    push_key(o, "crack_element");
+    push_arr(o, &slots, |o, &k| o.push_str(&slot(k).map(|c| c.element as i64).unwrap_or(-1).to_string()));
+    type Field = fn(&super::spec::CrackParams) -> f64;
+    let fields: [(&str, Field); 5] = [
+        ("crack_position_m", |c| c.position_m),
+        ("crack_z_m", |c| c.z_m),
+        ("crack_depth_m", |c| c.depth_m),
+        ("crack_a_over_d", |c| c.a_over_d),
+        ("crack_angle_rad", |c| c.angle_rad),
+    ];
+    for (name, f) in fields {
+        o.push(',');
+        push_key(o, name);
+        push_arr(o, &slots, |o, &k| push_f64(o, slot(k).map(f).unwrap_or(0.0)));
+    }
+    o.push(',');
+    push_key(o, "eccentricity_m");
+    push_arr(o, &p.eccentricity_m, |o, x| push_f64(o, *x));
+    o.push(',');
+    push_key(o, "eccentricity_angle_rad");
+    push_arr(o, &p.eccentricity_angle_rad, |o, x| push_f64(o, *x));
+    for (k, v) in [("p_scale", p.p_scale), ("d_scale", p.d_scale), ("speed_rad_s", p.speed_rad_s)] {
+        o.push(',');
+        push_key(o, k);
+        push_f64(o, v);
+    }
+}
+
+/// A point's parameters as one JSON Lines line (`rotorsweep points`: the realised design).
+pub fn params_line(id: usize, p: &Params, n_crack_slots: usize) -> String {
+    let mut o = String::with_capacity(512);
+    o.push('{');
+    push_key(&mut o, "id");
+    o.push_str(&id.to_string());
+    o.push(',');
+    push_params(&mut o, p, n_crack_slots);
+    o.push('}');
+    o
+}
+
 /// A record as one JSON Lines line (no newline): flat, with fixed-length arrays (`n_crack_slots`
 /// crack slots = the model's cracks, one entry per disc, 9 harmonics per channel) and typed as
 /// pandas, polars and `datasets` read them without glue. Absent cracks: `crack_present` false,
@@ -234,43 +287,7 @@ pub fn flat_line(r: &Record, n_crack_slots: usize, columns: &[String]) -> String
     push_key(&mut o, "touchdown");
     push_arr(&mut o, &r.touchdown, |o, b| o.push_str(if *b { "true" } else { "false" }));
     o.push(',');
-    push_key(&mut o, "n_cracks");
-    o.push_str(&p.n_cracks.to_string());
-    o.push(',');
-    push_key(&mut o, "psi_deg");
-    push_f64(&mut o, p.psi_deg.unwrap_or(0.0));
-    let slot = |k: usize| p.cracks.get(k);
-    let slots: Vec<usize> = (0..n_crack_slots).collect();
-    o.push(',');
-    push_key(&mut o, "crack_present");
-    push_arr(&mut o, &slots, |o, &k| o.push_str(if slot(k).is_some() { "true" } else { "false" }));
-    o.push(',');
-    push_key(&mut o, "crack_element");
-    push_arr(&mut o, &slots, |o, &k| o.push_str(&slot(k).map(|c| c.element as i64).unwrap_or(-1).to_string()));
-    type Field = fn(&super::spec::CrackParams) -> f64;
-    let fields: [(&str, Field); 5] = [
-        ("crack_position_m", |c| c.position_m),
-        ("crack_z_m", |c| c.z_m),
-        ("crack_depth_m", |c| c.depth_m),
-        ("crack_a_over_d", |c| c.a_over_d),
-        ("crack_angle_rad", |c| c.angle_rad),
-    ];
-    for (name, f) in fields {
-        o.push(',');
-        push_key(&mut o, name);
-        push_arr(&mut o, &slots, |o, &k| push_f64(o, slot(k).map(f).unwrap_or(0.0)));
-    }
-    o.push(',');
-    push_key(&mut o, "eccentricity_m");
-    push_arr(&mut o, &p.eccentricity_m, |o, x| push_f64(o, *x));
-    o.push(',');
-    push_key(&mut o, "eccentricity_angle_rad");
-    push_arr(&mut o, &p.eccentricity_angle_rad, |o, x| push_f64(o, *x));
-    for (k, v) in [("p_scale", p.p_scale), ("d_scale", p.d_scale), ("speed_rad_s", p.speed_rad_s)] {
-        o.push(',');
-        push_key(&mut o, k);
-        push_f64(&mut o, v);
-    }
+    push_params(&mut o, p, n_crack_slots);
     for (i, c) in columns.iter().enumerate() {
         let f = r.channels.get(i);
         for (suffix, which) in [("amp", 0), ("phase", 1)] {
@@ -321,21 +338,8 @@ pub fn flat_columns(nc: usize, nd: usize, na: usize) -> Vec<Column> {
         c("revs_to_steady", "int".into(), "rev", "revolutions integrated before the record"),
         c("failure", "string".into(), "-", "why a diverged run stopped (empty otherwise)"),
         c("touchdown", format!("list<bool>[{na}]"), "-", "journal reached the backup clearance, per AMB"),
-        c("n_cracks", "int".into(), "-", "cracks in this rotor (0 healthy, 1, 2): the class label"),
-        c("psi_deg", "float".into(), "deg", "angle of CR2 from CR1 in the direction of rotation (0.0 when n_cracks < 2)"),
-        c("crack_present", format!("list<bool>[{nc}]"), "-", "crack slot k holds a crack"),
-        c("crack_element", format!("list<int>[{nc}]"), "-", "element of crack k, 1-based (-1 when absent)"),
-        c("crack_position_m", lf(nc), "m", "crack section from the element's first node (0.0 when absent)"),
-        c("crack_z_m", lf(nc), "m", "axial coordinate of the crack section from node 0 (0.0 when absent)"),
-        c("crack_depth_m", lf(nc), "m", "crack depth a (0.0 when absent)"),
-        c("crack_a_over_d", lf(nc), "-", "depth over the element's diameter (0.0 when absent)"),
-        c("crack_angle_rad", lf(nc), "rad", "rotor-fixed angle of the crack's mouth (0.0 when absent)"),
-        c("eccentricity_m", lf(nd), "m", "unbalance eccentricity of each disc"),
-        c("eccentricity_angle_rad", lf(nd), "rad", "rotor-fixed angle of each disc's unbalance"),
-        c("p_scale", "float".into(), "-", "scale of every AMB's P gain"),
-        c("d_scale", "float".into(), "-", "scale of every AMB's D gain"),
-        c("speed_rad_s", "float".into(), "rad/s", "shaft speed"),
     ];
+    v.extend(param_columns(nc, nd));
     for col in channel_columns(na) {
         let u = channel_unit(&col);
         v.push(c(
@@ -353,4 +357,27 @@ pub fn flat_columns(nc: usize, nd: usize, na: usize) -> Vec<Column> {
         ));
     }
     v
+}
+
+/// The parameter and label columns (from `n_cracks` to `speed_rad_s`) of a model with `nc` crack
+/// slots and `nd` discs.
+pub fn param_columns(nc: usize, nd: usize) -> Vec<Column> {
+    let c = |name: &str, kind: String, unit: &str, d: &str| Column { name: name.into(), kind, unit: unit.into(), description: d.into() };
+    let lf = |n: usize| format!("list<float>[{n}]");
+    vec![
+        c("n_cracks", "int".into(), "-", "cracks in this rotor (0 healthy, 1, 2): the class label"),
+        c("psi_deg", "float".into(), "deg", "angle of CR2 from CR1 in the direction of rotation (0.0 when n_cracks < 2)"),
+        c("crack_present", format!("list<bool>[{nc}]"), "-", "crack slot k holds a crack"),
+        c("crack_element", format!("list<int>[{nc}]"), "-", "element of crack k, 1-based (-1 when absent)"),
+        c("crack_position_m", lf(nc), "m", "crack section from the element's first node (0.0 when absent)"),
+        c("crack_z_m", lf(nc), "m", "axial coordinate of the crack section from node 0 (0.0 when absent)"),
+        c("crack_depth_m", lf(nc), "m", "crack depth a (0.0 when absent)"),
+        c("crack_a_over_d", lf(nc), "-", "depth over the element's diameter (0.0 when absent)"),
+        c("crack_angle_rad", lf(nc), "rad", "rotor-fixed angle of the crack's mouth (0.0 when absent)"),
+        c("eccentricity_m", lf(nd), "m", "unbalance eccentricity of each disc"),
+        c("eccentricity_angle_rad", lf(nd), "rad", "rotor-fixed angle of each disc's unbalance"),
+        c("p_scale", "float".into(), "-", "scale of every AMB's P gain"),
+        c("d_scale", "float".into(), "-", "scale of every AMB's D gain"),
+        c("speed_rad_s", "float".into(), "rad/s", "shaft speed"),
+    ]
 }
