@@ -7,6 +7,11 @@
 #   ROTORSWEEP=path/to/rotorsweep scripts/slurm/ci-test.sh
 set -euo pipefail
 export PATH="$PATH:/usr/sbin:/sbin"
+# The daemons and munge's key ownership need root: re-run under sudo when there is one.
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "needs root (or sudo) to start munged, slurmctld and slurmd" >&2; exit 77; }
+  exec sudo -E env "PATH=$PATH" bash "$0" "$@"
+fi
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
 bin=${ROTORSWEEP:?set ROTORSWEEP to the rotorsweep binary}
