@@ -81,7 +81,8 @@ fn main() {
         };
         let m = rotorsweep::sweep::output::manifest(&sweep, Format::Jsonl, &data, Some(sh), r.clone(), "cpu", "bench", Precision::F32, &j)
             .unwrap();
-        let m = Manifest { points: n, data_hash: file_hash(&data).unwrap(), ..m };
+        let mut m = Manifest { data_hash: file_hash(&data).unwrap(), ..m };
+        m.run.points = n;
         std::fs::write(manifest_path(&data), serde_json::to_string(&m).unwrap()).unwrap();
     }
     let writing = n as f64 / t.elapsed().as_secs_f64();

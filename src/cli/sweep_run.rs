@@ -210,17 +210,7 @@ pub fn points(a: &PointsArgs) -> Result<()> {
             if out.is_dir() {
                 return Err(Error::invalid("--out", out.display(), "is a directory: give a file name"));
             }
-            let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "points.jsonl".into());
-            let tmp = out.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-            let r = std::fs::File::create(&tmp).and_then(|mut f| {
-                write(&mut f)?;
-                f.sync_all()
-            });
-            if let Err(e) = r {
-                let _ = std::fs::remove_file(&tmp);
-                return Err(Error::io(out)(e));
-            }
-            std::fs::rename(&tmp, out).map_err(Error::io(out))
+            crate::sweep::output::write_atomic_with(out, |w| write(w), |_| Ok(()))
         }
     }
 }

@@ -55,13 +55,14 @@ pub struct Record {
     pub touchdown: Vec<bool>,
 }
 
-/// What was run, on what, and how it went.
-#[derive(Debug, Clone, Serialize)]
+/// What was run, on what, and how it went: the header of a `--format json` file, and the part of
+/// a JSON Lines manifest that is not about the data file.
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct Header {
     /// [`SCHEMA_VERSION`].
     pub schema_version: u32,
     /// The rotorsweep version that wrote it.
-    pub rotorsweep_version: &'static str,
+    pub rotorsweep_version: String,
     /// The sweep's name.
     pub name: String,
     /// The sweep as parsed (defaults filled in).
@@ -100,11 +101,23 @@ pub struct Header {
 /// maps sorted, so the text is canonical for our types).
 pub fn hash<T: Serialize>(value: &T) -> String {
     let text = serde_json::to_string(value).unwrap_or_default();
-    let mut h: u64 = 0xcbf29ce484222325;
-    for b in text.bytes() {
+    fnv_text(fnv1a64(FNV_OFFSET, text.as_bytes()))
+}
+
+/// FNV-1a 64 offset basis (the hash of nothing).
+pub const FNV_OFFSET: u64 = 0xcbf29ce484222325;
+
+/// FNV-1a 64 of `bytes`, continuing from `h` (start at [`FNV_OFFSET`]; feed a stream in pieces).
+pub fn fnv1a64(mut h: u64, bytes: &[u8]) -> u64 {
+    for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x100000001b3);
     }
+    h
+}
+
+/// The written form of a hash: `fnv1a64:` + 16 hex digits.
+pub fn fnv_text(h: u64) -> String {
     format!("fnv1a64:{h:016x}")
 }
 
@@ -139,7 +152,7 @@ pub fn header(
 ) -> Header {
     Header {
         schema_version: SCHEMA_VERSION,
-        rotorsweep_version: env!("CARGO_PKG_VERSION"),
+        rotorsweep_version: env!("CARGO_PKG_VERSION").into(),
         name: sweep.spec.name.clone(),
         sweep: sweep.spec.clone(),
         sweep_hash: hash(&sweep.spec),

@@ -4,7 +4,9 @@
 //! chunk whatever the sweep's size; the records do not depend on the chunk size.
 
 use super::dataset::{channel_columns, flat_line, header, nested_line};
-use super::output::{file_hash, manifest, manifest_path, run_key, shard_path, write_atomic, Format, Manifest, Partial, Shard};
+use super::output::{
+    file_hash, manifest, manifest_path, run_key, shard_path, write_atomic, write_atomic_with, Format, Manifest, Partial, Shard,
+};
 use super::run::{Engine, Runner};
 use super::Sweep;
 use crate::error::{Error, Result};
@@ -73,12 +75,12 @@ fn complete_already(data: &Path, sweep: &Sweep, backend: &str, precision: Precis
     let m = manifest_path(data);
     let Ok(text) = std::fs::read_to_string(&m) else { return false };
     let Ok(man) = serde_json::from_str::<Manifest>(&text) else { return false };
-    let same = man.sweep_hash == super::dataset::hash(&sweep.spec)
-        && man.model_hash == super::dataset::hash(&sweep.rotor.spec)
-        && man.backend == backend
-        && man.precision == precision
+    let same = man.run.sweep_hash == super::dataset::hash(&sweep.spec)
+        && man.run.model_hash == super::dataset::hash(&sweep.rotor.spec)
+        && man.run.backend == backend
+        && man.run.precision == precision
         && man.format == o.format
-        && man.shard == o.shard;
+        && man.run.shard == o.shard;
     same && file_hash(data).map(|h| h == man.data_hash).unwrap_or(false)
 }
 
@@ -177,12 +179,7 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
             let wrap = (format!("{{\"header\":{head},\n\"records\":[\n"), "]}\n".to_string());
             match out {
                 Some(_) => {
-                    let name = data.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-                    let tmp = data.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-                    let mut f = std::fs::File::create(&tmp).map_err(Error::io(&tmp))?;
-                    write_json_doc(&mut f, &partial.path, &wrap).map_err(Error::io(&tmp))?;
-                    f.sync_all().map_err(Error::io(&tmp))?;
-                    std::fs::rename(&tmp, &data).map_err(Error::io(&data))?;
+                    write_atomic_with(&data, |w| write_json_doc(w, &partial.path, &wrap), |_| Ok(()))?;
                     partial.finish()?;
                     Ok(summary(Some(data)))
                 }
@@ -198,7 +195,7 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
 
 /// The JSON document from the partial file's record lines: `{"header": …, "records": [` the
 /// lines joined by commas `]}`, streamed.
-fn write_json_doc(w: &mut impl Write, lines: &Path, wrap: &(String, String)) -> std::io::Result<()> {
+fn write_json_doc(w: &mut dyn Write, lines: &Path, wrap: &(String, String)) -> std::io::Result<()> {
     use std::io::BufRead;
     let mut w = std::io::BufWriter::new(w);
     w.write_all(wrap.0.as_bytes())?;

@@ -3,7 +3,8 @@
 //! shard 0…N−1 is there exactly once, and that each data file is whole (its hash and record ids
 //! match its manifest). The merged data file is byte-identical to the unsharded run's.
 
-use super::output::{file_hash, manifest_path, write_atomic, Format, Manifest};
+use super::dataset::Header;
+use super::output::{file_hash, manifest_path, write_atomic, write_atomic_with, Format, Manifest};
 use crate::error::{Error, Result};
 use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
@@ -70,17 +71,17 @@ fn check_data(data: &Path, m: &Manifest) -> Result<()> {
         return Err(bad("its bytes do not match its manifest's data_hash (truncated or changed)".into()));
     }
     let f = std::io::BufReader::new(std::fs::File::open(data).map_err(Error::io(data))?);
-    let mut next = m.first_id;
+    let mut next = m.run.first_id;
     for line in f.lines() {
         let line = line.map_err(Error::io(data))?;
         let id: Option<usize> = line.strip_prefix("{\"id\":").and_then(|r| r.split([',', '}']).next()).and_then(|x| x.parse().ok());
         if id != Some(next) {
-            return Err(bad(format!("record {} has id {id:?}, expected {next}", next - m.first_id)));
+            return Err(bad(format!("record {} has id {id:?}, expected {next}", next - m.run.first_id)));
         }
         next += 1;
     }
-    if next != m.end_id {
-        return Err(bad(format!("holds ids {}..{next}, its manifest says {}..{}", m.first_id, m.first_id, m.end_id)));
+    if next != m.run.end_id {
+        return Err(bad(format!("holds ids {}..{next}, its manifest says {}..{}", m.run.first_id, m.run.first_id, m.run.end_id)));
     }
     Ok(())
 }
@@ -104,7 +105,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     for p in manifests(inputs)? {
         let m = read_manifest(&p)?;
         // The output's own manifest, from an earlier merge into the same folder, is not an input.
-        if m.shard.is_none() && out_m.is_some() && canon(&p) == out_m {
+        if m.run.shard.is_none() && out_m.is_some() && canon(&p) == out_m {
             continue;
         }
         shards.push((p, m));
@@ -125,7 +126,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         if m.format != Format::Jsonl {
             return Err(Error::invalid(field, "format json", "merge joins JSON Lines shards: run them with --format jsonl"));
         }
-        let Some(s) = m.shard else {
+        let Some(s) = m.run.shard else {
             return Err(Error::invalid(field, "no shard", "is a whole-sweep file, not a shard"));
         };
         if !(1..=super::output::MAX_SHARDS).contains(&s.count) || s.index >= s.count {
@@ -135,22 +136,22 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
                 "a damaged manifest: the shard must be K/N with K < N",
             ));
         }
-        let r = s.range(m.points);
-        if m.first_id != r.start || m.end_id != r.end || m.records != r.len() {
+        let r = s.range(m.run.points);
+        if m.run.first_id != r.start || m.run.end_id != r.end || m.records != r.len() {
             return Err(Error::invalid(
                 field,
-                format!("ids {}..{} ({} records)", m.first_id, m.end_id, m.records),
-                format!("a damaged manifest: shard {}/{} of {} points holds ids {}..{}", s.index, s.count, m.points, r.start, r.end),
+                format!("ids {}..{} ({} records)", m.run.first_id, m.run.end_id, m.records),
+                format!("a damaged manifest: shard {}/{} of {} points holds ids {}..{}", s.index, s.count, m.run.points, r.start, r.end),
             ));
         }
-        let same = m.sweep_hash == m0.sweep_hash
-            && m.model_hash == m0.model_hash
-            && m.backend == m0.backend
-            && m.precision == m0.precision
-            && m.schema_version == m0.schema_version
-            && m.rotorsweep_version == m0.rotorsweep_version
-            && m.points == m0.points
-            && m.shard.map(|x| x.count) == m0.shard.map(|x| x.count);
+        let same = m.run.sweep_hash == m0.run.sweep_hash
+            && m.run.model_hash == m0.run.model_hash
+            && m.run.backend == m0.run.backend
+            && m.run.precision == m0.run.precision
+            && m.run.schema_version == m0.run.schema_version
+            && m.run.rotorsweep_version == m0.run.rotorsweep_version
+            && m.run.points == m0.run.points
+            && m.run.shard.map(|x| x.count) == m0.run.shard.map(|x| x.count);
         if !same {
             return Err(Error::invalid(
                 field,
@@ -162,10 +163,10 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
             ));
         }
     }
-    let n = m0.shard.map(|s| s.count).unwrap_or(1);
+    let n = m0.run.shard.map(|s| s.count).unwrap_or(1);
     let mut by_index: Vec<Option<usize>> = vec![None; n];
     for (i, (p, m)) in shards.iter().enumerate() {
-        let k = m.shard.map(|s| s.index).unwrap_or(0);
+        let k = m.run.shard.map(|s| s.index).unwrap_or(0);
         if let Some(j) = by_index[k] {
             return Err(Error::invalid(
                 p.display().to_string(),
@@ -183,49 +184,41 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     for (p, m) in &order {
         check_data(&p.with_file_name(&m.data_file), m)?;
     }
-    // Join.
-    let name = out.file_name().map(|x| x.to_string_lossy().to_string()).unwrap_or_else(|| "merged.jsonl".into());
-    let tmp = out.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let join = || -> std::io::Result<()> {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        for (p, m) in &order {
-            let mut f = std::fs::File::open(p.with_file_name(&m.data_file))?;
-            std::io::copy(&mut f, &mut w)?;
-        }
-        w.flush()?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()
-    };
-    join().map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(out)(e)
-    })?;
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     let (mut steps, mut wall, mut gpu) = (0u64, 0.0, None);
     for (_, m) in &order {
-        for (k, v) in &m.status_counts {
+        for (k, v) in &m.run.status_counts {
             *counts.entry(k.clone()).or_insert(0) += v;
         }
-        steps += m.trajectory_steps;
-        wall += m.wall_s;
-        if let Some(g) = m.gpu_s {
+        steps += m.run.trajectory_steps;
+        wall += m.run.wall_s;
+        if let Some(g) = m.run.gpu_s {
             *gpu.get_or_insert(0.0) += g;
         }
     }
-    let merged = Manifest {
-        data_file: name,
-        data_hash: file_hash(&tmp)?,
-        records: m0.points,
-        shard: None,
-        first_id: 0,
-        end_id: m0.points,
-        status_counts: counts.clone(),
-        trajectory_steps: steps,
-        wall_s: wall,
-        gpu_s: gpu,
-        ..m0.clone()
+    let name = out.file_name().map(|x| x.to_string_lossy().to_string()).unwrap_or_else(|| "merged.jsonl".into());
+    let join = |w: &mut dyn Write| -> std::io::Result<()> {
+        for (p, m) in &order {
+            std::io::copy(&mut std::fs::File::open(p.with_file_name(&m.data_file))?, w)?;
+        }
+        Ok(())
     };
-    let text = serde_json::to_string_pretty(&merged).map_err(|e| Error::Numerical(format!("cannot write the manifest: {e}")))? + "\n";
-    write_atomic(&manifest_path(out), &text)?;
-    std::fs::rename(&tmp, out).map_err(Error::io(out))?;
-    Ok(MergeSummary { shards: n, records: m0.points, status_counts: counts })
+    // The manifest goes in place first: the data file never appears without it.
+    let manifest = |tmp: &Path| -> Result<()> {
+        let run = Header {
+            shard: None,
+            first_id: 0,
+            end_id: m0.run.points,
+            status_counts: counts.clone(),
+            trajectory_steps: steps,
+            wall_s: wall,
+            gpu_s: gpu,
+            ..m0.run.clone()
+        };
+        let merged = Manifest { run, data_file: name.clone(), data_hash: file_hash(tmp)?, records: m0.run.points, ..m0.clone() };
+        let text = serde_json::to_string_pretty(&merged).map_err(|e| Error::Numerical(format!("cannot write the manifest: {e}")))? + "\n";
+        write_atomic(&manifest_path(out), &text)
+    };
+    write_atomic_with(out, join, manifest)?;
+    Ok(MergeSummary { shards: n, records: m0.run.points, status_counts: counts })
 }

@@ -3,10 +3,9 @@
 //! so an interrupted run never leaves a finished-looking file and `--resume` completes it
 //! byte-identical, and the manifest written beside the data.
 
-use super::dataset::{flat_columns, hash, status_counts_of, Column, SCHEMA_VERSION};
-use super::spec::{Sweep, SweepSpec};
+use super::dataset::{flat_columns, fnv1a64, fnv_text, hash, header, Column, Header, FNV_OFFSET, SCHEMA_VERSION};
+use super::spec::Sweep;
 use crate::error::{Error, Result};
-use crate::model::RotorSpec;
 use crate::reduced::Precision;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -154,15 +153,12 @@ pub struct Journal {
     pub status_counts: BTreeMap<String, usize>,
 }
 
-/// The manifest (dataset card) of a data file.
+/// The manifest (dataset card) of a data file: the run's [`Header`] and what is in the file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Manifest {
-    /// Layout version.
-    pub schema_version: u32,
-    /// The rotorsweep version that wrote it.
-    pub rotorsweep_version: String,
-    /// The sweep's name.
-    pub name: String,
+    /// What was run, on what, and how it went (its fields sit at the top level of the JSON).
+    #[serde(flatten)]
+    pub run: Header,
     /// `json` or `jsonl`.
     pub format: Format,
     /// The data file (a name in the manifest's folder).
@@ -171,40 +167,10 @@ pub struct Manifest {
     pub data_hash: String,
     /// Records in the data file.
     pub records: usize,
-    /// Points of the whole sweep.
-    pub points: usize,
-    /// The shard (absent: the whole sweep).
-    pub shard: Option<Shard>,
-    /// First point id in the file.
-    pub first_id: usize,
-    /// One past the last point id.
-    pub end_id: usize,
     /// Seed of a sampled sweep.
     pub seed: Option<u64>,
     /// Sampling method of a sampled sweep.
     pub method: Option<String>,
-    /// The sweep as parsed (defaults filled in).
-    pub sweep: SweepSpec,
-    /// FNV-1a 64 of the sweep's canonical JSON.
-    pub sweep_hash: String,
-    /// The model as run (overrides applied).
-    pub model: RotorSpec,
-    /// FNV-1a 64 of the model's canonical JSON.
-    pub model_hash: String,
-    /// `gpu` or `cpu`.
-    pub backend: String,
-    /// The adapter or the CPU's threads.
-    pub adapter: String,
-    /// Kernel precision.
-    pub precision: Precision,
-    /// Points per status.
-    pub status_counts: BTreeMap<String, usize>,
-    /// Trajectory steps integrated.
-    pub trajectory_steps: u64,
-    /// Wall time [s] (summed over resumed parts and merged shards).
-    pub wall_s: f64,
-    /// GPU time from timestamp queries [s].
-    pub gpu_s: Option<f64>,
     /// The columns of a flat record (JSON Lines).
     pub columns: Vec<Column>,
 }
@@ -223,36 +189,46 @@ pub fn run_key(sweep: &Sweep, backend: &str, precision: Precision, format: Forma
 pub fn file_hash(path: &Path) -> Result<String> {
     use std::io::Read;
     let mut f = std::fs::File::open(path).map_err(Error::io(path))?;
-    let mut h: u64 = 0xcbf29ce484222325;
+    let mut h = FNV_OFFSET;
     let mut buf = vec![0u8; 1 << 20];
     loop {
         let n = f.read(&mut buf).map_err(Error::io(path))?;
         if n == 0 {
             break;
         }
-        for &b in &buf[..n] {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x100000001b3);
-        }
+        h = fnv1a64(h, &buf[..n]);
     }
-    Ok(format!("fnv1a64:{h:016x}"))
+    Ok(fnv_text(h))
 }
 
-/// Write `text` to `path` atomically (a temporary file in the same folder, synced, renamed).
-pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
+/// Write `path` atomically: `fill` writes a temporary file in the same folder (buffered), which
+/// is synced and renamed to `path`; on any error the temporary file is removed and `path` is
+/// untouched. `before_rename` runs between the sync and the rename (e.g. to write a manifest
+/// first, so that a data file never appears without its manifest).
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    before_rename: impl FnOnce(&Path) -> Result<()>,
+) -> Result<()> {
     let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
     let io = Error::io(path);
     let write = || -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        fill(&mut w)?;
+        w.flush()?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()
     };
-    write().map_err(&io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    let done = write().map_err(&io).and_then(|_| before_rename(&tmp)).and_then(|_| std::fs::rename(&tmp, path).map_err(&io));
+    if done.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        io(e)
-    })
+    }
+    done
+}
+
+/// Write `text` to `path` atomically ([`write_atomic_with`]).
+pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
+    write_atomic_with(path, |w| w.write_all(text.as_bytes()), |_| Ok(()))
 }
 
 /// The partial data file of a run being written, chunk by chunk, with its journal.
@@ -373,30 +349,13 @@ pub fn manifest(
     let s = &sweep.rotor.spec;
     let sample = sweep.spec.sample.as_ref();
     Ok(Manifest {
-        schema_version: SCHEMA_VERSION,
-        rotorsweep_version: env!("CARGO_PKG_VERSION").into(),
-        name: sweep.spec.name.clone(),
+        run: header(sweep, shard, range.clone(), backend, adapter.into(), precision, j),
         format,
         data_file: data.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default(),
         data_hash: file_hash(data)?,
         records: range.len(),
-        points: sweep.len(),
-        shard,
-        first_id: range.start,
-        end_id: range.end,
         seed: sample.map(|x| x.seed),
         method: sample.map(|x| serde_json::to_value(x.method).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()),
-        sweep: sweep.spec.clone(),
-        sweep_hash: hash(&sweep.spec),
-        model: s.clone(),
-        model_hash: hash(s),
-        backend: backend.into(),
-        adapter: adapter.into(),
-        precision,
-        status_counts: status_counts_of(&j.status_counts),
-        trajectory_steps: j.steps,
-        wall_s: j.wall_s,
-        gpu_s: j.gpu_s,
         columns: flat_columns(s.cracks.len(), s.discs.len(), s.ambs.len()),
     })
 }

@@ -100,15 +100,6 @@ pub fn basis_at(sweep: &Sweep, speed: f64) -> Result<Basis> {
 pub fn record(sweep: &Sweep, id: usize, params: Params, rotor: &crate::model::Rotor, run: &ReducedRun) -> Record {
     let mut status = run.status();
     let mut positions = reduced_positions(rotor, sweep.node, run);
-    let finite = positions.iter().all(|p| {
-        let mut all = p.horizontal.iter().chain(&p.vertical);
-        all.all(|h| h.amplitude.is_finite() && h.phase.is_finite())
-            && p.axial.iter().chain(&p.torsional).flatten().all(|h| h.amplitude.is_finite() && h.phase.is_finite())
-            && p.control_current
-                .iter()
-                .flat_map(|c| c.horizontal.iter().chain(&c.vertical))
-                .all(|h| h.amplitude.is_finite() && h.phase.is_finite())
-    });
     let channels: Vec<ChannelFeatures> = run
         .displacement
         .iter()
@@ -119,9 +110,10 @@ pub fn record(sweep: &Sweep, id: usize, params: Params, rotor: &crate::model::Ro
             ptp: c.peak_to_peak,
         })
         .collect();
-    let features_finite = channels.iter().all(|c| c.ptp.is_finite() && c.amp.iter().chain(&c.phase).all(|x| x.is_finite()));
+    // The channels hold every harmonic the positions show (and the peak-to-peak values).
+    let finite = channels.iter().all(|c| c.ptp.is_finite() && c.amp.iter().chain(&c.phase).all(|x| x.is_finite()));
     let mut channels = channels;
-    if !finite || !features_finite || status == RunStatus::Diverged {
+    if !finite || status == RunStatus::Diverged {
         status = RunStatus::Diverged;
         positions.clear();
         channels.clear();

@@ -182,13 +182,24 @@ pub struct Design {
     pub count: u32,
     /// Sobol' direction numbers per dimension (empty for the other methods).
     directions: Vec<[u32; 32]>,
+    /// Per-dimension keys: the LHS permutation's, or the Sobol' scramble seed.
+    keys: Vec<u32>,
+    /// The Sobol' index shuffle.
+    shuffle: u32,
 }
 
 impl Design {
     /// A design of `count` samples over `dims` dimensions (Sobol': at most [`SOBOL_DIMS`]).
     pub fn new(method: Method, seed: u64, count: u32, dims: usize) -> Self {
         let directions = if method == Method::Sobol { (0..dims).map(sobol_directions).collect() } else { Vec::new() };
-        Design { method, seed, count, directions }
+        let keys = (0..dims as u64)
+            .map(|d| match method {
+                Method::Lhs => hash3(seed, 0x4c48_5300 + d, 0) as u32,
+                Method::Sobol => hash3(seed, 0x536f_626f + 1 + d, 0) as u32,
+                Method::Random => 0,
+            })
+            .collect();
+        Design { method, seed, count, directions, keys, shuffle: hash3(seed, 0x536f_626f, 0) as u32 }
     }
 
     /// Coordinate `d` of sample `i`, in [0, 1).
@@ -202,18 +213,16 @@ impl Design {
         match self.method {
             Method::Random => uniform(self.seed, stream, i as u64),
             Method::Lhs => {
-                let key = hash3(self.seed, 0x4c48_5300 + stream, 0) as u32;
-                let cell = permute(i, self.count, key);
+                let cell = permute(i, self.count, self.keys[d]);
                 let u = uniform(self.seed, 0x4c48_5300_0000 + stream, i as u64);
                 (cell as f64 + u) / self.count as f64
             }
             Method::Sobol => {
                 // One shuffle of the index for the whole design (Burley §4), then an Owen
                 // scramble per dimension.
-                let shuffle = hash3(self.seed, 0x536f_626f, 0) as u32;
-                let j = owen_scramble(i, shuffle);
+                let j = owen_scramble(i, self.shuffle);
                 let bits = sobol_bits(j, &self.directions[d]);
-                let x = owen_scramble(bits, hash3(self.seed, 0x536f_626f + 1 + stream, 0) as u32);
+                let x = owen_scramble(bits, self.keys[d]);
                 // 32 bits plus a hashed tail below them, so values are not on a 2^-32 lattice.
                 let tail = uniform(self.seed, 0x536f_0000_0000 + stream, i as u64);
                 (x as f64 + tail) / 4294967296.0
