@@ -642,7 +642,7 @@ fn smoke_runs_end_to_end_as_json_lines() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let man: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("smoke.manifest.json")).unwrap()).unwrap();
     let text = std::fs::read_to_string(&out).unwrap();
-    assert_eq!(text.lines().count(), 4);
+    assert_eq!(text.lines().count(), 8);
     for l in text.lines() {
         check_schema(l, man["columns"].as_array().unwrap());
         let r: serde_json::Value = serde_json::from_str(l).unwrap();
@@ -650,6 +650,6 @@ fn smoke_runs_end_to_end_as_json_lines() {
         assert_eq!(r["n_cracks"], 2);
         assert_eq!(r["crack_element"], serde_json::json!([42, 19]), "the default rig's CR1 and CR2");
     }
-    assert_eq!(man["status_counts"]["ok"], 4);
+    assert_eq!(man["status_counts"]["ok"], 8);
     assert_eq!(man["backend"], "cpu");
 }

@@ -1,16 +1,16 @@
 //! GPU backend. Without a device: the kernel's WGSL validates with naga (f32 and f64, through the
-//! SPIR-V writer) and every host-shared struct has naga's layout. On an adapter (lavapipe in CI,
-//! `ROTORSWEEP_GPU=require`): the smoke kernel. The reduced kernel against its f32 mirror
-//! (bit-exact on a CPU adapter) for 64 random points through closure-line transitions,
-//! independent of workgroup size, chunk length, batch split and 2-D grids, and the f32/f64
-//! kernels against the CPU f64 reduced model, are written but ignored: they fail today (the
-//! kernel departs from the mirror after the first steps on lavapipe; docs/GPU.md, issue 10).
-//! With `ROTORSWEEP_GPU=off`, or in `auto` on a Linux machine without any Vulkan driver, the
-//! device tests are compiled as ignored, so the skip is visible in the test summary (build.rs).
+//! SPIR-V writer), every host-shared struct has naga's layout, and the exact-float SPIR-V has a
+//! `NoContraction` on every float operation and parses back. On an adapter (lavapipe in CI,
+//! `ROTORSWEEP_GPU=require`): the smoke kernel; the reduced kernel against its f32 mirror, bit
+//! for bit on a CPU adapter, for 64 random points through closure-line transitions, independent
+//! of workgroup size, chunk length, batch split and 2-D grids; the f64 kernel against the CPU f64
+//! reduced model. With `ROTORSWEEP_GPU=off`, or in `auto` on a Linux machine without any Vulkan
+//! driver, the device tests are compiled as ignored, so the skip is visible in the test summary
+//! (build.rs).
 
 use crate::common::case_options as options;
-use rotorsweep::gpu::ensemble::{advance_gpu, GpuOptions};
-use rotorsweep::gpu::shader;
+use rotorsweep::gpu::ensemble::{advance_gpu, shader_path, GpuOptions, ShaderPath};
+use rotorsweep::gpu::{shader, spirv};
 use rotorsweep::gpu::{smoke_cpu, GpuContext, Policy};
 use rotorsweep::model::Rotor;
 use rotorsweep::reduced::basis::{build, Basis, Truncation};
@@ -183,78 +183,151 @@ where
     bytemuck::cast_slice(s).to_vec()
 }
 
-#[test]
-#[ignore = "known failure (issue 10): on lavapipe the WGSL kernel differs from its f32 mirror by 1 ulp from stage 2 of step 1 (docs/GPU.md), and one step per dispatch makes this test ~20 min there; run with --ignored to debug"]
-fn reduced_kernel_matches_f32_mirror_and_is_invariant() {
-    // 64 random points, 1024 steps (2 revolutions at 512 steps/rev: every crack breathes twice,
-    // its closure line moving through open, partly open and closed), on the f32 mirror and on the
-    // GPU with two workgroup sizes, several chunk lengths, batch splits and forced 2-D grids.
-    std::env::set_var(rotorsweep::gpu::ensemble::EXPERIMENTAL_ENV, "1");
-    let ctx = context();
-    eprintln!("reduced kernel on {}", ctx.describe());
-    let (basis, rotors, opts) = random_points(64, 7, 1e-5);
-    let mut cpu = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
-    let steps = 1024u32;
-    let lay = cpu.shared.layout;
-    for i in 0..cpu.len() {
-        kernel::advance(&lay, &cpu.data, &cpu.traj[i], &cpu.ints[i], &mut cpu.state[i], &mut cpu.state_ints[i], steps);
+/// The SPIR-V opcodes `spirv::add_no_contraction` decorates (SPIR-V 1.6 §3.52.13: OpFNegate,
+/// OpFAdd, OpFSub, OpFMul, OpFDiv, OpFRem, OpFMod, the vector/matrix products, OpDot), written
+/// out here independently of the library's list.
+const FLOAT_OPS: [u32; 14] = [127, 129, 131, 133, 136, 140, 141, 142, 143, 144, 145, 146, 147, 148];
+
+/// (opcode, words) of every instruction of a SPIR-V module.
+fn instructions(words: &[u32]) -> Vec<(u32, &[u32])> {
+    let mut out = Vec::new();
+    let mut at = 5;
+    while at < words.len() {
+        let n = (words[at] >> 16) as usize;
+        assert!(n > 0 && at + n <= words.len(), "instruction at word {at}");
+        out.push((words[at] & 0xffff, &words[at..at + n]));
+        at += n;
     }
-    let updates: u32 = cpu.state_ints.iter().map(|s| s.updates).min().unwrap();
-    assert!(updates > 50, "every trajectory's closure line moves (fewest steps with an update: {updates})");
-    let want = state_bits(&cpu.state);
-    let exact = ctx.info.device_type == wgpu::DeviceType::Cpu;
+    out
+}
+
+#[test]
+fn exact_spirv_marks_every_float_operation_no_contraction() {
+    // Without a device: naga's SPIR-V of the kernel, and the exact-float module made from it,
+    // which must differ only by one `OpDecorate %r NoContraction` (opcode 71, decoration 42) per
+    // float arithmetic result, placed in the annotation section (before the first type), and
+    // parse back with naga's SPIR-V front end.
+    for p in [Precision::F32, Precision::F64] {
+        let plain = spirv::spirv_of(&shader::source(p, 64), shader::ENTRY).unwrap();
+        let (exact, n) = spirv::exact_kernel(p, 64).unwrap();
+        let ops: Vec<u32> = instructions(&plain).iter().filter(|(op, _)| FLOAT_OPS.contains(op)).map(|(_, w)| w[2]).collect();
+        assert!(ops.len() > 300, "{p:?}: the kernel has {} float operations", ops.len());
+        assert_eq!(n, ops.len(), "{p:?}");
+        assert_eq!(exact.len(), plain.len() + 3 * n, "{p:?}");
+        let ins = instructions(&exact);
+        let decorated: Vec<u32> = ins.iter().filter(|(op, w)| *op == 71 && w.len() == 3 && w[2] == 42).map(|(_, w)| w[1]).collect();
+        assert_eq!(decorated, ops, "{p:?}: one NoContraction per float result, in order");
+        let last_decoration = ins.iter().rposition(|(op, _)| *op == 71 || *op == 72).unwrap();
+        let first_type = ins.iter().position(|(op, _)| (19..=39).contains(op)).unwrap();
+        assert!(last_decoration < first_type, "{p:?}: decorations precede the types");
+        naga::front::spv::parse_u8_slice(bytemuck::cast_slice(&exact), &Default::default())
+            .unwrap_or_else(|e| panic!("{p:?}: the exact SPIR-V does not parse back: {e}"));
+    }
+    let mut garbage = vec![0x0723_0203, 0, 0, 0, 0, 5 << 16 | 129, 1, 2];
+    assert!(spirv::add_no_contraction(&mut garbage).is_err(), "truncated instruction refused");
+    assert!(spirv::add_no_contraction(&mut vec![1, 2, 3]).is_err(), "bad magic refused");
+}
+
+/// True when the GPU must reproduce the CPU kernel bit for bit: a CPU adapter (IEEE division and
+/// square root, no FMA unit of its own to contract with) running the exact-float SPIR-V, in
+/// which every float operation is `NoContraction`. Hardware divides and takes square roots to
+/// within a few ulp only (Vulkan allows 2.5 ulp), so there the comparison has a tolerance.
+fn bit_exact(ctx: &GpuContext) -> bool {
+    ctx.info.device_type == wgpu::DeviceType::Cpu && shader_path(ctx).unwrap() == ShaderPath::ExactSpirv
+}
+
+/// Run every trajectory of `ens` for `steps` steps on the CPU kernel.
+fn on_cpu<T: Real>(ens: &mut Ensemble<T>, steps: u32) {
+    let lay = ens.shared.layout;
+    for i in 0..ens.len() {
+        kernel::advance(&lay, &ens.data, &ens.traj[i], &ens.ints[i], &mut ens.state[i], &mut ens.state_ints[i], steps);
+    }
+}
+
+/// Compare a GPU ensemble with the CPU kernel's after the same steps: bit for bit where
+/// [`bit_exact`], else the modal state within `tol` of its size.
+fn compare<T: Real + bytemuck::Pod>(name: &str, gpu: &Ensemble<T>, cpu: &Ensemble<T>, steps: u32, exact: bool, tol: f64)
+where
+    State<T>: bytemuck::Pod,
+{
+    for i in 0..gpu.len() {
+        assert_eq!(gpu.state_ints[i].steps, steps, "{name}: point {i} took {} steps", gpu.state_ints[i].steps);
+        if exact {
+            assert_eq!(bytemuck::bytes_of(&gpu.state_ints[i]), bytemuck::bytes_of(&cpu.state_ints[i]), "{name}: point {i} integer state");
+            assert!(
+                bytemuck::bytes_of(&gpu.state[i]) == bytemuck::bytes_of(&cpu.state[i]),
+                "{name}: point {i}: GPU state differs from the CPU kernel"
+            );
+        } else {
+            let scale = cpu.state[i].eta.iter().fold(0f64, |m, x| m.max(x.to_f64().abs()));
+            for (a, b) in gpu.state[i].eta.iter().zip(&cpu.state[i].eta) {
+                let (a, b) = (a.to_f64(), b.to_f64());
+                assert!((a - b).abs() <= tol * scale, "{name}: point {i}: {a} vs {b}");
+            }
+        }
+    }
+}
+
+#[test]
+#[cfg_attr(
+    rotorsweep_gpu_skip,
+    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
+)]
+fn reduced_kernel_matches_f32_mirror_and_is_invariant() {
+    // 64 random points (ψ, depths a/D 0.05–0.35, unbalance, gains ±30 %), 1024 steps: 2
+    // revolutions at 512 steps/rev, every crack breathing twice, its closure line moving through
+    // open, partly open and closed. The GPU against the f32 mirror, bit for bit on lavapipe; and
+    // 256 steps with other workgroup sizes, chunk lengths, batch splits and forced 2-D grids,
+    // which must give the same bits as each other on any adapter.
+    let ctx = context();
+    let exact = bit_exact(&ctx);
+    eprintln!("reduced kernel on {} (bit-exact comparison: {exact})", ctx.describe());
+    let (basis, rotors, opts) = random_points(64, 7, 1e-5);
+    let mut long = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
+    on_cpu(&mut long, 1024);
+    let updates: u32 = long.state_ints.iter().map(|s| s.updates).min().unwrap();
+    assert!(updates > 300, "every trajectory's closure line moves (fewest steps with an update: {updates} of 1024)");
+    let mut short = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
+    on_cpu(&mut short, 256);
+    let state_size = size_of::<State<f32>>() as u64;
     let configs = [
-        ("workgroup 64, one chunk", GpuOptions { chunk_steps: Some(steps), ..Default::default() }),
+        ("workgroup 64, one chunk", 1024, GpuOptions { chunk_steps: Some(1024), ..Default::default() }),
         (
-            "workgroup 64, chunks of 300, batches of 5, 2-D grid",
+            "workgroup 64, chunks of 100, batches of 5, 2-D grid",
+            256,
             GpuOptions {
-                chunk_steps: Some(300),
-                max_binding_bytes: Some(5 * size_of::<State<f32>>() as u64),
+                chunk_steps: Some(100),
+                max_binding_bytes: Some(5 * state_size),
                 max_groups_per_dim: Some(1),
                 ..Default::default()
             },
         ),
         (
-            "workgroup 8, chunks of 700, 2-D grid",
-            GpuOptions { workgroup: 8, chunk_steps: Some(700), max_groups_per_dim: Some(3), ..Default::default() },
+            "workgroup 8, chunks of 70, 2-D grid",
+            256,
+            GpuOptions { workgroup: 8, chunk_steps: Some(70), max_groups_per_dim: Some(3), ..Default::default() },
         ),
     ];
-    let mut first: Option<Vec<u8>> = None;
-    for (name, o) in configs {
+    let mut first_short: Option<Vec<u8>> = None;
+    for (name, steps, o) in configs {
         let mut g = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
         g.max_steps = steps as u64;
         let t0 = std::time::Instant::now();
         let stats = advance_gpu(&ctx, &mut g, &o).unwrap();
         eprintln!("{name}: {stats:?}, {:.1} s", t0.elapsed().as_secs_f64());
-        for (i, (a, b)) in g.state_ints.iter().zip(&cpu.state_ints).enumerate() {
-            assert_eq!(a.steps, steps, "{name}: point {i} took {} steps", a.steps);
-            if exact {
-                assert_eq!(bytemuck::bytes_of(a), bytemuck::bytes_of(b), "{name}: point {i} integer state");
+        assert_eq!(stats.shader, Some(shader_path(&ctx).unwrap()));
+        // Off a bit-exact adapter: the f32 mirror's own rounding noise over these steps is far
+        // below 1e-4 of the state (the f32 mirror tracks f64 to 1e-3 on 1X over whole runs).
+        compare(name, &g, if steps == 1024 { &long } else { &short }, steps, exact, 1e-4);
+        if steps == 256 {
+            // Invariance on one adapter: the 256-step configurations bit-identical to each other.
+            let got = state_bits(&g.state);
+            match &first_short {
+                None => first_short = Some(got),
+                Some(f) => assert!(f == &got, "{name}: result depends on workgroup, chunk or batch"),
             }
-        }
-        if exact {
-            // lavapipe runs the WGSL's f32 operations in the mirror's order, without contraction.
-            for i in 0..g.len() {
-                let (a, b) = (bytemuck::bytes_of(&g.state[i]), bytemuck::bytes_of(&cpu.state[i]));
-                assert!(a == b, "{name}: point {i}: GPU state differs from the f32 mirror");
-            }
-        } else {
-            // Hardware may fuse a·b + c: compare the modal state to 1e-4 of its size.
-            for i in 0..g.len() {
-                let scale = cpu.state[i].eta.iter().fold(0f32, |m, x| m.max(x.abs()));
-                for (a, b) in g.state[i].eta.iter().zip(&cpu.state[i].eta) {
-                    assert!((a - b).abs() <= 1e-4 * scale, "{name}: point {i}: {a} vs {b}");
-                }
-            }
-        }
-        // Invariance on one adapter: every configuration bit-identical to the first.
-        let got = state_bits(&g.state);
-        match &first {
-            None => first = Some(got),
-            Some(f) => assert!(f == &got, "{name}: result depends on workgroup, chunk or batch"),
         }
     }
-    assert!(!exact || first.as_ref() == Some(&want));
 }
 
 /// Relative deviation of 1X and 2X of every displacement channel (largest), with the harmonic
@@ -273,23 +346,46 @@ fn worst_1x_2x(a: &rotorsweep::reduced::ReducedRun, b: &rotorsweep::reduced::Red
 }
 
 #[test]
-#[ignore = "known failure (issue 10): on lavapipe the WGSL kernel differs from its f32 mirror by 1 ulp from stage 2 of step 1 (docs/GPU.md), and one step per dispatch makes this test ~20 min there; run with --ignored to debug"]
+#[cfg_attr(
+    rotorsweep_gpu_skip,
+    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
+)]
 fn gpu_f32_and_f64_match_the_cpu_f64_reduced_model() {
-    // Steady state of 3 points spanning ψ, depth and gains: 1X and 2X of every displacement
-    // channel within 1e-3 relative of the CPU f64 reduced model (the f32 mirror's own deviation
-    // from f64 is ≤ 1e-3 on 1X/2X, tests/reduced.rs).
-    std::env::set_var(rotorsweep::gpu::ensemble::EXPERIMENTAL_ENV, "1");
+    // 8 random points spanning ψ, depth and gains. On hardware: the steady state, 1X and 2X of
+    // every displacement channel within 1e-3 relative of the CPU f64 reduced model (the f32
+    // mirror's own deviation from f64 is ≤ 1e-3 on 1X/2X, tests/reduced.rs). On a bit-exact
+    // adapter (lavapipe) the f64 kernel runs 1024 steps and must equal the CPU f64 reduced
+    // model bit for bit (a steady state is 30+ revolutions, about 10 min of lavapipe per
+    // precision); the f32 kernel's steady state is checked there end to end, records identical
+    // to the CPU backend's and within 1e-3 of f64, by `run_smoke_on_the_gpu_backend_…`
+    // (tests/sweep.rs), and its steps bit for bit by `reduced_kernel_matches_f32_mirror_…`.
     let ctx = context();
-    let (basis, rotors, opts) = random_points(3, 11, 1e-5);
+    let (basis, rotors, opts) = random_points(8, 11, 1e-5);
+    if bit_exact(&ctx) {
+        if !ctx.has_f64() {
+            eprintln!("{} has no SHADER_F64: the f64 kernel is not checked here", ctx.info.name);
+            return;
+        }
+        let steps = 1024;
+        let mut cpu = Ensemble::<f64>::new(&basis, &rotors, &opts).unwrap();
+        on_cpu(&mut cpu, steps);
+        let mut g = Ensemble::<f64>::new(&basis, &rotors, &opts).unwrap();
+        g.max_steps = steps as u64;
+        let stats = advance_gpu(&ctx, &mut g, &GpuOptions::default()).unwrap();
+        eprintln!("f64 kernel, {steps} steps: {stats:?}");
+        compare("f64 kernel", &g, &cpu, steps, true, 0.0);
+        return;
+    }
     let mut reference = Ensemble::<f64>::new(&basis, &rotors, &opts).unwrap();
     reference.advance_cpu(4096);
+    let n = rotors.len();
     let mut g32 = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
     advance_gpu(&ctx, &mut g32, &GpuOptions::default()).unwrap();
-    let mut runs = vec![("f32", (0..3).map(|i| g32.result(i, &rotors[i], &basis, &opts[i], Precision::F32, 0.0, 0.0)).collect::<Vec<_>>())];
+    let mut runs = vec![("f32", (0..n).map(|i| g32.result(i, &rotors[i], &basis, &opts[i], Precision::F32, 0.0, 0.0)).collect::<Vec<_>>())];
     if ctx.has_f64() {
         let mut g64 = Ensemble::<f64>::new(&basis, &rotors, &opts).unwrap();
         advance_gpu(&ctx, &mut g64, &GpuOptions::default()).unwrap();
-        runs.push(("f64", (0..3).map(|i| g64.result(i, &rotors[i], &basis, &opts[i], Precision::F64, 0.0, 0.0)).collect()));
+        runs.push(("f64", (0..n).map(|i| g64.result(i, &rotors[i], &basis, &opts[i], Precision::F64, 0.0, 0.0)).collect()));
     } else {
         eprintln!("{} has no SHADER_F64: the f64 kernel is not checked here", ctx.info.name);
     }

@@ -97,25 +97,30 @@ fn bad_sweep_files_are_refused_with_the_field_named() {
     assert_eq!(out.status.code(), Some(2));
 }
 
-fn run_smoke(backend: &str, dir: &Path) -> serde_json::Value {
-    let out_file = dir.join(format!("smoke-{backend}.json"));
-    let out = bin().args(["run", "--backend", backend, "--out"]).arg(&out_file).arg(sweeps_dir().join("smoke.json")).output().unwrap();
+fn run_smoke(backend: &str, precision: &str, dir: &Path) -> serde_json::Value {
+    let out_file = dir.join(format!("smoke-{backend}-{precision}.json"));
+    let out = bin()
+        .args(["run", "--backend", backend, "--precision", precision, "--out"])
+        .arg(&out_file)
+        .arg(sweeps_dir().join("smoke.json"))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{backend}: {}", String::from_utf8_lossy(&out.stderr));
     let names: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
     assert!(!names.iter().any(|n| n.contains("partial")), "no temporary file left: {names:?}");
     serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap()
 }
 
-fn check_smoke(v: &serde_json::Value, backend: &str) {
+fn check_smoke(v: &serde_json::Value, backend: &str, precision: &str) {
     let h = &v["header"];
     assert_eq!(h["schema_version"], 2);
     assert_eq!(h["backend"], backend);
-    assert_eq!(h["precision"], "f32");
-    assert_eq!(h["points"], 4);
+    assert_eq!(h["precision"], precision);
+    assert_eq!(h["points"], 8);
     assert!(h["sweep_hash"].as_str().unwrap().starts_with("fnv1a64:"));
-    assert_eq!(h["status_counts"]["ok"], 4, "{}", h["status_counts"]);
+    assert_eq!(h["status_counts"]["ok"], 8, "{}", h["status_counts"]);
     let recs = v["records"].as_array().unwrap();
-    assert_eq!(recs.len(), 4);
+    assert_eq!(recs.len(), 8);
     for (i, r) in recs.iter().enumerate() {
         assert_eq!(r["id"], i);
         assert_eq!(r["status"], "ok");
@@ -132,15 +137,17 @@ fn check_smoke(v: &serde_json::Value, backend: &str) {
             assert!(v0.abs() > 1e-3 && v0.abs() > 1e6 * h0.abs(), "point {i} {}: static currents v {v0} h {h0}", p["name"]);
         }
     }
+    // Row-major, ψ fastest: ψ, then CR1's depth, then the P gain scale.
     assert_eq!(recs[1]["params"]["psi_deg"], 180.0);
-    assert_eq!(recs[2]["params"]["p_scale"], 1.1);
+    assert_eq!(recs[2]["params"]["cracks"][0]["depth_m"], 0.0264);
+    assert_eq!(recs[4]["params"]["p_scale"], 1.1);
 }
 
 #[test]
 fn run_smoke_on_the_cpu_backend_matches_simulate_reduced() {
     let dir = scratch("cpu");
-    let v = run_smoke("cpu", &dir);
-    check_smoke(&v, "cpu");
+    let v = run_smoke("cpu", "f32", &dir);
+    check_smoke(&v, "cpu", "f32");
     // Points 0 and 1 (ψ 0° and 180°, nominal gains) through `simulate --reduced --precision f32`
     // with the sweep's run settings: the same kernel on the same buffers, so the same record to
     // the bit (the values themselves are checked against the full order in tests/reduced.rs).
@@ -154,6 +161,8 @@ fn run_smoke_on_the_cpu_backend_matches_simulate_reduced() {
                 "--json",
                 "--psi",
                 psi,
+                "--steps-per-rev",
+                "256",
                 "--tolerance",
                 "1e-4",
                 "--record-revs",
@@ -171,45 +180,112 @@ fn run_smoke_on_the_cpu_backend_matches_simulate_reduced() {
 }
 
 #[test]
-fn gpu_backend_refuses_while_the_kernel_is_not_validated() {
-    // A wrong result must never look right: until the WGSL kernel reproduces its mirror, the GPU
-    // backend refuses (exit 1, engine not available), writes nothing, and `auto` uses the CPU.
+#[cfg_attr(
+    rotorsweep_gpu_skip,
+    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
+)]
+fn wgsl_kernel_refuses_unless_asked_for() {
+    // A wrong result must never look right: the WGSL kernel (the path of adapters that cannot
+    // load SPIR-V as it is; forced here with ROTORSWEEP_GPU_SHADER=wgsl) lets the driver contract
+    // float operations and is not validated, so `--backend gpu` refuses it (exit 1, nothing
+    // written) unless ROTORSWEEP_GPU_EXPERIMENTAL=1. A bad value of the variable is exit 2.
     let dir = scratch("refuse");
     let out_file = dir.join("out.json");
-    let out = bin()
-        .env_remove("ROTORSWEEP_GPU_EXPERIMENTAL")
-        .args(["run", "--backend", "gpu", "--out"])
-        .arg(&out_file)
-        .arg(sweeps_dir().join("smoke.json"))
-        .output()
-        .unwrap();
+    let run = |shader: &str| {
+        bin()
+            .env_remove("ROTORSWEEP_GPU_EXPERIMENTAL")
+            .env("ROTORSWEEP_GPU_SHADER", shader)
+            .args(["run", "--backend", "gpu", "--out"])
+            .arg(&out_file)
+            .arg(sweeps_dir().join("smoke.json"))
+            .output()
+            .unwrap()
+    };
+    let out = run("wgsl");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("not validated") && err.contains("--backend cpu"), "{err}");
     assert!(!out_file.exists());
+    let out = run("bogus");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("ROTORSWEEP_GPU_SHADER") && err.contains("exact or wgsl"), "{err}");
+    assert!(!out_file.exists());
+}
+
+/// Relative deviation of 1X and 2X of the lateral displacement channels (`node_y`, `node_z`,
+/// `amb*_y`, `amb*_z`) of two JSON Lines records (largest), with the reduced-model criterion's
+/// floor: a harmonic below 5 % of its channel's 1X relative to 1X.
+fn worst_1x_2x(a: &serde_json::Value, b: &serde_json::Value) -> f64 {
+    let mut w: f64 = 0.0;
+    for (key, vb) in b.as_object().unwrap() {
+        let lateral = key.ends_with("_y_amp") || key.ends_with("_z_amp");
+        if !lateral || key.contains("current") {
+            continue;
+        }
+        let amp = |v: &serde_json::Value, k: usize| v[k].as_f64().unwrap();
+        let one = amp(vb, 1);
+        for k in [1, 2] {
+            let (x, y) = (amp(&a[key], k), amp(vb, k));
+            let denom = if y < 0.05 * one { one } else { y };
+            w = w.max((x - y).abs() / denom);
+        }
+    }
+    w
+}
+
+/// `run sweeps/smoke.json --format jsonl` on a backend and precision: the record lines and the
+/// manifest.
+fn smoke_jsonl(backend: &str, precision: &str, dir: &Path) -> (Vec<String>, serde_json::Value) {
+    let out_file = dir.join(format!("smoke-{backend}-{precision}.jsonl"));
+    let out = bin()
+        .args(["run", "--backend", backend, "--precision", precision, "--format", "jsonl", "--out"])
+        .arg(&out_file)
+        .arg(sweeps_dir().join("smoke.json"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{backend} {precision}: {}", String::from_utf8_lossy(&out.stderr));
+    let man = dir.join(format!("smoke-{backend}-{precision}.manifest.json"));
+    let man: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(man).unwrap()).unwrap();
+    (std::fs::read_to_string(&out_file).unwrap().lines().map(String::from).collect(), man)
 }
 
 #[test]
-#[ignore = "known failure (issue 10): the WGSL kernel differs from its f32 mirror by 1 ulp on lavapipe (docs/GPU.md); run with --ignored to debug"]
+#[cfg_attr(
+    rotorsweep_gpu_skip,
+    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
+)]
 fn run_smoke_on_the_gpu_backend_matches_the_cpu_backend() {
-    std::env::set_var("ROTORSWEEP_GPU_EXPERIMENTAL", "1");
+    // `run sweeps/smoke.json --backend gpu --format jsonl` end to end (8 points over ψ, CR1
+    // depth and P gain, to steady state): on a CPU adapter running the exact-float SPIR-V
+    // (lavapipe) the dataset's record lines are the CPU backend's byte for byte (same kernel,
+    // same operations, same rounding); on hardware 1X and 2X within 1e-4 of them. Either way 1X
+    // and 2X of the lateral channels within 1e-3 of the CPU f64 reduced model (the f32 mirror's
+    // bound against f64, tests/reduced.rs).
     let dir = scratch("gpu");
-    let g = run_smoke("gpu", &dir);
-    check_smoke(&g, "gpu");
-    let c = run_smoke("cpu", &dir);
-    // The GPU runs the f32 mirror's operations: on a CPU adapter (lavapipe) the records are
-    // identical; on hardware (fused multiply-add) within 1e-4 of 1X.
-    let exact = g["header"]["adapter"].as_str().unwrap().contains(", Cpu,");
-    for (rg, rc) in g["records"].as_array().unwrap().iter().zip(c["records"].as_array().unwrap()) {
+    let (g, gm) = smoke_jsonl("gpu", "f32", &dir);
+    let (c, _) = smoke_jsonl("cpu", "f32", &dir);
+    let (f, _) = smoke_jsonl("cpu", "f64", &dir);
+    assert_eq!(gm["backend"], "gpu");
+    assert_eq!(gm["precision"], "f32");
+    assert_eq!(gm["status_counts"]["ok"], 8, "{}", gm["status_counts"]);
+    assert!(gm["gpu_s"].as_f64().is_some_and(|t| t > 0.0) || gm["gpu_s"].is_null(), "{}", gm["gpu_s"]);
+    let adapter = gm["adapter"].as_str().unwrap().to_string();
+    let exact = adapter.contains(", Cpu,") && adapter.contains("Vulkan");
+    eprintln!("smoke on {adapter}: bit-exact comparison {exact}, GPU time {} s, wall {} s", gm["gpu_s"], gm["wall_s"]);
+    assert_eq!((g.len(), c.len(), f.len()), (8, 8, 8));
+    for i in 0..8 {
+        let (rg, rc, rf): (serde_json::Value, serde_json::Value, serde_json::Value) =
+            (serde_json::from_str(&g[i]).unwrap(), serde_json::from_str(&c[i]).unwrap(), serde_json::from_str(&f[i]).unwrap());
+        assert_eq!(rg["status"], "ok", "point {i}");
         if exact {
-            assert_eq!(rg["positions"], rc["positions"], "point {}", rg["id"]);
+            assert_eq!(g[i], c[i], "point {i}: GPU record differs from the CPU backend's");
         } else {
-            let (a, b) = (
-                rg["positions"][0]["horizontal"][1]["amplitude"].as_f64().unwrap(),
-                rc["positions"][0]["horizontal"][1]["amplitude"].as_f64().unwrap(),
-            );
-            assert!((a - b).abs() <= 1e-4 * b, "point {}: {a} vs {b}", rg["id"]);
+            let w = worst_1x_2x(&rg, &rc);
+            assert!(w <= 1e-4, "point {i}: GPU vs CPU f32 1X/2X off by {w:.2e}");
         }
+        let w = worst_1x_2x(&rg, &rf);
+        assert!(w <= 1e-3, "point {i}: GPU f32 vs CPU f64 1X/2X off by {w:.2e} (tolerance 1e-3)");
     }
 }
 

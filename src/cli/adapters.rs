@@ -36,7 +36,12 @@ pub struct AdapterReport {
     pub max_compute_workgroups_per_dimension: u32,
     /// Invocations per workgroup.
     pub max_compute_invocations_per_workgroup: u32,
-    /// Chosen by `run --backend auto|gpu` (under the current environment).
+    /// Runs the exact-float SPIR-V kernel (Vulkan with `PASSTHROUGH_SHADERS`), the one validated
+    /// bit for bit against the f32 mirror; other adapters run only the WGSL kernel, which is off
+    /// unless `ROTORSWEEP_GPU_EXPERIMENTAL=1`.
+    pub exact_kernel: bool,
+    /// Chosen by `run --backend gpu` (under the current environment; `auto` takes it when it is
+    /// hardware with the exact kernel, else the CPU backend).
     pub chosen: bool,
 }
 
@@ -57,6 +62,7 @@ pub fn run(a: &AdaptersArgs) -> Result<()> {
                 driver: format!("{} {}", i.driver, i.driver_info).trim().to_string(),
                 f64: f.contains(wgpu::Features::SHADER_F64),
                 timestamps: f.contains(wgpu::Features::TIMESTAMP_QUERY),
+                exact_kernel: i.backend == wgpu::Backend::Vulkan && f.contains(wgpu::Features::PASSTHROUGH_SHADERS),
                 max_storage_buffer_binding_size: l.max_storage_buffer_binding_size,
                 max_buffer_size: l.max_buffer_size,
                 max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,
@@ -71,7 +77,7 @@ pub fn run(a: &AdaptersArgs) -> Result<()> {
         l.iter()
             .map(|r| {
                 format!(
-                    "{}{} ({}, {}, {}): f64 {}, timestamps {}, storage binding {} MiB, {} workgroups/dim\n",
+                    "{}{} ({}, {}, {}): f64 {}, timestamps {}, exact kernel {}, storage binding {} MiB, {} workgroups/dim\n",
                     if r.chosen { "* " } else { "  " },
                     r.name,
                     r.backend,
@@ -79,6 +85,7 @@ pub fn run(a: &AdaptersArgs) -> Result<()> {
                     r.driver,
                     if r.f64 { "yes" } else { "no" },
                     if r.timestamps { "yes" } else { "no" },
+                    if r.exact_kernel { "yes" } else { "no" },
                     r.max_storage_buffer_binding_size >> 20,
                     r.max_compute_workgroups_per_dimension
                 )

@@ -4,7 +4,7 @@
 
 use super::PrecisionArg;
 use crate::error::{Error, Result};
-use crate::gpu::ensemble::{kernel_enabled, GpuOptions, NOT_VALIDATED};
+use crate::gpu::ensemble::{shader_path, validated_path, GpuOptions, ShaderPath};
 use crate::gpu::GpuContext;
 use crate::reduced::Precision;
 use crate::sweep::job::{run_job, JobOptions};
@@ -21,8 +21,9 @@ pub enum BackendArg {
     Gpu,
     /// rayon over the CPU kernel.
     Cpu,
-    /// The GPU when `ROTORSWEEP_GPU` allows one, an adapter exists and the kernel is enabled
-    /// (`ROTORSWEEP_GPU_EXPERIMENTAL=1` while it is not validated), else the CPU.
+    /// The GPU when `ROTORSWEEP_GPU` allows one and the adapter is hardware running the
+    /// exact-float kernel (Vulkan), else the CPU (a software adapter is slower than the CPU
+    /// backend).
     Auto,
 }
 
@@ -64,18 +65,28 @@ pub struct RunSweepArgs {
     pub workgroup: u32,
 }
 
-/// The engine a backend choice gives.
+/// The engine a backend choice gives. `gpu`: the adapter of `GpuContext::new` (an error when
+/// there is none, or when it runs no validated kernel). `auto`: the GPU when the adapter the
+/// policy allows is hardware and runs the exact-float kernel; otherwise the CPU backend (a
+/// software adapter such as lavapipe is slower than the CPU backend on the same cores).
 pub fn engine(backend: BackendArg, workgroup: u32) -> Result<Engine> {
     let gpu = |ctx: GpuContext| Engine::Gpu(Box::new(ctx), GpuOptions { workgroup, ..Default::default() });
     match backend {
         BackendArg::Cpu => Ok(Engine::Cpu),
-        BackendArg::Gpu if !kernel_enabled() => Err(Error::Gpu(format!("--backend gpu: {NOT_VALIDATED}"))),
         BackendArg::Gpu => match GpuContext::new()? {
-            Some(c) => Ok(gpu(c)),
+            Some(c) => {
+                validated_path(&c).map_err(|e| match e {
+                    Error::Gpu(m) => Error::Gpu(format!("--backend gpu: {m}")),
+                    other => other,
+                })?;
+                Ok(gpu(c))
+            }
             None => Err(Error::Gpu("--backend gpu: no adapter found (install a Vulkan driver, or use --backend cpu)".into())),
         },
-        BackendArg::Auto if !kernel_enabled() => Ok(Engine::Cpu),
-        BackendArg::Auto => Ok(GpuContext::from_policy()?.map(gpu).unwrap_or(Engine::Cpu)),
+        BackendArg::Auto => Ok(match GpuContext::from_policy()? {
+            Some(c) if c.info.device_type != wgpu::DeviceType::Cpu && shader_path(&c)? == ShaderPath::ExactSpirv => gpu(c),
+            _ => Engine::Cpu,
+        }),
     }
 }
 

@@ -5,8 +5,9 @@
 //! substring of the name) when set; otherwise hardware first (discrete, integrated, virtual),
 //! then a software adapter (Mesa lavapipe, device type `Cpu`) when nothing else exists, or first
 //! when `ROTORSWEEP_GPU_FALLBACK=1` asks for it. `WGPU_BACKEND` restricts the backends.
-//! The device gets the adapter's own limits, and `SHADER_F64` and `TIMESTAMP_QUERY` where the
-//! adapter has them (the f64 kernel and GPU timings).
+//! The device gets the adapter's own limits, and `SHADER_F64`, `TIMESTAMP_QUERY` and
+//! `PASSTHROUGH_SHADERS` where the adapter has them (the f64 kernel, GPU timings, and the
+//! exact-float SPIR-V kernel of [`super::spirv`]).
 
 use crate::error::{Error, Result};
 use std::sync::{Arc, Mutex};
@@ -44,8 +45,8 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// The first device error not caught by an error scope, or the device-lost message.
     pub errors: Arc<Mutex<Option<String>>>,
-    /// Compute pipelines built so far, by (f64, workgroup size).
-    pub pipelines: Mutex<std::collections::HashMap<(bool, u32), wgpu::ComputePipeline>>,
+    /// Compute pipelines built so far, by (f64, workgroup size, exact-float SPIR-V).
+    pub pipelines: Mutex<std::collections::HashMap<(bool, u32, bool), crate::gpu::ensemble::Kernel>>,
     /// The adapter's loop-pass limit per invocation, once measured ([`GpuContext::loop_limit`]).
     pub loop_limit: std::sync::OnceLock<Option<u32>>,
 }
@@ -54,8 +55,21 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
 }
 
+/// Rank of an adapter: hardware first, software last; within a device type Vulkan first (the
+/// exact-float SPIR-V kernel needs it), then Metal, DX12, GL.
+fn rank(info: &wgpu::AdapterInfo, prefer_software: bool) -> (u32, u32) {
+    let backend = match info.backend {
+        wgpu::Backend::Vulkan => 0,
+        wgpu::Backend::Metal => 1,
+        wgpu::Backend::Dx12 => 2,
+        wgpu::Backend::Gl => 3,
+        _ => 4,
+    };
+    (device_rank(info.device_type, prefer_software), backend)
+}
+
 /// Rank of a device type: hardware first, software last.
-fn rank(t: wgpu::DeviceType, prefer_software: bool) -> u32 {
+fn device_rank(t: wgpu::DeviceType, prefer_software: bool) -> u32 {
     let r = match t {
         wgpu::DeviceType::DiscreteGpu => 0,
         wgpu::DeviceType::IntegratedGpu => 1,
@@ -86,10 +100,10 @@ impl GpuContext {
             let name = name.to_lowercase();
             list.retain(|a| a.get_info().name.to_lowercase().contains(&name));
         }
-        list.sort_by_key(|a| rank(a.get_info().device_type, software));
+        list.sort_by_key(|a| rank(&a.get_info(), software));
         let Some(adapter) = list.into_iter().next() else { return Ok(None) };
         let info = adapter.get_info();
-        let wanted = wgpu::Features::SHADER_F64 | wgpu::Features::TIMESTAMP_QUERY;
+        let wanted = wgpu::Features::SHADER_F64 | wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::PASSTHROUGH_SHADERS;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("rotorsweep"),
             required_features: adapter.features() & wanted,
@@ -126,6 +140,12 @@ impl GpuContext {
     /// One line naming the adapter: name, backend, device type, driver.
     pub fn describe(&self) -> String {
         format!("{} ({:?}, {:?}, {} {})", self.info.name, self.info.backend, self.info.device_type, self.info.driver, self.info.driver_info)
+    }
+
+    /// True when the device loads SPIR-V as it is (the exact-float kernel, [`super::spirv`]):
+    /// Vulkan adapters with `PASSTHROUGH_SHADERS`.
+    pub fn has_passthrough(&self) -> bool {
+        self.info.backend == wgpu::Backend::Vulkan && self.device.features().contains(wgpu::Features::PASSTHROUGH_SHADERS)
     }
 
     /// True when the device runs the f64 kernel.

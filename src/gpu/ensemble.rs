@@ -24,20 +24,31 @@ use crate::reduced::Precision;
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
 
-/// Environment variable that enables the GPU kernel (`1`) while it is not validated.
+/// Environment variable that lets the WGSL kernel run (`1`) on adapters that cannot load the
+/// exact-float SPIR-V ([`ShaderPath::Wgsl`]): not validated, for debugging only.
 pub const EXPERIMENTAL_ENV: &str = "ROTORSWEEP_GPU_EXPERIMENTAL";
 
-/// Why the GPU kernel is off by default: on lavapipe (the only adapter it has been run on) it
-/// departs from its f32 mirror after the first steps (1-ulp differences after one step, wrong
-/// state by the third: `docs/GPU.md`, issue 10). A wrong result must never look right, so the
-/// GPU backend refuses to run unless asked for explicitly, for debugging.
-pub const NOT_VALIDATED: &str =
-    "the WGSL kernel is not validated yet: on lavapipe it differs from its f32 mirror by 1 ulp from the first step on (docs/GPU.md); \
-     use --backend cpu, or set ROTORSWEEP_GPU_EXPERIMENTAL=1 to run it anyway for debugging";
+/// Why the WGSL path is off by default: through WGSL the driver may contract or rewrite float
+/// expressions (naga writes no `NoContraction`); on lavapipe that made the kernel differ from its
+/// f32 mirror by 1 ulp from the first step on and the trajectories drift apart (docs/GPU.md). A
+/// wrong result must never look right, so only the exact-float SPIR-V kernel runs unless asked.
+pub const WGSL_NOT_VALIDATED: &str = "this adapter cannot load the exact-float SPIR-V kernel (it needs Vulkan with PASSTHROUGH_SHADERS), \
+     and through WGSL the driver may fuse or rewrite float operations, so its results are not validated against the f32 mirror \
+     (docs/GPU.md); use --backend cpu, or set ROTORSWEEP_GPU_EXPERIMENTAL=1 to run the WGSL kernel anyway for debugging";
 
-/// True when the GPU kernel may run ([`EXPERIMENTAL_ENV`] = 1).
-pub fn kernel_enabled() -> bool {
+/// True when the WGSL kernel may run ([`EXPERIMENTAL_ENV`] = 1).
+pub fn wgsl_enabled() -> bool {
     std::env::var(EXPERIMENTAL_ENV).is_ok_and(|v| v == "1")
+}
+
+/// Check that `ctx` runs a validated kernel: the exact-float SPIR-V, or the WGSL one when
+/// [`EXPERIMENTAL_ENV`] asks for it. Returns the shader path.
+pub fn validated_path(ctx: &GpuContext) -> Result<ShaderPath> {
+    let path = shader_path(ctx)?;
+    if path == ShaderPath::Wgsl && !wgsl_enabled() {
+        return Err(Error::Gpu(format!("{}: {WGSL_NOT_VALIDATED}", ctx.info.name)));
+    }
+    Ok(path)
 }
 
 /// A kernel precision the GPU runs.
@@ -65,7 +76,8 @@ pub struct GpuOptions {
     pub chunk_steps: Option<u32>,
     /// Aimed duration of one submission [ms] (adaptive chunks).
     pub target_ms: f64,
-    /// Cap on one storage binding [bytes] below the adapter's (tests force small batches).
+    /// Cap on one per-trajectory storage binding [bytes] below the adapter's (tests force small
+    /// batches; the shared data is held to the adapter's limit only).
     pub max_binding_bytes: Option<u64>,
     /// Cap on workgroups per grid dimension below the adapter's (tests force 2-D grids).
     pub max_groups_per_dim: Option<u32>,
@@ -104,6 +116,8 @@ pub struct GpuStats {
     pub dispatches: u64,
     /// The adapter's loop-pass limit per invocation, if any.
     pub loop_limit: Option<u32>,
+    /// How the kernel reached the driver (`None` before the first batch).
+    pub shader: Option<ShaderPath>,
 }
 
 fn storage(dev: &wgpu::Device, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -123,19 +137,87 @@ fn staging(dev: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
     })
 }
 
+/// How the kernel is given to the driver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShaderPath {
+    /// naga's SPIR-V with `NoContraction` on every float operation, passed through
+    /// ([`crate::gpu::spirv`]): every operation rounds as the Rust mirror's does.
+    ExactSpirv,
+    /// The WGSL source through wgpu: the driver may contract or rewrite float expressions.
+    Wgsl,
+}
+
+/// Environment variable choosing the shader path: `exact` (default where the adapter has
+/// `PASSTHROUGH_SHADERS`, an error elsewhere) or `wgsl`.
+pub const SHADER_ENV: &str = "ROTORSWEEP_GPU_SHADER";
+
+/// The shader path for `ctx`: `ROTORSWEEP_GPU_SHADER` when set, else exact SPIR-V where the
+/// adapter loads SPIR-V as it is, else WGSL.
+pub fn shader_path(ctx: &GpuContext) -> Result<ShaderPath> {
+    match std::env::var(SHADER_ENV).as_deref() {
+        Err(_) | Ok("") => Ok(if ctx.has_passthrough() { ShaderPath::ExactSpirv } else { ShaderPath::Wgsl }),
+        Ok("wgsl") => Ok(ShaderPath::Wgsl),
+        Ok("exact") if ctx.has_passthrough() => Ok(ShaderPath::ExactSpirv),
+        Ok("exact") => Err(Error::Gpu(format!(
+            "{SHADER_ENV}=exact: {} does not load SPIR-V as it is (needs Vulkan with PASSTHROUGH_SHADERS)",
+            ctx.info.name
+        ))),
+        Ok(other) => Err(Error::invalid(SHADER_ENV, other, "must be exact or wgsl")),
+    }
+}
+
+/// A compiled kernel: its pipeline, its bind-group layout (explicit: a passed-through module has
+/// no reflection) and the shader path it was built from.
+#[derive(Debug, Clone)]
+pub struct Kernel {
+    /// The compute pipeline.
+    pub pipeline: wgpu::ComputePipeline,
+    /// Group 0's layout (bindings of `shaders/reduced/types.wgsl`).
+    pub bind_layout: wgpu::BindGroupLayout,
+    /// How the kernel reached the driver.
+    pub path: ShaderPath,
+}
+
 /// The compute pipeline of a precision and workgroup size, built once per context (shader errors
 /// are returned, not panicked on).
-pub fn pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32) -> Result<wgpu::ComputePipeline> {
-    let key = (precision == Precision::F64, workgroup);
+pub fn pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32) -> Result<Kernel> {
+    let path = shader_path(ctx)?;
+    let key = (precision == Precision::F64, workgroup, path == ShaderPath::ExactSpirv);
     if let Some(p) = ctx.pipelines.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
         return Ok(p.clone());
     }
-    let p = build_pipeline(ctx, precision, workgroup)?;
+    let p = build_pipeline(ctx, precision, workgroup, path)?;
     ctx.pipelines.lock().unwrap_or_else(|p| p.into_inner()).insert(key, p.clone());
     Ok(p)
 }
 
-fn build_pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32) -> Result<wgpu::ComputePipeline> {
+/// Group 0 of the kernel (`shaders/reduced/types.wgsl`): layout, shared data, trajectories and
+/// their integers read-only; state and its integers read-write; the control uniform.
+fn bind_layout(dev: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    let uniform = wgpu::BindGroupLayoutEntry {
+        binding: 6,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        count: None,
+    };
+    dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("reduced"),
+        entries: &[storage(0, true), storage(1, true), storage(2, true), storage(3, true), storage(4, false), storage(5, false), uniform],
+    })
+}
+
+fn build_pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32, path: ShaderPath) -> Result<Kernel> {
     if precision == Precision::F64 && !ctx.has_f64() {
         return Err(Error::Gpu(format!("{} has no SHADER_F64: run with --precision f32 or on the CPU backend", ctx.info.name)));
     }
@@ -143,16 +225,41 @@ fn build_pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32) -> Res
     if workgroup == 0 || workgroup > lim.max_compute_workgroup_size_x || workgroup > lim.max_compute_invocations_per_workgroup {
         return Err(Error::invalid("workgroup", workgroup, format!("must be in 1..={}", lim.max_compute_workgroup_size_x)));
     }
-    let src = shader::source(precision, workgroup);
     let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let desc = wgpu::ShaderModuleDescriptor { label: Some("reduced"), source: wgpu::ShaderSource::Wgsl(src.into()) };
-    // Checked (bounds checks, loop bounding): a trajectory that goes wrong cannot read or write
-    // outside its buffers, and loops the compiler cannot count are not unrolled (on lavapipe the
-    // unchecked module compiles several times slower).
-    let module = ctx.device.create_shader_module(desc);
+    let module = match path {
+        ShaderPath::Wgsl => {
+            let src = shader::source(precision, workgroup);
+            let desc = wgpu::ShaderModuleDescriptor { label: Some("reduced"), source: wgpu::ShaderSource::Wgsl(src.into()) };
+            // Checked (bounds checks, loop bounding): a trajectory that goes wrong cannot read or
+            // write outside its buffers, and loops the compiler cannot count are not unrolled (on
+            // lavapipe the unchecked module compiles several times slower).
+            ctx.device.create_shader_module(desc)
+        }
+        ShaderPath::ExactSpirv => {
+            // The same checks, written by naga with wgpu's own Vulkan options (`spirv_of`).
+            let (words, _) = super::spirv::exact_kernel(precision, workgroup)?;
+            let entry = [wgpu::PassthroughShaderEntryPoint { name: ENTRY.into(), workgroup_size: (workgroup, 1, 1) }];
+            let desc = wgpu::ShaderModuleDescriptorPassthrough {
+                label: Some("reduced (exact SPIR-V)"),
+                entry_points: entry[..].into(),
+                spirv: Some(words.into()),
+                ..Default::default()
+            };
+            // SAFETY: the words are naga's SPIR-V of a module naga validated, with only
+            // `OpDecorate … NoContraction` added on float arithmetic results (valid SPIR-V); the
+            // explicit layout below matches the module's bindings (`types.wgsl`).
+            unsafe { ctx.device.create_shader_module_passthrough(desc) }
+        }
+    };
+    let bind = bind_layout(&ctx.device);
+    let layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("reduced"),
+        bind_group_layouts: &[Some(&bind)],
+        immediate_size: 0,
+    });
     let pipe = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("reduced"),
-        layout: None,
+        layout: Some(&layout),
         module: &module,
         entry_point: Some(ENTRY),
         compilation_options: Default::default(),
@@ -162,7 +269,7 @@ fn build_pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32) -> Res
         return Err(Error::Gpu(format!("{}: the reduced kernel does not compile: {e}", ctx.info.name)));
     }
     ctx.check()?;
-    Ok(pipe)
+    Ok(Kernel { pipeline: pipe, bind_layout: bind, path })
 }
 
 /// Advance every trajectory of `ens` to its end on the GPU.
@@ -171,19 +278,19 @@ where
     Traj<T>: bytemuck::Pod,
     State<T>: bytemuck::Pod,
 {
-    if !kernel_enabled() {
-        return Err(Error::Gpu(NOT_VALIDATED.into()));
-    }
+    validated_path(ctx)?;
     let dev = &ctx.device;
-    let pipe = pipeline(ctx, T::PRECISION, opt.workgroup)?;
+    let kern = pipeline(ctx, T::PRECISION, opt.workgroup)?;
     let loop_limit = ctx.loop_limit()?;
     let lim = dev.limits();
-    let max_bind = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size).min(opt.max_binding_bytes.unwrap_or(u64::MAX));
+    let adapter_bind = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
+    // The per-trajectory buffers may be capped below the adapter's limit (tests force batches).
+    let max_bind = adapter_bind.min(opt.max_binding_bytes.unwrap_or(u64::MAX));
     let per = std::mem::size_of::<State<T>>().max(std::mem::size_of::<Traj<T>>()) as u64;
     let shared_bytes: &[u8] = bytemuck::cast_slice(&ens.data);
-    if shared_bytes.len() as u64 > max_bind || per > max_bind {
+    if shared_bytes.len() as u64 > adapter_bind || per > max_bind {
         return Err(Error::Gpu(format!(
-            "{}: the shared data ({} bytes) or one trajectory ({per} bytes) exceeds the largest storage binding ({max_bind} bytes)",
+            "{}: the shared data ({} bytes, limit {adapter_bind}) or one trajectory ({per} bytes, limit {max_bind}) exceeds the largest storage binding",
             ctx.info.name,
             shared_bytes.len()
         )));
@@ -209,7 +316,14 @@ where
         (set, resolve, staging(dev, "timestamps staging", 16))
     });
     let period = ctx.queue.get_timestamp_period() as f64;
-    let mut stats = GpuStats { batches: 0, batch_size: batch, gpu_s: timestamps.as_ref().map(|_| 0.0), loop_limit, ..Default::default() };
+    let mut stats = GpuStats {
+        batches: 0,
+        batch_size: batch,
+        gpu_s: timestamps.as_ref().map(|_| 0.0),
+        loop_limit,
+        shader: Some(kern.path),
+        ..Default::default()
+    };
     let mut chunk = opt.chunk_steps.unwrap_or(16).max(1);
     let n_rev = ens.shared.layout.steps_per_rev.max(1);
     let trace = std::env::var_os("ROTORSWEEP_GPU_TRACE").is_some();
@@ -226,7 +340,7 @@ where
         let si_stage = staging(dev, "state ints staging", si_bytes.len() as u64);
         let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("reduced"),
-            layout: &pipe.get_bind_group_layout(0),
+            layout: &kern.bind_layout,
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: lay_buf.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 1, resource: sh_buf.as_entire_binding() },
@@ -260,7 +374,7 @@ where
                     end_of_pass_write_index: Some(1),
                 });
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("advance"), timestamp_writes: tw });
-                pass.set_pipeline(&pipe);
+                pass.set_pipeline(&kern.pipeline);
                 pass.set_bind_group(0, &bind, &[]);
                 for _ in 0..dispatches {
                     pass.dispatch_workgroups(gx, gy, 1);
