@@ -60,7 +60,7 @@ fn main() {
             .map(|id| {
                 let mut rec = records[id % records.len()].clone();
                 rec.id = id;
-                flat_line(&rec, s.cracks.len(), &cols)
+                flat_line(&rec, s.cracks.len(), &cols, sweep.spec.run.orbit_points)
             })
             .collect();
         for line in lines {

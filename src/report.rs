@@ -36,7 +36,8 @@ pub struct PositionHarmonics {
     /// Control-current harmonics [A] (AMB positions of reduced runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub control_current: Option<ControlCurrent>,
-    /// One revolution of the orbit from shaft angle 0, when asked for (`--orbit`).
+    /// One revolution of the orbit from shaft angle 0, when asked for (`--orbit`; the full order
+    /// gives every step, the reduced model 64 samples at shaft angles 2π j/64).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub orbit: Option<Orbit>,
 }
@@ -48,6 +49,22 @@ pub struct Orbit {
     pub y: Vec<f64>,
     /// Vertical displacement z [m].
     pub z: Vec<f64>,
+}
+
+/// Decimated orbits added to the positions of a reduced run (as [`reduced_positions`] orders
+/// them): `orbits[ch]` holds the samples of displacement channel `ch` (node y, z, axial, torsion,
+/// then each AMB's y, z; a reduced run keeps [`crate::reduced::kernel::ORBIT_POINTS`] per
+/// revolution from shaft angle 0). Positions whose channels have no samples get none.
+pub fn add_reduced_orbits(positions: &mut [PositionHarmonics], orbits: &[Vec<f64>]) {
+    for (i, p) in positions.iter_mut().enumerate() {
+        // Position 0: the node (channels 0, 1); position 1 + a: AMB a (channels 4 + 2a, 5 + 2a).
+        let (y, z) = if i == 0 { (0, 1) } else { (2 + 2 * i, 3 + 2 * i) };
+        if let (Some(oy), Some(oz)) = (orbits.get(y), orbits.get(z)) {
+            if !oy.is_empty() {
+                p.orbit = Some(Orbit { y: oy.clone(), z: oz.clone() });
+            }
+        }
+    }
 }
 
 /// The positions of a reduced run as the full order reports them (node, then each AMB with its

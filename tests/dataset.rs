@@ -262,7 +262,7 @@ fn check_schema(line: &str, columns: &[serde_json::Value]) {
         let (name, kind) = (c["name"].as_str().unwrap(), c["type"].as_str().unwrap());
         let v = &r[name];
         assert!(o.contains_key(name), "missing {name}");
-        if diverged && (name.ends_with("_amp") || name.ends_with("_phase") || name.ends_with("_ptp")) {
+        if diverged && (name.ends_with("_amp") || name.ends_with("_phase") || name.ends_with("_ptp") || name.ends_with("_orbit")) {
             assert!(v.is_null(), "{name}: a diverged record has null features");
             continue;
         }
@@ -652,4 +652,25 @@ fn smoke_runs_end_to_end_as_json_lines() {
     }
     assert_eq!(man["status_counts"]["ok"], 8);
     assert_eq!(man["backend"], "cpu");
+    // smoke.json asks for 16-sample orbits of the lateral channels (node y, z; AMB sensors y, z).
+    let orbit_columns: Vec<&str> =
+        man["columns"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).filter(|n| n.ends_with("_orbit")).collect();
+    assert_eq!(orbit_columns, ["node_y_orbit", "node_z_orbit", "amb0_y_orbit", "amb0_z_orbit", "amb1_y_orbit", "amb1_z_orbit"]);
+    for l in text.lines() {
+        let r: serde_json::Value = serde_json::from_str(l).unwrap();
+        for c in &orbit_columns {
+            let ch = c.trim_end_matches("_orbit");
+            let o: Vec<f64> = r[*c].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+            let (mean, ptp, a0) =
+                (o.iter().sum::<f64>() / 16.0, r[format!("{ch}_ptp")].as_f64().unwrap(), r[format!("{ch}_amp")][0].as_f64().unwrap());
+            let (hi, lo) = (o.iter().cloned().fold(f64::MIN, f64::max), o.iter().cloned().fold(f64::MAX, f64::min));
+            // The samples are 16 of the last recorded revolution's, whose extremes give ptp.
+            assert!(hi - lo <= ptp * (1.0 + 1e-9), "{c}: orbit span {} > ptp {ptp}", hi - lo);
+            // A 1X-dominated orbit sampled 16 times a revolution spans ≥ cos(π/16) = 0.98 of it.
+            assert!(hi - lo >= 0.9 * ptp, "{c}: orbit span {} ≪ ptp {ptp}", hi - lo);
+            // 16 equally spaced samples average out 1X…15X exactly: their mean is A_0 (the
+            // static offset plus 0X), to the steady-state change between revolutions.
+            assert!((mean - a0).abs() <= 1e-3 * ptp, "{c}: orbit mean {mean} vs A_0 {a0} (ptp {ptp})");
+        }
+    }
 }

@@ -115,14 +115,14 @@ fn layouts<T: Real>(p: Precision) {
         (
             "Layout",
             rust_struct!(Layout; nm, ncr, na, nd, nout, steps_per_rev, iterations, open_mode, min_revs, max_revs, record_revs,
-            o_kd, o_cd, o_cos, o_sin, o_csin, o_crack, o_w, o_axis, o_disc, o_du, o_out, o_tab, _pad),
+            o_kd, o_cd, o_cos, o_sin, o_csin, o_crack, o_w, o_axis, o_disc, o_du, o_out, o_tab, orbit_every, _pad),
         ),
         ("TrajCrack", rust_struct!(TrajCrack<T>; ca, sa, w, si, b, r2q, rho)),
         ("TrajDisc", rust_struct!(TrajDisc<T>; u, cb, sb)),
         ("TrajAxis", rust_struct!(TrajAxis<T>; xs, dpx, p, d, up, um, s0, km, imax, keff, ceff, ics)),
         ("Traj", rust_struct!(Traj<T>; h, omega, tol, crack, disc, axis, clearance)),
         ("TrajInts", rust_struct!(TrajInts; slots)),
-        ("State", rust_struct!(State<T>; eta, v, df, delta, ddelta, q, cf, open, chg, cur, prev, rec, mn, mx)),
+        ("State", rust_struct!(State<T>; eta, v, df, delta, ddelta, q, cf, open, chg, cur, prev, rec, mn, mx, orbit)),
         (
             "StateInts",
             rust_struct!(StateInts; steps, s, phase, revs, recorded, steady, flags, fail_code, fail_step, unconverged,
@@ -274,24 +274,25 @@ where
     ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
 )]
 fn reduced_kernel_matches_f32_mirror_and_is_invariant() {
-    // 64 random points (ψ, depths a/D 0.05–0.35, unbalance, gains ±30 %), 1024 steps: 2
-    // revolutions at 512 steps/rev, every crack breathing twice, its closure line moving through
-    // open, partly open and closed. The GPU against the f32 mirror, bit for bit on lavapipe; and
+    // 64 random points (ψ, depths a/D 0.05–0.35, unbalance, gains ±30 %), 2048 steps: 4
+    // revolutions at 512 steps/rev, every crack breathing four times, its closure line moving
+    // through open, partly open and closed. The GPU against the f32 mirror, bit for bit on lavapipe; and
     // 256 steps with other workgroup sizes, chunk lengths, batch splits and forced 2-D grids,
     // which must give the same bits as each other on any adapter.
     let ctx = context();
     let exact = bit_exact(&ctx);
     eprintln!("reduced kernel on {} (bit-exact comparison: {exact})", ctx.describe());
     let (basis, rotors, opts) = random_points(64, 7, 1e-5);
+    let long_steps = 2048;
     let mut long = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
-    on_cpu(&mut long, 1024);
+    on_cpu(&mut long, long_steps);
     let updates: u32 = long.state_ints.iter().map(|s| s.updates).min().unwrap();
-    assert!(updates > 300, "every trajectory's closure line moves (fewest steps with an update: {updates} of 1024)");
+    assert!(updates > 600, "every trajectory's closure line moves (fewest steps with an update: {updates} of {long_steps})");
     let mut short = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
     on_cpu(&mut short, 256);
     let state_size = size_of::<State<f32>>() as u64;
     let configs = [
-        ("workgroup 64, one chunk", 1024, GpuOptions { chunk_steps: Some(1024), ..Default::default() }),
+        ("workgroup 64, one chunk", long_steps, GpuOptions { chunk_steps: Some(long_steps), ..Default::default() }),
         (
             "workgroup 64, chunks of 100, batches of 5, 2-D grid",
             256,
@@ -318,7 +319,7 @@ fn reduced_kernel_matches_f32_mirror_and_is_invariant() {
         assert_eq!(stats.shader, Some(shader_path(&ctx).unwrap()));
         // Off a bit-exact adapter: the f32 mirror's own rounding noise over these steps is far
         // below 1e-4 of the state (the f32 mirror tracks f64 to 1e-3 on 1X over whole runs).
-        compare(name, &g, if steps == 1024 { &long } else { &short }, steps, exact, 1e-4);
+        compare(name, &g, if steps == long_steps { &long } else { &short }, steps, exact, 1e-4);
         if steps == 256 {
             // Invariance on one adapter: the 256-step configurations bit-identical to each other.
             let got = state_bits(&g.state);

@@ -326,3 +326,45 @@ fn kernel_static_limit_equals_the_full_order() {
         }
     }
 }
+
+#[test]
+fn reduced_orbit_matches_the_full_order_orbit() {
+    // `simulate --orbit --json` on the default rig (ψ = 0): the full order gives every step of a
+    // revolution (512 samples), the reduced f64 model its decimated orbit (64 samples, every 8th
+    // step of the last recorded revolution). At every D2 and AMB sensor sample, y and z, they
+    // agree to 2e-3 of the orbit's peak-to-peak (measured 2026-12-17: 6e-4 at worst, MB1 z; the
+    // harmonic criterion of the reduced model is 2 % per harmonic, and the orbit is dominated by
+    // 1X, which agrees far better). Absolute values: the 20 µm gravity sag is in both.
+    // The reduced orbit also carries its own 1X: the 64-sample DFT of the orbit equals the
+    // recorded 1X amplitude to 1e-3 (one revolution against the average of four, steady to 1e-6).
+    let run = |reduced: bool| -> serde_json::Value {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
+        c.args(["simulate", "--json", "--orbit"]);
+        if reduced {
+            c.args(["--reduced", "--precision", "f64"]);
+        }
+        let out = c.output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (r, f) = (run(true), run(false));
+    assert_eq!(f["steps_per_rev"], 512);
+    for (pr, pf) in r["positions"].as_array().unwrap().iter().zip(f["positions"].as_array().unwrap()) {
+        for (ax, dir) in [("y", "horizontal"), ("z", "vertical")] {
+            let get =
+                |v: &serde_json::Value| -> Vec<f64> { v["orbit"][ax].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+            let (a, b) = (get(pr), get(pf));
+            assert_eq!((a.len(), b.len()), (64, 512), "{} {ax}", pr["name"]);
+            let ptp = b.iter().cloned().fold(f64::MIN, f64::max) - b.iter().cloned().fold(f64::MAX, f64::min);
+            let worst = a.iter().enumerate().map(|(j, x)| (x - b[8 * j]).abs()).fold(0.0, f64::max);
+            assert!(worst <= 2e-3 * ptp, "{} {ax}: reduced orbit off the full order's by {:.2e} of its ptp", pr["name"], worst / ptp);
+            let (c, s) = a.iter().enumerate().fold((0.0, 0.0), |(c, s), (j, x)| {
+                let t = std::f64::consts::TAU * j as f64 / 64.0;
+                (c + x * t.cos(), s + x * t.sin())
+            });
+            let one = 2.0 * c.hypot(s) / 64.0;
+            let rec = pr[dir][1]["amplitude"].as_f64().unwrap();
+            assert!((one - rec).abs() <= 1e-3 * rec, "{} {ax}: orbit 1X {one:.6e} vs recorded {rec:.6e}", pr["name"]);
+        }
+    }
+}

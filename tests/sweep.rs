@@ -67,6 +67,8 @@ fn bad_sweep_files_are_refused_with_the_field_named() {
         ("range without step", serde_json::json!({"grid": {"psi_deg": {"from": 0.0, "to": 10.0}}}), "grid.psi_deg"),
         ("axes per crack", serde_json::json!({"grid": {"depth_m": [[0.01]]}}), "grid.depth_m"),
         ("record revs", serde_json::json!({"run": {"record_revs": 3}}), "run.record_revs"),
+        ("orbit points", serde_json::json!({"run": {"orbit_points": 12}}), "run.orbit_points"),
+        ("orbit points too many", serde_json::json!({"run": {"orbit_points": 128}}), "run.orbit_points"),
         ("model override", serde_json::json!({"overrides": {"speed": -1.0}}), "speed"),
         ("missing model", serde_json::json!({"model": "nowhere.json"}), "model"),
     ];
@@ -169,12 +171,23 @@ fn run_smoke_on_the_cpu_backend_matches_simulate_reduced() {
                 "2",
                 "--max-revs",
                 "200",
+                "--orbit",
             ])
             .output()
             .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        assert_eq!(v["records"][id]["positions"], s["positions"], "sweep point {id} vs simulate --reduced");
+        let mut s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let mut r = v["records"][id]["positions"].clone();
+        // The sweep's 16-sample orbits are every 4th of simulate's 64 (smoke.json: orbit_points 16).
+        for (pr, ps) in r.as_array_mut().unwrap().iter_mut().zip(s["positions"].as_array_mut().unwrap()) {
+            for ax in ["y", "z"] {
+                let every4: Vec<serde_json::Value> = ps["orbit"][ax].as_array().unwrap().iter().step_by(4).cloned().collect();
+                assert_eq!(pr["orbit"][ax].as_array().unwrap(), &every4, "point {id} {} orbit {ax}", ps["name"]);
+            }
+            pr.as_object_mut().unwrap().remove("orbit");
+            ps.as_object_mut().unwrap().remove("orbit");
+        }
+        assert_eq!(r, s["positions"], "sweep point {id} vs simulate --reduced");
         assert_eq!(v["records"][id]["revs_to_steady"], s["revs_to_steady"]);
     }
 }
@@ -257,15 +270,21 @@ fn smoke_jsonl(backend: &str, precision: &str, dir: &Path) -> (Vec<String>, serd
 )]
 fn run_smoke_on_the_gpu_backend_matches_the_cpu_backend() {
     // `run sweeps/smoke.json --backend gpu --format jsonl` end to end (8 points over ψ, CR1
-    // depth and P gain, to steady state): on a CPU adapter running the exact-float SPIR-V
-    // (lavapipe) the dataset's record lines are the CPU backend's byte for byte (same kernel,
-    // same operations, same rounding); on hardware 1X and 2X within 1e-4 of them. Either way 1X
-    // and 2X of the lateral channels within 1e-3 of the CPU f64 reduced model (the f32 mirror's
-    // bound against f64, tests/reduced.rs).
+    // depth and P gain, to steady state, with 16-sample orbits), f32 and f64: on a CPU adapter
+    // running the exact-float SPIR-V (lavapipe) the dataset's record lines are the CPU backend's
+    // byte for byte (same kernel, same operations, same rounding); on hardware 1X and 2X within
+    // 1e-4 of them. Either way 1X and 2X of the lateral channels within 1e-3 of the CPU f64
+    // reduced model (the f32 mirror's bound against f64, tests/reduced.rs).
     let dir = scratch("gpu");
     let (g, gm) = smoke_jsonl("gpu", "f32", &dir);
     let (c, _) = smoke_jsonl("cpu", "f32", &dir);
     let (f, _) = smoke_jsonl("cpu", "f64", &dir);
+    // The f64 kernel where the adapter has SHADER_F64 (lavapipe has): the same steady states,
+    // byte-identical to the CPU f64 backend on lavapipe, 1X/2X within 1e-3 of it elsewhere.
+    let f64_adapter = bin().args(["adapters", "--json"]).output().unwrap();
+    let adapters: serde_json::Value = serde_json::from_slice(&f64_adapter.stdout).unwrap();
+    let has_f64 = adapters.as_array().unwrap().iter().any(|a| a["chosen"] == true && a["f64"] == true);
+    let g64 = has_f64.then(|| smoke_jsonl("gpu", "f64", &dir).0);
     assert_eq!(gm["backend"], "gpu");
     assert_eq!(gm["precision"], "f32");
     assert_eq!(gm["status_counts"]["ok"], 8, "{}", gm["status_counts"]);
@@ -286,6 +305,17 @@ fn run_smoke_on_the_gpu_backend_matches_the_cpu_backend() {
         }
         let w = worst_1x_2x(&rg, &rf);
         assert!(w <= 1e-3, "point {i}: GPU f32 vs CPU f64 1X/2X off by {w:.2e} (tolerance 1e-3)");
+        if let Some(g64) = &g64 {
+            if exact {
+                assert_eq!(g64[i], f[i], "point {i}: GPU f64 record differs from the CPU f64 backend's");
+            } else {
+                let w = worst_1x_2x(&serde_json::from_str(&g64[i]).unwrap(), &rf);
+                assert!(w <= 1e-3, "point {i}: GPU f64 vs CPU f64 1X/2X off by {w:.2e} (tolerance 1e-3)");
+            }
+        }
+    }
+    if g64.is_none() {
+        eprintln!("{adapter} has no SHADER_F64: the f64 kernel is not checked here");
     }
 }
 

@@ -26,6 +26,17 @@ fn accumulate(t: u32, s: u32, values: ptr<function, array<R, MAX_CHANNELS>>) {
     }
 }
 
+fn record_orbit(t: u32, s: u32, values: ptr<function, array<R, MAX_CHANNELS>>) {
+    let every = lay.orbit_every;
+    if (si[t].phase != PHASE_RECORD || every == 0u || s % every != 0u) {
+        return;
+    }
+    let j = s / every;
+    for (var ch = 0u; ch < lay.nout; ch++) {
+        st[t].orbit[ch][j] = (*values)[ch];
+    }
+}
+
 fn end_revolution(t: u32) {
     let nch = lay.nout + 2u * lay.na;
     let nout = lay.nout;
@@ -163,6 +174,7 @@ fn advance(t: u32, n_steps: u32) {
                 // A copy: naga 30's SPIR-V writer fails on a pointer to a member of a local struct.
                 var vals = smp.values;
                 accumulate(t, s, &vals);
+                record_orbit(t, s, &vals);
             }
         }
         if (stop) {

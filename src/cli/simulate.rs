@@ -141,7 +141,8 @@ pub struct SimulateArgs {
     /// Reduced-model options.
     #[command(flatten)]
     pub model_reduction: ReducedArgs,
-    /// Include one revolution of the orbit of every position in the JSON.
+    /// Include one revolution of the orbit of every position in the JSON (every step of the full
+    /// order; 64 samples, every N/64-th step, with `--reduced`).
     #[arg(long)]
     pub orbit: bool,
     /// Print JSON.
@@ -511,15 +512,13 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     let opt = a.run.options(base.n_dof())?;
     let node = a.node.unwrap_or_else(|| rotor.response_point().1);
     if a.reduced {
-        if a.orbit {
-            return Err(Error::invalid(
-                "--orbit",
-                "with --reduced",
-                "the reduced model stores no time series (its harmonics are summed online)",
-            ));
-        }
         let ro = a.model_reduction.options(&opt, node)?;
-        let (report, _) = run_reduced_case(&rotor, &ro)?;
+        let (mut report, run) = run_reduced_case(&rotor, &ro)?;
+        if a.orbit {
+            // The reduced model keeps a decimated orbit: 64 samples of the last recorded revolution.
+            let orbits: Vec<Vec<f64>> = run.displacement.iter().map(|c| c.orbit.clone()).collect();
+            crate::report::add_reduced_orbits(&mut report.positions, &orbits);
+        }
         emit(a.json, &report, render_case)?;
         return report.flag();
     }

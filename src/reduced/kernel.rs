@@ -38,6 +38,11 @@ pub const MAX_OUT: usize = 4 + MAX_AXES;
 pub const MAX_CHANNELS: usize = MAX_OUT + MAX_AXES;
 /// Harmonics 0X…8X.
 pub const HARMONICS: usize = 9;
+/// Samples of the decimated orbit per revolution: every displacement channel at shaft angles
+/// 2π j / 64, j = 0…63, over the last recorded revolution. 64 resolves the orbit's shape up to
+/// 31X (every harmonic the runs record is ≤ 8X) at 2 kB per trajectory in f32; steps per
+/// revolution are ≥ 64 and powers of two, so the samples fall on steps.
+pub const ORBIT_POINTS: usize = 64;
 /// Closure-line nodes (bracketing grid, 3° in θ, as the full order's 61 samples).
 pub const CLOSURE_NODES: usize = 61;
 /// Table nodes per closure-line node interval (181 table positions = 60 × 3 + 1).
@@ -216,8 +221,10 @@ pub struct Layout {
     pub o_out: u32,
     /// Depth table slots (stride [`SLOT`]).
     pub o_tab: u32,
+    /// Steps between two samples of the decimated orbit (N / [`ORBIT_POINTS`]).
+    pub orbit_every: u32,
     /// Padding to a multiple of 16 bytes.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }
 
 /// Offsets inside one crack's block. Every crack coupling is precomputed in f64 through the
@@ -435,6 +442,9 @@ pub struct State<T> {
     pub mn: [T; MAX_CHANNELS],
     /// Maximum.
     pub mx: [T; MAX_CHANNELS],
+    /// Decimated orbit: each displacement channel at the steps j · `orbit_every` of the last
+    /// recorded revolution, j = 0…[`ORBIT_POINTS`]−1 (measured from the static equilibrium).
+    pub orbit: [[T; ORBIT_POINTS]; MAX_OUT],
 }
 
 /// Integer per-trajectory state.
@@ -511,6 +521,7 @@ impl<T: Real> State<T> {
             rec: [[T::ZERO; 2 * HARMONICS]; MAX_CHANNELS],
             mn: [T::ZERO; MAX_CHANNELS],
             mx: [T::ZERO; MAX_CHANNELS],
+            orbit: [[T::ZERO; ORBIT_POINTS]; MAX_OUT],
         }
     }
 }
@@ -1278,6 +1289,19 @@ fn accumulate<T: Real>(lay: &Layout, sh: &[T], st: &mut State<T>, s: usize, valu
     }
 }
 
+/// Decimated orbit: while recording, every `orbit_every`-th sample of each displacement channel
+/// (step `s` of the revolution), so the last recorded revolution's samples remain.
+fn record_orbit<T: Real>(lay: &Layout, st: &mut State<T>, si: &StateInts, s: usize, values: &[T; MAX_CHANNELS]) {
+    let every = lay.orbit_every as usize;
+    if si.phase != PHASE_RECORD || every == 0 || s % every != 0 {
+        return;
+    }
+    let j = s / every;
+    for ch in 0..lay.nout as usize {
+        st.orbit[ch][j] = values[ch];
+    }
+}
+
 /// End of a revolution: steady-state check (transient) or recording; then the sums restart.
 fn end_revolution<T: Real>(lay: &Layout, tp: &Traj<T>, st: &mut State<T>, si: &mut StateInts) {
     let nch = lay.nout as usize + 2 * lay.na as usize;
@@ -1420,6 +1444,7 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
                     }
                 }
                 accumulate(lay, sh, st, s, &smp.values);
+                record_orbit(lay, st, si, s, &smp.values);
             }
         }
         let mut ok = true;

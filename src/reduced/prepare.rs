@@ -7,6 +7,7 @@
 use super::basis::Basis;
 use super::kernel::{
     self, Layout, Real, State, StateInts, Traj, TrajAxis, TrajCrack, TrajDisc, TrajInts, CLOSURE_NODES, MAX_AMBS, MAX_CRACKS, MAX_DISCS,
+    ORBIT_POINTS,
 };
 use crate::crack::element::{cantilever_flexibility, equilibrium_matrix, frame_index, section_map};
 use crate::crack::table::{depth_scale, grid_weights, CrackTable, POSITIONS};
@@ -273,6 +274,7 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         min_revs: opt.min_revs as u32,
         max_revs: opt.max_revs as u32,
         record_revs: opt.record_revs as u32,
+        orbit_every: (n / ORBIT_POINTS) as u32,
         ..Default::default()
     };
     let mut sh: Vec<f64> = Vec::new();

@@ -50,6 +50,10 @@ pub struct ChannelHarmonics {
     pub harmonics: Vec<Harmonic>,
     /// Peak-to-peak value over the last recorded revolution (units of the channel).
     pub peak_to_peak: f64,
+    /// Decimated orbit of a displacement channel: its value (static offset included, units of the
+    /// channel) at shaft angles 2π j / [`ORBIT_POINTS`], j = 0…63, over the last recorded
+    /// revolution; empty for current channels and for a diverged run.
+    pub orbit: Vec<f64>,
 }
 
 /// The result of a reduced run.
@@ -143,11 +147,24 @@ pub fn finish_state<T: Real>(rotor: &Rotor, lay: &Layout, p: Channels<'_>, st: &
     };
     // The kernel resets min and max at each revolution's first sample: these are the last one's.
     let ptp = |ch: usize| st.mx[ch].to_f64() - st.mn[ch].to_f64();
+    let diverged = si.flags & FLAG_DIVERGED != 0;
+    // Written by the kernel in every recorded revolution: complete once one revolution is recorded.
+    let orbit = |o: usize| -> Vec<f64> {
+        if diverged || si.recorded == 0 || lay.orbit_every == 0 {
+            return Vec::new();
+        }
+        st.orbit[o].iter().map(|x| p.qs_out[o] + x.to_f64()).collect()
+    };
     let disp = p
         .outputs
         .iter()
         .enumerate()
-        .map(|(o, (name, _))| ChannelHarmonics { name: name.clone(), harmonics: harm(o, p.qs_out[o]), peak_to_peak: ptp(o) })
+        .map(|(o, (name, _))| ChannelHarmonics {
+            name: name.clone(),
+            harmonics: harm(o, p.qs_out[o]),
+            peak_to_peak: ptp(o),
+            orbit: orbit(o),
+        })
         .collect();
     let cur = p
         .currents
@@ -157,9 +174,9 @@ pub fn finish_state<T: Real>(rotor: &Rotor, lay: &Layout, p: Channels<'_>, st: &
             name: name.clone(),
             harmonics: harm(p.outputs.len() + a, p.ic_static[a]),
             peak_to_peak: ptp(p.outputs.len() + a),
+            orbit: Vec::new(),
         })
         .collect();
-    let diverged = si.flags & FLAG_DIVERGED != 0;
     let touch: Vec<String> =
         rotor.spec.ambs.iter().enumerate().filter(|(a, _)| si.flags & (FLAG_TOUCHDOWN << a) != 0).map(|(_, s)| s.name.clone()).collect();
     let failure = diverged.then(|| {

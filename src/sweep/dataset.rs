@@ -26,6 +26,15 @@ pub struct ChannelFeatures {
     pub phase: [f64; ORDERS],
     /// Peak-to-peak value over the last recorded revolution.
     pub ptp: f64,
+    /// Decimated orbit (`run.orbit_points` samples from shaft angle 0) of a lateral channel;
+    /// empty for the others or when no orbits are asked for.
+    pub orbit: Vec<f64>,
+}
+
+/// True for the channels that carry a decimated orbit: the lateral displacements (`node_y`,
+/// `node_z`, `amb{a}_y`, `amb{a}_z`), not axial, torsion or control currents.
+pub fn has_orbit(column: &str) -> bool {
+    !column.contains("current") && column != "node_axial" && column != "node_torsion"
 }
 
 /// One point's result.
@@ -281,7 +290,7 @@ pub fn params_line(id: usize, p: &Params, n_crack_slots: usize) -> String {
 /// pandas, polars and `datasets` read them without glue. Absent cracks: `crack_present` false,
 /// element −1, every other crack field 0.0. Diverged records carry `null` features (never NaN,
 /// never zeros). `sweeps/README.md` has the schema.
-pub fn flat_line(r: &Record, n_crack_slots: usize, columns: &[String]) -> String {
+pub fn flat_line(r: &Record, n_crack_slots: usize, columns: &[String], orbit_points: usize) -> String {
     let mut o = String::with_capacity(4096);
     let p = &r.params;
     o.push('{');
@@ -317,6 +326,14 @@ pub fn flat_line(r: &Record, n_crack_slots: usize, columns: &[String]) -> String
             Some(f) => push_f64(&mut o, f.ptp),
             None => o.push_str("null"),
         }
+        if orbit_points > 0 && has_orbit(c) {
+            o.push(',');
+            push_key(&mut o, &format!("{c}_orbit"));
+            match f {
+                Some(f) if f.orbit.len() == orbit_points => push_arr(&mut o, &f.orbit, |o, x| push_f64(o, *x)),
+                _ => o.push_str("null"),
+            }
+        }
     }
     o.push('}');
     o
@@ -341,8 +358,9 @@ pub struct Column {
     pub description: String,
 }
 
-/// The columns of the flat records of a model with `nc` crack slots, `nd` discs and `na` AMBs.
-pub fn flat_columns(nc: usize, nd: usize, na: usize) -> Vec<Column> {
+/// The columns of the flat records of a model with `nc` crack slots, `nd` discs and `na` AMBs,
+/// with decimated orbits of `orbit_points` samples (0: none).
+pub fn flat_columns(nc: usize, nd: usize, na: usize, orbit_points: usize) -> Vec<Column> {
     let c = |name: &str, kind: String, unit: &str, d: &str| Column { name: name.into(), kind, unit: unit.into(), description: d.into() };
     let lf = |n: usize| format!("list<float>[{n}]");
     let mut v = vec![
@@ -368,6 +386,14 @@ pub fn flat_columns(nc: usize, nd: usize, na: usize) -> Vec<Column> {
             u,
             "peak-to-peak over the last recorded revolution (orbit size); null when diverged",
         ));
+        if orbit_points > 0 && has_orbit(&col) {
+            v.push(c(
+                &format!("{col}_orbit"),
+                lf(orbit_points),
+                u,
+                "decimated orbit: the value (static offset included) at shaft angles 2 pi j / n, j = 0..n-1, over the last recorded revolution; null when diverged",
+            ));
+        }
     }
     v
 }

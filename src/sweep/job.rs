@@ -139,7 +139,7 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
         let lines: Vec<String> = records
             .par_iter()
             .map(|r| match o.format {
-                Format::Jsonl => flat_line(r, slots, &columns),
+                Format::Jsonl => flat_line(r, slots, &columns, sweep.spec.run.orbit_points),
                 Format::Json => nested_line(r),
             })
             .collect();

@@ -356,6 +356,6 @@ pub fn manifest(
         records: range.len(),
         seed: sample.map(|x| x.seed),
         method: sample.map(|x| serde_json::to_value(x.method).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()),
-        columns: flat_columns(s.cracks.len(), s.discs.len(), s.ambs.len()),
+        columns: flat_columns(s.cracks.len(), s.discs.len(), s.ambs.len(), sweep.spec.run.orbit_points),
     })
 }

@@ -4,17 +4,19 @@
 //! point's record depends only on the point (not on the chunk, the group, the batch, the thread
 //! count or the backend's chunking).
 
-use super::dataset::{ChannelFeatures, Record};
+use super::dataset::{channel_columns, has_orbit, ChannelFeatures, Record};
 use super::spec::{Params, Sweep};
 use crate::error::Result;
 use crate::gpu::ensemble::{advance_gpu, GpuOptions, GpuReal};
 use crate::gpu::GpuContext;
 use crate::reduced::basis::{build, Basis, Truncation};
 use crate::reduced::ensemble::Ensemble;
+use crate::reduced::kernel::ORBIT_POINTS;
 use crate::reduced::kernel::{State, Traj};
 use crate::reduced::prepare::CaseOptions;
 use crate::reduced::run::DEFAULT_CHUNK;
 use crate::reduced::{Precision, ReducedRun};
+use crate::report::add_reduced_orbits;
 use crate::report::reduced_positions;
 use crate::sim::steady::RunStatus;
 use rayon::prelude::*;
@@ -100,18 +102,32 @@ pub fn basis_at(sweep: &Sweep, speed: f64) -> Result<Basis> {
 pub fn record(sweep: &Sweep, id: usize, params: Params, rotor: &crate::model::Rotor, run: &ReducedRun) -> Record {
     let mut status = run.status();
     let mut positions = reduced_positions(rotor, sweep.node, run);
+    let points = sweep.spec.run.orbit_points;
+    let names = channel_columns(rotor.spec.ambs.len());
     let channels: Vec<ChannelFeatures> = run
         .displacement
         .iter()
         .chain(&run.current)
-        .map(|c| ChannelFeatures {
+        .zip(&names)
+        .map(|(c, name)| ChannelFeatures {
             amp: std::array::from_fn(|k| c.harmonics[k].amplitude),
             phase: std::array::from_fn(|k| c.harmonics[k].phase),
             ptp: c.peak_to_peak,
+            // The kernel's ORBIT_POINTS samples, every (ORBIT_POINTS / points)-th.
+            orbit: if points > 0 && has_orbit(name) && !c.orbit.is_empty() {
+                c.orbit.iter().step_by(ORBIT_POINTS / points).copied().collect()
+            } else {
+                Vec::new()
+            },
         })
         .collect();
-    // The channels hold every harmonic the positions show (and the peak-to-peak values).
-    let finite = channels.iter().all(|c| c.ptp.is_finite() && c.amp.iter().chain(&c.phase).all(|x| x.is_finite()));
+    if points > 0 {
+        // The nested record's positions carry the same decimated orbits.
+        let orbits: Vec<Vec<f64>> = channels.iter().map(|c| c.orbit.clone()).collect();
+        add_reduced_orbits(&mut positions, &orbits);
+    }
+    // The channels hold every harmonic the positions show (and the peak-to-peak values, orbits).
+    let finite = channels.iter().all(|c| c.ptp.is_finite() && c.amp.iter().chain(&c.phase).chain(&c.orbit).all(|x| x.is_finite()));
     let mut channels = channels;
     if !finite || status == RunStatus::Diverged {
         status = RunStatus::Diverged;

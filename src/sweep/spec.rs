@@ -69,6 +69,15 @@ pub struct RunSpec {
     pub cutoff_hz: Option<f64>,
     /// Node of the node channels (default: the last disc).
     pub node: Option<usize>,
+    /// Samples per revolution of the decimated orbits in each record (0: none; 8, 16, 32 or 64):
+    /// the lateral channels (node y, z; each AMB sensor y, z) at shaft angles 2π j / P over the
+    /// last recorded revolution [m].
+    #[serde(skip_serializing_if = "is_zero")]
+    pub orbit_points: usize,
+}
+
+fn is_zero(x: &usize) -> bool {
+    *x == 0
 }
 
 impl Default for RunSpec {
@@ -84,6 +93,7 @@ impl Default for RunSpec {
             modes: None,
             cutoff_hz: None,
             node: None,
+            orbit_points: 0,
         }
     }
 }
@@ -422,6 +432,11 @@ impl Sweep {
         }
         if !(r.record_revs.is_power_of_two() && r.record_revs <= 64) {
             return Err(bad("run.record_revs", r.record_revs, "must be a power of two in 1..=64"));
+        }
+        if !(r.orbit_points == 0
+            || (r.orbit_points.is_power_of_two() && (8..=crate::reduced::kernel::ORBIT_POINTS).contains(&r.orbit_points)))
+        {
+            return Err(bad("run.orbit_points", r.orbit_points, "must be 0 (no orbits) or 8, 16, 32 or 64 samples per revolution"));
         }
         if !(1..=64).contains(&r.crack_iterations) {
             return Err(bad("run.crack_iterations", r.crack_iterations, "must be in 1..=64"));
