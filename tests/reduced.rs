@@ -26,26 +26,29 @@ fn reduced(rotor: &Rotor, basis: &Basis, c: CaseOptions, precision: Precision) -
     r.displacement.iter().chain(&r.current).map(|c| (c.name.clone(), c.harmonics.iter().map(|h| h.amplitude).collect())).collect()
 }
 
+/// The full order's channels in the reduced model's order: every displacement channel, then
+/// every AMB's control current y, z (the PD command the full order applies at each step).
 fn full(rotor: &Rotor) -> Vec<(String, Vec<f64>)> {
     let o = SteadyOptions { tolerance: TOL, ..Default::default() };
     let r = run(rotor, &o).unwrap();
     assert_eq!(r.status(), RunStatus::Ok);
-    channels(rotor, rotor.response_point().1)
-        .0
-        .into_iter()
-        .map(|(name, dof)| {
-            let s: Vec<f64> = r.record.row(dof).iter().copied().collect();
-            (name, harmonics(&s, r.revs, 8).iter().map(|h| h.amplitude).collect())
-        })
-        .collect()
+    let amps = |s: Vec<f64>| harmonics(&s, r.revs, 8).iter().map(|h| h.amplitude).collect::<Vec<f64>>();
+    let (outputs, currents) = channels(rotor, rotor.response_point().1);
+    let mut out: Vec<(String, Vec<f64>)> =
+        outputs.into_iter().map(|(name, dof)| (name, amps(r.record.row(dof).iter().copied().collect()))).collect();
+    assert_eq!(r.currents.nrows(), currents.len());
+    out.extend(currents.into_iter().enumerate().map(|(i, name)| (name, amps(r.currents.row(i).iter().copied().collect()))));
+    out
 }
 
-/// The criterion on 1X–4X of every displacement channel: within 2 %, or within 0.1 % of
-/// the channel's 1X where the harmonic is below 5 % of 1X. Returns the worst ratio of deviation
-/// to allowance (≤ 1 passes).
+/// The criterion on 1X–4X of every channel (displacements and control currents): within
+/// 2 %, or within 0.1 % of the channel's 1X where the harmonic is below 5 % of 1X. Returns the
+/// worst ratio of deviation to allowance (≤ 1 passes).
 fn worst(label: &str, red: &[(String, Vec<f64>)], full: &[(String, Vec<f64>)], small_factor: f64) -> f64 {
     let mut w: f64 = 0.0;
-    for ((name, r), (_, f)) in red.iter().zip(full) {
+    assert_eq!(red.len(), full.len(), "{label}: channel lists");
+    for ((name, r), (fname, f)) in red.iter().zip(full) {
+        assert_eq!(name, fname, "{label}: channel order");
         let a1 = f[1];
         for k in 1..=4 {
             let allow = if f[k] < 0.05 * a1 { small_factor * 1e-3 * a1 } else { 0.02 * f[k] };

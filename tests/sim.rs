@@ -55,6 +55,29 @@ fn uncracked_unbalance_response_equals_the_frequency_domain_solution() {
             assert!(dphi.abs() < 1e-4, "node {node} dof {dof}: phase {} vs {}", h.phase, x[d].arg());
         }
     }
+    // The recorded control currents are the PD law applied to the journal motion,
+    // i_c = i_s − (P x + D ẋ): 0X = i_s − P X_0 and, the law being linear in (x, ẋ),
+    // I_1 = −(P + iΩD) X_1. ẋ is the integrator's velocity, which differs from the derivative
+    // of the sampled x by ~(Ωh)²/12 = 1.3e-5: asserted at 1e-4 (amplitude) and 1e-4 rad (phase).
+    let laws = rotorsweep::model::assembly::amb_laws(&r);
+    for (a, (spec, law)) in r.spec.ambs.iter().zip(&laws).enumerate() {
+        for (axis, dof, i_s) in [(0, UY, st.current_y[a]), (1, UZ, st.current_z[a])] {
+            let xs: Vec<f64> = run.record.row(index(spec.node, dof)).iter().copied().collect();
+            let cs: Vec<f64> = run.currents.row(2 * a + axis).iter().copied().collect();
+            let (hx, hc) = (harmonics(&xs, run.revs, 2), harmonics(&cs, run.revs, 2));
+            let want0 = i_s - law.p * hx[0].amplitude;
+            assert!(
+                (hc[0].amplitude - want0).abs() <= 1e-9 * i_s.abs().max(1e-3),
+                "AMB {a} axis {axis}: 0X {} vs {want0}",
+                hc[0].amplitude
+            );
+            let gain = num_complex::Complex64::new(law.p, r.spec.speed * law.d);
+            let want1 = -gain * num_complex::Complex64::from_polar(hx[1].amplitude, hx[1].phase);
+            assert!(rel(hc[1].amplitude, want1.norm()) < 1e-4, "AMB {a} axis {axis}: 1X {} vs {}", hc[1].amplitude, want1.norm());
+            let dphi = (hc[1].phase - want1.arg() + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            assert!(dphi.abs() < 1e-4, "AMB {a} axis {axis}: 1X phase {} vs {}", hc[1].phase, want1.arg());
+        }
+    }
     // Axial and torsional motion are decoupled from bending without cracks: exactly zero.
     for node in 0..r.n_nodes() {
         for dof in [UX, TX] {

@@ -11,7 +11,7 @@ pub use crate::report::{psi_of, reduced_positions, ControlCurrent, Orbit, Positi
 use crate::sim::crack::CrackMode;
 use crate::sim::integrator::RunStats;
 use crate::sim::steady::{self, RunStatus, SteadyOptions, SteadyRun};
-use crate::spectrum::harmonics;
+use crate::spectrum::{harmonics, Harmonic};
 use clap::Args;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -376,7 +376,11 @@ pub fn positions(rotor: &Rotor, run: &SteadyRun, node: usize) -> Vec<PositionHar
         control_current: None,
         orbit: None,
     }];
-    for a in &rotor.spec.ambs {
+    let current = |row: usize| -> Vec<Harmonic> {
+        let s: Vec<f64> = run.currents.row(row).iter().copied().collect();
+        harmonics(&s, run.revs, MAX_ORDER)
+    };
+    for (i, a) in rotor.spec.ambs.iter().enumerate() {
         out.push(PositionHarmonics {
             name: a.name.clone(),
             node: a.node,
@@ -384,7 +388,7 @@ pub fn positions(rotor: &Rotor, run: &SteadyRun, node: usize) -> Vec<PositionHar
             vertical: h(index(a.node, UZ)),
             axial: None,
             torsional: None,
-            control_current: None,
+            control_current: Some(ControlCurrent { horizontal: current(2 * i), vertical: current(2 * i + 1) }),
             orbit: None,
         });
     }

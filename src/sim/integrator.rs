@@ -270,6 +270,16 @@ impl FullOrder {
         f
     }
 
+    /// Control current of every AMB axis at the current state, [y, z] per AMB in model order [A]:
+    /// the PD law's command i_c = i_static − (P x + D ẋ) that `amb_forces` applies (before the
+    /// coil currents i0 ± i_c are clipped), the signal an AMB rig measures.
+    pub fn control_currents(&self) -> Vec<f64> {
+        self.ambs
+            .iter()
+            .flat_map(|a| [(a.dof_y, a.i_y), (a.dof_z, a.i_z)].map(|(d, ic0)| a.law.control_current(self.x[d], self.v[d], ic0)))
+            .collect()
+    }
+
     /// True when a journal is (practically) at the magnet: the force law is singular there.
     fn beyond_gap(&self, x: &DVector<f64>) -> bool {
         self.ambs.iter().any(|a| [a.dof_y, a.dof_z].iter().any(|&d| x[d].abs() >= 0.999 * a.law.s0))

@@ -12,7 +12,7 @@ use crate::model::assembly::Assembly;
 use crate::model::dof::{index, TX, UX, UY, UZ};
 use crate::model::statics::equilibrium;
 use crate::model::Rotor;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 /// Steady-state settings.
 #[derive(Debug, Clone)]
@@ -64,6 +64,9 @@ pub struct SteadyRun {
     pub last_change: Vec<(String, f64)>,
     /// Recorded displacements: column k is the state at sample k (n_dof × samples).
     pub record: DMatrix<f64>,
+    /// Recorded control currents [A]: row 2a (2a + 1) is AMB a's horizontal (vertical) PD command
+    /// at each sample ([`FullOrder::control_currents`]).
+    pub currents: DMatrix<f64>,
     /// Samples per revolution.
     pub samples_per_rev: usize,
     /// Recorded revolutions.
@@ -210,10 +213,12 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
     }
     let ns = opt.record_revs * n;
     let mut record = DMatrix::zeros(rotor.n_dof(), ns);
+    let mut currents = DMatrix::zeros(2 * rotor.spec.ambs.len(), ns);
     if alive {
         // Sample k is the state at the start of step k: sample 0 sits at shaft angle 0.
         for k in 0..ns {
             record.set_column(k, &sim.x);
+            currents.set_column(k, &DVector::from_vec(sim.control_currents()));
             if !sim.advance() {
                 break;
             }
@@ -224,6 +229,7 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
         steady: steady && !sim.stats.diverged,
         last_change,
         record,
+        currents,
         samples_per_rev: n,
         revs: opt.record_revs,
         dt: sim.h,
