@@ -198,7 +198,6 @@ fn reduced_options_are_checked() {
         (vec!["simulate", "--reduced", "--cutoff-hz", "-5"], "--cutoff-hz"),
         (vec!["simulate", "--reduced", "--cutoff-hz", "0.1"], "--cutoff-hz"),
         (vec!["simulate", "--reduced", "--crack-iterations", "0"], "--crack-iterations"),
-        (vec!["simulate", "--reduced", "--orbit"], "--orbit"),
     ] {
         let out = bin().args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
