@@ -183,10 +183,17 @@ fn simulate_reduced_writes_the_full_orders_json_and_compare_reports_deviations()
     assert_eq!(r["status"], "ok");
     assert_eq!(r["reduced"]["precision"], "f64");
     assert!(r["positions"][1]["control_current"]["vertical"][1]["amplitude"].as_f64().unwrap() > 0.0);
-    assert!(f["positions"][1].get("control_current").is_none());
-    // The paper case meets the acceptance criterion (docs/REDUCED.md §5).
+    // The full order records the same PD command: its MB1 vertical 1X current within the reduced
+    // model's 2 % criterion (measured 2026-12-17: 2e-5 apart).
+    let (ir, iff) = (
+        r["positions"][1]["control_current"]["vertical"][1]["amplitude"].as_f64().unwrap(),
+        f["positions"][1]["control_current"]["vertical"][1]["amplitude"].as_f64().unwrap(),
+    );
+    assert!((ir - iff).abs() <= 0.02 * iff, "MB1 vertical 1X current: reduced {ir} full {iff}");
+    // The paper case meets the acceptance criterion (docs/REDUCED.md §5), currents included.
     assert!(c["worst_over_allowance"].as_f64().unwrap() <= 1.0, "{}", c["worst_over_allowance"]);
-    assert_eq!(c["deviations"].as_array().unwrap().len(), 8 * 9);
+    // 8 displacement channels (D2 y, z, axial, torsion; MB1, MB2 y, z) and 4 currents, 0X…8X.
+    assert_eq!(c["deviations"].as_array().unwrap().len(), 12 * 9);
 }
 
 #[test]
@@ -204,4 +211,23 @@ fn reduced_options_are_checked() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(field), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn validate_checks_a_sweep_point_against_the_reduced_model_and_the_full_order() {
+    // `validate` on one point of the smoke sweep, CPU backend in f32: the backend against the CPU
+    // f64 reduced model (1X/2X ≤ 1e-3, the f32 mirror's bound), the reduced model against the full
+    // order (≤ 1 of its allowance, currents included), all three `ok`; exit 0 when all pass.
+    let sweep = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.json");
+    let out = bin().args(["validate", "--backend", "cpu", "--samples", "1", "--json"]).arg(&sweep).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["backend"].as_str().unwrap().starts_with("cpu"), "{}", v["backend"]);
+    let p = &v["points"][0];
+    assert_eq!(p["status"], serde_json::json!(["ok", "ok", "ok"]));
+    let (b, r) = (p["backend_worst_1x_2x"].as_f64().unwrap(), p["reduced_worst_over_allowance"].as_f64().unwrap());
+    assert!(b > 0.0 && b <= 1e-3, "backend vs reduced {b}");
+    assert!(r <= 1.0, "reduced vs full {r} of the allowance");
+    let channels: Vec<&str> = p["reduced_vs_full"].as_array().unwrap().iter().map(|d| d["channel"].as_str().unwrap()).collect();
+    assert!(channels.contains(&"MB2 current vertical"), "control currents are compared: {channels:?}");
 }

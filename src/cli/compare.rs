@@ -80,6 +80,10 @@ fn channels(p: &PositionHarmonics) -> Vec<(String, &Vec<Harmonic>)> {
     if let Some(t) = &p.torsional {
         v.push((format!("{} torsion", p.name), t));
     }
+    if let Some(c) = &p.control_current {
+        v.push((format!("{} current horizontal", p.name), &c.horizontal));
+        v.push((format!("{} current vertical", p.name), &c.vertical));
+    }
     v
 }
 

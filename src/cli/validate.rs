@@ -126,8 +126,34 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
         });
     }
     let v = Validation { backend, precision, points };
-    emit(a.json, &v, render)
+    emit(a.json, &v, render)?;
+    // A failed check must not look like a pass: exit 3 (flagged) after the report.
+    let failed: Vec<String> = v
+        .points
+        .iter()
+        .filter(|p| {
+            // NaN fails too: it compares as neither ≤ nor >.
+            let within = |x: f64, limit: f64| x.partial_cmp(&limit).is_some_and(|o| o.is_le());
+            p.status[0] != p.status[1]
+                || p.status[1] != p.status[2]
+                || !within(p.backend_worst_1x_2x, BACKEND_TOLERANCE)
+                || !within(p.reduced_worst_over_allowance, 1.0)
+        })
+        .map(|p| p.id.to_string())
+        .collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Flagged(format!(
+            "validation failed at point(s) {}: statuses differ, the backend is off the CPU f64 reduced model by more than {BACKEND_TOLERANCE:e} on 1X/2X, or the reduced model is outside its allowance against the full order",
+            failed.join(", ")
+        )))
+    }
 }
+
+/// Largest 1X/2X deviation of the backend from the CPU f64 reduced model that passes: the f32
+/// mirror's bound against f64 (`tests/reduced.rs`, issue 9).
+const BACKEND_TOLERANCE: f64 = 1e-3;
 
 fn render(v: &Validation) -> String {
     use std::fmt::Write;
