@@ -36,8 +36,8 @@ pub struct PositionHarmonics {
     /// Control-current harmonics [A] (AMB positions of reduced runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub control_current: Option<ControlCurrent>,
-    /// One revolution of the orbit from shaft angle 0, when asked for (`--orbit`; the full order
-    /// gives every step, the reduced model 64 samples at shaft angles 2π j/64).
+    /// The last recorded revolution of the orbit from shaft angle 0, when asked for (`--orbit`;
+    /// the full order gives every step, the reduced model 64 samples at shaft angles 2π j/64).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub orbit: Option<Orbit>,
 }

@@ -217,6 +217,26 @@ fn exact_spirv_marks_every_float_operation_no_contraction() {
         let ins = instructions(&exact);
         let decorated: Vec<u32> = ins.iter().filter(|(op, w)| *op == 71 && w.len() == 3 && w[2] == 42).map(|(_, w)| w[1]).collect();
         assert_eq!(decorated, ops, "{p:?}: one NoContraction per float result, in order");
+        // Not circular: every instruction that yields a float (scalar or vector) is either one of
+        // the decorated operations or one that cannot round differently (loads, copies, selects,
+        // constants, conversions, calls, and the GLSL.std.450 functions that are exact: FAbs 4,
+        // Floor 8, Sqrt 31 (IEEE on a CPU adapter), FMin 37, FMax 40, FClamp 43, NMin 79, NMax 80).
+        // A new naga lowering or a contracting instruction (Fma 50) fails here.
+        let mut float_types: Vec<u32> = ins.iter().filter(|(op, _)| *op == 22).map(|(_, w)| w[1]).collect();
+        let vectors: Vec<u32> = ins.iter().filter(|(op, w)| *op == 23 && float_types.contains(&w[2])).map(|(_, w)| w[1]).collect();
+        float_types.extend(vectors);
+        const EXACT: [u32; 16] = [1, 43, 44, 46, 55, 57, 61, 79, 80, 81, 82, 111, 112, 115, 124, 169];
+        const EXACT_EXT: [u32; 8] = [4, 8, 31, 37, 40, 43, 79, 80];
+        for (op, w) in &ins {
+            // Declarations, names and decorations name ids in word 1, not a result type; a
+            // function (54) names its return type there.
+            let declares = matches!(op, 5 | 6 | 22 | 23 | 54 | 71 | 72);
+            if declares || w.len() < 3 || !float_types.contains(&w[1]) || FLOAT_OPS.contains(op) {
+                continue;
+            }
+            let ok = EXACT.contains(op) || *op == 245 || (*op == 12 && EXACT_EXT.contains(&w[4]));
+            assert!(ok, "{p:?}: float-valued opcode {op} (words {w:?}) is neither decorated nor known exact");
+        }
         let last_decoration = ins.iter().rposition(|(op, _)| *op == 71 || *op == 72).unwrap();
         let first_type = ins.iter().position(|(op, _)| (19..=39).contains(op)).unwrap();
         assert!(last_decoration < first_type, "{p:?}: decorations precede the types");
@@ -251,7 +271,9 @@ where
     State<T>: bytemuck::Pod,
 {
     for i in 0..gpu.len() {
-        assert_eq!(gpu.state_ints[i].steps, steps, "{name}: point {i} took {} steps", gpu.state_ints[i].steps);
+        let want = cpu.state_ints[i].steps;
+        assert!(want <= steps);
+        assert_eq!(gpu.state_ints[i].steps, want, "{name}: point {i} took {} steps, the CPU kernel {want}", gpu.state_ints[i].steps);
         if exact {
             assert_eq!(bytemuck::bytes_of(&gpu.state_ints[i]), bytemuck::bytes_of(&cpu.state_ints[i]), "{name}: point {i} integer state");
             assert!(
@@ -282,12 +304,23 @@ fn reduced_kernel_matches_f32_mirror_and_is_invariant() {
     let ctx = context();
     let exact = bit_exact(&ctx);
     eprintln!("reduced kernel on {} (bit-exact comparison: {exact})", ctx.describe());
-    let (basis, rotors, opts) = random_points(64, 7, 1e-5);
+    let (basis, rotors, mut opts) = random_points(64, 7, 1e-5);
+    // Every point records by its fourth revolution (at most 3 in transient, 1 recorded: done by
+    // step 2048): the recording branch, the decimated orbit and the finished state are compared
+    // too. (Run settings are per ensemble.)
+    for o in opts.iter_mut() {
+        (o.min_revs, o.max_revs, o.record_revs) = (1, 3, 1);
+    }
     let long_steps = 2048;
     let mut long = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
     on_cpu(&mut long, long_steps);
     let updates: u32 = long.state_ints.iter().map(|s| s.updates).min().unwrap();
-    assert!(updates > 600, "every trajectory's closure line moves (fewest steps with an update: {updates} of {long_steps})");
+    assert!(updates > 400, "every trajectory's closure line moves in over a quarter of its steps (fewest: {updates})");
+    for (i, s) in long.state_ints.iter().enumerate() {
+        assert_eq!(s.phase, rotorsweep::reduced::kernel::PHASE_DONE, "point {i}: phase {} after {} steps", s.phase, s.steps);
+        assert!(s.steps >= 3 * 512, "point {i}: at least 2 revolutions before recording, 1 recorded ({} steps)", s.steps);
+        assert!(long.state[i].orbit[0].iter().all(|x| *x != 0.0), "point {i}: its orbit is recorded");
+    }
     let mut short = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
     on_cpu(&mut short, 256);
     let state_size = size_of::<State<f32>>() as u64;
@@ -361,8 +394,13 @@ fn gpu_f32_and_f64_match_the_cpu_f64_reduced_model() {
     // to the CPU backend's and within 1e-3 of f64, by `run_smoke_on_the_gpu_backend_…`
     // (tests/sweep.rs), and its steps bit for bit by `reduced_kernel_matches_f32_mirror_…`.
     let ctx = context();
-    let (basis, rotors, opts) = random_points(8, 11, 1e-5);
+    let (basis, rotors, mut opts) = random_points(8, 11, 1e-5);
     if bit_exact(&ctx) {
+        // Every point records its second revolution and finishes at step 1024 (run settings are
+        // per ensemble): recording and orbit compared too.
+        for o in opts.iter_mut() {
+            (o.min_revs, o.max_revs, o.record_revs) = (1, 1, 1);
+        }
         if !ctx.has_f64() {
             eprintln!("{} has no SHADER_F64: the f64 kernel is not checked here", ctx.info.name);
             return;

@@ -150,6 +150,10 @@ fn run_smoke_on_the_cpu_backend_matches_simulate_reduced() {
     let dir = scratch("cpu");
     let v = run_smoke("cpu", "f32", &dir);
     check_smoke(&v, "cpu", "f32");
+    // `auto` is the CPU backend (even with lavapipe present): the same records.
+    let auto = run_smoke("auto", "f32", &dir);
+    assert_eq!(auto["header"]["backend"], "cpu");
+    assert_eq!(auto["records"], v["records"]);
     // Points 0 and 1 (ψ 0° and 180°, nominal gains) through `simulate --reduced --precision f32`
     // with the sweep's run settings: the same kernel on the same buffers, so the same record to
     // the bit (the values themselves are checked against the full order in tests/reduced.rs).

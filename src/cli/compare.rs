@@ -104,7 +104,9 @@ pub fn position_deviations(full: &[PositionHarmonics], reduced: &[PositionHarmon
                 let d = (r.amplitude - f.amplitude).abs();
                 let within = (1..=4).contains(&f.order).then(|| {
                     let allow = if f.amplitude < 0.05 * a1 { 1e-3 * a1 } else { 0.02 * f.amplitude };
-                    worst = worst.max(d / allow);
+                    // A NaN ratio is kept (f64::max would drop it): it must fail, not pass.
+                    let ratio = d / allow;
+                    worst = if ratio.is_nan() || worst.is_nan() { f64::NAN } else { worst.max(ratio) };
                     d <= allow
                 });
                 out.push(Deviation {

@@ -248,9 +248,12 @@ pub fn parse_f64_trimmed(s: &str) -> std::result::Result<f64, String> {
     s.trim().parse().map_err(|_| format!("{s:?} is not a number (depths in m, comma-separated)"))
 }
 
+/// The last recorded revolution at `node` (the reduced model's decimated orbit is of the last
+/// recorded revolution too).
 fn orbit(run: &SteadyRun, node: usize) -> Orbit {
     let n = run.samples_per_rev;
-    Orbit { y: signal(run, index(node, UY))[..n].to_vec(), z: signal(run, index(node, UZ))[..n].to_vec() }
+    let last = (run.revs.max(1) - 1) * n..run.revs.max(1) * n;
+    Orbit { y: signal(run, index(node, UY))[last.clone()].to_vec(), z: signal(run, index(node, UZ))[last].to_vec() }
 }
 
 /// Add the one-revolution orbits to every position of a report.

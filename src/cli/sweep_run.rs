@@ -4,7 +4,7 @@
 
 use super::PrecisionArg;
 use crate::error::{Error, Result};
-use crate::gpu::ensemble::{shader_path, validated_path, GpuOptions, ShaderPath};
+use crate::gpu::ensemble::{validated_path, GpuOptions};
 use crate::gpu::GpuContext;
 use crate::reduced::Precision;
 use crate::sweep::job::{run_job, JobOptions};
@@ -21,9 +21,8 @@ pub enum BackendArg {
     Gpu,
     /// rayon over the CPU kernel.
     Cpu,
-    /// The GPU when `ROTORSWEEP_GPU` allows one and the adapter is hardware running the
-    /// exact-float kernel (Vulkan), else the CPU (a software adapter is slower than the CPU
-    /// backend).
+    /// The CPU for now: the GPU kernel has been validated on a software adapter only (slower than
+    /// the CPU backend); `--backend gpu` runs it.
     Auto,
 }
 
@@ -66,9 +65,11 @@ pub struct RunSweepArgs {
 }
 
 /// The engine a backend choice gives. `gpu`: the adapter of `GpuContext::new` (an error when
-/// there is none, or when it runs no validated kernel). `auto`: the GPU when the adapter the
-/// policy allows is hardware and runs the exact-float kernel; otherwise the CPU backend (a
-/// software adapter such as lavapipe is slower than the CPU backend on the same cores).
+/// there is none, or when it runs no validated kernel). `auto`: the CPU backend for now. The GPU
+/// kernel is validated bit for bit on lavapipe only, which is slower than the CPU backend on the
+/// same cores, and no hardware GPU has run the validation tests yet (docs/GPU.md): until one has,
+/// a default run must not silently take an unvalidated path. `--backend gpu` is the explicit
+/// choice.
 pub fn engine(backend: BackendArg, workgroup: u32) -> Result<Engine> {
     let gpu = |ctx: GpuContext| Engine::Gpu(Box::new(ctx), GpuOptions { workgroup, ..Default::default() });
     match backend {
@@ -83,10 +84,7 @@ pub fn engine(backend: BackendArg, workgroup: u32) -> Result<Engine> {
             }
             None => Err(Error::Gpu("--backend gpu: no adapter found (install a Vulkan driver, or use --backend cpu)".into())),
         },
-        BackendArg::Auto => Ok(match GpuContext::from_policy()? {
-            Some(c) if c.info.device_type != wgpu::DeviceType::Cpu && shader_path(&c)? == ShaderPath::ExactSpirv => gpu(c),
-            _ => Engine::Cpu,
-        }),
+        BackendArg::Auto => Ok(Engine::Cpu),
     }
 }
 

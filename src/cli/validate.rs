@@ -1,5 +1,5 @@
-//! `rotorsweep validate SWEEP.json`: a few points of a sweep on the chosen backend (the GPU by
-//! default), on the CPU f64 reduced model and on the full order, and the deviations per channel
+//! `rotorsweep validate SWEEP.json`: a few points of a sweep on the chosen backend (`--backend
+//! gpu` for the GPU; `auto` is the CPU for now), on the CPU f64 reduced model and on the full order, and the deviations per channel
 //! and harmonic: the backend against the CPU reduced model (the same model: they agree to the
 //! precision's rounding), and the CPU reduced model against the full order (the reduced model's
 //! acceptance criterion, `docs/REDUCED.md`).
@@ -82,7 +82,16 @@ fn one_x_floor(d: &[Deviation]) -> f64 {
                 x.relative
             }
         })
-        .fold(0.0, f64::max)
+        .fold(0.0, nan_max)
+}
+
+/// max that keeps a NaN (f64::max drops it): a non-finite deviation must fail the check.
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
 }
 
 /// `rotorsweep validate`.
@@ -134,8 +143,11 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
         .filter(|p| {
             // NaN fails too: it compares as neither ≤ nor >.
             let within = |x: f64, limit: f64| x.partial_cmp(&limit).is_some_and(|o| o.is_le());
+            // A point where nothing could be compared (every run diverged) is no pass either.
             p.status[0] != p.status[1]
                 || p.status[1] != p.status[2]
+                || p.backend_vs_reduced.is_empty()
+                || p.reduced_vs_full.is_empty()
                 || !within(p.backend_worst_1x_2x, BACKEND_TOLERANCE)
                 || !within(p.reduced_worst_over_allowance, 1.0)
         })
@@ -145,7 +157,7 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
         Ok(())
     } else {
         Err(Error::Flagged(format!(
-            "validation failed at point(s) {}: statuses differ, the backend is off the CPU f64 reduced model by more than {BACKEND_TOLERANCE:e} on 1X/2X, or the reduced model is outside its allowance against the full order",
+            "validation failed at point(s) {}: statuses differ, nothing to compare (diverged), the backend is off the CPU f64 reduced model by more than {BACKEND_TOLERANCE:e} on 1X/2X of a channel, or the reduced model is outside its allowance against the full order",
             failed.join(", ")
         )))
     }

@@ -137,6 +137,9 @@ fn staging(dev: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
     })
 }
 
+/// Bytes of the control uniform (`Control` in `types.wgsl`: four u32).
+const CONTROL_BYTES: usize = 16;
+
 /// How the kernel is given to the driver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -195,25 +198,36 @@ pub fn pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32) -> Resul
 /// Group 0 of the kernel (`shaders/reduced/types.wgsl`): layout, shared data, trajectories and
 /// their integers read-only; state and its integers read-write; the control uniform.
 fn bind_layout(dev: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+    // A passed-through module has no reflection: the fixed-size bindings state their sizes here,
+    // so an undersized buffer is a validation error, not a read past its end.
+    let size = |n: usize| std::num::NonZeroU64::new(n as u64);
+    let storage = |binding, read_only, min_binding_size| wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
+        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size },
         count: None,
     };
     let uniform = wgpu::BindGroupLayoutEntry {
         binding: 6,
         visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Uniform, has_dynamic_offset: false, min_binding_size: None },
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: size(CONTROL_BYTES),
+        },
         count: None,
     };
     dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("reduced"),
-        entries: &[storage(0, true), storage(1, true), storage(2, true), storage(3, true), storage(4, false), storage(5, false), uniform],
+        entries: &[
+            storage(0, true, size(std::mem::size_of::<crate::reduced::kernel::Layout>())),
+            storage(1, true, None),
+            storage(2, true, None),
+            storage(3, true, None),
+            storage(4, false, None),
+            storage(5, false, None),
+            uniform,
+        ],
     })
 }
 
@@ -301,7 +315,7 @@ where
     let sh_buf = storage(dev, "shared", shared_bytes, wgpu::BufferUsages::empty());
     let ctl_buf = dev.create_buffer(&wgpu::BufferDescriptor {
         label: Some("control"),
-        size: 16,
+        size: CONTROL_BYTES as u64,
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });

@@ -8,8 +8,10 @@
 //! does (`a·b + a·c → a·(b + c)` and kin, the `~` patterns of `nir_opt_algebraic`): on lavapipe the
 //! WGSL kernel differed from its f32 mirror by 1 ulp from stage 2 of the first step on, and the
 //! trajectories then drifted apart (docs/GPU.md). SPIR-V's `NoContraction` makes each decorated
-//! operation round exactly as written — what the Rust mirror does — so the kernel can be compared
-//! with the mirror bit for bit, on software and on hardware adapters alike.
+//! operation round as written — what the Rust mirror does — with no fusion or reassociation. On a
+//! CPU adapter (lavapipe: IEEE division and square root) the kernel is then bit-identical to the
+//! mirror (tested); hardware may still divide and take square roots to within 2.5 ulp (Vulkan's
+//! precision rules), so there the tests compare with a tolerance.
 //!
 //! The SPIR-V is written with the options wgpu itself uses on Vulkan for a checked module
 //! (bounds checks `Restrict` on indices and buffers, loops bounded), so the passthrough module is

@@ -148,9 +148,10 @@ pub fn finish_state<T: Real>(rotor: &Rotor, lay: &Layout, p: Channels<'_>, st: &
     // The kernel resets min and max at each revolution's first sample: these are the last one's.
     let ptp = |ch: usize| st.mx[ch].to_f64() - st.mn[ch].to_f64();
     let diverged = si.flags & FLAG_DIVERGED != 0;
-    // Written by the kernel in every recorded revolution: complete once one revolution is recorded.
+    // Written by the kernel in every recorded revolution: one whole revolution only when the
+    // recording finished (a trajectory stopped mid-revolution would mix two).
     let orbit = |o: usize| -> Vec<f64> {
-        if diverged || si.recorded == 0 || lay.orbit_every == 0 {
+        if diverged || si.phase != PHASE_DONE || si.recorded < lay.record_revs || lay.orbit_every == 0 {
             return Vec::new();
         }
         st.orbit[o].iter().map(|x| p.qs_out[o] + x.to_f64()).collect()
