@@ -57,13 +57,22 @@ pub struct Orbit {
 /// revolution from shaft angle 0). Positions whose channels have no samples get none.
 pub fn add_reduced_orbits(positions: &mut [PositionHarmonics], orbits: &[Vec<f64>]) {
     for (i, p) in positions.iter_mut().enumerate() {
-        // Position 0: the node (channels 0, 1); position 1 + a: AMB a (channels 4 + 2a, 5 + 2a).
-        let (y, z) = if i == 0 { (0, 1) } else { (2 + 2 * i, 3 + 2 * i) };
+        let (y, z) = lateral_channels(i);
         if let (Some(oy), Some(oz)) = (orbits.get(y), orbits.get(z)) {
             if !oy.is_empty() {
                 p.orbit = Some(Orbit { y: oy.clone(), z: oz.clone() });
             }
         }
+    }
+}
+
+/// The horizontal and vertical displacement channels of position `i` of [`reduced_positions`]:
+/// the node (channels 0, 1), then AMB a = i − 1 (channels 4 + 2a, 5 + 2a).
+fn lateral_channels(i: usize) -> (usize, usize) {
+    if i == 0 {
+        (0, 1)
+    } else {
+        (2 + 2 * i, 3 + 2 * i)
     }
 }
 
@@ -75,22 +84,24 @@ pub fn reduced_positions(rotor: &Rotor, node: usize, run: &ReducedRun) -> Vec<Po
         return positions;
     }
     let d = |k: usize| run.displacement[k].harmonics.clone();
+    let (y, z) = lateral_channels(0);
     positions.push(PositionHarmonics {
         name: rotor.node_name(node),
         node,
-        horizontal: d(0),
-        vertical: d(1),
+        horizontal: d(y),
+        vertical: d(z),
         axial: Some(d(2)),
         torsional: Some(d(3)),
         control_current: None,
         orbit: None,
     });
     for (a, spec) in rotor.spec.ambs.iter().enumerate() {
+        let (y, z) = lateral_channels(1 + a);
         positions.push(PositionHarmonics {
             name: spec.name.clone(),
             node: spec.node,
-            horizontal: d(4 + 2 * a),
-            vertical: d(5 + 2 * a),
+            horizontal: d(y),
+            vertical: d(z),
             axial: None,
             torsional: None,
             control_current: Some(ControlCurrent {

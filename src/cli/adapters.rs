@@ -54,7 +54,9 @@ pub fn run(a: &AdaptersArgs) -> Result<()> {
             let i = ad.get_info();
             let l = ad.limits();
             let f = ad.features();
+            let exact_kernel = crate::gpu::context::loads_spirv(&i, f);
             AdapterReport {
+                exact_kernel,
                 chosen: chosen.as_ref().is_some_and(|(n, b)| *n == i.name && *b == i.backend),
                 name: i.name,
                 backend: format!("{:?}", i.backend),
@@ -62,7 +64,6 @@ pub fn run(a: &AdaptersArgs) -> Result<()> {
                 driver: format!("{} {}", i.driver, i.driver_info).trim().to_string(),
                 f64: f.contains(wgpu::Features::SHADER_F64),
                 timestamps: f.contains(wgpu::Features::TIMESTAMP_QUERY),
-                exact_kernel: i.backend == wgpu::Backend::Vulkan && f.contains(wgpu::Features::PASSTHROUGH_SHADERS),
                 max_storage_buffer_binding_size: l.max_storage_buffer_binding_size,
                 max_buffer_size: l.max_buffer_size,
                 max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,

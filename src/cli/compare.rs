@@ -87,6 +87,16 @@ fn channels(p: &PositionHarmonics) -> Vec<(String, &Vec<Harmonic>)> {
     v
 }
 
+/// The larger of two deviations, NaN if either is (`f64::max` drops a NaN): a non-finite
+/// deviation must fail a check, not pass it.
+pub fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
 /// The deviations between two reports of the same case, and the worst ratio to the allowance.
 pub fn deviations(full: &CaseReport, reduced: &CaseReport) -> (Vec<Deviation>, f64) {
     position_deviations(&full.positions, &reduced.positions)
@@ -104,9 +114,7 @@ pub fn position_deviations(full: &[PositionHarmonics], reduced: &[PositionHarmon
                 let d = (r.amplitude - f.amplitude).abs();
                 let within = (1..=4).contains(&f.order).then(|| {
                     let allow = if f.amplitude < 0.05 * a1 { 1e-3 * a1 } else { 0.02 * f.amplitude };
-                    // A NaN ratio is kept (f64::max would drop it): it must fail, not pass.
-                    let ratio = d / allow;
-                    worst = if ratio.is_nan() || worst.is_nan() { f64::NAN } else { worst.max(ratio) };
+                    worst = nan_max(worst, d / allow);
                     d <= allow
                 });
                 out.push(Deviation {

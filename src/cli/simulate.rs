@@ -251,8 +251,8 @@ pub fn parse_f64_trimmed(s: &str) -> std::result::Result<f64, String> {
 /// The last recorded revolution at `node` (the reduced model's decimated orbit is of the last
 /// recorded revolution too).
 fn orbit(run: &SteadyRun, node: usize) -> Orbit {
-    let n = run.samples_per_rev;
-    let last = (run.revs.max(1) - 1) * n..run.revs.max(1) * n;
+    let (n, revs) = (run.samples_per_rev, run.revs.max(1));
+    let last = (revs - 1) * n..revs * n;
     Orbit { y: signal(run, index(node, UY))[last.clone()].to_vec(), z: signal(run, index(node, UZ))[last].to_vec() }
 }
 

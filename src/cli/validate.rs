@@ -4,7 +4,7 @@
 //! precision's rounding), and the CPU reduced model against the full order (the reduced model's
 //! acceptance criterion, `docs/REDUCED.md`).
 
-use super::compare::{position_deviations, Deviation};
+use super::compare::{nan_max, position_deviations, Deviation};
 use super::emit;
 use super::simulate::{run_case, PrecisionArg};
 use super::sweep_run::{engine, BackendArg};
@@ -83,15 +83,6 @@ fn one_x_floor(d: &[Deviation]) -> f64 {
             }
         })
         .fold(0.0, nan_max)
-}
-
-/// max that keeps a NaN (f64::max drops it): a non-finite deviation must fail the check.
-fn nan_max(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b.is_nan() {
-        f64::NAN
-    } else {
-        a.max(b)
-    }
 }
 
 /// `rotorsweep validate`.

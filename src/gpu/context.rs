@@ -55,6 +55,12 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
 }
 
+/// True for an adapter (backend, features) that loads SPIR-V as it is: Vulkan with
+/// `PASSTHROUGH_SHADERS` (the exact-float kernel, [`super::spirv`]).
+pub fn loads_spirv(info: &wgpu::AdapterInfo, features: wgpu::Features) -> bool {
+    info.backend == wgpu::Backend::Vulkan && features.contains(wgpu::Features::PASSTHROUGH_SHADERS)
+}
+
 /// Rank of an adapter: hardware first, software last; within a device type Vulkan first (the
 /// exact-float SPIR-V kernel needs it), then Metal, DX12, GL.
 fn rank(info: &wgpu::AdapterInfo, prefer_software: bool) -> (u32, u32) {
@@ -145,7 +151,7 @@ impl GpuContext {
     /// True when the device loads SPIR-V as it is (the exact-float kernel, [`super::spirv`]):
     /// Vulkan adapters with `PASSTHROUGH_SHADERS`.
     pub fn has_passthrough(&self) -> bool {
-        self.info.backend == wgpu::Backend::Vulkan && self.device.features().contains(wgpu::Features::PASSTHROUGH_SHADERS)
+        loads_spirv(&self.info, self.device.features())
     }
 
     /// True when the device runs the f64 kernel.

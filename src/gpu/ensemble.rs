@@ -182,10 +182,9 @@ pub struct Kernel {
     pub path: ShaderPath,
 }
 
-/// The compute pipeline of a precision and workgroup size, built once per context (shader errors
-/// are returned, not panicked on).
-pub fn pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32) -> Result<Kernel> {
-    let path = shader_path(ctx)?;
+/// The compute pipeline of a precision, workgroup size and shader path, built once per context
+/// (shader errors are returned, not panicked on).
+pub fn pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32, path: ShaderPath) -> Result<Kernel> {
     let key = (precision == Precision::F64, workgroup, path == ShaderPath::ExactSpirv);
     if let Some(p) = ctx.pipelines.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
         return Ok(p.clone());
@@ -292,9 +291,9 @@ where
     Traj<T>: bytemuck::Pod,
     State<T>: bytemuck::Pod,
 {
-    validated_path(ctx)?;
+    let path = validated_path(ctx)?;
     let dev = &ctx.device;
-    let kern = pipeline(ctx, T::PRECISION, opt.workgroup)?;
+    let kern = pipeline(ctx, T::PRECISION, opt.workgroup, path)?;
     let loop_limit = ctx.loop_limit()?;
     let lim = dev.limits();
     let adapter_bind = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);

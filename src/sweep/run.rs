@@ -103,18 +103,20 @@ pub fn record(sweep: &Sweep, id: usize, params: Params, rotor: &crate::model::Ro
     let mut status = run.status();
     let mut positions = reduced_positions(rotor, sweep.node, run);
     let points = sweep.spec.run.orbit_points;
-    let names = channel_columns(rotor.spec.ambs.len());
+    // Which channels carry an orbit, by column name (as the dataset's columns decide it).
+    let carries: Vec<bool> =
+        if points > 0 { channel_columns(rotor.spec.ambs.len()).iter().map(|n| has_orbit(n)).collect() } else { Vec::new() };
     let channels: Vec<ChannelFeatures> = run
         .displacement
         .iter()
         .chain(&run.current)
-        .zip(&names)
-        .map(|(c, name)| ChannelFeatures {
+        .enumerate()
+        .map(|(i, c)| ChannelFeatures {
             amp: std::array::from_fn(|k| c.harmonics[k].amplitude),
             phase: std::array::from_fn(|k| c.harmonics[k].phase),
             ptp: c.peak_to_peak,
             // The kernel's ORBIT_POINTS samples, every (ORBIT_POINTS / points)-th.
-            orbit: if points > 0 && has_orbit(name) && !c.orbit.is_empty() {
+            orbit: if carries.get(i).copied().unwrap_or(false) && !c.orbit.is_empty() {
                 c.orbit.iter().step_by(ORBIT_POINTS / points).copied().collect()
             } else {
                 Vec::new()
