@@ -231,3 +231,30 @@ fn validate_checks_a_sweep_point_against_the_reduced_model_and_the_full_order() 
     let channels: Vec<&str> = p["reduced_vs_full"].as_array().unwrap().iter().map(|d| d["channel"].as_str().unwrap()).collect();
     assert!(channels.contains(&"MB2 current vertical"), "control currents are compared: {channels:?}");
 }
+
+#[test]
+fn a_free_rotor_runs_in_modes_simulate_and_compare() {
+    // `sweeps/free_rig.json` has no axial or torsional support: `modes` names its rigid-body
+    // modes (0 Hz, flagged), the full order and the reduced model run it to steady state, and
+    // `compare` finds them within the acceptance criterion (docs/REDUCED.md §5).
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/free_rig.json");
+    let out = bin().args(["modes", "--json", "--model", model]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["rigid_body_modes"], serde_json::json!(["axial", "torsional"]));
+    let u = v["undamped"].as_array().unwrap();
+    assert!(u[..2].iter().all(|m| m["rigid_body"] == true && m["frequency_hz"] == 0.0), "{:?}", &u[..2]);
+    assert!(u[2..].iter().all(|m| m["rigid_body"] == false && m["frequency_hz"].as_f64().unwrap() > 20.0));
+    let text = bin().args(["modes", "--model", model]).output().unwrap();
+    assert!(String::from_utf8_lossy(&text.stdout).contains("(rigid body)"));
+    let red = bin().args(["simulate", "--reduced", "--tolerance", "1e-5", "--json", "--model", model]).output().unwrap();
+    assert!(red.status.success(), "{}", String::from_utf8_lossy(&red.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&red.stdout).unwrap();
+    assert_eq!(r["status"], "ok");
+    assert_eq!(r["reduced"]["rigid_body_modes"], serde_json::json!(["axial", "torsional"]));
+    let cmp = bin().args(["compare", "--tolerance", "1e-5", "--json", "--model", model]).output().unwrap();
+    assert!(cmp.status.success(), "{}", String::from_utf8_lossy(&cmp.stderr));
+    let c: serde_json::Value = serde_json::from_slice(&cmp.stdout).unwrap();
+    assert_eq!(c["full"]["status"], "ok");
+    assert!(c["worst_over_allowance"].as_f64().unwrap() <= 1.0, "{}", c["worst_over_allowance"]);
+}

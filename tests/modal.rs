@@ -4,6 +4,7 @@ use crate::common::{constrain, negative_pivots, rel, rotor, uniform_shaft};
 use rotorsweep::modal::{damped_modes, undamped_modes, undamped_modes_constrained, ModeKind};
 use rotorsweep::model::assembly::{Assembly, LinearSystem};
 use rotorsweep::model::dof::{index, TX, UX, UY, UZ};
+use rotorsweep::model::rigid::RigidKind;
 use rotorsweep::model::{DiscSpec, LinearBearingSpec, Rotor, SupportSpec};
 use std::f64::consts::PI;
 
@@ -187,4 +188,77 @@ fn default_rig_first_lateral_critical_is_above_twice_the_speed() {
     let lat: Vec<_> = rep.undamped.iter().filter(|m| m.kind.is_lateral()).collect();
     assert_eq!(lat[0].kind, ModeKind::LateralZ);
     assert!(lat[0].frequency_hz < lat[1].frequency_hz);
+}
+
+#[test]
+fn free_free_rod_on_lateral_bearings_has_rigid_body_modes_and_the_analytic_elastic_ones() {
+    // A rotor with no axial or torsional support (ROSS's default): axially and in torsion a
+    // free–free rod, ω_n = nπ/L sqrt(E/ρ) and nπ/L sqrt(G/ρ) (Blevins table 8-16 / 8-19), plus
+    // one rigid-body mode each at exactly 0, reported as such; the damped list (no damping here:
+    // λ = ±iω) has the elastic ones and no spurious near-zero pair.
+    let (l, d) = (1.08, 0.05);
+    let mut s = uniform_shaft(54, l, d, RHO);
+    for node in [0, 54] {
+        s.linear_bearings.push(LinearBearingSpec { node, k_yy: 1e7, k_zz: 1e7, c_yy: 0.0, c_zz: 0.0 });
+    }
+    let r = rotor(s);
+    let rep = rotorsweep::modal::analyze(&r, 100.0, 60, None).unwrap();
+    assert_eq!(rep.rigid_body_modes, vec![RigidKind::Axial, RigidKind::Torsional]);
+    let rigid: Vec<_> = rep.undamped.iter().filter(|m| m.rigid_body).collect();
+    assert_eq!(rigid.iter().map(|m| m.kind).collect::<Vec<_>>(), vec![ModeKind::Axial, ModeKind::Torsional]);
+    assert!(rigid.iter().all(|m| m.omega == 0.0));
+    let g = E / 2.6;
+    let pick = |kind: ModeKind| -> Vec<f64> { rep.undamped.iter().filter(|m| m.kind == kind && !m.rigid_body).map(|m| m.omega).collect() };
+    let damped = |kind: ModeKind| -> Vec<f64> { rep.damped.iter().filter(|m| m.kind == kind).map(|m| m.eigenvalue.im).collect() };
+    let (ax, to) = (pick(ModeKind::Axial), pick(ModeKind::Torsional));
+    let (dax, dto) = (damped(ModeKind::Axial), damped(ModeKind::Torsional));
+    for n in 1..=3 {
+        // Linear rod elements with consistent mass overestimate ω by (k h)²/24 (k = nπ/L, h the
+        // element length; e.g. Cook et al., "Concepts and Applications of FEA", §11.4): the
+        // expected value carries that known discretization error, so the check is 1e-4.
+        let f = n as f64 * PI / l;
+        let fe = 1.0 + (f * l / 54.0).powi(2) / 24.0;
+        assert!(rel(ax[n - 1], fe * f * (E / RHO).sqrt()) < 1e-4, "axial {n}: {}", ax[n - 1]);
+        assert!(rel(to[n - 1], fe * f * (g / RHO).sqrt()) < 1e-4, "torsion {n}: {}", to[n - 1]);
+        // Axial and torsional motion have no damping or gyroscopic coupling here: the damped
+        // eigenvalues are the undamped ones.
+        assert!(rel(dax[n - 1], ax[n - 1]) < 1e-9 && rel(dto[n - 1], to[n - 1]) < 1e-9, "damped {n}");
+    }
+    // Nothing below the first elastic mode in the damped list (the rigid pairs are deflated).
+    let first = rep.undamped.iter().find(|m| !m.rigid_body).unwrap().omega;
+    assert!(rep.damped.iter().all(|m| m.eigenvalue.im > 0.9 * first), "{:?}", rep.damped.first());
+    // No damping anywhere: every damped mode has ζ = 0 to rounding.
+    assert!(rep.damped.iter().all(|m| m.damping_ratio.abs() < 1e-9), "{:?}", rep.stability);
+}
+
+#[test]
+fn free_rig_keeps_the_supported_rigs_lateral_modes_and_operating_point() {
+    // Independent computation: the supports act on u_x and θ_x only, which the uncracked rotor
+    // does not couple to bending, so the free rig's lateral modes (undamped, and damped at speed
+    // with gyroscopics, ω K_C and the AMBs) and its AMB operating point are the supported rig's.
+    let sup = rotorsweep::modal::analyze(&Rotor::default_rig(), 18.1, 12, None).unwrap();
+    let free = rotorsweep::modal::analyze(&crate::common::free_rig(), 18.1, 14, None).unwrap();
+    assert!(sup.rigid_body_modes.is_empty());
+    assert_eq!(free.rigid_body_modes, vec![RigidKind::Axial, RigidKind::Torsional]);
+    assert_eq!(free.undamped.iter().take(2).filter(|m| m.rigid_body && m.omega == 0.0).count(), 2);
+    let lat_u = |r: &rotorsweep::modal::ModalReport| -> Vec<f64> {
+        r.undamped.iter().filter(|m| m.kind.is_lateral()).take(6).map(|m| m.omega).collect()
+    };
+    let lat_d = |r: &rotorsweep::modal::ModalReport| -> Vec<f64> {
+        r.damped.iter().filter(|m| m.kind.is_lateral()).take(6).map(|m| m.eigenvalue.norm()).collect()
+    };
+    for (a, b) in lat_u(&sup).iter().zip(lat_u(&free)).chain(lat_d(&sup).iter().zip(lat_d(&free))) {
+        assert!(rel(b, *a) < 1e-9, "lateral mode {b} vs supported {a}");
+    }
+    for (a, b) in sup.ambs.iter().zip(&free.ambs) {
+        assert!(rel(b.current_z_a, a.current_z_a) < 1e-12 && rel(b.k_eff_z, a.k_eff_z) < 1e-12, "{}", a.name);
+    }
+    // The supported rig's lowest damped modes are its support modes (0.22 Hz torsion, 5.4 Hz
+    // axial); the free rig has no damped mode below its first lateral one (23.7 Hz).
+    assert!(sup.damped[0].frequency_hz < 1.0);
+    assert!(free.damped.iter().all(|m| m.frequency_hz > 20.0), "{:?}", free.damped[0]);
+    assert!(free.stability.stable && free.critical_speeds.len() == sup.critical_speeds.len());
+    for (a, b) in sup.critical_speeds.iter().zip(&free.critical_speeds) {
+        assert!(rel(b.speed_rad_s, a.speed_rad_s) < 1e-9);
+    }
 }

@@ -76,8 +76,12 @@ fn psi(p: f64) -> Rotor {
 /// Every case within the criterion; `small_factor` scales only the allowance of harmonics below
 /// 5 % of 1X (1 = the 0.1 % of 1X).
 fn compare_cases(cases: Vec<(&str, Rotor, f64, f64)>, small_factor: f64) {
-    let nominal = Rotor::default_rig();
-    let basis = build(&nominal, 512, Truncation::StepLimit).unwrap();
+    compare_cases_on(&Rotor::default_rig(), cases, small_factor)
+}
+
+/// As [`compare_cases`], the cases variants of `nominal` (whose basis serves every case at its speed).
+fn compare_cases_on(nominal: &Rotor, cases: Vec<(&str, Rotor, f64, f64)>, small_factor: f64) {
+    let basis = build(nominal, 512, Truncation::StepLimit).unwrap();
     let mut bad = vec![];
     for (label, rotor, ps, ds) in cases {
         // Cracks, unbalance and gain scales are per trajectory: the nominal basis serves all of
@@ -368,6 +372,62 @@ fn reduced_orbit_matches_the_full_order_orbit() {
             let one = 2.0 * c.hypot(s) / 64.0;
             let rec = pr[dir][1]["amplitude"].as_f64().unwrap();
             assert!((one - rec).abs() <= 1e-3 * rec, "{} {ax}: orbit 1X {one:.6e} vs recorded {rec:.6e}", pr["name"]);
+        }
+    }
+}
+
+#[test]
+fn free_rotor_reduced_matches_the_full_order() {
+    // The free rig (`sweeps/free_rig.json`: no axial, no torsional support, as ROSS builds rotors
+    // by default): its rigid-body modes are left out of the basis, and the residual flexibility
+    // is that of the elastic modes on the supported subspace (docs/REDUCED.md §2). The full order
+    // integrates all DOFs, rigid-body motion included. Same criteria as the supported rig: the
+    // open-crack statics to 1e-6 per DOF kind, the lowest elastic frequencies to 0.1 %, 1X–4X of
+    // every channel on two ψ cases and one crack, and the f32 mirror's 1X/2X to 1e-3.
+    use rotorsweep::model::rigid::RigidKind;
+    let free = crate::common::free_rig();
+    let basis = build(&free, 512, Truncation::StepLimit).unwrap();
+    assert_eq!(basis.rigid.kinds, vec![RigidKind::Axial, RigidKind::Torsional]);
+    // The supported rig's two lowest modes are its 0.22 Hz torsion and 5.4 Hz axial support
+    // modes; the free rig's lowest kept mode is lateral.
+    assert!(basis.frequencies_hz[0] > 20.0, "{:?}", basis.frequencies_hz);
+    for theta in [0.7, 4.0] {
+        let (red, full) = static_open(&basis, &free, theta).unwrap();
+        let n = red.len() / 6;
+        for k in 0..6 {
+            let scale = (0..n).map(|i| full[6 * i + k].abs()).fold(0.0, f64::max);
+            assert!(scale > 0.0, "DOF kind {k} is loaded by the open cracks");
+            let err = (0..n).map(|i| (red[6 * i + k] - full[6 * i + k]).abs()).fold(0.0, f64::max) / scale;
+            assert!(err < 1e-6, "theta {theta} DOF kind {k}: {err:e} of {scale:e}");
+            println!("free rig statics, theta {theta}, DOF kind {k}: {err:.1e} of {scale:.2e}");
+        }
+    }
+    let (red, full) = frequencies_open(&basis, &free, 1.9, 4).unwrap();
+    for (r, f) in red.iter().zip(&full) {
+        assert!((r - f).abs() / f < 1e-3, "{red:?} vs {full:?}");
+    }
+    println!("free rig open-crack frequencies: reduced {red:?}, full {full:?}");
+    let with = |f: &dyn Fn(&mut rotorsweep::model::RotorSpec)| {
+        let mut s = free.spec.clone();
+        f(&mut s);
+        Rotor::new(s).unwrap()
+    };
+    compare_cases_on(
+        &free,
+        vec![
+            ("free, psi 0", with(&|s| s.cracks[1].angle = 0.0), 1.0, 1.0),
+            ("free, psi 150", with(&|s| s.cracks[1].angle = 150f64.to_radians()), 1.0, 1.0),
+            ("free, CR1 only", with(&|s| s.cracks.truncate(1)), 1.0, 1.0),
+        ],
+        1.0,
+    );
+    let rotor = with(&|s| s.cracks[1].angle = 0.0);
+    let a = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F64);
+    let b = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F32);
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        for k in 1..=2 {
+            let allow = if x[k] < 0.05 * x[1] { 1e-3 * x[1] } else { 1e-3 * x[k] };
+            assert!((x[k] - y[k]).abs() <= allow, "{name} {k}X: f64 {:e} f32 {:e}", x[k], y[k]);
         }
     }
 }

@@ -136,8 +136,8 @@ fn degenerate_rotors_are_refused_with_the_field() {
     for (ptr, val, field) in [
         ("/material/youngs_modulus", 1e300, "material.youngs_modulus"),
         ("/shaft/0/diameter", 1e-300, "shaft[0].diameter"),
-        ("/torsional_supports/0/stiffness", 0.0, "torsional_supports"),
-        ("/axial_supports/0/stiffness", 0.0, "axial_supports"),
+        ("/torsional_supports/0/stiffness", 0.5, "torsional_supports"),
+        ("/axial_supports/0/stiffness", 0.5, "axial_supports"),
     ] {
         let mut v = rig();
         *v.pointer_mut(ptr).unwrap() = val.into();

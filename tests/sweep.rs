@@ -32,8 +32,8 @@ fn every_sweep_file_parses_validates_and_expands() {
     for e in std::fs::read_dir(sweeps_dir()).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().to_string();
-        if p.extension().is_none_or(|x| x != "json") || name == "default_rig.json" {
-            continue; // default_rig.json is a model file
+        if p.extension().is_none_or(|x| x != "json") || name.ends_with("_rig.json") {
+            continue; // default_rig.json, free_rig.json: model files
         }
         let s = Sweep::from_file(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(!s.is_empty(), "{name}");

@@ -39,10 +39,19 @@ pub fn render_text(r: &ModalReport) -> String {
             a.name, a.node, a.force_z_n, a.current_z_a, a.k_i, a.k_s_y, a.k_s_z, a.k_eff_y, a.k_eff_z, a.c_eff, a.journal_z_m
         );
     }
+    if !r.rigid_body_modes.is_empty() {
+        let kinds: Vec<&str> = r.rigid_body_modes.iter().map(|k| k.label()).collect();
+        let _ = writeln!(
+            s,
+            "free rotor: no {} support, rigid-body mode(s) at 0 Hz (statics on the supported subspace; no load excites them)",
+            kinds.join(" and no ")
+        );
+    }
     let _ = writeln!(s, "\nundamped modes (0 rad/s, AMBs linearized, no damping):");
     let _ = writeln!(s, "{:>4} {:>16} {:>16}  kind", "#", "f [Hz]", "omega [rad/s]");
     for (i, m) in r.undamped.iter().enumerate() {
-        let _ = writeln!(s, "{:>4} {:>16.9} {:>16.9}  {}", i + 1, m.frequency_hz, m.omega, m.kind.label());
+        let rigid = if m.rigid_body { " (rigid body)" } else { "" };
+        let _ = writeln!(s, "{:>4} {:>16.9} {:>16.9}  {}{rigid}", i + 1, m.frequency_hz, m.omega, m.kind.label());
     }
     let _ = writeln!(s, "\ndamped modes at {} rad/s:", r.speed_rad_s);
     let _ = writeln!(s, "{:>4} {:>16} {:>16} {:>12} {:>8}  kind", "#", "f_d [Hz]", "f_n [Hz]", "zeta", "whirl");

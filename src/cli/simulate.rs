@@ -235,6 +235,9 @@ pub struct ReducedInfo {
     pub precision: Precision,
     /// Undamped frequencies of the kept modes [Hz].
     pub mode_frequencies_hz: Vec<f64>,
+    /// A free rotor's rigid-body modes (`axial`, `torsional`), left out of the basis: no load of
+    /// the model acts along them, so they stay at rest (as in the full order). Empty otherwise.
+    pub rigid_body_modes: Vec<crate::model::rigid::RigidKind>,
     /// Local-force iterations per RK4 stage.
     pub iterations_per_stage: usize,
     /// Closure lines with more than two open intervals (merged).
@@ -457,6 +460,7 @@ pub fn reduced_report(rotor: &Rotor, crack_mode: CrackMode, node: usize, run: &R
         reduced: Some(ReducedInfo {
             precision: run.precision,
             mode_frequencies_hz: run.frequencies_hz.clone(),
+            rigid_body_modes: run.rigid_body_modes.clone(),
             iterations_per_stage: run.iterations,
             closure_overflows: run.overflow,
             integrate_s: run.integrate_s,

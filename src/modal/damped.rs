@@ -1,5 +1,6 @@
 //! Damped complex modes of M q̈ + C q̇ + K q = 0 (C and K need not be symmetric: gyroscopic and
-//! circulatory terms, AMB damping). Eigenvalues λ = −ζ ω_n ± i ω_n sqrt(1 − ζ²).
+//! circulatory terms, AMB damping). Eigenvalues λ = −ζ ω_n ± i ω_n sqrt(1 − ζ²). The rigid-body
+//! modes of a free rotor (λ = 0, not oscillatory) are not in the list; the modal report names them.
 
 use super::blocks::{blocks, sub};
 use super::{classify, ModeKind};
@@ -108,8 +109,20 @@ fn normalize(x: &DVector<Complex64>) -> Vec<Complex64> {
 /// is limited to those modes, is solved densely. A full-order state matrix would have eigenvalue
 /// condition numbers of order ω_max/|λ| for the low modes (1e7 and more for fine meshes); the
 /// reduced one stays well conditioned. The guesses are then refined on the full problem.
-fn block_guesses(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>, n_basis: usize) -> Result<Vec<Complex64>> {
-    let (_, phi) = super::undamped::scaled_symmetric_eigen(m, k, n_basis)?;
+/// `rigid` (block rows of the rigid-body modes, mass-normalized; no columns for a supported
+/// block) is deflated: the modes along it are dropped from the basis and the rest made
+/// mass-orthogonal to it. A rigid-body mode is a double eigenvalue 0 without an eigenvector pair
+/// (a Jordan block), which the dense solver would turn into a spurious pair ±√(ε λ_max) i.
+fn block_guesses(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>, rigid: &DMatrix<f64>, n_basis: usize) -> Result<Vec<Complex64>> {
+    let (_, phi) = super::undamped::scaled_symmetric_eigen(m, k, n_basis + rigid.ncols())?;
+    let phi = if rigid.ncols() == 0 {
+        phi
+    } else {
+        let along = rigid.transpose() * m * &phi;
+        let cols: Vec<usize> = (0..phi.ncols()).filter(|&j| along.column(j).amax() < 0.5).collect();
+        let elastic = DMatrix::from_fn(phi.nrows(), cols.len(), |i, j| phi[(i, cols[j])]);
+        &elastic - rigid * (rigid.transpose() * m * &elastic)
+    };
     let nb = phi.ncols();
     let (mr, cr, kr) = (phi.transpose() * m * &phi, phi.transpose() * c * &phi, phi.transpose() * k * &phi);
     let chol = mr.cholesky().ok_or_else(|| Error::Numerical("reduced mass matrix is not positive definite".into()))?;
@@ -135,9 +148,12 @@ pub fn damped_modes(sys: &LinearSystem, count: usize) -> Result<Vec<DampedMode>>
     let mut out = Vec::new();
     for idx in blocks(&[&sys.m, &sys.c, &sys.k]) {
         let (mb, cb, kb) = (sub(&sys.m, &idx), sub(&sys.c, &idx), sub(&sys.k, &idx));
-        let mut ev = block_guesses(&mb, &cb, &kb, 3 * count + 20)?;
+        let rows = DMatrix::from_fn(idx.len(), sys.rigid.ncols(), |i, j| sys.rigid[(idx[i], j)]);
+        let in_block: Vec<usize> = (0..rows.ncols()).filter(|&j| rows.column(j).amax() > 0.0).collect();
+        let rb = DMatrix::from_fn(idx.len(), in_block.len(), |i, j| rows[(i, in_block[j])]);
+        let mut ev = block_guesses(&mb, &cb, &kb, &rb, 3 * count + 20)?;
         ev.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
-        let bsys = LinearSystem { m: mb, c: cb, k: kb };
+        let bsys = LinearSystem { m: mb, c: cb, k: kb, rigid: rb };
         for (j, lam0) in ev.into_iter().take(count).enumerate() {
             // Deterministic, generic start vector.
             let x0 = DVector::from_fn(idx.len(), |i, _| Complex64::new(1.0 + 0.37 * ((i * 7 + j) % 11) as f64, 0.1 * (i % 5) as f64));

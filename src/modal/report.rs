@@ -6,6 +6,7 @@ use super::{campbell, critical_speeds, damped_modes, undamped_modes, CampbellRow
 use crate::error::{Error, Result};
 use crate::model::assembly::{Assembly, LinearSystem};
 use crate::model::dof::{index, UZ};
+use crate::model::rigid::{free_directions, RigidKind};
 use crate::model::statics::equilibrium;
 use crate::model::Rotor;
 use serde::Serialize;
@@ -50,6 +51,10 @@ pub struct ModalReport {
     pub speed_rad_s: f64,
     /// AMB operating points.
     pub ambs: Vec<AmbStatic>,
+    /// Free directions (no axial or torsional support): one rigid-body mode each, at 0 Hz, listed
+    /// among the undamped modes with `rigid_body: true`; not in the damped list (λ = 0 does not
+    /// oscillate) nor in the stability check. Empty for a rotor supported in every direction.
+    pub rigid_body_modes: Vec<RigidKind>,
     /// Undamped modes (AMBs linearized, no damping, no gyroscopics).
     pub undamped: Vec<UndampedMode>,
     /// Damped modes at `speed_rad_s`.
@@ -202,6 +207,7 @@ pub fn analyze(rotor: &Rotor, speed: f64, count: usize, campbell_speeds: Option<
         total_mass_kg: rotor.total_mass(),
         speed_rad_s: speed,
         ambs,
+        rigid_body_modes: free_directions(rotor),
         undamped,
         damped,
         critical_speeds,

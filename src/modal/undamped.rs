@@ -16,6 +16,9 @@ pub struct UndampedMode {
     pub frequency_hz: f64,
     /// Dominant motion.
     pub kind: ModeKind,
+    /// A rigid-body mode (ω = 0 to rounding: K φ = 0), e.g. the axial or torsional drift of a rotor
+    /// without an axial or torsional support.
+    pub rigid_body: bool,
     /// Mass-normalized shape (φᵀ M φ = 1), all DOFs.
     #[serde(skip)]
     pub shape: DVector<f64>,
@@ -90,7 +93,8 @@ pub fn undamped_modes_constrained(m: &DMatrix<f64>, k: &DMatrix<f64>, fixed: &[u
             let (lam, phi_b) = refine(&kb, &mb, lam, &phis.column(j0).into_owned());
             let abs_quad: f64 =
                 (0..idx.len()).map(|i| (0..idx.len()).map(|j| kb[(i, j)].abs() * phi_b[j].abs()).sum::<f64>() * phi_b[i].abs()).sum();
-            let lam = if lam.abs() <= RIGID_ULPS * f64::EPSILON * abs_quad { 0.0 } else { lam };
+            let rigid_body = lam.abs() <= RIGID_ULPS * f64::EPSILON * abs_quad;
+            let lam = if rigid_body { 0.0 } else { lam };
             let mut shape = DVector::zeros(n);
             for (j, &g) in idx.iter().enumerate() {
                 shape[g] = phi_b[j];
@@ -98,7 +102,7 @@ pub fn undamped_modes_constrained(m: &DMatrix<f64>, k: &DMatrix<f64>, fixed: &[u
             let cshape: Vec<Complex64> = shape.iter().map(|&v| Complex64::new(v, 0.0)).collect();
             let (kind, _) = classify(m, &cshape);
             let omega = lam.max(0.0).sqrt();
-            modes.push(UndampedMode { omega, frequency_hz: omega / (2.0 * std::f64::consts::PI), kind, shape });
+            modes.push(UndampedMode { omega, frequency_hz: omega / (2.0 * std::f64::consts::PI), kind, rigid_body, shape });
         }
     }
     modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));

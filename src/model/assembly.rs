@@ -134,6 +134,9 @@ pub struct LinearSystem {
     pub c: DMatrix<f64>,
     /// Stiffness (K_SH + K_sup + ω K_C + AMB closed-loop stiffness).
     pub k: DMatrix<f64>,
+    /// Mass-normalized rigid-body modes along the free directions (n × r, r = 0 for a rotor
+    /// supported in every direction): K R = 0 exactly (`super::rigid`).
+    pub rigid: DMatrix<f64>,
 }
 
 /// Linearization of every AMB at the static operating point: `(y axis, z axis)` per bearing.
@@ -151,6 +154,7 @@ impl LinearSystem {
             c[(iy, iy)] += ly.c_eff;
             c[(iz, iz)] += lz.c_eff;
         }
-        LinearSystem { m: asm.m.clone(), c, k }
+        let rigid = super::rigid::RigidBody::of(rotor, &asm.m).shapes;
+        LinearSystem { m: asm.m.clone(), c, k, rigid }
     }
 }

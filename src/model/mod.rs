@@ -3,7 +3,8 @@
 //! [`RotorSpec`] is the JSON as written ([`spec`]); [`Rotor`] is a validated spec with the derived
 //! geometry (element lengths, node positions). The finite-element matrices are built in
 //! [`element`] (shaft), [`disc`], [`assembly`] (global matrices, supports, DOF map in [`dof`]),
-//! [`amb`] (force law and linearization) and [`statics`] (equilibrium under gravity).
+//! [`amb`] (force law and linearization), [`rigid`] (rigid-body modes of a free rotor) and
+//! [`statics`] (equilibrium under gravity).
 
 pub mod amb;
 pub mod assembly;
@@ -11,6 +12,7 @@ pub mod disc;
 pub mod dof;
 pub mod element;
 pub mod limits;
+pub mod rigid;
 pub mod spec;
 pub mod statics;
 

@@ -14,6 +14,7 @@ use super::amb::AmbLaw;
 use super::assembly::{amb_laws, AmbOperatingPoint, Assembly};
 use super::dof::{index, UY, UZ};
 use super::limits::{num, MIN_SUPPORT_STIFFNESS};
+use super::rigid::RigidBody;
 use super::Rotor;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
@@ -49,9 +50,12 @@ fn amb_forces(rotor: &Rotor, laws: &[AmbLaw], q: &DVector<f64>, cy: &[f64], cz: 
 }
 
 /// Refuse a rotor that has no static equilibrium: lateral supports (AMBs, or linear bearings with
-/// stiffness in that plane) at two different nodes at least in each plane, and a stiff axial and
-/// torsional support. Without them the stiffness matrix is singular and a solve returns garbage
-/// (a rotor "falling" to −1e59 m), so this is an input error naming the field, not a numerical one.
+/// stiffness in that plane) at two different nodes at least in each plane. Without them the
+/// stiffness matrix is singular in a direction that gravity loads and a solve returns garbage (a
+/// rotor "falling" to −1e59 m), so this is an input error naming the field, not a numerical one.
+/// Axially and in torsion the rotor may be free (no support with a positive stiffness: see
+/// [`super::rigid`]); a support softer than the smallest accepted stiffness is refused, since it
+/// would leave a near-singular direction that is neither supported nor exactly free.
 pub fn check_supported(rotor: &Rotor) -> Result<()> {
     let spec = &rotor.spec;
     for (plane, field) in [("y", "k_yy"), ("z", "k_zz")] {
@@ -74,24 +78,38 @@ pub fn check_supported(rotor: &Rotor) -> Result<()> {
     for (list, name, what) in
         [(&spec.axial_supports, "axial_supports", "slide along x"), (&spec.torsional_supports, "torsional_supports", "turn about x")]
     {
-        if !list.iter().any(|s| s.stiffness >= MIN_SUPPORT_STIFFNESS) {
+        let stiffest = list.iter().map(|s| s.stiffness).fold(0.0, f64::max);
+        if stiffest > 0.0 && stiffest < MIN_SUPPORT_STIFFNESS {
             return Err(Error::invalid(
                 name,
-                format!("{} support(s), none with stiffness >= {MIN_SUPPORT_STIFFNESS}", list.len()),
-                format!("needs at least one support with stiffness >= {MIN_SUPPORT_STIFFNESS} (N/m, N m/rad); otherwise the rotor is free to {what} (singular stiffness)"),
+                format!("largest stiffness {}", num(stiffest)),
+                format!(
+                    "a support needs stiffness >= {MIN_SUPPORT_STIFFNESS} (N/m, N m/rad), or no stiffness at all (0, or no entry) for a rotor \
+                     free to {what} (rigid-body mode, solved on the supported subspace)"
+                ),
             ));
         }
     }
     Ok(())
 }
 
-/// Solve the static equilibrium (the rotor must pass [`check_supported`]).
+/// Solve the static equilibrium (the rotor must pass [`check_supported`]). A free rotor's
+/// equilibrium is the one on the supported subspace, mass-orthogonal to its rigid-body modes
+/// (every solve uses the shifted stiffness of [`RigidBody::shifted`]).
 pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
     check_supported(rotor)?;
     let laws = amb_laws(rotor);
     let n = rotor.n_dof();
     let k = asm.stiffness(rotor.spec.speed);
     let f = &asm.f_gravity;
+    let rigid = RigidBody::of(rotor, &asm.m);
+    // A free rotor has an equilibrium only for loads without a net axial force or torque; the
+    // model's loads have none (gravity is along −z), so this guards the formulation.
+    let net = rigid.load_components(f).amax();
+    if net > 1e-12 * f.amax().max(1.0) {
+        return Err(Error::Numerical(format!("static equilibrium: the load has a component {net:e} along a rigid-body mode")));
+    }
+    let shift = |a: &DMatrix<f64>| rigid.shifted(a, &asm.m);
     // 1. Reactions of the shaft pinned at the compensated journals.
     let constrained: Vec<usize> = rotor.spec.ambs.iter().filter(|a| a.gravity_compensation).map(|a| index(a.node, UZ)).collect();
     let mut cz = vec![0.0; laws.len()];
@@ -109,7 +127,8 @@ pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
             }
         }
         let free: Vec<usize> = (0..n).filter(|i| !constrained.contains(i)).collect();
-        let kff = DMatrix::from_fn(free.len(), free.len(), |i, j| kp[(free[i], free[j])]);
+        let kps = shift(&kp);
+        let kff = DMatrix::from_fn(free.len(), free.len(), |i, j| kps[(free[i], free[j])]);
         let ff = DVector::from_fn(free.len(), |i, _| f[free[i]]);
         let qf = kff.lu().solve(&ff).filter(|x| x.iter().all(|v| v.is_finite())).ok_or_else(|| {
             Error::Numerical(
@@ -160,7 +179,7 @@ pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
                 jac[(g, g)] -= (fx(q[g] + h) - fx(q[g] - h)) / (2.0 * h);
             }
         }
-        let dq = jac
+        let dq = shift(&jac)
             .lu()
             .solve(&(-&res))
             .ok_or_else(|| Error::Numerical("static equilibrium: singular Jacobian (rotor not supported in every direction)".into()))?;
@@ -178,6 +197,10 @@ pub fn equilibrium(rotor: &Rotor, asm: &Assembly) -> Result<StaticState> {
         return Err(Error::Numerical(format!(
             "static equilibrium: Newton's method did not converge in {iterations} iterations (force residual {residual:e} N)"
         )));
+    }
+    if !rigid.is_empty() {
+        // Rounding leaves the Newton updates a trace along the rigid-body modes: remove it.
+        q = rigid.project_out(&q, &asm.m);
     }
     for (i, spec) in rotor.spec.ambs.iter().enumerate() {
         let r = q[index(spec.node, UY)].hypot(q[index(spec.node, UZ)]);

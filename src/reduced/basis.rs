@@ -11,7 +11,9 @@
 //!   η̈ + M_r⁻¹C_r η̇ + M_r⁻¹K_r η = M_r⁻¹ Φᵀ F,      G = K_L⁻¹ − Φ K_r⁻¹ Φᵀ.
 //!
 //! In the static limit η = K_r⁻¹ΦᵀF and p = K_L⁻¹ F exactly, whatever the cutoff, including the
-//! circulatory term ω K_C (G is built from K_L itself, not from its symmetric part).
+//! circulatory term ω K_C (G is built from K_L itself, not from its symmetric part). A free
+//! rotor's rigid-body modes are left out of Φ and K_L⁻¹ is taken on the supported subspace
+//! (`model::rigid`).
 
 use crate::error::{Error, Result};
 use crate::modal::undamped::undamped_modes;
@@ -19,6 +21,7 @@ use crate::modal::ModeKind;
 use crate::model::amb::AmbLaw;
 use crate::model::assembly::{amb_laws, Assembly, LinearSystem};
 use crate::model::limits::{num, MIN_SIMULATION_SPEED};
+use crate::model::rigid::RigidBody;
 use crate::model::statics::{equilibrium, StaticState};
 use crate::model::Rotor;
 use nalgebra::DMatrix;
@@ -89,6 +92,8 @@ pub struct Basis {
     pub laws: Vec<AmbLaw>,
     /// Mass matrix (for the checks).
     pub m: DMatrix<f64>,
+    /// Rigid-body modes of a free rotor (not integrated: no load acts along them).
+    pub rigid: RigidBody,
 }
 
 impl Basis {
@@ -125,7 +130,19 @@ pub fn build(rotor: &Rotor, steps_per_rev: usize, trunc: Truncation) -> Result<B
     let sys = LinearSystem::new(rotor, &asm, omega, &st.ambs);
     let n = rotor.n_dof();
     let ks = &sys.k - &asm.k_c * omega;
-    let candidates = undamped_modes(&sys.m, &ks, MAX_MODES.min(n))?;
+    // A free rotor's rigid-body modes are not integrated: no load of the model acts along them
+    // (`model::rigid`), so their coordinates stay at rest; the residual flexibility below is
+    // that of the elastic modes on the supported subspace.
+    let rigid = RigidBody::of(rotor, &sys.m);
+    let all = undamped_modes(&sys.m, &ks, (MAX_MODES + rigid.kinds.len()).min(n))?;
+    let found = all.iter().filter(|m| m.rigid_body).count();
+    if found != rigid.kinds.len() {
+        return Err(Error::Numerical(format!(
+            "reduced basis: {found} rigid-body mode(s) found, {} expected from the free directions",
+            rigid.kinds.len()
+        )));
+    }
+    let candidates: Vec<_> = all.into_iter().filter(|m| !m.rigid_body).take(MAX_MODES).collect();
     let keep: Vec<_> = match trunc {
         Truncation::Modes(k) => {
             if !(1..=MAX_MODES).contains(&k) {
@@ -181,13 +198,27 @@ pub fn build(rotor: &Rotor, steps_per_rev: usize, trunc: Truncation) -> Result<B
     // (exact for any Φ). The explicit difference cancels when a support is soft (the default
     // rig's 1 N·m/rad torsional spring: cond K_L ≈ 3e14), and the LU's error lies along the soft
     // mode, which is kept; P_L removes that error, P_R keeps the kept modes out of the loads.
-    let lu = sys.k.clone().lu();
-    let kphi = &sys.k * &phi;
-    let p_r = DMatrix::identity(n, n) - &kphi * &kr_inv * phi.transpose();
+    //
+    // A free rotor: K_L is singular along the rigid-body modes R. With the shifted K̃ = K_L +
+    // (M R) Λ (M R)ᵀ (`RigidBody::shifted`) and the basis [R, Φ], the same formula gives
+    // K̃⁻¹ − [R, Φ] K̃_r⁻¹ [R, Φ]ᵀ: K̃⁻¹ = R Λ⁻¹ Rᵀ + (the supported-subspace flexibility), and the
+    // R Λ⁻¹ Rᵀ part cancels exactly, leaving the residual flexibility of the elastic modes.
+    let (k_g, phi_g, kr_g_inv) = if rigid.is_empty() {
+        (sys.k.clone(), phi.clone(), kr_inv.clone())
+    } else {
+        let k_g = rigid.shifted(&sys.k, &sys.m);
+        let phi_g = DMatrix::from_fn(n, nm + rigid.kinds.len(), |i, j| if j < nm { phi[(i, j)] } else { rigid.shapes[(i, j - nm)] });
+        let kr_g = phi_g.transpose() * &k_g * &phi_g;
+        let inv = kr_g.try_inverse().ok_or_else(|| Error::Numerical("reduced basis: singular shifted modal stiffness".into()))?;
+        (k_g, phi_g, inv)
+    };
+    let lu = k_g.clone().lu();
+    let kphi = &k_g * &phi_g;
+    let p_r = DMatrix::identity(n, n) - &kphi * &kr_g_inv * phi_g.transpose();
     let x = lu.solve(&p_r).ok_or_else(|| {
         Error::Numerical("reduced basis: the linearized stiffness is singular (the rotor is not supported in every direction)".into())
     })?;
-    let g = &x - &phi * (&kr_inv * (phi.transpose() * &sys.k * &x));
+    let g = &x - &phi_g * (&kr_g_inv * (phi_g.transpose() * &k_g * &x));
     if !g.iter().all(|v| v.is_finite()) {
         return Err(Error::Numerical("reduced basis: non-finite residual flexibility".into()));
     }
@@ -211,5 +242,6 @@ pub fn build(rotor: &Rotor, steps_per_rev: usize, trunc: Truncation) -> Result<B
         statics: st,
         laws: amb_laws(rotor),
         m: sys.m,
+        rigid,
     })
 }

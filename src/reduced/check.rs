@@ -108,7 +108,9 @@ pub fn static_open(basis: &Basis, rotor: &Rotor, theta: f64) -> Result<(DVector<
             }
         }
     }
-    let p_full = k_full.lu().solve(&load).ok_or_else(|| Error::Numerical("singular cracked stiffness".into()))?;
+    // A free rotor: the mass-orthogonal solution, as the statics (`model::rigid`).
+    let p_full =
+        basis.rigid.shifted(&k_full, &basis.m).lu().solve(&load).ok_or_else(|| Error::Numerical("singular cracked stiffness".into()))?;
     Ok((p_red, p_full))
 }
 
@@ -149,6 +151,13 @@ pub fn frequencies_open(basis: &Basis, rotor: &Rotor, theta: f64, count: usize) 
             }
         }
     }
-    let full = undamped_modes(&basis.m, &ks, count)?.iter().map(|m| m.frequency_hz).collect();
+    // The reduced model has no rigid-body modes (a free rotor's are not integrated): compare the
+    // elastic ones.
+    let full = undamped_modes(&basis.m, &ks, count + basis.rigid.kinds.len())?
+        .iter()
+        .filter(|m| !m.rigid_body)
+        .take(count)
+        .map(|m| m.frequency_hz)
+        .collect();
     Ok((red, full))
 }

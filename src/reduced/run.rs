@@ -79,6 +79,8 @@ pub struct ReducedRun {
     pub record_revs: usize,
     /// Kept modes' frequencies [Hz].
     pub frequencies_hz: Vec<f64>,
+    /// Free directions whose rigid-body modes are left out (not excited by any load).
+    pub rigid_body_modes: Vec<crate::model::rigid::RigidKind>,
     /// Precision.
     pub precision: Precision,
     /// Local-force iterations per stage.
@@ -231,6 +233,7 @@ pub fn assemble(
         h: basis.h,
         record_revs: case.record_revs,
         frequencies_hz: basis.frequencies_hz.clone(),
+        rigid_body_modes: basis.rigid.kinds.clone(),
         precision,
         iterations: case.iterations,
         overflow: overflow as u64,

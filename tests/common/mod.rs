@@ -81,3 +81,9 @@ pub fn case_options(p_scale: f64, d_scale: f64, tolerance: f64) -> rotorsweep::r
         node: 54,
     }
 }
+
+/// `sweeps/free_rig.json`: the default rig without its axial and torsional supports (a free
+/// rotor, as ROSS builds them by default).
+pub fn free_rig() -> Rotor {
+    Rotor::from_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/free_rig.json")).expect("free_rig.json is valid")
+}
