@@ -44,6 +44,7 @@ fn points(n: usize, base: &Rotor) -> (Vec<Rotor>, Vec<CaseOptions>) {
             p_scale: 0.8 + 0.4 * frac(i, 0.569_840_290_998),
             d_scale: 0.8 + 0.4 * frac(i, 0.438_744_679_5),
             node: 54,
+            periodic_starts: rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS,
         });
     }
     (rotors, opts)

@@ -1,7 +1,8 @@
 //! Bench: the reduced model against the full order, in one run on one machine: wall time per
 //! steady-state case (default rig, two breathing cracks, ψ = 0, tolerance 1e-6) of the full
 //! order, the reduced f64 reference and the f32 mirror; trajectory-steps per second single
-//! thread and with rayon over an ensemble of ψ; the flops per step of the kernel (counted from
+//! thread and with rayon over an ensemble of ψ; the reduced f64 case without the slow modes'
+//! periodic restarts; the flops per step of the kernel (counted from
 //! its loops, `kernel::flops_per_step`). Run with `cargo bench --bench reduced`.
 
 use rayon::prelude::*;
@@ -26,6 +27,7 @@ fn case() -> CaseOptions {
         p_scale: 1.0,
         d_scale: 1.0,
         node: 54,
+        periodic_starts: rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS,
     }
 }
 
@@ -57,6 +59,16 @@ fn main() {
             full_s / (r.integrate_s + basis_s)
         );
     }
+    // Without the slow modes' periodic restarts (docs/REDUCED.md §4): the plain transient.
+    let plain = CaseOptions { periodic_starts: 0, ..case() };
+    let opt = ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision: Precision::F64, case: plain, chunk: 4096 };
+    let r = run_on(&rotor, &basis, &opt, Instant::now()).expect("reduced");
+    println!(
+        "reduced F64 without periodic restarts: {:.3} s per steady-state case ({} revs); {:.0}x the full order per case",
+        r.integrate_s,
+        r.revs_to_steady,
+        full_s / r.integrate_s
+    );
     let p = prepare::<f32>(&basis, &rotor, &case()).expect("prepare");
     let fl = flops_per_step(&p.layout);
     println!("kernel: {fl} flops per step (two breathing cracks, {} modes, {DEFAULT_ITERATIONS} iterations per stage)", basis.n_modes());

@@ -431,3 +431,33 @@ fn free_rotor_reduced_matches_the_full_order() {
         }
     }
 }
+
+#[test]
+fn periodic_restarts_reach_the_same_steady_state_in_a_few_revolutions() {
+    // The slow modes' periodic restart (docs/REDUCED.md §4) changes only the transient: with and
+    // without it the recorded 0X–8X of every channel agree to 2e-5 of the channel's 1X (the
+    // steady-state tolerance is 1e-6 per revolution; the plain run's last steps still carry
+    // ≈ 1e-6 × its 50 revolutions of remaining decay at most), while the revolutions to steady
+    // state drop from ≈ 50 to ≤ 8 (measured: 51 → 5 at ψ = 0, 53 → 5 at ψ = 150°).
+    let basis = build(&Rotor::default_rig(), 512, Truncation::StepLimit).unwrap();
+    for rotor in [psi(0.0), psi(150.0)] {
+        let run = |starts: usize| {
+            let c = CaseOptions { periodic_starts: starts, ..case(1.0, 1.0, 1e-6) };
+            let opt =
+                ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision: Precision::F64, case: c, chunk: 4096 };
+            let r = run_on(&rotor, &basis, &opt, std::time::Instant::now()).unwrap();
+            assert_eq!(r.status(), RunStatus::Ok);
+            let h: Vec<Vec<f64>> =
+                r.displacement.iter().chain(&r.current).map(|c| c.harmonics.iter().map(|h| h.amplitude).collect()).collect();
+            (r.revs_to_steady, h)
+        };
+        let (plain_revs, plain) = run(0);
+        let (revs, restarted) = run(rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS);
+        assert!(plain_revs >= 40 && revs <= 8, "revolutions to steady state: {plain_revs} plain, {revs} restarted");
+        for (a, b) in plain.iter().zip(&restarted) {
+            for k in 0..9 {
+                assert!((a[k] - b[k]).abs() <= 2e-5 * a[1].abs(), "{k}X: plain {:e}, restarted {:e} (1X {:e})", a[k], b[k], a[1]);
+            }
+        }
+    }
+}

@@ -1,5 +1,6 @@
-// The RK4 step, online harmonics and the steady-state check: mirror of `accumulate`,
-// `end_revolution`, `fail` and `advance` in `src/reduced/kernel.rs`; the entry point runs one
+// The RK4 step, online harmonics, the slow modes' periodic restart and the steady-state check:
+// mirror of `accumulate`, `record_orbit`, `periodic_start`, `keep_slow_start`, `end_revolution`,
+// `fail` and `advance` in `src/reduced/kernel.rs`; the entry point runs one
 // invocation per trajectory for `ctl.n_steps` steps (fewer when it finishes).
 
 fn accumulate(t: u32, s: u32, values: ptr<function, array<R, MAX_CHANNELS>>) {
@@ -37,13 +38,40 @@ fn record_orbit(t: u32, s: u32, values: ptr<function, array<R, MAX_CHANNELS>>) {
     }
 }
 
+fn periodic_start(t: u32) {
+    for (var i = 0u; i < lay.n_slow; i++) {
+        let m = lay.slow[i];
+        let o = lay.o_slow + 8u * i;
+        let e1 = st[t].eta[m];
+        let v1 = st[t].v[m];
+        let e0 = st[t].slow_start[i][0];
+        let v0 = st[t].slow_start[i][1];
+        st[t].eta[m] = sh[o] * e1 + sh[o + 1u] * v1 - (sh[o + 4u] * e0 + sh[o + 5u] * v0);
+        st[t].v[m] = sh[o + 2u] * e1 + sh[o + 3u] * v1 - (sh[o + 6u] * e0 + sh[o + 7u] * v0);
+    }
+}
+
+fn keep_slow_start(t: u32) {
+    if (si[t].phase != PHASE_TRANSIENT || si[t].revs >= lay.slow_revs) {
+        return;
+    }
+    for (var i = 0u; i < lay.n_slow; i++) {
+        let m = lay.slow[i];
+        st[t].slow_start[i] = array<R, 2>(st[t].eta[m], st[t].v[m]);
+    }
+}
+
 fn end_revolution(t: u32) {
     let nch = lay.nout + 2u * lay.na;
     let nout = lay.nout;
     let n = R(lay.steps_per_rev);
     if (si[t].phase == PHASE_TRANSIENT) {
         si[t].revs += 1u;
-        if (si[t].revs >= 2u) {
+        let restart = si[t].revs <= lay.slow_revs && lay.n_slow > 0u;
+        if (restart) {
+            periodic_start(t);
+        }
+        if (si[t].revs >= 2u && !restart) {
             var all = true;
             for (var ch = 0u; ch < nout; ch++) {
                 var d = abs(st[t].cur[ch][0] - st[t].prev[ch][0]) / n;
@@ -124,6 +152,9 @@ fn advance(t: u32, n_steps: u32) {
             break;
         }
         let s = si[t].s;
+        if (s == 0u) {
+            keep_slow_start(t);
+        }
         let j = 2u * s;
         let eta = st[t].eta;
         let v = st[t].v;

@@ -7,7 +7,8 @@ struct Layout {
     nm: u32, ncr: u32, na: u32, nd: u32, nout: u32, steps_per_rev: u32, iterations: u32,
     open_mode: u32, min_revs: u32, max_revs: u32, record_revs: u32,
     o_kd: u32, o_cd: u32, o_cos: u32, o_sin: u32, o_csin: u32, o_crack: array<u32, 2>,
-    o_w: u32, o_axis: u32, o_disc: u32, o_du: u32, o_out: u32, o_tab: u32, orbit_every: u32, pad: u32,
+    o_w: u32, o_axis: u32, o_disc: u32, o_du: u32, o_out: u32, o_tab: u32, orbit_every: u32,
+    n_slow: u32, slow_revs: u32, slow: array<u32, MAX_SLOW>, o_slow: u32, pad: array<u32, 3>,
 }
 
 struct TrajCrack { ca: R, sa: R, w: array<R, 4>, si: array<R, 3>, b: R, r2q: R, rho: array<R, CLOSURE_NODES> }
@@ -42,6 +43,7 @@ struct State {
     mn: array<R, MAX_CHANNELS>,
     mx: array<R, MAX_CHANNELS>,
     orbit: array<array<R, ORBIT_POINTS>, MAX_OUT>,
+    slow_start: array<array<R, 2>, MAX_SLOW>,
 }
 
 struct StateInts {

@@ -183,11 +183,19 @@ pub struct ReducedArgs {
     /// Local-force iterations per RK4 stage (1…64; default 2, enough: docs/REDUCED.md).
     #[arg(long)]
     pub crack_iterations: Option<usize>,
+    /// Transient revolutions ending with a restart of the slow modes on their periodic response
+    /// (0…16; default 2; 0: off, the plain transient: docs/REDUCED.md §4).
+    #[arg(long)]
+    pub periodic_starts: Option<usize>,
 }
 
 impl ReducedArgs {
     fn given(&self) -> bool {
-        self.precision.is_some() || self.modes.is_some() || self.cutoff_hz.is_some() || self.crack_iterations.is_some()
+        self.precision.is_some()
+            || self.modes.is_some()
+            || self.cutoff_hz.is_some()
+            || self.crack_iterations.is_some()
+            || self.periodic_starts.is_some()
     }
 
     /// The reduced-model options for run settings `o` at `node`.
@@ -222,6 +230,7 @@ impl ReducedArgs {
                 p_scale: 1.0,
                 d_scale: 1.0,
                 node,
+                periodic_starts: self.periodic_starts.unwrap_or(crate::reduced::prepare::DEFAULT_PERIODIC_STARTS),
             },
             chunk: crate::reduced::run::DEFAULT_CHUNK,
         })

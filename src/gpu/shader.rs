@@ -44,7 +44,7 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         Precision::F32 => s.push_str("alias R = f32;\n"),
         Precision::F64 => s.push_str("alias R = f64;\n"),
     }
-    let ints: [(&str, usize); 27] = [
+    let ints: [(&str, usize); 28] = [
         ("MM", MM),
         ("MAX_CRACKS", MAX_CRACKS),
         ("MAX_PAIRS", MAX_CRACKS * MAX_CRACKS),
@@ -56,6 +56,7 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         ("MAX_CHANNELS", MAX_CHANNELS),
         ("HARMONICS", HARMONICS),
         ("ORBIT_POINTS", ORBIT_POINTS),
+        ("MAX_SLOW", MAX_SLOW),
         ("H2", 2 * HARMONICS),
         ("CLOSURE_NODES", CLOSURE_NODES),
         ("TABLE_PER_NODE", TABLE_PER_NODE),

@@ -58,6 +58,7 @@ impl<T: Real> Ensemble<T> {
                 && o.min_revs == o0.min_revs
                 && o.max_revs == o0.max_revs
                 && o.record_revs == o0.record_revs
+                && o.periodic_starts == o0.periodic_starts
                 && o.node == o0.node;
             if !same_run {
                 return Err(Error::invalid(format!("points[{i}]"), "run settings", "must match the ensemble's first point"));

@@ -43,6 +43,8 @@ pub const HARMONICS: usize = 9;
 /// 31X (every harmonic the runs record is ≤ 8X) at 2 kB per trajectory in f32; steps per
 /// revolution are ≥ 64 and powers of two, so the samples fall on steps.
 pub const ORBIT_POINTS: usize = 64;
+/// Most slow modes restarted on their periodic response ([`periodic_start`]).
+pub const MAX_SLOW: usize = 4;
 /// Closure-line nodes (bracketing grid, 3° in θ, as the full order's 61 samples).
 pub const CLOSURE_NODES: usize = 61;
 /// Table nodes per closure-line node interval (181 table positions = 60 × 3 + 1).
@@ -223,8 +225,16 @@ pub struct Layout {
     pub o_tab: u32,
     /// Steps between two samples of the decimated orbit (N / [`ORBIT_POINTS`]).
     pub orbit_every: u32,
+    /// Slow modes restarted on their periodic response ([`periodic_start`]): how many.
+    pub n_slow: u32,
+    /// Revolutions at whose end they are restarted (the first `slow_revs`; 0: never).
+    pub slow_revs: u32,
+    /// Their mode indices.
+    pub slow: [u32; MAX_SLOW],
+    /// Their restart matrices M1, M2 (8 per slow mode, row-major: M1 then M2).
+    pub o_slow: u32,
     /// Padding to a multiple of 16 bytes.
-    pub _pad: u32,
+    pub _pad: [u32; 3],
 }
 
 /// Offsets inside one crack's block. Every crack coupling is precomputed in f64 through the
@@ -445,6 +455,8 @@ pub struct State<T> {
     /// Decimated orbit: each displacement channel at the steps j · `orbit_every` of the last
     /// recorded revolution, j = 0…[`ORBIT_POINTS`]−1 (measured from the static equilibrium).
     pub orbit: [[T; ORBIT_POINTS]; MAX_OUT],
+    /// Each slow mode's (η, η̇) at the start of the revolution ([`periodic_start`]).
+    pub slow_start: [[T; 2]; MAX_SLOW],
 }
 
 /// Integer per-trajectory state.
@@ -522,6 +534,7 @@ impl<T: Real> State<T> {
             mn: [T::ZERO; MAX_CHANNELS],
             mx: [T::ZERO; MAX_CHANNELS],
             orbit: [[T::ZERO; ORBIT_POINTS]; MAX_OUT],
+            slow_start: [[T::ZERO; 2]; MAX_SLOW],
         }
     }
 }
@@ -1302,14 +1315,50 @@ fn record_orbit<T: Real>(lay: &Layout, st: &mut State<T>, si: &StateInts, s: usi
     }
 }
 
+/// Restart each slow mode on its periodic orbit (`docs/REDUCED.md` §4): a weakly damped mode
+/// that the bearings do not act on (the rig's 0.22 Hz torsion and 5.4 Hz axial support modes)
+/// carries the start's error for tens of revolutions, while the fast modes settle in one or two.
+/// Over a revolution the slow mode's state x = (η_m, η̇_m) evolves by the RK4 map of its own
+/// η̈ + Cd_mm η̇ + Kd_mm η = g, x(T) = Φ x(0) + p, with g (everything else: cracks, unbalance,
+/// the other modes) independent of x to first order; the periodic orbit is then
+/// x* = (I − Φ)⁻¹ p = M1 x(T) − M2 x(0), M1 = (I − Φ)⁻¹, M2 = M1 Φ (2 × 2 each, from the host in
+/// f64: Φ is the N-th power of the RK4 step matrix, so x* is the discrete map's own orbit, every
+/// harmonic of g included). x(0) is the state kept at the revolution's start.
+fn periodic_start<T: Real>(lay: &Layout, sh: &[T], st: &mut State<T>) {
+    for i in 0..lay.n_slow as usize {
+        let m = lay.slow[i] as usize;
+        let o = lay.o_slow as usize + 8 * i;
+        let (e1, v1) = (st.eta[m], st.v[m]);
+        let (e0, v0) = (st.slow_start[i][0], st.slow_start[i][1]);
+        st.eta[m] = sh[o] * e1 + sh[o + 1] * v1 - (sh[o + 4] * e0 + sh[o + 5] * v0);
+        st.v[m] = sh[o + 2] * e1 + sh[o + 3] * v1 - (sh[o + 6] * e0 + sh[o + 7] * v0);
+    }
+}
+
+/// Keep each slow mode's state at the start of a revolution that ends with a [`periodic_start`].
+fn keep_slow_start<T: Real>(lay: &Layout, st: &mut State<T>, si: &StateInts) {
+    if si.phase != PHASE_TRANSIENT || si.revs >= lay.slow_revs {
+        return;
+    }
+    for i in 0..lay.n_slow as usize {
+        let m = lay.slow[i] as usize;
+        st.slow_start[i] = [st.eta[m], st.v[m]];
+    }
+}
+
 /// End of a revolution: steady-state check (transient) or recording; then the sums restart.
-fn end_revolution<T: Real>(lay: &Layout, tp: &Traj<T>, st: &mut State<T>, si: &mut StateInts) {
+/// The first `slow_revs` transient revolutions end with a [`periodic_start`] and no check.
+fn end_revolution<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &mut State<T>, si: &mut StateInts) {
     let nch = lay.nout as usize + 2 * lay.na as usize;
     let nout = lay.nout as usize;
     let n = T::of(lay.steps_per_rev as f64);
     if si.phase == PHASE_TRANSIENT {
         si.revs += 1;
-        if si.revs >= 2 {
+        let restart = si.revs <= lay.slow_revs && lay.n_slow > 0;
+        if restart {
+            periodic_start(lay, sh, st);
+        }
+        if si.revs >= 2 && !restart {
             let mut all = true;
             for ch in 0..nout {
                 // Σ_k |ΔX_k| bounds max_t |Δx(t)| of the band-limited change; over peak-to-peak.
@@ -1402,6 +1451,9 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
             break;
         }
         let s = si.s as usize;
+        if s == 0 {
+            keep_slow_start(lay, st, si);
+        }
         let j = 2 * s;
         let eta = st.eta;
         let v = st.v;
@@ -1464,7 +1516,7 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
         si.s += 1;
         if si.s as usize == n {
             si.s = 0;
-            end_revolution(lay, tp, st, si);
+            end_revolution(lay, sh, tp, st, si);
         }
     }
     if !loops_complete(nm) {

@@ -29,6 +29,19 @@ pub const DEPTH_STEP: f64 = 0.0125;
 /// 1X–4X to 1e-5 of the converged loop on the paper's cases (`docs/REDUCED.md`, measured).
 pub const DEFAULT_ITERATIONS: usize = 2;
 
+/// Transient revolutions that end with a periodic restart of the slow modes
+/// (`kernel::periodic_start`), the first ones in a row: the restarts are a fixed-point iteration
+/// (each one's forcing was sampled along the trajectory the previous one started, and the first
+/// also carries the fast modes' start transient). Measured on the default rig (tolerance 1e-6,
+/// revolutions to steady state and the worst 0X–8X deviation from a plain run at 1e-9, over the
+/// channel's 1X): 0 restarts: 51, 1.7e-6; 1: 14; 2: 10; 3: 5, 1.5e-8; 4: 5, 1.4e-8
+/// (`docs/REDUCED.md` §4).
+pub const DEFAULT_PERIODIC_STARTS: usize = 4;
+
+/// A mode is slow when it decays by less than e^−3 per revolution (ζ ω_n T_rev < 3): it would
+/// carry the start's error for more than a few revolutions.
+pub const SLOW_DECAY_PER_REV: f64 = 3.0;
+
 /// Iterations of the initial settle at t = 0 (cold start from a fully open crack).
 pub const SETTLE_ITERATIONS: usize = 30;
 
@@ -53,6 +66,8 @@ pub struct CaseOptions {
     pub d_scale: f64,
     /// Node of the node channels.
     pub node: usize,
+    /// Transient revolutions ending with a periodic restart of the slow modes (0: none).
+    pub periodic_starts: usize,
 }
 
 /// The crack operators of a cracked element (reference-model §1): B = T C0⁻¹ Sᵀ (12 × 6, rows in
@@ -216,12 +231,54 @@ fn check_options(rotor: &Rotor, opt: &CaseOptions) -> Result<usize> {
     if !(1..=64).contains(&opt.iterations) {
         return Err(Error::invalid("--crack-iterations", opt.iterations, "must be in 1..=64"));
     }
+    if opt.periodic_starts > 16 {
+        return Err(Error::invalid("--periodic-starts", opt.periodic_starts, "must be in 0..=16"));
+    }
     for (name, v) in [("p_scale", opt.p_scale), ("d_scale", opt.d_scale)] {
         if !(v.is_finite() && (0.1..=10.0).contains(&v)) {
             return Err(Error::invalid(name, v, "must be in [0.1, 10] (a scale of the nominal gain)"));
         }
     }
     Ok(ncr)
+}
+
+/// The slow modes of `basis` and their restart matrices (`kernel::periodic_start`): modes that
+/// decay by less than e^−[`SLOW_DECAY_PER_REV`] per revolution and that no AMB axis (`axes`, global
+/// DOFs) moves in (exactly zero: the uncracked basis's axial and torsional modes), so that their
+/// forcing does not depend on a trajectory's gains; at most `kernel::MAX_SLOW`. Per mode
+/// [M1 (2×2), M2 (2×2)] row-major with M1 = (I − Φ)⁻¹, M2 = M1 Φ, Φ = R(hA)^N the RK4 map of
+/// η̈ + Cd_mm η̇ + Kd_mm η = 0 over one revolution (A = [[0, 1], [−Kd_mm, −Cd_mm]],
+/// R(z) = 1 + z + z²/2 + z³/6 + z⁴/24). A mode whose I − Φ is near singular (det < 1e-3: it
+/// neither decays nor turns in a revolution) is left alone.
+pub fn slow_modes(basis: &Basis, axes: &[usize]) -> Vec<(usize, [f64; 8])> {
+    let nm = basis.n_modes();
+    let t_rev = TAU / basis.omega;
+    let mut out = vec![];
+    for m in 0..nm {
+        let (kk, cc) = (basis.kd[(m, m)], basis.cd[(m, m)]);
+        let off_bearings = axes.iter().all(|&d| basis.phi[(d, m)] == 0.0);
+        if !(kk > 0.0 && 0.5 * cc * t_rev < SLOW_DECAY_PER_REV && off_bearings) || out.len() == kernel::MAX_SLOW {
+            continue;
+        }
+        let h = basis.h;
+        let a = nalgebra::Matrix2::new(0.0, 1.0, -kk, -cc) * h;
+        let a2 = a * a;
+        let step = nalgebra::Matrix2::identity() + a + a2 / 2.0 + a2 * a / 6.0 + a2 * a2 / 24.0;
+        let mut phi = step;
+        let mut n = 1;
+        while n < basis.steps_per_rev {
+            phi *= phi;
+            n *= 2;
+        }
+        let i_phi = nalgebra::Matrix2::identity() - phi;
+        if i_phi.determinant().abs() < 1e-3 {
+            continue;
+        }
+        let m1 = i_phi.try_inverse().expect("checked determinant");
+        let m2 = m1 * phi;
+        out.push((m, [m1[(0, 0)], m1[(0, 1)], m1[(1, 0)], m1[(1, 1)], m2[(0, 0)], m2[(0, 1)], m2[(1, 0)], m2[(1, 1)]]));
+    }
+    out
 }
 
 /// Build the kernel buffers for `rotor` on `basis` (built for the same rotor, possibly with
@@ -279,10 +336,20 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
     };
     let mut sh: Vec<f64> = Vec::new();
     let mark = |sh: &Vec<f64>| sh.len() as u32;
+    let slow = slow_modes(basis, &axis_dofs);
+    for (i, (m, _)) in slow.iter().enumerate() {
+        lay.slow[i] = *m as u32;
+    }
+    lay.n_slow = slow.len() as u32;
+    lay.slow_revs = opt.periodic_starts as u32;
     lay.o_kd = mark(&sh);
     sh.extend((0..nm * nm).map(|x| basis.kd[(x / nm, x % nm)]));
     lay.o_cd = mark(&sh);
     sh.extend((0..nm * nm).map(|x| basis.cd[(x / nm, x % nm)]));
+    lay.o_slow = mark(&sh);
+    for (_, mats) in &slow {
+        sh.extend_from_slice(mats);
+    }
     lay.o_cos = mark(&sh);
     sh.extend((0..2 * n).map(|j| (TAU * j as f64 / (2 * n) as f64).cos()));
     lay.o_sin = mark(&sh);

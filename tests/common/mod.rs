@@ -79,6 +79,7 @@ pub fn case_options(p_scale: f64, d_scale: f64, tolerance: f64) -> rotorsweep::r
         p_scale,
         d_scale,
         node: 54,
+        periodic_starts: rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS,
     }
 }
 
