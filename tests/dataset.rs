@@ -569,7 +569,11 @@ fn bad_sample_sections_and_shards_are_refused_with_the_field_named() {
 #[test]
 fn a_killed_run_leaves_no_finished_file_and_resume_completes_it_byte_identical() {
     let dir = scratch("resume");
-    let sweep = write(&dir, "tiny.json", &tiny(8, 24));
+    // Every point held for 24 revolutions: since the periodic restarts a point of `tiny` takes a
+    // few, and the run could end before the kill.
+    let mut v = tiny(8, 24);
+    v["run"]["min_revs"] = 24.into();
+    let sweep = write(&dir, "tiny.json", &v);
     let sw = sweep.to_string_lossy().to_string();
     let p = |n: &str| dir.join(n).to_string_lossy().to_string();
     run_ok(&["run", &sw, "--backend", "cpu", "--out", &p("whole.jsonl")], &[]);

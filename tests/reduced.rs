@@ -277,19 +277,26 @@ fn kernel_static_limit_equals_the_full_order() {
     // shaft angle frozen (constant angle tables, ω = 0 in the rates), no unbalance, cracks open;
     // the static η solves a(η, 0) = 0 (one Newton step with a finite-difference Jacobian: the
     // system is linear but for the exact AMB law). Displacement channels vs the cracked
-    // full-order stiffness: 1e-6 of the largest deflection (measured 3e-9). 8 modes: the
-    // finite-difference Jacobian's error is amplified by cond = λ_max/λ_min of the modal
-    // stiffness (1.6e6 here; 7e7 with 17 modes, too much for a 1e-9 step).
+    // full-order stiffness: 1e-6 of the largest deflection (measured 3e-9 with 8 modes). Newton
+    // steps with a finite-difference Jacobian until the modal residual is at rounding (three:
+    // cond of the modal stiffness is 1.6e6 with 8 modes, 7e7 with 17). The deep cracks with 17
+    // modes (the axial elastic mode at 1.79 kHz kept) need pivots below the diagonal in the
+    // 12×12 compatibility LU: they found the interleaved row swaps of the old `lu_solve`
+    // (30 % off before the fix).
     use rotorsweep::reduced::kernel::{stage, Sample, MM};
     let mut spec = Rotor::default_rig().spec;
     for d in &mut spec.discs {
         d.eccentricity = 0.0;
     }
-    let rotor = Rotor::new(spec).unwrap();
-    for m in [8] {
-        let basis = build(&rotor, 512, Truncation::Modes(m)).unwrap();
+    let rotor = Rotor::new(spec.clone()).unwrap();
+    spec.cracks[0].depth = 0.35 * 0.088;
+    spec.cracks[1].depth = 0.15 * 0.0951;
+    spec.cracks[1].angle = 135f64.to_radians();
+    let deep = Rotor::new(spec).unwrap();
+    for (m, rotor) in [(8, &rotor), (17, &deep)] {
+        let basis = build(rotor, 512, Truncation::Modes(m)).unwrap();
         let c = CaseOptions { crack_mode: CrackMode::Open, ..case(1.0, 1.0, 1e-6) };
-        let mut p = prepare::<f64>(&basis, &rotor, &c).unwrap();
+        let mut p = prepare::<f64>(&basis, rotor, &c).unwrap();
         let theta: f64 = 0.5;
         let (o1, o2) = (p.layout.o_cos as usize, p.layout.o_sin as usize);
         let n2 = 2 * p.layout.steps_per_rev as usize;
@@ -316,16 +323,19 @@ fn kernel_static_limit_equals_the_full_order() {
                 jac[(i, k)] = (a[i] - a0[i]) / 1e-9;
             }
         }
-        let rhs = nalgebra::DVector::from_fn(nm, |i, _| -a0[i]);
-        let x = jac.lu().solve(&rhs).unwrap();
         let mut eta = z;
-        for i in 0..nm {
-            eta[i] = x[i];
+        let mut a = a0;
+        for _ in 0..3 {
+            let rhs = nalgebra::DVector::from_fn(nm, |i, _| -a[i]);
+            let x = jac.clone().lu().solve(&rhs).unwrap();
+            for i in 0..nm {
+                eta[i] += x[i];
+            }
+            a = eval(&mut p, &eta).0;
         }
-        let (a1, vals) = eval(&mut p, &eta);
-        let _ = a1;
-        let (_, full) = static_open(&basis, &rotor, theta).unwrap();
-        let chans = channels(&rotor, 54).0;
+        let (_, vals) = eval(&mut p, &eta);
+        let (_, full) = static_open(&basis, rotor, theta).unwrap();
+        let chans = channels(rotor, 54).0;
         let scale = full.amax();
         for (k, (name, dof)) in chans.iter().enumerate() {
             let err = (vals[k] - full[*dof]).abs() / scale;

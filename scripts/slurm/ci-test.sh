@@ -21,6 +21,12 @@ for t in slurmctld slurmd munged sbatch; do
   command -v "$t" >/dev/null || { echo "missing $t (apt-get install slurmctld slurmd slurm-client munge)" >&2; exit 77; }
 done
 S=$(mktemp -d /tmp/rotorsweep-slurm.XXXXXX); chmod 755 "$S"
+# The smoke sweep with every point held for 120 revolutions (about 0.8 s each on one core): since
+# the reduced model's periodic restarts a smoke point takes a few revolutions, and a shard of two
+# would finish before the test could kill it after its first chunk.
+sed 's/"min_revs": 4,/"min_revs": 120,/' "$sweep" > "$S/smoke-slow.json"
+grep -q '"min_revs": 120,' "$S/smoke-slow.json" || { echo "could not slow down $sweep" >&2; exit 1; }
+sweep="$S/smoke-slow.json"
 cleanup() {
   local rc=$?
   for p in "$S/slurmd.pid" "$S/slurmctld.pid" "$S/munge-run/munged.pid"; do

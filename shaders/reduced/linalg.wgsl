@@ -42,6 +42,8 @@ fn lu_solve(a: ptr<function, array<R, 144>>, piv: ptr<function, array<u32, 12>>,
         let tmp = (*b)[col];
         (*b)[col] = (*b)[pc];
         (*b)[pc] = tmp;
+    }
+    for (var col = 0u; col < n; col++) {
         let v = (*b)[col];
         for (var r = col + 1u; r < n; r++) {
             (*b)[r] -= (*a)[r * 12u + col] * v;

@@ -815,10 +815,16 @@ fn lu_factor<T: Real>(a: &mut [T; 144], piv: &mut [usize; 12], n: usize) -> bool
     true
 }
 
-/// Solve with the factors of [`lu_factor`], in place.
+/// Solve with the factors of [`lu_factor`], in place: every row swap first (the factors are of
+/// P A, P the product of all swaps, since `lu_factor` swaps whole rows), then L and U. (Until
+/// 2026-12-17 each swap was interleaved with the elimination of its column, which is wrong as soon
+/// as a pivot is taken below the diagonal after the first column: the deep-crack cases with 17
+/// modes came out 30 % off, docs/REDUCED.md §6.)
 fn lu_solve<T: Real>(a: &[T; 144], piv: &[usize; 12], b: &mut [T; 12], n: usize) {
     for col in 0..n {
         b.swap(col, piv[col]);
+    }
+    for col in 0..n {
         let v = b[col];
         for r in col + 1..n {
             b[r] -= a[r * 12 + col] * v;
