@@ -231,6 +231,17 @@ fn open_crack_natural_frequencies_match_the_full_order() {
     }
 }
 
+/// The f32 mirror's criterion: 1X and 2X of every channel within 1e-3 relative, or 1e-3 of the
+/// channel's 1X for a 2X below 5 % of it.
+fn assert_f32_matches_f64(f64_run: &[(String, Vec<f64>)], f32_run: &[(String, Vec<f64>)]) {
+    for ((name, x), (_, y)) in f64_run.iter().zip(f32_run) {
+        for k in 1..=2 {
+            let allow = if x[k] < 0.05 * x[1] { 1e-3 * x[1] } else { 1e-3 * x[k] };
+            assert!((x[k] - y[k]).abs() <= allow, "{name} {k}X: f64 {:e} f32 {:e}", x[k], y[k]);
+        }
+    }
+}
+
 #[test]
 fn f32_mirror_matches_the_f64_reference() {
     // 1X and 2X of every channel (displacements and control currents) within 1e-3 relative, or
@@ -241,12 +252,7 @@ fn f32_mirror_matches_the_f64_reference() {
     for rotor in [psi(0.0), psi(150.0)] {
         let a = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F64);
         let b = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F32);
-        for ((name, x), (_, y)) in a.iter().zip(&b) {
-            for k in 1..=2 {
-                let allow = if x[k] < 0.05 * x[1] { 1e-3 * x[1] } else { 1e-3 * x[k] };
-                assert!((x[k] - y[k]).abs() <= allow, "{name} {k}X: f64 {:e} f32 {:e}", x[k], y[k]);
-            }
-        }
+        assert_f32_matches_f64(&a, &b);
     }
 }
 
@@ -434,12 +440,7 @@ fn free_rotor_reduced_matches_the_full_order() {
     let rotor = with(&|s| s.cracks[1].angle = 0.0);
     let a = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F64);
     let b = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F32);
-    for ((name, x), (_, y)) in a.iter().zip(&b) {
-        for k in 1..=2 {
-            let allow = if x[k] < 0.05 * x[1] { 1e-3 * x[1] } else { 1e-3 * x[k] };
-            assert!((x[k] - y[k]).abs() <= allow, "{name} {k}X: f64 {:e} f32 {:e}", x[k], y[k]);
-        }
-    }
+    assert_f32_matches_f64(&a, &b);
 }
 
 #[test]
