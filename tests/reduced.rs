@@ -44,14 +44,14 @@ fn full(rotor: &Rotor) -> Vec<(String, Vec<f64>)> {
 /// The issue's criterion on 1X–4X of every channel (displacements and control currents): within
 /// 2 %, or within 0.1 % of the channel's 1X where the harmonic is below 5 % of 1X. Returns the
 /// worst ratio of deviation to allowance (≤ 1 passes).
-fn worst(label: &str, red: &[(String, Vec<f64>)], full: &[(String, Vec<f64>)], small_factor: f64) -> f64 {
+fn worst(label: &str, red: &[(String, Vec<f64>)], full: &[(String, Vec<f64>)]) -> f64 {
     let mut w: f64 = 0.0;
     assert_eq!(red.len(), full.len(), "{label}: channel lists");
     for ((name, r), (fname, f)) in red.iter().zip(full) {
         assert_eq!(name, fname, "{label}: channel order");
         let a1 = f[1];
         for k in 1..=4 {
-            let allow = if f[k] < 0.05 * a1 { small_factor * 1e-3 * a1 } else { 0.02 * f[k] };
+            let allow = if f[k] < 0.05 * a1 { 1e-3 * a1 } else { 0.02 * f[k] };
             let ratio = (r[k] - f[k]).abs() / allow;
             if ratio > 0.5 {
                 println!("{label}: {name} {k}X reduced {:.5e} full {:.5e} ({:.2} of the allowance)", r[k], f[k], ratio);
@@ -73,16 +73,16 @@ fn psi(p: f64) -> Rotor {
     rig_with(|s| s.cracks[1].angle = p.to_radians())
 }
 
-/// Every case within the criterion; `small_factor` scales only the allowance of harmonics below
-/// 5 % of 1X (1 = the issue's 0.1 % of 1X).
-fn compare_cases(cases: Vec<(&str, Rotor, f64, f64)>, small_factor: f64) {
-    compare_cases_on(&Rotor::default_rig(), cases, small_factor)
+/// Every case within the issue's criterion (and the regression guard).
+fn compare_cases(cases: Vec<(&str, Rotor, f64, f64)>) {
+    compare_cases_on(&Rotor::default_rig(), cases)
 }
 
 /// As [`compare_cases`], the cases variants of `nominal` (whose basis serves every case at its speed).
-fn compare_cases_on(nominal: &Rotor, cases: Vec<(&str, Rotor, f64, f64)>, small_factor: f64) {
+fn compare_cases_on(nominal: &Rotor, cases: Vec<(&str, Rotor, f64, f64)>) {
     let basis = build(nominal, 512, Truncation::StepLimit).unwrap();
     let mut bad = vec![];
+    let mut regressed = vec![];
     for (label, rotor, ps, ds) in cases {
         // Cracks, unbalance and gain scales are per trajectory: the nominal basis serves all of
         // them; a different speed needs its own basis.
@@ -100,99 +100,96 @@ fn compare_cases_on(nominal: &Rotor, cases: Vec<(&str, Rotor, f64, f64)>, small_
         }
         let f = full(&Rotor::new(fr).unwrap());
         let r = reduced(&rotor, b, case(ps, ds, TOL), Precision::F64);
-        if worst(label, &r, &f, small_factor) > 1.0 {
+        let w = worst(label, &r, &f);
+        if w > 1.0 {
             bad.push(label);
+        } else if w > REGRESSION_GUARD {
+            regressed.push((label, w));
         }
     }
     assert!(bad.is_empty(), "outside the criterion: {bad:?}");
+    assert!(regressed.is_empty(), "within the criterion but worse than measured (guard {REGRESSION_GUARD}): {regressed:?}");
 }
+
+/// Every comparison case has measured at most 0.13 of the allowance since the damping lag of the
+/// residual motion entered the section forces (2026-12-17; 0.48 before, 1.15 on the deep case,
+/// docs/REDUCED.md §3): a case above this guard is a regression of the model even while it is
+/// still inside the issue's criterion (1).
+const REGRESSION_GUARD: f64 = 0.3;
 
 #[test]
 fn reduced_matches_the_full_order_on_the_papers_four_psi_cases() {
-    compare_cases(
-        vec![
-            ("psi 0", psi(0.0), 1.0, 1.0),
-            ("psi 90", psi(90.0), 1.0, 1.0),
-            ("psi 180", psi(180.0), 1.0, 1.0),
-            ("psi 270", psi(270.0), 1.0, 1.0),
-        ],
-        1.0,
-    );
+    compare_cases(vec![
+        ("psi 0", psi(0.0), 1.0, 1.0),
+        ("psi 90", psi(90.0), 1.0, 1.0),
+        ("psi 180", psi(180.0), 1.0, 1.0),
+        ("psi 270", psi(270.0), 1.0, 1.0),
+    ]);
 }
 
 #[test]
 fn reduced_matches_the_full_order_across_depth_gains_and_speed() {
     let d = 0.0951; // diameter of the cracked elements [m]
-    compare_cases(
-        vec![
-            (
-                "a/D 0.05 both, psi 45",
-                rig_with(|s| {
-                    s.cracks[0].depth = 0.05 * d;
-                    s.cracks[1].depth = 0.05 * d;
-                    s.cracks[1].angle = 45f64.to_radians();
-                }),
-                1.0,
-                1.0,
-            ),
-            ("P +30 %, D -30 %", psi(60.0), 1.3, 0.7),
-            ("speed 30 rad/s", rig_with(|s| s.speed = 30.0), 1.0, 1.0),
-        ],
-        1.0,
-    );
+    compare_cases(vec![
+        (
+            "a/D 0.05 both, psi 45",
+            rig_with(|s| {
+                s.cracks[0].depth = 0.05 * d;
+                s.cracks[1].depth = 0.05 * d;
+                s.cracks[1].angle = 45f64.to_radians();
+            }),
+            1.0,
+            1.0,
+        ),
+        ("P +30 %, D -30 %", psi(60.0), 1.3, 0.7),
+        ("speed 30 rad/s", rig_with(|s| s.speed = 30.0), 1.0, 1.0),
+    ]);
 }
 
 #[test]
-fn reduced_known_deviation_of_small_harmonics() {
-    // Known, open deviation (docs/REDUCED.md §6, issue 9 note): in these two cases every harmonic
-    // above 5 % of its channel's 1X meets the 2 % criterion, but a few harmonics far below 1X
-    // (torsion 3X at 2e-3 of 1X with a/D 0.35, D2 y 4X at 2e-3 of 1X with P −30 %) come out
-    // smaller than the full order's by 1.2e-3 and 1.4e-3 of 1X, outside the issue's 1e-3. This
-    // test holds them at the measured level (1.5e-3 of 1X) so that nothing gets worse unseen.
+fn reduced_matches_the_full_order_with_deep_cracks_and_weak_p() {
+    // The two cases that stayed outside the criterion (torsion 3X at 2e-3 of 1X with a/D 0.35,
+    // D2 y 4X at 2e-3 of 1X with P −30 %: 1.15e-3 and 1.4e-3 of 1X off) until the damping lag of
+    // the residual motion entered the section forces (docs/REDUCED.md §3 and §6): measured
+    // since, 0.04 of the allowance on the deep case.
     let d = 0.0951;
-    compare_cases(
-        vec![
-            (
-                "a/D 0.35 and 0.15, psi 135",
-                rig_with(|s| {
-                    s.cracks[0].depth = 0.35 * 0.088;
-                    s.cracks[1].depth = 0.15 * d;
-                    s.cracks[1].angle = 135f64.to_radians();
-                }),
-                1.0,
-                1.0,
-            ),
-            ("P -30 %, D +30 %", psi(300.0), 0.7, 1.3),
-        ],
-        1.5,
-    );
+    compare_cases(vec![
+        (
+            "a/D 0.35 and 0.15, psi 135",
+            rig_with(|s| {
+                s.cracks[0].depth = 0.35 * 0.088;
+                s.cracks[1].depth = 0.15 * d;
+                s.cracks[1].angle = 135f64.to_radians();
+            }),
+            1.0,
+            1.0,
+        ),
+        ("P -30 %, D +30 %", psi(300.0), 0.7, 1.3),
+    ]);
 }
 
 #[test]
 fn reduced_matches_the_full_order_with_one_crack_and_moved_cracks() {
-    compare_cases(
-        vec![
-            (
-                "CR1 only",
-                rig_with(|s| {
-                    s.cracks.truncate(1);
-                }),
-                1.0,
-                1.0,
-            ),
-            (
-                "cracks at elements 10 and 30, psi 200",
-                rig_with(|s| {
-                    s.cracks[0].element = 10;
-                    s.cracks[1].element = 30;
-                    s.cracks[1].angle = 200f64.to_radians();
-                }),
-                1.0,
-                1.0,
-            ),
-        ],
-        1.0,
-    );
+    compare_cases(vec![
+        (
+            "CR1 only",
+            rig_with(|s| {
+                s.cracks.truncate(1);
+            }),
+            1.0,
+            1.0,
+        ),
+        (
+            "cracks at elements 10 and 30, psi 200",
+            rig_with(|s| {
+                s.cracks[0].element = 10;
+                s.cracks[1].element = 30;
+                s.cracks[1].angle = 200f64.to_radians();
+            }),
+            1.0,
+            1.0,
+        ),
+    ]);
 }
 
 #[test]
@@ -311,11 +308,28 @@ fn kernel_static_limit_equals_the_full_order() {
             p.shared[o2 + j] = theta.sin();
         }
         p.traj.omega = 0.0;
+        // The initial settle ran at the rig's speed: at rest the openings do not move (their
+        // rates enter the damping lag of the section forces).
+        p.state.ddelta = [[0.0; 6]; kernel::MAX_CRACKS];
+        p.state.rate_ref = p.state.ddelta;
         let nm = basis.n_modes();
         let eval = |p: &mut rotorsweep::reduced::prepare::Prepared<f64>, eta: &[f64; MM]| {
             let v = [0.0; MM];
             let mut smp = Sample { values: [0.0; 12], journal: [0.0; 4] };
-            let a = stage(&p.layout, &p.shared, &p.traj, &p.ints, &mut p.state, &mut p.state_ints, eta, &v, 0, 8, Some(&mut smp));
+            let a = stage(
+                &p.layout,
+                &p.shared,
+                &p.traj,
+                &p.ints,
+                &mut p.state,
+                &mut p.state_ints,
+                eta,
+                &v,
+                0,
+                kernel::NO_RATE_REFERENCE,
+                8,
+                Some(&mut smp),
+            );
             (a, smp.values)
         };
         let z = [0.0; MM];
@@ -435,7 +449,6 @@ fn free_rotor_reduced_matches_the_full_order() {
             ("free, psi 150", with(&|s| s.cracks[1].angle = 150f64.to_radians()), 1.0, 1.0),
             ("free, CR1 only", with(&|s| s.cracks.truncate(1)), 1.0, 1.0),
         ],
-        1.0,
     );
     let rotor = with(&|s| s.cracks[1].angle = 0.0);
     let a = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F64);

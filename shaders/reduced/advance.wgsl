@@ -182,7 +182,12 @@ fn advance(t: u32, n_steps: u32) {
                 ji = (j + 2u) % (2u * n);
             }
             var smp: Sample;
-            acc[i] = stage(t, &e, &vv, ji, it, i == 0u, &smp);
+            // Time since the reference rate (State::rate_ref).
+            var dt_ref = h;
+            if (i == 1u || i == 2u) {
+                dt_ref = hh;
+            }
+            acc[i] = stage(t, &e, &vv, ji, dt_ref, it, i == 0u, &smp);
             vs[i] = vv;
             if (i == 0u) {
                 for (var a = 0u; a < lay.na; a++) {
@@ -206,6 +211,7 @@ fn advance(t: u32, n_steps: u32) {
                 var vals = smp.values;
                 accumulate(t, s, &vals);
                 record_orbit(t, s, &vals);
+                st[t].rate_ref = st[t].ddelta;
             }
         }
         if (stop) {

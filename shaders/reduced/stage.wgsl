@@ -33,14 +33,20 @@ fn axis_position(t: u32, x0: R, a: u32, rot: ptr<function, Rot>) -> R {
         x += sh[ga + b] * st[t].df[b];
     }
     let gc = axis_gc(a);
+    let gl = axis_gl(a);
     for (var k = 0u; k < lay.ncr; k++) {
         for (var r = 0u; r < 3u; r++) {
             let base = gc + 18u * k + 6u * r;
+            let lag = gl + 18u * k + 6u * r;
             var dot = R(0.0);
+            var l0 = R(0.0);
+            var l1 = R(0.0);
             for (var i = 0u; i < 6u; i++) {
                 dot += sh[base + i] * st[t].delta[k][i];
+                l0 += sh[lag + i] * st[t].delta[k][i];
+                l1 += sh[lag + i] * st[t].ddelta[k][i];
             }
-            x += (*rot).t[k][r] * dot;
+            x += (*rot).t[k][r] * dot - ((*rot).td[k][r] * l0 + (*rot).t[k][r] * l1);
         }
     }
     return x;
@@ -65,7 +71,7 @@ fn fail_singular(t: u32) {
     }
 }
 
-fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>>, j: u32, iterations: u32,
+fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>>, j: u32, dt_ref: R, iterations: u32,
          want: bool, smp: ptr<function, Sample>) -> array<R, MM> {
     let nm = lay.nm;
     let ncr = lay.ncr;
@@ -164,6 +170,48 @@ fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>
             }
         }
     }
+    // Damping lag of the residual motion in the section forces (see `stage` in kernel.rs).
+    let w2 = w * w;
+    let inv_dt = R(1.0) / dt_ref;
+    var el = e;
+    var lagq: array<R, 12>;
+    var lagr: array<R, 12>;
+    for (var k = 0u; k < ncr; k++) {
+        for (var l = 0u; l < ncr; l++) {
+            let blk = k * MAX_CRACKS + l;
+            var vt: array<R, 36>;
+            for (var a = 0u; a < 3u; a++) {
+                for (var b = 0u; b < 3u; b++) {
+                    let tt = rot.t[k][a] * rot.t[l][b];
+                    let tdt = rot.t[k][a] * rot.td[l][b];
+                    let rate = tdt + tdt + rot.td[k][a] * rot.t[l][b] + tt * inv_dt;
+                    var tdd = R(0.0);
+                    if (b != 0u) {
+                        tdd = w2 * tt;
+                    }
+                    let acc2 = rot.td[k][a] * rot.td[l][b] - tdd;
+                    let o = v_at(k, l, a, b);
+                    for (var x = 0u; x < 36u; x++) {
+                        let val = sh[o + x];
+                        vt[x] += tt * val;
+                        el[blk][x] -= tdt * val;
+                        e[blk][x] -= rate * val;
+                        ed[blk][x] -= acc2 * val;
+                    }
+                }
+            }
+            for (var i = 0u; i < 6u; i++) {
+                var aq = R(0.0);
+                var ar = R(0.0);
+                for (var m = 0u; m < 6u; m++) {
+                    aq += vt[i * 6u + m] * st[t].ddelta[l][m];
+                    ar += vt[i * 6u + m] * st[t].rate_ref[l][m];
+                }
+                lagq[6u * k + i] -= aq;
+                lagr[6u * k + i] += ar * inv_dt;
+            }
+        }
+    }
     let n6 = 6u * ncr;
     var changed_last = false;
     var am: array<R, 144>;
@@ -192,7 +240,7 @@ fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>
                     }
                     acc += rot.t[k][r] * zr;
                 }
-                y[6u * k + i] = acc;
+                y[6u * k + i] = acc + lagq[6u * k + i];
             }
         }
         // 3. (I − E C) Q = y.
@@ -210,7 +258,7 @@ fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>
                         for (var jj = 0u; jj < 6u; jj++) {
                             var acc = R(0.0);
                             for (var m = 0u; m < 6u; m++) {
-                                acc += e[blk][i * 6u + m] * st[t].cf[l][sym(m, jj)];
+                                acc += el[blk][i * 6u + m] * st[t].cf[l][sym(m, jj)];
                             }
                             var diag = R(0.0);
                             if (k == l && i == jj) {
@@ -325,7 +373,7 @@ fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>
                         acc += ed[blk][i * 6u + m] * st[t].delta[l][m];
                     }
                 }
-                rhs[6u * k + i] = acc;
+                rhs[6u * k + i] = acc + lagr[6u * k + i];
             }
             for (var l = 0u; l < ncr; l++) {
                 let blk = k * MAX_CRACKS + l;
@@ -400,6 +448,7 @@ fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>
             let ogu = out_gu(o);
             let oga = out_ga(o);
             let ogc = out_gc(o);
+            let ogl = out_gl(o);
             var x = R(0.0);
             for (var m = 0u; m < nm; m++) {
                 x += sh[ophi + m] * (*eta)[m];
@@ -413,11 +462,16 @@ fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>
             for (var k = 0u; k < ncr; k++) {
                 for (var r = 0u; r < 3u; r++) {
                     let base = ogc + 18u * k + 6u * r;
+                    let lag = ogl + 18u * k + 6u * r;
                     var dot = R(0.0);
+                    var l0 = R(0.0);
+                    var l1 = R(0.0);
                     for (var i = 0u; i < 6u; i++) {
                         dot += sh[base + i] * st[t].delta[k][i];
+                        l0 += sh[lag + i] * st[t].delta[k][i];
+                        l1 += sh[lag + i] * st[t].ddelta[k][i];
                     }
-                    x += rot.t[k][r] * dot;
+                    x += rot.t[k][r] * dot - (rot.td[k][r] * l0 + rot.t[k][r] * l1);
                 }
             }
             (*smp).values[o] = x;

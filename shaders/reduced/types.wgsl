@@ -8,7 +8,7 @@ struct Layout {
     open_mode: u32, min_revs: u32, max_revs: u32, record_revs: u32,
     o_kd: u32, o_cd: u32, o_cos: u32, o_sin: u32, o_csin: u32, o_crack: array<u32, 2>,
     o_w: u32, o_axis: u32, o_disc: u32, o_du: u32, o_out: u32, o_tab: u32, orbit_every: u32,
-    n_slow: u32, slow_revs: u32, slow: array<u32, MAX_SLOW>, o_slow: u32, pad: array<u32, 3>,
+    n_slow: u32, slow_revs: u32, slow: array<u32, MAX_SLOW>, o_slow: u32, o_v: u32, pad: array<u32, 2>,
 }
 
 struct TrajCrack { ca: R, sa: R, w: array<R, 4>, si: array<R, 3>, b: R, r2q: R, rho: array<R, CLOSURE_NODES> }
@@ -44,6 +44,7 @@ struct State {
     mx: array<R, MAX_CHANNELS>,
     orbit: array<array<R, ORBIT_POINTS>, MAX_OUT>,
     slow_start: array<array<R, 2>, MAX_SLOW>,
+    rate_ref: array<array<R, 6>, MAX_CRACKS>,
 }
 
 struct StateInts {
@@ -94,21 +95,28 @@ fn crack_pd(k: u32) -> u32 { return crack_pm(k) + 18u * lay.nm; }
 fn crack_h(k: u32) -> u32 { return crack_pd(k) + 18u * lay.nm; }
 
 // Offsets of AMB axis a's block (Layout::axis).
-fn axis_stride() -> u32 { return 2u * lay.nm + 2u * lay.nd + 2u * lay.na + 18u * lay.ncr; }
+fn axis_stride() -> u32 { return 2u * lay.nm + 2u * lay.nd + 2u * lay.na + 36u * lay.ncr; }
 fn axis_phi(a: u32) -> u32 { return lay.o_axis + a * axis_stride(); }
 fn axis_psi(a: u32) -> u32 { return axis_phi(a) + lay.nm; }
 fn axis_gu(a: u32) -> u32 { return axis_phi(a) + 2u * lay.nm; }
 fn axis_ga(a: u32) -> u32 { return axis_phi(a) + 2u * lay.nm + 2u * lay.nd; }
 fn axis_gc(a: u32) -> u32 { return axis_phi(a) + 2u * lay.nm + 2u * lay.nd + 2u * lay.na; }
+fn axis_gl(a: u32) -> u32 { return axis_gc(a) + 18u * lay.ncr; }
 
 // Offsets of output channel o's block (Layout::out).
-fn out_stride() -> u32 { return lay.nm + 2u * lay.nd + 2u * lay.na + 18u * lay.ncr; }
+fn out_stride() -> u32 { return lay.nm + 2u * lay.nd + 2u * lay.na + 36u * lay.ncr; }
 fn out_phi(o: u32) -> u32 { return lay.o_out + o * out_stride(); }
 fn out_gu(o: u32) -> u32 { return out_phi(o) + lay.nm; }
 fn out_ga(o: u32) -> u32 { return out_phi(o) + lay.nm + 2u * lay.nd; }
 fn out_gc(o: u32) -> u32 { return out_phi(o) + lay.nm + 2u * lay.nd + 2u * lay.na; }
+fn out_gl(o: u32) -> u32 { return out_gc(o) + 18u * lay.ncr; }
 
 // Offset of W^{ab}_{cd} (Layout::w).
 fn w_at(c: u32, d: u32, a: u32, b: u32) -> u32 {
     return lay.o_w + (((c * lay.ncr + d) * 9u) + 3u * a + b) * 36u;
+}
+
+// Offset of V^{ab}_{cd} (Layout::v, the same layout as W).
+fn v_at(c: u32, d: u32, a: u32, b: u32) -> u32 {
+    return lay.o_v + (((c * lay.ncr + d) * 9u) + 3u * a + b) * 36u;
 }

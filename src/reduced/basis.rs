@@ -83,6 +83,10 @@ pub struct Basis {
     pub g: DMatrix<f64>,
     /// K_L (for the exactness checks).
     pub k_l: DMatrix<f64>,
+    /// C_L, the linear damping at the operating point (material damping η_V K_SH, supports,
+    /// AMBs, ω G): the first-order damping lag of the residual motion, −G C_L G Ḟ
+    /// (`docs/REDUCED.md` §3).
+    pub c_l: DMatrix<f64>,
     /// Ψᵀ C_L G (n_modes × n_dof): the damping force on the kept modes of the residual
     /// (quasi-static) motion G Ḟ, first order in C_L (`docs/REDUCED.md` §3).
     pub psi_cg: DMatrix<f64>,
@@ -239,6 +243,7 @@ pub fn build(rotor: &Rotor, steps_per_rev: usize, trunc: Truncation) -> Result<B
         ks_r,
         g,
         k_l: sys.k,
+        c_l: sys.c,
         statics: st,
         laws: amb_laws(rotor),
         m: sys.m,

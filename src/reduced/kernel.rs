@@ -61,6 +61,9 @@ pub const ROOT_STEPS: usize = 10;
 pub const GAP_FRACTION: f64 = 0.999;
 /// Floor of a channel's peak-to-peak in the steady-state check (a channel that does not move).
 pub const TINY: f64 = 1e-30;
+/// `dt_ref` of a stage without a reference rate (the initial settle): the δ̈ term of the damping
+/// lag's rate vanishes.
+pub const NO_RATE_REFERENCE: f64 = 1e30;
 
 /// Phase of a trajectory.
 pub const PHASE_TRANSIENT: u32 = 0;
@@ -233,8 +236,11 @@ pub struct Layout {
     pub slow: [u32; MAX_SLOW],
     /// Their restart matrices M1, M2 (8 per slow mode, row-major: M1 then M2).
     pub o_slow: u32,
+    /// V^{ab}_{cd} = B_cᵀ P_a (G C_L G)_{cd} P_bᵀ B_d, laid out as W: the damping lag of the
+    /// residual motion in the section forces (`docs/REDUCED.md` §3).
+    pub o_v: u32,
     /// Padding to a multiple of 16 bytes.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 /// Offsets inside one crack's block. Every crack coupling is precomputed in f64 through the
@@ -272,6 +278,8 @@ pub struct AxisOffsets {
     pub ga: usize,
     /// G row × crack k's L_c P_aᵀ B (per crack 3 × 6).
     pub gc: usize,
+    /// (G C_L G) row × crack k's L_c P_aᵀ B (per crack 3 × 6): the damping lag of the residual.
+    pub gl: usize,
 }
 
 /// Offsets inside one output channel's block.
@@ -285,6 +293,8 @@ pub struct OutOffsets {
     pub ga: usize,
     /// G row × crack k's L_c P_aᵀ B (per crack 3 × 6).
     pub gc: usize,
+    /// (G C_L G) row × crack k's L_c P_aᵀ B (per crack 3 × 6): the damping lag of the residual.
+    pub gl: usize,
 }
 
 impl Layout {
@@ -306,27 +316,33 @@ impl Layout {
     }
     /// Floats of one AMB axis block.
     pub fn axis_stride(&self) -> usize {
-        2 * self.nm as usize + 2 * self.nd as usize + 2 * self.na as usize + 18 * self.ncr as usize
+        2 * self.nm as usize + 2 * self.nd as usize + 2 * self.na as usize + 36 * self.ncr as usize
     }
     /// Offsets of AMB axis `a` (2 × AMB + 0 for y, + 1 for z).
     pub fn axis(&self, a: usize) -> AxisOffsets {
         let (nm, nd, na) = (self.nm as usize, self.nd as usize, self.na as usize);
         let o = self.o_axis as usize + a * self.axis_stride();
-        AxisOffsets { phi: o, psi: o + nm, gu: o + 2 * nm, ga: o + 2 * nm + 2 * nd, gc: o + 2 * nm + 2 * nd + 2 * na }
+        let gc = o + 2 * nm + 2 * nd + 2 * na;
+        AxisOffsets { phi: o, psi: o + nm, gu: o + 2 * nm, ga: o + 2 * nm + 2 * nd, gc, gl: gc + 18 * self.ncr as usize }
     }
     /// Floats of one output block.
     pub fn out_stride(&self) -> usize {
-        self.nm as usize + 2 * self.nd as usize + 2 * self.na as usize + 18 * self.ncr as usize
+        self.nm as usize + 2 * self.nd as usize + 2 * self.na as usize + 36 * self.ncr as usize
     }
     /// Offsets of output channel `o`.
     pub fn out(&self, o: usize) -> OutOffsets {
         let (nm, nd, na) = (self.nm as usize, self.nd as usize, self.na as usize);
         let b = self.o_out as usize + o * self.out_stride();
-        OutOffsets { phi: b, gu: b + nm, ga: b + nm + 2 * nd, gc: b + nm + 2 * nd + 2 * na }
+        let gc = b + nm + 2 * nd + 2 * na;
+        OutOffsets { phi: b, gu: b + nm, ga: b + nm + 2 * nd, gc, gl: gc + 18 * self.ncr as usize }
     }
     /// Offset of W^{ab}_{cd}.
     pub fn w(&self, c: usize, d: usize, a: usize, b: usize) -> usize {
         self.o_w as usize + (((c * self.ncr as usize + d) * 9) + 3 * a + b) * 36
+    }
+    /// Offset of V^{ab}_{cd} (the same layout as W).
+    pub fn v(&self, c: usize, d: usize, a: usize, b: usize) -> usize {
+        self.o_v as usize + (((c * self.ncr as usize + d) * 9) + 3 * a + b) * 36
     }
 }
 
@@ -457,6 +473,9 @@ pub struct State<T> {
     pub orbit: [[T; ORBIT_POINTS]; MAX_OUT],
     /// Each slow mode's (η, η̇) at the start of the revolution ([`periodic_start`]).
     pub slow_start: [[T; 2]; MAX_SLOW],
+    /// Opening rates δ̇ at the first stage of the current step (of the last step before that
+    /// stage) [m/s, rad/s]: the reference of δ̈ in the rate of the damping lag ([`stage`]).
+    pub rate_ref: [[T; 6]; MAX_CRACKS],
 }
 
 /// Integer per-trajectory state.
@@ -535,6 +554,7 @@ impl<T: Real> State<T> {
             mx: [T::ZERO; MAX_CHANNELS],
             orbit: [[T::ZERO; ORBIT_POINTS]; MAX_OUT],
             slow_start: [[T::ZERO; 2]; MAX_SLOW],
+            rate_ref: [[T::ZERO; 6]; MAX_CRACKS],
         }
     }
 }
@@ -873,8 +893,17 @@ fn axis_residual_velocity<T: Real>(
     v
 }
 
-/// Position of AMB axis `a` (relative to x_s) with the current corrections and openings.
-fn axis_position<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, x0: T, a: usize, t: &[[T; 3]; MAX_CRACKS]) -> T {
+/// Position of AMB axis `a` (relative to x_s) with the current corrections and openings, and
+/// the damping lag of the residual motion they cause, −(G C_L G) d/dt(Rᵀ B δ).
+fn axis_position<T: Real>(
+    lay: &Layout,
+    sh: &[T],
+    st: &State<T>,
+    x0: T,
+    a: usize,
+    t: &[[T; 3]; MAX_CRACKS],
+    td: &[[T; 3]; MAX_CRACKS],
+) -> T {
     let o = lay.axis(a);
     let mut x = x0;
     for b in 0..2 * lay.na as usize {
@@ -883,11 +912,14 @@ fn axis_position<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, x0: T, a: usize
     for k in 0..lay.ncr as usize {
         for r in 0..3 {
             let base = o.gc + 18 * k + 6 * r;
-            let mut dot = T::ZERO;
+            let lag = o.gl + 18 * k + 6 * r;
+            let (mut dot, mut l0, mut l1) = (T::ZERO, T::ZERO, T::ZERO);
             for i in 0..6 {
                 dot += sh[base + i] * st.delta[k][i];
+                l0 += sh[lag + i] * st.delta[k][i];
+                l1 += sh[lag + i] * st.ddelta[k][i];
             }
-            x += t[k][r] * dot;
+            x += t[k][r] * dot - (td[k][r] * l0 + t[k][r] * l1);
         }
     }
     x
@@ -906,6 +938,7 @@ pub fn stage<T: Real>(
     eta: &[T; MM],
     v: &[T; MM],
     j: usize,
+    dt_ref: T,
     iterations: usize,
     sample: Option<&mut Sample<T>>,
 ) -> [T; MM] {
@@ -1004,6 +1037,52 @@ pub fn stage<T: Real>(
             }
         }
     }
+    // Damping lag of the residual motion in the section forces (docs/REDUCED.md §3):
+    // Q_lag = −Σ_ab t_a V^{ab} (ṫ_b δ + t_b δ̇). In the local loop its δ part joins E (el) and its
+    // δ̇ part uses the opening rates of the previous stage (a first-order term: that O(h) delay
+    // is below the step's error). Its own rate enters the rate equation below:
+    // Q̇_lag = −[(2 V_tṫ + V_ṫt) δ̇ + (V_ṫṫ + V_tẗ) δ + V_tt δ̈] (V_xy = Σ_ab x_a y_b V^{ab}), the δ
+    // and δ̇ parts into E (→ E − 2V_tṫ − V_ṫt) and Ė (→ Ė − V_ṫṫ − V_tẗ); δ̈ is the backward
+    // difference (δ̇ − δ̇_ref)/dt_ref to the rate at the step's first stage (`State::rate_ref`),
+    // taken implicitly: −V_tt/dt_ref joins E, V_tt δ̇_ref/dt_ref the right-hand side (stable for
+    // any lag, however deep the crack).
+    let w2 = w * w;
+    let inv_dt = T::ONE / dt_ref;
+    let mut el = e;
+    let mut lagq = [T::ZERO; 12];
+    let mut lagr = [T::ZERO; 12];
+    for k in 0..ncr {
+        for l in 0..ncr {
+            let blk = k * MAX_CRACKS + l;
+            let mut vt = [T::ZERO; 36];
+            for a in 0..3 {
+                for b in 0..3 {
+                    let tt = t[k][a] * t[l][b];
+                    let tdt = t[k][a] * td[l][b];
+                    let rate = tdt + tdt + td[k][a] * t[l][b] + tt * inv_dt;
+                    let tdd = if b == 0 { T::ZERO } else { w2 * tt };
+                    let acc2 = td[k][a] * td[l][b] - tdd;
+                    let o = lay.v(k, l, a, b);
+                    for x in 0..36 {
+                        let val = sh[o + x];
+                        vt[x] += tt * val;
+                        el[blk][x] -= tdt * val;
+                        e[blk][x] -= rate * val;
+                        ed[blk][x] -= acc2 * val;
+                    }
+                }
+            }
+            for i in 0..6 {
+                let (mut aq, mut ar) = (T::ZERO, T::ZERO);
+                for m in 0..6 {
+                    aq += vt[i * 6 + m] * st.ddelta[l][m];
+                    ar += vt[i * 6 + m] * st.rate_ref[l][m];
+                }
+                lagq[6 * k + i] -= aq;
+                lagr[6 * k + i] += ar * inv_dt;
+            }
+        }
+    }
     let n6 = 6 * ncr;
     let mut changed_last = false;
     let mut am = [T::ZERO; 144];
@@ -1019,7 +1098,7 @@ pub fn stage<T: Real>(
         // the loop) and refreshed before the modal forces below.
         let mut dfn = [T::ZERO; MAX_AXES];
         for a in 0..nx {
-            let x = axis_position(lay, sh, st, x0[a], a, &t);
+            let x = axis_position(lay, sh, st, x0[a], a, &t, &td);
             let v = va[a] + axis_residual_velocity(lay, sh, st, a, &t, &td);
             dfn[a] = amb_axis(&tp.axis[a], x, v).0;
         }
@@ -1040,7 +1119,7 @@ pub fn stage<T: Real>(
                     }
                     acc += t[k][r] * zr;
                 }
-                y[6 * k + i] = acc;
+                y[6 * k + i] = acc + lagq[6 * k + i];
             }
         }
         // 3. (I − E C) Q = y (refactored only when an open part changed).
@@ -1053,7 +1132,7 @@ pub fn stage<T: Real>(
                 oused[k] = st.open[k];
                 nused[k] = si.nint[k];
                 for l in 0..ncr {
-                    let blk = &e[k * MAX_CRACKS + l];
+                    let blk = &el[k * MAX_CRACKS + l];
                     let cl = &st.cf[l];
                     for i in 0..6 {
                         for jj in 0..6 {
@@ -1176,7 +1255,7 @@ pub fn stage<T: Real>(
                         acc += blk[i * 6 + m] * st.delta[l][m];
                     }
                 }
-                rhs[6 * k + i] = acc;
+                rhs[6 * k + i] = acc + lagr[6 * k + i];
             }
             for l in 0..ncr {
                 let blk = &e[k * MAX_CRACKS + l];
@@ -1211,7 +1290,7 @@ pub fn stage<T: Real>(
     if ncr > 0 {
         let mut dfn = [T::ZERO; MAX_AXES];
         for a in 0..nx {
-            let x = axis_position(lay, sh, st, x0[a], a, &t);
+            let x = axis_position(lay, sh, st, x0[a], a, &t, &td);
             let v = va[a] + axis_residual_velocity(lay, sh, st, a, &t, &td);
             dfn[a] = amb_axis(&tp.axis[a], x, v).0;
         }
@@ -1263,18 +1342,21 @@ pub fn stage<T: Real>(
             for k in 0..ncr {
                 for r in 0..3 {
                     let base = oo.gc + 18 * k + 6 * r;
-                    let mut dot = T::ZERO;
+                    let lag = oo.gl + 18 * k + 6 * r;
+                    let (mut dot, mut l0, mut l1) = (T::ZERO, T::ZERO, T::ZERO);
                     for i in 0..6 {
                         dot += sh[base + i] * st.delta[k][i];
+                        l0 += sh[lag + i] * st.delta[k][i];
+                        l1 += sh[lag + i] * st.ddelta[k][i];
                     }
-                    x += t[k][r] * dot;
+                    x += t[k][r] * dot - (td[k][r] * l0 + t[k][r] * l1);
                 }
             }
             out.values[o] = x;
         }
         for a in 0..nx {
             // Position with the final forces; the current of the PD law there.
-            let x = axis_position(lay, sh, st, x0[a], a, &t);
+            let x = axis_position(lay, sh, st, x0[a], a, &t, &td);
             let v = va[a] + axis_residual_velocity(lay, sh, st, a, &t, &td);
             out.values[nout + a] = amb_axis(&tp.axis[a], x, v).1;
             out.journal[a] = tp.axis[a].xs + x;
@@ -1423,7 +1505,8 @@ fn fail(si: &mut StateInts, code: u32) {
 /// iterations of the local loop at shaft angle 0.
 pub fn settle<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: &mut State<T>, si: &mut StateInts, iterations: usize) {
     let (eta, v) = (st.eta, st.v);
-    stage(lay, sh, tp, ti, st, si, &eta, &v, 0, iterations, None);
+    stage(lay, sh, tp, ti, st, si, &eta, &v, 0, T::of(NO_RATE_REFERENCE), iterations, None);
+    st.rate_ref = st.ddelta;
     si.unconverged = 0;
     si.updates = 0;
 }
@@ -1485,7 +1568,10 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
                 j + 1
             };
             let mut smp = Sample { values: [T::ZERO; MAX_CHANNELS], journal: [T::ZERO; MAX_AXES] };
-            acc[i] = stage(lay, sh, tp, ti, st, si, &e, &vv, ji, it, if i == 0 { Some(&mut smp) } else { None });
+            // Time since the reference rate (`State::rate_ref`): the last step's first stage for
+            // stage 0, this step's first stage for the others.
+            let dt_ref = if i == 1 || i == 2 { hh } else { h };
+            acc[i] = stage(lay, sh, tp, ti, st, si, &e, &vv, ji, dt_ref, it, if i == 0 { Some(&mut smp) } else { None });
             vs[i] = vv;
             if i == 0 {
                 // Journal checks on the sample.
@@ -1503,6 +1589,7 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
                 }
                 accumulate(lay, sh, st, s, &smp.values);
                 record_orbit(lay, st, si, s, &smp.values);
+                st.rate_ref = st.ddelta;
             }
         }
         let mut ok = true;
@@ -1545,11 +1632,13 @@ pub fn flops_per_step(lay: &Layout) -> u64 {
     let lu = 2 * n6 * n6 * n6 / 3 + 2 * n6 * n6;
     let flex = 2 * 4 * SYM as u64 * 9 + SYM as u64;
     let closure = CLOSURE_NODES as u64 * 5 + 2 * ROOT_STEPS as u64 * 40;
-    let amb = nx * (2 * nx + 2 * 18 * ncr + 40);
+    // AMB axis: position (Δf, openings, the two damping-lag dots) and residual velocity.
+    let amb = nx * (2 * nx + 4 * 18 * ncr + 40);
     let fixed = nd * 10
         + ncr * 18 * (nm + nu) * 4
         + nx * (nm + nu) * 4
         + ncr * ncr * 9 * 36 * 4
+        + ncr * ncr * (9 * 36 * 8 + 36 * 4)
         + ncr * (36 + 2 * (flex + 72 + 60))
         + ncr * ncr * 36 * 12
         + lu
@@ -1559,5 +1648,5 @@ pub fn flops_per_step(lay: &Layout) -> u64 {
         + nm * (4 * nm + 3 * nu + 2 * nx + ncr * 3 * 36);
     let per_iteration = amb + ncr * 6 * 3 * (2 * nx + 2) + ncr * ncr * 36 * 12 + lu + ncr * 72 + ncr * (closure + 2 * flex);
     let stage = fixed + it * per_iteration;
-    4 * stage + nout * (nm + nu + nx + 18 * ncr) * 2 + amb + (nout + nx) * HARMONICS as u64 * 4 + nm * 20
+    4 * stage + nout * (nm + nu + nx + 3 * 18 * ncr) * 2 + amb + (nout + nx) * HARMONICS as u64 * 4 + nm * 20
 }

@@ -370,6 +370,22 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         }
         out
     };
+    // G C_L G at the crack DOFs' columns (n_dof × 12 ncr): the first-order damping lag of the
+    // residual motion, r = G F − G C_L G Ḟ (`docs/REDUCED.md` §3).
+    let cdofs: Vec<usize> = crack_dofs.iter().flatten().copied().collect();
+    let g_cols = DMatrix::from_fn(g.nrows(), cdofs.len(), |i, j| g[(i, cdofs[j])]);
+    let gcg = g * (&basis.c_l * &g_cols);
+    // L_cᵀ (G C_L G) P_aᵀ B rows for the AMB axes and the outputs: 3 × (rows × 6).
+    let through_lag = |r: usize, k: usize| -> Vec<f64> {
+        let mut out = Vec::new();
+        for pa in &parts {
+            let pb = pa.transpose() * ops[k].0;
+            for jj in 0..6 {
+                out.push((0..12).map(|i| gcg[(r, 12 * k + i)] * pb[(i, jj)]).sum());
+            }
+        }
+        out
+    };
     for k in 0..ncr {
         lay.o_crack[k] = mark(&sh);
         let (b, h) = &ops[k];
@@ -415,6 +431,18 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
             }
         }
     }
+    lay.o_v = mark(&sh);
+    for k in 0..ncr {
+        for l in 0..ncr {
+            let vkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| gcg[(crack_dofs[k][i], 12 * l + j)]);
+            for pa in &parts {
+                for pb in &parts {
+                    let v = ops[k].0.transpose() * pa * vkl * pb.transpose() * ops[l].0;
+                    sh.extend((0..36).map(|x| v[(x / 6, x % 6)]));
+                }
+            }
+        }
+    }
     lay.o_axis = mark(&sh);
     for &da in &axis_dofs {
         sh.extend((0..nm).map(|m| basis.phi[(da, m)]));
@@ -423,6 +451,9 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         sh.extend(axis_dofs.iter().map(|&b| g[(da, b)]));
         for k in 0..ncr {
             sh.extend(through(&[da], k, g));
+        }
+        for k in 0..ncr {
+            sh.extend(through_lag(da, k));
         }
     }
     lay.o_disc = mark(&sh);
@@ -440,6 +471,9 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         sh.extend(axis_dofs.iter().map(|&b| g[(*d, b)]));
         for k in 0..ncr {
             sh.extend(through(&[*d], k, g));
+        }
+        for k in 0..ncr {
+            sh.extend(through_lag(*d, k));
         }
     }
     // Closure-line tables of the grid depths in use.
