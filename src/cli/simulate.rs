@@ -247,6 +247,9 @@ pub struct ReducedInfo {
     /// A free rotor's rigid-body modes (`axial`, `torsional`), left out of the basis: no load of
     /// the model acts along them, so they stay at rest (as in the full order). Empty otherwise.
     pub rigid_body_modes: Vec<crate::model::rigid::RigidKind>,
+    /// Steady-state tolerance applied [-]: the requested one, raised in f32 to its rounding
+    /// floor of 1e-4 (`docs/REDUCED.md` §4).
+    pub tolerance: f64,
     /// Local-force iterations per RK4 stage.
     pub iterations_per_stage: usize,
     /// Closure lines with more than two open intervals (merged).
@@ -470,6 +473,7 @@ pub fn reduced_report(rotor: &Rotor, crack_mode: CrackMode, node: usize, run: &R
             precision: run.precision,
             mode_frequencies_hz: run.frequencies_hz.clone(),
             rigid_body_modes: run.rigid_body_modes.clone(),
+            tolerance: run.tolerance,
             iterations_per_stage: run.iterations,
             closure_overflows: run.overflow,
             integrate_s: run.integrate_s,
@@ -491,7 +495,11 @@ pub fn render_case(r: &CaseReport) -> String {
         r.steps_per_rev,
         r.time_step_s,
         r.revs_to_steady,
-        if r.steady { "tolerance met" } else { "NOT steady" },
+        match (r.steady, &r.reduced) {
+            (true, Some(info)) => format!("tolerance {:e} met", info.tolerance),
+            (true, None) => "tolerance met".to_string(),
+            _ => "NOT steady".to_string(),
+        },
         r.stats.steps,
         r.mean_iterations,
         r.stats.max_iterations_in_step,

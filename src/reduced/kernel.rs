@@ -115,6 +115,12 @@ pub trait Real:
     /// A closure-line end that moved by at most this much (table units τ, 1° each) keeps the
     /// crack's flexibility: 1e-8° in f64; 1e-4° in f32 (several ulps of τ ≈ 100).
     const CLOSE_TOL: Self;
+    /// Smallest steady-state tolerance this precision honours (a requested one below it is
+    /// raised to it): 0 in f64; 1e-4 in f32, where the revolution-to-revolution change of the
+    /// torsion (and axial) channels has a rounding floor of 1e-6…3e-5 on the default rig: their
+    /// slow support modes lose 4.6e-4 of an error per step, so f32 rounding of ≈ ε/4.6e-4 ≈ 1.3e-4
+    /// of their amplitude is never damped out (`docs/REDUCED.md` §4).
+    const STEADY_FLOOR: f64;
     /// From f64 (rounded to nearest).
     fn of(x: f64) -> Self;
     /// To f64 (exact).
@@ -130,9 +136,10 @@ pub trait Real:
 }
 
 macro_rules! real {
-    ($t:ty, $name:literal, $tol:literal) => {
+    ($t:ty, $name:literal, $tol:literal, $floor:literal) => {
         impl Real for $t {
             const CLOSE_TOL: Self = $tol;
+            const STEADY_FLOOR: f64 = $floor;
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             const NAME: &'static str = $name;
@@ -157,8 +164,8 @@ macro_rules! real {
         }
     };
 }
-real!(f32, "f32", 0.0);
-real!(f64, "f64", 0.0);
+real!(f32, "f32", 0.0, 1e-4);
+real!(f64, "f64", 0.0, 0.0);
 
 fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
     if x < lo {
@@ -476,6 +483,8 @@ pub struct State<T> {
     /// Opening rates δ̇ at the first stage of the current step (of the last step before that
     /// stage) [m/s, rad/s]: the reference of δ̈ in the rate of the damping lag ([`stage`]).
     pub rate_ref: [[T; 6]; MAX_CRACKS],
+    /// Openings δ at the same stage [m, rad]: the reference of δ̇ in the damping lag.
+    pub delta_ref: [[T; 6]; MAX_CRACKS],
 }
 
 /// Integer per-trajectory state.
@@ -555,6 +564,7 @@ impl<T: Real> State<T> {
             orbit: [[T::ZERO; ORBIT_POINTS]; MAX_OUT],
             slow_start: [[T::ZERO; 2]; MAX_SLOW],
             rate_ref: [[T::ZERO; 6]; MAX_CRACKS],
+            delta_ref: [[T::ZERO; 6]; MAX_CRACKS],
         }
     }
 }
@@ -1038,9 +1048,11 @@ pub fn stage<T: Real>(
         }
     }
     // Damping lag of the residual motion in the section forces (docs/REDUCED.md §3):
-    // Q_lag = −Σ_ab t_a V^{ab} (ṫ_b δ + t_b δ̇). In the local loop its δ part joins E (el) and its
-    // δ̇ part uses the opening rates of the previous stage (a first-order term: that O(h) delay
-    // is below the step's error). Its own rate enters the rate equation below:
+    // Q_lag = −Σ_ab t_a V^{ab} (ṫ_b δ + t_b δ̇). In the local loop δ̇ is the backward difference
+    // (δ − δ_ref)/dt_ref to the opening at the step's first stage (`State::delta_ref`), taken
+    // implicitly: V_tṫ + V_tt/dt_ref joins E (el), V_tt δ_ref/dt_ref the right-hand side (the
+    // rates of the rate equation below peak where a closure line appears: fed back into Q they
+    // kept f32 runs from repeating). Its own rate enters the rate equation below:
     // Q̇_lag = −[(2 V_tṫ + V_ṫt) δ̇ + (V_ṫṫ + V_tẗ) δ + V_tt δ̈] (V_xy = Σ_ab x_a y_b V^{ab}), the δ
     // and δ̇ parts into E (→ E − 2V_tṫ − V_ṫt) and Ė (→ Ė − V_ṫṫ − V_tẗ); δ̈ is the backward
     // difference (δ̇ − δ̇_ref)/dt_ref to the rate at the step's first stage (`State::rate_ref`),
@@ -1066,7 +1078,7 @@ pub fn stage<T: Real>(
                     for x in 0..36 {
                         let val = sh[o + x];
                         vt[x] += tt * val;
-                        el[blk][x] -= tdt * val;
+                        el[blk][x] -= (tdt + tt * inv_dt) * val;
                         e[blk][x] -= rate * val;
                         ed[blk][x] -= acc2 * val;
                     }
@@ -1075,10 +1087,10 @@ pub fn stage<T: Real>(
             for i in 0..6 {
                 let (mut aq, mut ar) = (T::ZERO, T::ZERO);
                 for m in 0..6 {
-                    aq += vt[i * 6 + m] * st.ddelta[l][m];
+                    aq += vt[i * 6 + m] * st.delta_ref[l][m];
                     ar += vt[i * 6 + m] * st.rate_ref[l][m];
                 }
-                lagq[6 * k + i] -= aq;
+                lagq[6 * k + i] += aq * inv_dt;
                 lagr[6 * k + i] += ar * inv_dt;
             }
         }
@@ -1507,6 +1519,7 @@ pub fn settle<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: 
     let (eta, v) = (st.eta, st.v);
     stage(lay, sh, tp, ti, st, si, &eta, &v, 0, T::of(NO_RATE_REFERENCE), iterations, None);
     st.rate_ref = st.ddelta;
+    st.delta_ref = st.delta;
     si.unconverged = 0;
     si.updates = 0;
 }
@@ -1590,6 +1603,7 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
                 accumulate(lay, sh, st, s, &smp.values);
                 record_orbit(lay, st, si, s, &smp.values);
                 st.rate_ref = st.ddelta;
+                st.delta_ref = st.delta;
             }
         }
         let mut ok = true;

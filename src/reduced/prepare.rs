@@ -530,7 +530,7 @@ pub fn point<T: Real>(
     let mut traj = Traj {
         h: T::of(basis.h),
         omega: T::of(basis.omega),
-        tol: T::of(opt.tolerance),
+        tol: T::of(opt.tolerance.max(T::STEADY_FLOOR)),
         crack: [TrajCrack::zero(); MAX_CRACKS],
         disc: [TrajDisc { u: T::ZERO, cb: T::ONE, sb: T::ZERO }; MAX_DISCS],
         axis: [TrajAxis {

@@ -59,6 +59,9 @@ pub struct ChannelHarmonics {
 /// The result of a reduced run.
 #[derive(Debug, Clone)]
 pub struct ReducedRun {
+    /// Steady-state tolerance applied [-]: the requested one, raised to the precision's rounding
+    /// floor ([`effective_tolerance`]).
+    pub tolerance: f64,
     /// Displacement channels (node y, z, axial, torsion; AMB y, z) [m, rad].
     pub displacement: Vec<ChannelHarmonics>,
     /// Control-current channels (AMB y, z) [A].
@@ -223,6 +226,7 @@ pub fn assemble(
 ) -> ReducedRun {
     let (displacement, current, stats, steady, revs, last_change) = fin;
     ReducedRun {
+        tolerance: effective_tolerance(precision, case.tolerance),
         displacement,
         current,
         revs_to_steady: revs,
@@ -239,6 +243,15 @@ pub fn assemble(
         overflow: overflow as u64,
         wall_s,
         integrate_s,
+    }
+}
+
+/// The steady-state tolerance a kernel of `precision` applies for a requested `tolerance`: the
+/// request, raised to the precision's rounding floor ([`Real::STEADY_FLOOR`]: 1e-4 in f32).
+pub fn effective_tolerance(precision: Precision, tolerance: f64) -> f64 {
+    match precision {
+        Precision::F32 => tolerance.max(<f32 as Real>::STEADY_FLOOR),
+        Precision::F64 => tolerance.max(<f64 as Real>::STEADY_FLOOR),
     }
 }
 
