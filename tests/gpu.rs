@@ -122,7 +122,10 @@ fn layouts<T: Real>(p: Precision) {
         ("TrajAxis", rust_struct!(TrajAxis<T>; xs, dpx, p, d, up, um, s0, km, imax, keff, ceff, ics)),
         ("Traj", rust_struct!(Traj<T>; h, omega, tol, crack, disc, axis, clearance)),
         ("TrajInts", rust_struct!(TrajInts; slots)),
-        ("State", rust_struct!(State<T>; eta, v, df, delta, ddelta, q, cf, open, chg, cur, prev, rec, mn, mx, orbit, slow_start, rate_ref)),
+        (
+            "State",
+            rust_struct!(State<T>; eta, v, df, delta, ddelta, q, cf, open, chg, cur, prev, rec, mn, mx, orbit, slow_start, rate_ref, delta_ref),
+        ),
         (
             "StateInts",
             rust_struct!(StateInts; steps, s, phase, revs, recorded, steady, flags, fail_code, fail_step, unconverged,

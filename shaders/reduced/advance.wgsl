@@ -212,6 +212,7 @@ fn advance(t: u32, n_steps: u32) {
                 accumulate(t, s, &vals);
                 record_orbit(t, s, &vals);
                 st[t].rate_ref = st[t].ddelta;
+                st[t].delta_ref = st[t].delta;
             }
         }
         if (stop) {

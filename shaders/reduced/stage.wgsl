@@ -194,7 +194,7 @@ fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>
                     for (var x = 0u; x < 36u; x++) {
                         let val = sh[o + x];
                         vt[x] += tt * val;
-                        el[blk][x] -= tdt * val;
+                        el[blk][x] -= (tdt + tt * inv_dt) * val;
                         e[blk][x] -= rate * val;
                         ed[blk][x] -= acc2 * val;
                     }
@@ -204,10 +204,10 @@ fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>
                 var aq = R(0.0);
                 var ar = R(0.0);
                 for (var m = 0u; m < 6u; m++) {
-                    aq += vt[i * 6u + m] * st[t].ddelta[l][m];
+                    aq += vt[i * 6u + m] * st[t].delta_ref[l][m];
                     ar += vt[i * 6u + m] * st[t].rate_ref[l][m];
                 }
-                lagq[6u * k + i] -= aq;
+                lagq[6u * k + i] += aq * inv_dt;
                 lagr[6u * k + i] += ar * inv_dt;
             }
         }

@@ -45,6 +45,7 @@ struct State {
     orbit: array<array<R, ORBIT_POINTS>, MAX_OUT>,
     slow_start: array<array<R, 2>, MAX_SLOW>,
     rate_ref: array<array<R, 6>, MAX_CRACKS>,
+    delta_ref: array<array<R, 6>, MAX_CRACKS>,
 }
 
 struct StateInts {
