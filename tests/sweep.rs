@@ -69,6 +69,7 @@ fn bad_sweep_files_are_refused_with_the_field_named() {
         ("record revs", serde_json::json!({"run": {"record_revs": 3}}), "run.record_revs"),
         ("orbit points", serde_json::json!({"run": {"orbit_points": 12}}), "run.orbit_points"),
         ("orbit points too many", serde_json::json!({"run": {"orbit_points": 128}}), "run.orbit_points"),
+        ("periodic starts", serde_json::json!({"run": {"periodic_starts": 17}}), "run.periodic_starts"),
         ("model override", serde_json::json!({"overrides": {"speed": -1.0}}), "speed"),
         ("missing model", serde_json::json!({"model": "nowhere.json"}), "model"),
     ];
@@ -373,4 +374,36 @@ fn cpu_ensemble_results_do_not_depend_on_ensemble_chunk_or_threads() {
     }
     check::<f32>(&basis, &rotors, &opts);
     check::<f64>(&basis, &rotors, &opts);
+}
+
+#[test]
+fn run_periodic_starts_zero_turns_the_restarts_off() {
+    // `run.periodic_starts`: 0 integrates the smoke points plainly (the slow torsion and axial
+    // support modes decay by 0.79 and 0.31 per revolution: ≈ 30 revolutions at tolerance 1e-4),
+    // the default 4 restarts them on their periodic orbit (5 revolutions, docs/REDUCED.md §4).
+    // Both reach the same steady state: every channel's 1X agrees to 1e-3 (the tolerance is 1e-4
+    // of the peak-to-peak per revolution).
+    let dir = scratch("periodic_starts");
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(sweeps_dir().join("smoke.json")).unwrap()).unwrap();
+    v["run"]["periodic_starts"] = serde_json::json!(0);
+    let plain = dir.join("plain.json");
+    std::fs::write(&plain, v.to_string()).unwrap();
+    let run = |sweep: &Path, out: &Path| -> Vec<serde_json::Value> {
+        let o = bin().args(["run", "--backend", "cpu", "--format", "jsonl", "--quiet", "--out"]).arg(out).arg(sweep).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    };
+    let a = run(&plain, &dir.join("plain.jsonl"));
+    let b = run(&sweeps_dir().join("smoke.json"), &dir.join("restarted.jsonl"));
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((x["status"].as_str(), y["status"].as_str()), (Some("ok"), Some("ok")));
+        let (rx, ry) = (x["revs_to_steady"].as_u64().unwrap(), y["revs_to_steady"].as_u64().unwrap());
+        assert!(rx >= 20 && ry <= 8, "revolutions: plain {rx}, restarted {ry}");
+        for ch in ["node_y", "node_z", "node_axial", "node_torsion"] {
+            let key = format!("{ch}_amp");
+            let (p, q) = (x[&key][1].as_f64().unwrap(), y[&key][1].as_f64().unwrap());
+            assert!((p - q).abs() <= 1e-3 * p.abs(), "{ch} 1X: plain {p:e}, restarted {q:e}");
+        }
+    }
 }

@@ -38,6 +38,10 @@ pub const DEFAULT_ITERATIONS: usize = 2;
 /// (`docs/REDUCED.md` §4).
 pub const DEFAULT_PERIODIC_STARTS: usize = 4;
 
+/// Most periodic restarts a run may ask for (each is a transient revolution without the
+/// steady-state check).
+pub const MAX_PERIODIC_STARTS: usize = 16;
+
 /// A mode is slow when it decays by less than e^−3 per revolution (ζ ω_n T_rev < 3): it would
 /// carry the start's error for more than a few revolutions.
 pub const SLOW_DECAY_PER_REV: f64 = 3.0;
@@ -231,8 +235,8 @@ fn check_options(rotor: &Rotor, opt: &CaseOptions) -> Result<usize> {
     if !(1..=64).contains(&opt.iterations) {
         return Err(Error::invalid("--crack-iterations", opt.iterations, "must be in 1..=64"));
     }
-    if opt.periodic_starts > 16 {
-        return Err(Error::invalid("--periodic-starts", opt.periodic_starts, "must be in 0..=16"));
+    if opt.periodic_starts > MAX_PERIODIC_STARTS {
+        return Err(Error::invalid("--periodic-starts", opt.periodic_starts, format!("must be in 0..={MAX_PERIODIC_STARTS}")));
     }
     for (name, v) in [("p_scale", opt.p_scale), ("d_scale", opt.d_scale)] {
         if !(v.is_finite() && (0.1..=10.0).contains(&v)) {

@@ -77,7 +77,7 @@ pub fn case_options(sweep: &Sweep) -> CaseOptions {
         p_scale: 1.0,
         d_scale: 1.0,
         node: sweep.node,
-        periodic_starts: crate::reduced::prepare::DEFAULT_PERIODIC_STARTS,
+        periodic_starts: r.periodic_starts,
     }
 }
 

@@ -74,10 +74,19 @@ pub struct RunSpec {
     /// last recorded revolution [m].
     #[serde(skip_serializing_if = "is_zero")]
     pub orbit_points: usize,
+    /// Transient revolutions that end with a periodic restart of the slow support modes (0…16;
+    /// 0: none; `docs/REDUCED.md` §4). Left out of the serialized spec at its default, so the
+    /// sweep hashes of files without it stay as they were.
+    #[serde(skip_serializing_if = "is_default_periodic_starts")]
+    pub periodic_starts: usize,
 }
 
 fn is_zero(x: &usize) -> bool {
     *x == 0
+}
+
+fn is_default_periodic_starts(x: &usize) -> bool {
+    *x == crate::reduced::prepare::DEFAULT_PERIODIC_STARTS
 }
 
 impl Default for RunSpec {
@@ -94,6 +103,7 @@ impl Default for RunSpec {
             cutoff_hz: None,
             node: None,
             orbit_points: 0,
+            periodic_starts: crate::reduced::prepare::DEFAULT_PERIODIC_STARTS,
         }
     }
 }
@@ -440,6 +450,13 @@ impl Sweep {
         }
         if !(1..=64).contains(&r.crack_iterations) {
             return Err(bad("run.crack_iterations", r.crack_iterations, "must be in 1..=64"));
+        }
+        if r.periodic_starts > crate::reduced::prepare::MAX_PERIODIC_STARTS {
+            return Err(bad(
+                "run.periodic_starts",
+                r.periodic_starts,
+                format!("must be in 0..={}", crate::reduced::prepare::MAX_PERIODIC_STARTS),
+            ));
         }
         if let Some(m) = r.modes {
             if !(1..=MAX_MODES).contains(&m) {
