@@ -243,8 +243,9 @@ fn assert_f32_matches_f64(f64_run: &[(String, Vec<f64>)], f32_run: &[(String, Ve
 fn f32_mirror_matches_the_f64_reference() {
     // 1X and 2X of every channel (displacements and control currents) within 1e-3 relative, or
     // 1e-3 of the channel's 1X for a 2X below 5 % of it, over whole runs to steady state. The
-    // steady-state tolerance is 1e-5: f32 rounding puts a floor of ~1e-6 under the
-    // revolution-to-revolution change, which some cases do not get below (docs/REDUCED.md §4).
+    // steady-state tolerance asked is 1e-5; the f32 kernel applies its floor of 1e-4 (f32
+    // rounding keeps the torsion's revolution-to-revolution change at 1e-5…3e-5,
+    // docs/REDUCED.md §4), the f64 reference 1e-5.
     let basis = build(&Rotor::default_rig(), 512, Truncation::StepLimit).unwrap();
     for rotor in [psi(0.0), psi(150.0)] {
         let a = reduced(&rotor, &basis, case(1.0, 1.0, 1e-5), Precision::F64);

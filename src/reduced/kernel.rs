@@ -117,7 +117,8 @@ pub trait Real:
     const CLOSE_TOL: Self;
     /// Smallest steady-state tolerance this precision honours (a requested one below it is
     /// raised to it): 0 in f64; 1e-4 in f32, where the revolution-to-revolution change of the
-    /// torsion (and axial) channels has a rounding floor of 1e-6…3e-5 on the default rig: their
+    /// torsion (and axial) channels has a rounding floor of 1e-5…3e-5 on the default rig (9e-7
+    /// before the damping lag's reference openings carried rounding from step to step): their
     /// slow support modes lose 4.6e-4 of an error per step, so f32 rounding of ≈ ε/4.6e-4 ≈ 1.3e-4
     /// of their amplitude is never damped out (`docs/REDUCED.md` §4).
     const STEADY_FLOOR: f64;

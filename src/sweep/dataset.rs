@@ -89,8 +89,10 @@ pub struct Header {
     /// Kernel precision.
     pub precision: Precision,
     /// Steady-state tolerance the kernel applied [-]: `run.tolerance`, raised in f32 to its
-    /// rounding floor of 1e-4 (`docs/REDUCED.md` §4).
-    pub tolerance_applied: f64,
+    /// rounding floor of 1e-4 (`docs/REDUCED.md` §4); absent (null) in manifests written before
+    /// it was recorded.
+    #[serde(default)]
+    pub tolerance_applied: Option<f64>,
     /// Points in the sweep.
     pub points: usize,
     /// The shard this file holds (absent: the whole sweep).
@@ -173,7 +175,7 @@ pub fn header(
         backend: backend.to_string(),
         adapter,
         precision,
-        tolerance_applied: crate::reduced::run::effective_tolerance(precision, sweep.spec.run.tolerance),
+        tolerance_applied: Some(crate::reduced::run::effective_tolerance(precision, sweep.spec.run.tolerance)),
         points: sweep.len(),
         shard,
         first_id: range.start,

@@ -175,13 +175,16 @@ pub struct Manifest {
     pub columns: Vec<Column>,
 }
 
-/// The identity of a run, for its journal.
+/// The identity of a run, for its journal: sweep, model, backend, precision, format, shard,
+/// schema, and the kernel (the hash of its WGSL source, the CPU mirror's twin), so that a partial
+/// run of another kernel version is not continued with this one's records.
 pub fn run_key(sweep: &Sweep, backend: &str, precision: Precision, format: Format, shard: Option<Shard>) -> String {
     format!(
-        "{}|{}|{backend}|{precision:?}|{format:?}|{:?}|schema{SCHEMA_VERSION}",
+        "{}|{}|{backend}|{precision:?}|{format:?}|{:?}|schema{SCHEMA_VERSION}|kernel{}",
         hash(&sweep.spec),
         hash(&sweep.rotor.spec),
-        shard.map(|s| (s.index, s.count))
+        shard.map(|s| (s.index, s.count)),
+        hash(&crate::gpu::shader::source(precision, crate::gpu::shader::DEFAULT_WORKGROUP))
     )
 }
 
@@ -258,7 +261,7 @@ impl Partial {
                 return Err(Error::invalid(
                     "--resume",
                     journal_path.display(),
-                    "the partial run there belongs to another sweep, model, backend, precision, format or shard: delete it or run without --resume",
+                    "the partial run there belongs to another sweep, model, backend, precision, format, shard or kernel version: delete it or run without --resume",
                 ));
             }
             journal = j;
