@@ -361,35 +361,37 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
     lay.o_csin = mark(&sh);
     sh.extend((0..CLOSURE_NODES).map(|k| (-FRAC_PI_2 + PI * k as f64 / (CLOSURE_NODES - 1) as f64).sin()));
     let parts = rotation_parts();
-    // L_cᵀ X P_aᵀ B for a row block X of G restricted to crack k's DOFs: 3 × (rows × 6).
-    let through = |rows: &[usize], k: usize, m: &DMatrix<f64>| -> Vec<f64> {
+    // L_cᵀ x P_aᵀ B for one row x of G (or G C_L G) at crack k's element DOFs, `x(i)`: 3 × 6.
+    let through = |k: usize, x: &dyn Fn(usize) -> f64| -> Vec<f64> {
         let mut out = Vec::new();
         for pa in &parts {
             let pb = pa.transpose() * ops[k].0;
-            for &r in rows {
-                for jj in 0..6 {
-                    out.push((0..12).map(|i| m[(r, crack_dofs[k][i])] * pb[(i, jj)]).sum());
-                }
+            for jj in 0..6 {
+                out.push((0..12).map(|i| x(i) * pb[(i, jj)]).sum());
             }
         }
         out
+    };
+    // B_kᵀ P_a X_kl P_bᵀ B_l for every crack pair and pair of rotation parts, X_kl the 12×12
+    // block `x(k, l, i, j)` at the two elements' DOFs (W from G, V from G C_L G).
+    let pair_blocks = |sh: &mut Vec<f64>, x: &dyn Fn(usize, usize, usize, usize) -> f64| {
+        for k in 0..ncr {
+            for l in 0..ncr {
+                let xkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| x(k, l, i, j));
+                for pa in &parts {
+                    for pb in &parts {
+                        let w = ops[k].0.transpose() * pa * xkl * pb.transpose() * ops[l].0;
+                        sh.extend((0..36).map(|x| w[(x / 6, x % 6)]));
+                    }
+                }
+            }
+        }
     };
     // G C_L G at the crack DOFs' columns (n_dof × 12 ncr): the first-order damping lag of the
     // residual motion, r = G F − G C_L G Ḟ (`docs/REDUCED.md` §3).
     let cdofs: Vec<usize> = crack_dofs.iter().flatten().copied().collect();
     let g_cols = DMatrix::from_fn(g.nrows(), cdofs.len(), |i, j| g[(i, cdofs[j])]);
     let gcg = g * (&basis.c_l * &g_cols);
-    // L_cᵀ (G C_L G) P_aᵀ B rows for the AMB axes and the outputs: 3 × (rows × 6).
-    let through_lag = |r: usize, k: usize| -> Vec<f64> {
-        let mut out = Vec::new();
-        for pa in &parts {
-            let pb = pa.transpose() * ops[k].0;
-            for jj in 0..6 {
-                out.push((0..12).map(|i| gcg[(r, 12 * k + i)] * pb[(i, jj)]).sum());
-            }
-        }
-        out
-    };
     for k in 0..ncr {
         lay.o_crack[k] = mark(&sh);
         let (b, h) = &ops[k];
@@ -424,29 +426,9 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         debug_assert_eq!(sh.len() - lay.o_crack[k] as usize, lay.crack_stride());
     }
     lay.o_w = mark(&sh);
-    for k in 0..ncr {
-        for l in 0..ncr {
-            let gkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| g[(crack_dofs[k][i], crack_dofs[l][j])]);
-            for pa in &parts {
-                for pb in &parts {
-                    let w = ops[k].0.transpose() * pa * gkl * pb.transpose() * ops[l].0;
-                    sh.extend((0..36).map(|x| w[(x / 6, x % 6)]));
-                }
-            }
-        }
-    }
+    pair_blocks(&mut sh, &|k, l, i, j| g[(crack_dofs[k][i], crack_dofs[l][j])]);
     lay.o_v = mark(&sh);
-    for k in 0..ncr {
-        for l in 0..ncr {
-            let vkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| gcg[(crack_dofs[k][i], 12 * l + j)]);
-            for pa in &parts {
-                for pb in &parts {
-                    let v = ops[k].0.transpose() * pa * vkl * pb.transpose() * ops[l].0;
-                    sh.extend((0..36).map(|x| v[(x / 6, x % 6)]));
-                }
-            }
-        }
-    }
+    pair_blocks(&mut sh, &|k, l, i, j| gcg[(crack_dofs[k][i], 12 * l + j)]);
     lay.o_axis = mark(&sh);
     for &da in &axis_dofs {
         sh.extend((0..nm).map(|m| basis.phi[(da, m)]));
@@ -454,10 +436,10 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         sh.extend(disc_dofs.iter().map(|&u| g[(da, u)]));
         sh.extend(axis_dofs.iter().map(|&b| g[(da, b)]));
         for k in 0..ncr {
-            sh.extend(through(&[da], k, g));
+            sh.extend(through(k, &|i| g[(da, crack_dofs[k][i])]));
         }
         for k in 0..ncr {
-            sh.extend(through_lag(da, k));
+            sh.extend(through(k, &|i| gcg[(da, 12 * k + i)]));
         }
     }
     lay.o_disc = mark(&sh);
@@ -474,10 +456,10 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         sh.extend(disc_dofs.iter().map(|&u| g[(*d, u)]));
         sh.extend(axis_dofs.iter().map(|&b| g[(*d, b)]));
         for k in 0..ncr {
-            sh.extend(through(&[*d], k, g));
+            sh.extend(through(k, &|i| g[(*d, crack_dofs[k][i])]));
         }
         for k in 0..ncr {
-            sh.extend(through_lag(*d, k));
+            sh.extend(through(k, &|i| gcg[(*d, 12 * k + i)]));
         }
     }
     // Closure-line tables of the grid depths in use.
