@@ -70,15 +70,8 @@ fn main() {
         }
         w.flush().unwrap();
         drop(w);
-        let j = Journal {
-            run_key: String::new(),
-            done: r.len(),
-            bytes: 0,
-            steps: 0,
-            wall_s: 0.0,
-            gpu_s: None,
-            status_counts: Default::default(),
-        };
+        let mut j = Journal::new("", r.start);
+        j.done = r.len();
         let m = rotorsweep::sweep::output::manifest(&sweep, Format::Jsonl, &data, Some(sh), r.clone(), "cpu", "bench", Precision::F32, &j)
             .unwrap();
         let mut m = Manifest { data_hash: file_hash(&data).unwrap(), ..m };

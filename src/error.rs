@@ -43,6 +43,10 @@ pub enum Error {
     /// was written with the flag, and the exit status must say so.
     #[error("result flagged: {0}")]
     Flagged(String),
+    /// The reader of the output stream closed it (`run … | head`): the command ends quietly,
+    /// exit code 0, nothing left behind.
+    #[error("the output stream was closed by its reader")]
+    Closed,
 }
 
 impl Error {
@@ -56,17 +60,30 @@ impl Error {
         move |cause| Error::Io { path: path.to_path_buf(), cause }
     }
 
+    /// `map_err` adapter for a write to an output stream named `what` (`<stdout>`, a device): a
+    /// closed pipe is [`Error::Closed`], anything else an I/O error on `what`.
+    pub fn sink(what: &std::path::Path) -> impl Fn(std::io::Error) -> Self + '_ {
+        move |cause| {
+            if cause.kind() == std::io::ErrorKind::BrokenPipe {
+                Error::Closed
+            } else {
+                Error::Io { path: what.to_path_buf(), cause }
+            }
+        }
+    }
+
     /// True when the error is the user's input (exit code 2), not a failure of the engine.
     pub fn is_input_error(&self) -> bool {
         matches!(self, Error::Invalid { .. } | Error::Parse { .. } | Error::Io { .. })
     }
 
     /// The process exit code for this error: 2 bad input, 3 a flagged result (written, but
-    /// diverged, touched down or not steady), 1 a failure of the engine.
+    /// diverged, touched down or not steady), 0 a closed output stream, 1 a failure of the engine.
     pub fn exit_code(&self) -> u8 {
         match self {
             e if e.is_input_error() => 2,
             Error::Flagged(_) => 3,
+            Error::Closed => 0,
             _ => 1,
         }
     }

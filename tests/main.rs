@@ -32,6 +32,9 @@ mod sweep;
 /// Sampled designs, JSON Lines datasets, shards, merge, resume.
 mod dataset;
 
+/// Dataset I/O that never loses or mixes data: inputs, devices, locks, kills, checked resume and merge.
+mod output;
+
 /// Scale-out on a real single-node Slurm (job arrays, dependent merge, killed task resumed).
 mod slurm;
 

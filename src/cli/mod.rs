@@ -49,11 +49,13 @@ pub enum Command {
     #[command(allow_negative_numbers = true)]
     Run(sweep_run::RunSweepArgs),
     /// Join the JSON Lines shards of one sweep into one dataset and its manifest.
+    #[command(allow_negative_numbers = true)]
     Merge(sweep_run::MergeArgs),
     /// The points of a sweep (parameters and labels, JSON Lines) without running them.
     #[command(allow_negative_numbers = true)]
     Points(sweep_run::PointsArgs),
     /// A few points of a sweep on the backend, the CPU f64 reduced model and the full order: deviations.
+    #[command(allow_negative_numbers = true)]
     Validate(validate::ValidateArgs),
     /// List the GPU adapters wgpu finds and the one `run` would use.
     Adapters(adapters::AdaptersArgs),

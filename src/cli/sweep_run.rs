@@ -46,7 +46,7 @@ pub struct RunSweepArgs {
     pub format: Option<FormatArg>,
     /// Run shard K of N (0-based); default: from SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT in a
     /// Slurm job array, else the whole sweep.
-    #[arg(long, value_name = "K/N")]
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
     /// Continue an interrupted run of the same output (kept chunks, the rest recomputed); a
     /// finished output whose manifest matches is left as it is.
@@ -103,16 +103,7 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     if !(1..=1024).contains(&a.workgroup) {
         return Err(Error::invalid("--workgroup", a.workgroup, "must be in 1..=1024"));
     }
-    if let Some(out) = &a.out {
-        if out.is_dir() {
-            return Err(Error::invalid("--out", out.display(), "is a directory: give a file name"));
-        }
-        if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-            if !parent.is_dir() {
-                return Err(Error::invalid("--out", out.display(), "its folder does not exist"));
-            }
-        }
-    }
+    crate::sweep::target::classify("--out", a.out.as_deref())?;
     let format = match (a.format, &a.out) {
         (Some(FormatArg::Json), _) => Format::Json,
         (Some(FormatArg::Jsonl), _) => Format::Jsonl,
@@ -140,7 +131,9 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     }
     let o = JobOptions { format, shard, out: a.out.clone(), resume: a.resume, chunk_points: a.chunk_points, quiet: a.quiet };
     let s = run_job(&sweep, &engine, precision, &o)?;
-    if !a.quiet {
+    let diverged = s.status_counts.get("diverged").copied().unwrap_or(0);
+    let all_diverged = !s.already_complete && s.points > 0 && diverged == s.points;
+    if !a.quiet || all_diverged {
         if s.already_complete {
             eprintln!(
                 "{} is complete already (its manifest matches this run): nothing to do",
@@ -156,6 +149,13 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
                 s.data.as_ref().map(|p| format!(" -> {}", p.display())).unwrap_or_default()
             );
         }
+    }
+    if all_diverged {
+        // The dataset is written, but holds no result at all: a setting, not data.
+        return Err(Error::Flagged(format!(
+            "every one of the {} points diverged: the output holds no features (see each record's failure)",
+            s.points
+        )));
     }
     Ok(())
 }
@@ -190,7 +190,7 @@ pub struct PointsArgs {
     /// The sweep file.
     pub sweep: PathBuf,
     /// Only shard K of N (0-based).
-    #[arg(long, value_name = "K/N")]
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true)]
     pub shard: Option<String>,
     /// Output file (JSON Lines, written complete or not at all); default: stdout.
     #[arg(long)]
@@ -198,11 +198,14 @@ pub struct PointsArgs {
 }
 
 /// `rotorsweep points`: the realised design, one JSON line of parameters and labels per point
-/// (the same columns as the dataset's, without results), streamed.
+/// (the same columns as the dataset's, without results), streamed to standard output, a device
+/// or a FIFO, or written atomically to a file under its lock.
 pub fn points(a: &PointsArgs) -> Result<()> {
+    use crate::sweep::target::{classify, lock_path, refuse_inputs, OutputLock, Target};
     use std::io::Write;
     let sweep = Sweep::from_file(&a.sweep)?;
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
+    let target = classify("--out", a.out.as_deref())?;
     let range = shard.map(|s| s.range(sweep.len())).unwrap_or(0..sweep.len());
     let slots = sweep.rotor.spec.cracks.len();
     let write = |w: &mut dyn Write| -> std::io::Result<()> {
@@ -213,13 +216,23 @@ pub fn points(a: &PointsArgs) -> Result<()> {
         }
         w.flush()
     };
-    match &a.out {
-        None => write(&mut std::io::stdout().lock()).map_err(Error::io(std::path::Path::new("<stdout>"))),
-        Some(out) => {
-            if out.is_dir() {
-                return Err(Error::invalid("--out", out.display(), "is a directory: give a file name"));
-            }
-            crate::sweep::output::write_atomic_with(out, |w| write(w), |_| Ok(()))
+    match target {
+        Target::Stdout => write(&mut std::io::stdout().lock()).map_err(Error::sink(std::path::Path::new("<stdout>"))),
+        Target::Stream(p) => {
+            refuse_inputs("--out", &p, std::slice::from_ref(&p), &sweep.inputs)?;
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&p)
+                .map_err(|e| Error::invalid("--out", p.display(), format!("cannot be opened for writing: {e}")))?;
+            write(&mut f).map_err(Error::sink(&p))
+        }
+        Target::File(out) => {
+            refuse_inputs("--out", &out, &[out.clone(), lock_path(&out)], &sweep.inputs)?;
+            let _lock = OutputLock::acquire("--out", &out)?;
+            crate::sweep::output::write_atomic_with(&out, |w| write(w), |_| Ok(())).map_err(|e| match e {
+                Error::Io { cause, .. } => Error::invalid("--out", out.display(), format!("cannot be written: {cause}")),
+                other => other,
+            })
         }
     }
 }

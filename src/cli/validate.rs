@@ -24,7 +24,7 @@ pub struct ValidateArgs {
     pub sweep: PathBuf,
     /// Points checked, spread evenly over the sweep (the full order takes ~15 s each).
     #[arg(long, default_value_t = 3)]
-    pub samples: usize,
+    pub samples: i64,
     /// Backend under test.
     #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
     pub backend: BackendArg,
@@ -92,7 +92,7 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
     if !(1..=64).contains(&a.samples) {
         return Err(Error::invalid("--samples", a.samples, "must be in 1..=64"));
     }
-    let k = a.samples.min(n);
+    let k = (a.samples as usize).min(n);
     let ids: Vec<usize> = if k == 1 { vec![0] } else { (0..k).map(|i| i * (n - 1) / (k - 1)).collect() };
     let precision: Precision = a.precision.into();
     let eng = engine(a.backend, crate::gpu::shader::DEFAULT_WORKGROUP)?;

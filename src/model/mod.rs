@@ -11,6 +11,7 @@ pub mod assembly;
 pub mod disc;
 pub mod dof;
 pub mod element;
+pub mod json;
 pub mod limits;
 pub mod rigid;
 pub mod spec;
@@ -38,9 +39,11 @@ pub fn read_bounded(path: &std::path::Path) -> Result<String> {
     Ok(text)
 }
 
-/// Parse JSON into `T`, naming the JSON path of the offending field in the error
+/// Parse JSON into `T` (duplicate keys refused anywhere), naming the JSON path of the offending
+/// field in the error
 /// (`ambs[0].backup_clearance: invalid type: null, expected f64 at line 1 column 1053`).
 pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, what: &str) -> Result<T> {
+    json::refuse_duplicate_keys(text).map_err(|message| Error::Parse { what: what.to_string(), message })?;
     let de = &mut serde_json::Deserializer::from_str(text);
     let value = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
         let path = e.path().to_string();
@@ -99,6 +102,20 @@ impl Rotor {
             node_x.push(node_x.last().unwrap() + l);
         }
         Ok(Rotor { spec, element_length, element_diameter, node_x })
+    }
+
+    /// The smallest factor every AMB's P gain may be scaled by (a sweep's `p_scale`): each AMB's
+    /// closed-loop stiffness k_i P − k_s must stay clearly positive, the rule `ambs[i].p_gain`
+    /// is validated by (`AMB_STIFFNESS_MARGIN`); 0 without AMBs.
+    pub fn p_scale_floor(&self) -> f64 {
+        self.spec
+            .ambs
+            .iter()
+            .map(|a| {
+                let lin = amb::AmbLaw::new(a).linearize(0.0);
+                (1.0 + limits::AMB_STIFFNESS_MARGIN) * lin.k_s / (lin.k_i * a.p_gain)
+            })
+            .fold(0.0, f64::max)
     }
 
     /// The name of `node`: the disc sitting there, or "node N".

@@ -1,12 +1,17 @@
 //! One `run` of a sweep (or of one shard of it): chunks of points through a [`Runner`], each
 //! chunk's records appended to the partial file and committed to its journal, then the finished
-//! file put in place (JSON Lines + manifest, or one JSON document). Memory is bounded by one
-//! chunk whatever the sweep's size; the records do not depend on the chunk size.
+//! file put in place (JSON Lines + manifest, or one JSON document); or, to standard output, a
+//! device or a FIFO, each chunk's records streamed straight through. Memory is bounded by one
+//! chunk whatever the sweep's size; the records do not depend on the chunk size. The order of
+//! the steps, and what a reader may trust at each, is the output contract of `sweeps/README.md`.
 
 use super::dataset::{channel_columns, flat_line, header, nested_line};
+use super::journal::{Journal, Partial};
 use super::output::{
-    file_hash, manifest, manifest_path, run_key, shard_path, write_atomic, write_atomic_with, Format, Manifest, Partial, Shard,
+    file_hash, manifest, manifest_path, partial_paths, rename_into, run_key, shard_path, write_atomic, write_atomic_with, Format, Manifest,
+    Shard,
 };
+use super::target::{classify, lock_path, refuse_inputs, OutputLock, Target};
 use super::run::{Engine, Runner};
 use super::Sweep;
 use crate::error::{Error, Result};
@@ -70,21 +75,27 @@ fn progress(total: usize, done: usize, quiet: bool) -> indicatif::ProgressBar {
     pb
 }
 
-/// A finished output that `--resume` may keep: its manifest matches this run and its data hash.
-fn complete_already(data: &Path, sweep: &Sweep, backend: &str, precision: Precision, o: &JobOptions) -> bool {
+/// A finished output that `--resume` may keep: its manifest matches this run, and the data file
+/// its hash, record count and ids.
+fn complete_already(data: &Path, sweep: &Sweep, backend: &str, precision: Precision, o: &JobOptions, range: &std::ops::Range<usize>) -> bool {
     let m = manifest_path(data);
-    let Ok(text) = std::fs::read_to_string(&m) else { return false };
-    let Ok(man) = serde_json::from_str::<Manifest>(&text) else { return false };
+    let Ok(text) = crate::model::read_bounded(&m) else { return false };
+    let Ok(man) = crate::model::parse_json::<Manifest>(&text, "manifest") else { return false };
     let same = man.run.sweep_hash == super::dataset::hash(&sweep.spec)
         && man.run.model_hash == super::dataset::hash(&sweep.rotor.spec)
         && man.run.backend == backend
         && man.run.precision == precision
         && man.format == o.format
-        && man.run.shard == o.shard;
-    same && file_hash(data).map(|h| h == man.data_hash).unwrap_or(false)
+        && man.run.shard == o.shard
+        && man.run.first_id == range.start
+        && man.run.end_id == range.end
+        && man.records == range.len();
+    same && file_hash(data).map(|h| h == man.data_hash).unwrap_or(false) && super::merge::check_ids(data, range.start, range.end).is_ok()
 }
 
-/// Run `sweep` (or `o.shard` of it) on `engine` at `precision` and write it as `o` says.
+/// Run `sweep` (or `o.shard` of it) on `engine` at `precision` and write it as `o` says. The
+/// output is checked (`--out` a file whose folder exists, or a stream; never an input of the
+/// sweep) and locked, and every basis the sweep needs is checked, before the first point runs.
 pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOptions) -> Result<JobSummary> {
     let chunk = o.chunk_points.unwrap_or(match engine {
         Engine::Cpu => CPU_CHUNK_POINTS,
@@ -93,114 +104,238 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
     if !(1..=MAX_CHUNK_POINTS).contains(&chunk) {
         return Err(Error::invalid("--chunk-points", chunk, format!("must be in 1..={MAX_CHUNK_POINTS}")));
     }
-    if o.resume && o.out.is_none() {
-        return Err(Error::invalid("--resume", "without --out", "resuming needs an output file (--out)"));
+    let target = classify("--out", o.out.as_deref())?;
+    if o.resume && target.is_stream() {
+        let what = o.out.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "without --out".into());
+        return Err(Error::invalid("--resume", what, "resuming needs an output file (--out FILE): a stream cannot be continued"));
     }
-    if o.format == Format::Jsonl && o.out.is_none() && o.shard.is_some() {
-        return Err(Error::invalid("--shard", "without --out", "shards are written to files: give --out"));
+    match (&target, o.shard) {
+        (Target::Stream(p), Some(_)) => {
+            return Err(Error::invalid("--shard", p.display(), "shards are written to files named NAME-KKKKK-of-NNNNN: give --out a file name"))
+        }
+        (Target::Stdout, Some(_)) if o.format == Format::Jsonl => {
+            return Err(Error::invalid("--shard", "without --out", "shards are written to files: give --out"))
+        }
+        _ => {}
     }
     let range = o.shard.map(|s| s.range(sweep.len())).unwrap_or(0..sweep.len());
-    let (backend, adapter) = (engine.name(), engine.describe());
-    let data: PathBuf = match &o.out {
-        Some(out) => shard_path(out, o.shard),
-        None => std::env::temp_dir().join(format!("rotorsweep-stdout-{}.out", std::process::id())),
-    };
-    if o.resume && data.exists() && o.format == Format::Jsonl && complete_already(&data, sweep, backend, precision, o) {
-        return Ok(JobSummary {
-            data: Some(data),
-            points: range.len(),
-            status_counts: Default::default(),
-            steps: 0,
-            wall_s: 0.0,
-            already_complete: true,
-        });
-    }
-    let key = run_key(sweep, backend, precision, o.format, o.shard);
-    let mut partial = Partial::open(&data, &key, o.resume)?;
-    let s = &sweep.rotor.spec;
-    let columns = channel_columns(s.ambs.len());
-    let slots = s.cracks.len();
-    let pb = progress(range.len(), partial.journal.done, o.quiet);
-    let mut runner = Runner::new(sweep, precision, engine);
-    let mut start = range.start + partial.journal.done;
-    while start < range.end {
-        let end = (start + chunk).min(range.end);
-        let ids: Vec<usize> = (start..end).collect();
-        let (records, info) = match runner.run(&ids) {
-            Ok(x) => x,
-            Err(e) => {
-                if partial.journal.done == 0 {
-                    // Nothing of value yet: leave no file behind.
-                    let _ = partial.finish();
-                }
-                return Err(e);
-            }
-        };
-        let lines: Vec<String> = records
-            .par_iter()
-            .map(|r| match o.format {
-                Format::Jsonl => flat_line(r, slots, &columns, sweep.spec.run.orbit_points),
-                Format::Json => nested_line(r),
-            })
-            .collect();
-        let statuses: Vec<&str> = records.iter().map(|r| r.status.as_str()).collect();
-        partial.append(&lines, &statuses, info.steps, info.wall_s, info.gpu_s)?;
-        pb.inc(ids.len() as u64);
-        start = end;
-    }
-    pb.finish_and_clear();
-    let j = partial.journal.clone();
-    let summary = |data: Option<PathBuf>| JobSummary {
-        data,
-        points: range.len(),
-        status_counts: super::dataset::status_counts_of(&j.status_counts),
-        steps: j.steps,
-        wall_s: j.wall_s,
-        already_complete: false,
-    };
-    match (o.format, &o.out) {
-        (Format::Jsonl, Some(_)) => {
-            let m = manifest(sweep, o.format, &partial.path, o.shard, range.clone(), backend, &adapter, precision, &j)?;
-            let m = Manifest { data_file: data.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default(), ..m };
-            let text = serde_json::to_string_pretty(&m).map_err(|e| Error::Numerical(format!("cannot write the manifest: {e}")))? + "\n";
-            write_atomic(&manifest_path(&data), &text)?;
-            std::fs::rename(&partial.path, &data).map_err(Error::io(&data))?;
-            partial.finish()?;
-            Ok(summary(Some(data)))
-        }
-        (Format::Jsonl, None) => {
-            copy_to_stdout(&partial.path, None)?;
-            partial.finish()?;
-            Ok(summary(None))
-        }
-        (Format::Json, out) => {
-            let h = header(sweep, o.shard, range.clone(), backend, adapter.clone(), precision, &j);
-            let head = serde_json::to_string(&h).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))?;
-            let wrap = (format!("{{\"header\":{head},\n\"records\":[\n"), "]}\n".to_string());
-            match out {
-                Some(_) => {
-                    write_atomic_with(&data, |w| write_json_doc(w, &partial.path, &wrap), |_| Ok(()))?;
-                    partial.finish()?;
-                    Ok(summary(Some(data)))
-                }
-                None => {
-                    copy_to_stdout(&partial.path, Some(&wrap))?;
-                    partial.finish()?;
-                    Ok(summary(None))
-                }
-            }
+    let key = run_key(sweep, engine.name(), precision, o.format, o.shard);
+    let mut job = Job { sweep, engine, precision, o, chunk, range, key, runner: Runner::new(sweep, precision, engine) };
+    match target {
+        Target::File(out) => job.to_file(&out),
+        Target::Stdout => job.to_stream(Path::new("<stdout>"), &mut std::io::stdout().lock()),
+        Target::Stream(p) => {
+            refuse_inputs("--out", &p, std::slice::from_ref(&p), &sweep.inputs)?;
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&p)
+                .map_err(|e| Error::invalid("--out", p.display(), format!("cannot be opened for writing: {e}")))?;
+            job.to_stream(&p, &mut f)
         }
     }
 }
 
-/// The JSON document from the partial file's record lines: `{"header": …, "records": [` the
-/// lines joined by commas `]}`, streamed.
-fn write_json_doc(w: &mut dyn Write, lines: &Path, wrap: &(String, String)) -> std::io::Result<()> {
-    use std::io::BufRead;
+/// One run being written.
+struct Job<'a> {
+    sweep: &'a Sweep,
+    engine: &'a Engine,
+    precision: Precision,
+    o: &'a JobOptions,
+    chunk: usize,
+    range: std::ops::Range<usize>,
+    key: String,
+    runner: Runner<'a>,
+}
+
+impl Job<'_> {
+    fn summary(&self, data: Option<PathBuf>, j: &Journal) -> JobSummary {
+        JobSummary {
+            data,
+            points: self.range.len(),
+            status_counts: super::dataset::status_counts_of(&j.status_counts),
+            steps: j.steps,
+            wall_s: j.wall_s,
+            already_complete: false,
+        }
+    }
+
+    /// The records of `ids` as lines of the run's format, with their statuses.
+    fn lines(&mut self, ids: &[usize]) -> Result<(Vec<String>, Vec<&'static str>, super::run::RunInfo)> {
+        let (records, info) = self.runner.run(ids)?;
+        let s = &self.sweep.rotor.spec;
+        let (columns, slots, points) = (channel_columns(s.ambs.len()), s.cracks.len(), self.sweep.spec.run.orbit_points);
+        let lines = records
+            .par_iter()
+            .map(|r| match self.o.format {
+                Format::Jsonl => flat_line(r, slots, &columns, points),
+                Format::Json => nested_line(r),
+            })
+            .collect();
+        Ok((lines, records.iter().map(|r| r.status.as_str()).collect(), info))
+    }
+
+    /// The `--format json` document's opening and closing text.
+    fn wrap(&self, j: &Journal) -> Result<(String, String)> {
+        let h = header(self.sweep, self.o.shard, self.range.clone(), self.engine.name(), self.engine.describe(), self.precision, j);
+        let head = serde_json::to_string(&h).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))?;
+        Ok((format!("{{\"header\":{head},\n\"records\":[\n"), "]}\n".to_string()))
+    }
+
+    /// Write to a stream: JSON Lines chunk by chunk straight through; a JSON document through an
+    /// anonymous spool file (its header, which needs the totals, comes first).
+    fn to_stream(&mut self, what: &Path, sink: &mut dyn Write) -> Result<JobSummary> {
+        self.runner.precheck()?;
+        let mut j = Journal::new(&self.key, self.range.start);
+        let pb = progress(self.range.len(), 0, self.o.quiet);
+        let mut spool = match self.o.format {
+            Format::Json => Some(spool_file()?),
+            Format::Jsonl => None,
+        };
+        let mut start = self.range.start;
+        while start < self.range.end {
+            let end = (start + self.chunk).min(self.range.end);
+            let ids: Vec<usize> = (start..end).collect();
+            let (lines, statuses, info) = self.lines(&ids)?;
+            let mut buf = String::with_capacity(lines.iter().map(|l| l.len() + 1).sum());
+            for l in &lines {
+                buf.push_str(l);
+                buf.push('\n');
+            }
+            match spool.as_mut() {
+                Some(f) => f.write_all(buf.as_bytes()).map_err(Error::io(Path::new("<spool file>")))?,
+                None => sink.write_all(buf.as_bytes()).and_then(|_| sink.flush()).map_err(Error::sink(what))?,
+            }
+            j.tally(buf.len() as u64, &statuses, info.steps, info.wall_s, info.gpu_s);
+            pb.inc(ids.len() as u64);
+            start = end;
+        }
+        pb.finish_and_clear();
+        if let Some(mut f) = spool {
+            use std::io::Seek;
+            f.rewind().map_err(Error::io(Path::new("<spool file>")))?;
+            let wrap = self.wrap(&j)?;
+            write_json_doc(sink, std::io::BufReader::new(f), &wrap).and_then(|_| sink.flush()).map_err(Error::sink(what))?;
+        }
+        Ok(self.summary(None, &j))
+    }
+
+    /// Write to a file through the partial file and its journal, under the output's lock.
+    fn to_file(&mut self, out: &Path) -> Result<JobSummary> {
+        let o = self.o;
+        let data = shard_path(out, o.shard);
+        if o.shard.is_some() && !matches!(classify("--out", Some(&data))?, Target::File(_)) {
+            return Err(Error::invalid("--out", data.display(), "the shard's file name is a stream: give a regular file name"));
+        }
+        let (partial, journal) = partial_paths(&data);
+        let manifest_file = manifest_path(&data);
+        let mut outputs = vec![data.clone(), partial.clone(), journal.clone(), lock_path(&data)];
+        if o.format == Format::Jsonl {
+            outputs.push(manifest_file.clone());
+        }
+        for p in &outputs[1..] {
+            if std::fs::symlink_metadata(p).is_ok_and(|m| !m.is_file()) {
+                return Err(Error::invalid("--out", out.display(), format!("{} exists and is not a regular file: remove it", p.display())));
+            }
+        }
+        refuse_inputs("--out", out, &outputs, &self.sweep.inputs)?;
+        let _lock = OutputLock::acquire("--out", &data)?;
+        let (backend, precision) = (self.engine.name(), self.precision);
+        if o.resume && o.format == Format::Jsonl && data.exists() && complete_already(&data, self.sweep, backend, precision, o, &self.range) {
+            // A kill after the manifest was written may have left the journal.
+            let _ = std::fs::remove_file(&partial);
+            let _ = std::fs::remove_file(&journal);
+            let mut s = self.summary(Some(data), &Journal::new(&self.key, self.range.start));
+            s.already_complete = true;
+            return Ok(s);
+        }
+        if o.resume && o.format == Format::Jsonl && !partial.exists() && journal.exists() && data.exists() {
+            // Killed between the data file's rename and its manifest: finish the install.
+            if let Ok(j) = Journal::read(&journal, &self.key) {
+                let whole = std::fs::metadata(&data).is_ok_and(|m| m.len() == j.bytes);
+                if j.done == self.range.len() && whole && j.verify(&data).is_ok() {
+                    self.write_manifest(&data, &data, &j)?;
+                    std::fs::remove_file(&journal).map_err(Error::io(&journal))?;
+                    return Ok(self.summary(Some(data), &j));
+                }
+            }
+        }
+        self.runner.precheck()?;
+        let mut partial = Partial::open(&data, &self.key, self.range.start, o.resume)?;
+        let pb = progress(self.range.len(), partial.journal.done, o.quiet);
+        let mut start = self.range.start + partial.journal.done;
+        while start < self.range.end {
+            let end = (start + self.chunk).min(self.range.end);
+            let ids: Vec<usize> = (start..end).collect();
+            let (lines, statuses, info) = match self.lines(&ids) {
+                Ok(x) => x,
+                Err(e) => {
+                    if partial.journal.done == 0 {
+                        // Nothing of value yet: leave no file behind.
+                        let _ = partial.finish();
+                    }
+                    return Err(e);
+                }
+            };
+            partial.append(&lines, &statuses, info.steps, info.wall_s, info.gpu_s)?;
+            pb.inc(ids.len() as u64);
+            start = end;
+        }
+        pb.finish_and_clear();
+        let j = partial.journal.clone();
+        match o.format {
+            Format::Jsonl => {
+                // The old manifest goes first, then the data file replaces the old one, then its
+                // manifest appears: a data file is finished only beside a manifest whose hash it
+                // matches, and no state pairs a manifest with data it does not describe.
+                if manifest_file.exists() {
+                    super::fault::point("unlink");
+                    std::fs::remove_file(&manifest_file).map_err(Error::io(&manifest_file))?;
+                }
+                if file_hash(&partial.path)? != j.hash {
+                    return Err(Error::Numerical(format!("{} changed while it was written (its hash no longer matches its journal)", partial.path.display())));
+                }
+                rename_into(&partial.path, &data)?;
+                self.write_manifest(&data, &data, &j)?;
+            }
+            Format::Json => {
+                let wrap = self.wrap(&j)?;
+                let p = partial.path.clone();
+                write_atomic_with(
+                    &data,
+                    |w| write_json_doc(w, std::io::BufReader::new(std::fs::File::open(&p)?), &wrap),
+                    |_| Ok(()),
+                )?;
+            }
+        }
+        partial.finish()?;
+        Ok(self.summary(Some(data), &j))
+    }
+
+    /// Write the manifest of `data` (its bytes read from `bytes`), atomically.
+    fn write_manifest(&self, bytes: &Path, data: &Path, j: &Journal) -> Result<()> {
+        let (e, o) = (self.engine, self.o);
+        let m = manifest(self.sweep, o.format, bytes, o.shard, self.range.clone(), e.name(), &e.describe(), self.precision, j)?;
+        let m = Manifest { data_file: data.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default(), ..m };
+        let text = serde_json::to_string_pretty(&m).map_err(|e| Error::Numerical(format!("cannot write the manifest: {e}")))? + "\n";
+        write_atomic(&manifest_path(data), &text)
+    }
+}
+
+/// An anonymous temporary file (created in the temp folder and unlinked at once): a kill leaves
+/// nothing behind.
+fn spool_file() -> Result<std::fs::File> {
+    let p = std::env::temp_dir().join(format!(".rotorsweep-spool-{}-{:x}", std::process::id(), std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0)));
+    let f = std::fs::OpenOptions::new().read(true).write(true).create_new(true).open(&p).map_err(Error::io(&p))?;
+    let _ = std::fs::remove_file(&p);
+    Ok(f)
+}
+
+/// The JSON document from record lines: `{"header": …, "records": [` the lines joined by commas
+/// `]}`, streamed.
+fn write_json_doc(w: &mut dyn Write, lines: impl std::io::BufRead, wrap: &(String, String)) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::new(w);
     w.write_all(wrap.0.as_bytes())?;
-    let r = std::io::BufReader::new(std::fs::File::open(lines)?);
-    for (i, line) in r.lines().enumerate() {
+    for (i, line) in lines.lines().enumerate() {
         if i > 0 {
             w.write_all(b",\n")?;
         }
@@ -209,17 +344,4 @@ fn write_json_doc(w: &mut dyn Write, lines: &Path, wrap: &(String, String)) -> s
     w.write_all(b"\n")?;
     w.write_all(wrap.1.as_bytes())?;
     w.flush()
-}
-
-fn copy_to_stdout(path: &Path, wrap: Option<&(String, String)>) -> Result<()> {
-    let stdout = std::io::stdout();
-    let mut o = stdout.lock();
-    let err = Error::io(Path::new("<stdout>"));
-    match wrap {
-        Some(w) => write_json_doc(&mut o, path, w).map_err(err),
-        None => {
-            let mut f = std::fs::File::open(path).map_err(Error::io(path))?;
-            std::io::copy(&mut f, &mut o).map(|_| ()).map_err(err)
-        }
-    }
 }

@@ -1,10 +1,14 @@
 //! `merge`: join the JSON Lines shards of one sweep into one file and its manifest, after
-//! checking that they belong to one run (sweep, model, backend, precision, schema), that every
-//! shard 0…N−1 is there exactly once, and that each data file is whole (its hash and record ids
-//! match its manifest). The merged data file is byte-identical to the unsharded run's.
+//! checking that they belong to one run (every header field but the shard's own, the columns
+//! against the model's, the sweep and model against their hashes), that every shard 0…N−1 is
+//! there exactly once, and that each data file is whole (its hash and record ids match its
+//! manifest); the status counts are recounted from the records, not copied. The merged data file
+//! is byte-identical to the unsharded run's. A device or FIFO as `--out` gets the data only.
 
-use super::dataset::Header;
+use super::dataset::{flat_columns, hash, Header};
+use super::journal::record_head;
 use super::output::{file_hash, manifest_path, write_atomic, write_atomic_with, Format, Manifest};
+use super::target::{classify, lock_path, refuse_inputs, OutputLock, Target};
 use crate::error::{Error, Result};
 use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
@@ -22,8 +26,8 @@ pub struct MergeSummary {
 }
 
 fn read_manifest(path: &Path) -> Result<Manifest> {
-    let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
-    serde_json::from_str(&text).map_err(|e| Error::Parse { what: path.display().to_string(), message: e.to_string() })
+    let text = crate::model::read_bounded(path)?;
+    crate::model::parse_json(&text, &path.display().to_string())
 }
 
 /// The manifests named by `inputs`: folders (every `*.manifest.json` in them), manifests, or data
@@ -61,51 +65,118 @@ fn manifests(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Check that `data` holds exactly the records of `m`: hash, count and ids.
-fn check_data(data: &Path, m: &Manifest) -> Result<()> {
+/// Check that `data` holds one record a line with ids `first…end − 1` in order; the status
+/// counts of its records.
+pub fn check_ids(data: &Path, first: usize, end: usize) -> Result<BTreeMap<String, usize>> {
+    let bad = |why: String| Error::invalid(data.display().to_string(), format!("ids {first}..{end}"), why);
+    let mut f = std::io::BufReader::new(std::fs::File::open(data).map_err(Error::io(data))?);
+    let (mut next, mut line) = (first, Vec::new());
+    let mut counts = BTreeMap::new();
+    loop {
+        line.clear();
+        if f.read_until(b'\n', &mut line).map_err(Error::io(data))? == 0 {
+            break;
+        }
+        let head = record_head(&line).filter(|_| line.last() == Some(&b'\n'));
+        let Some((id, status)) = head else { return Err(bad(format!("line {} is not a whole record", next - first + 1))) };
+        if id != next {
+            return Err(bad(format!("record {} has id {id}, expected {next}", next - first)));
+        }
+        *counts.entry(status).or_insert(0) += 1;
+        next += 1;
+    }
+    if next != end {
+        return Err(bad(format!("holds ids {first}..{next}")));
+    }
+    Ok(super::dataset::status_counts_of(&counts))
+}
+
+/// Check that `data` holds exactly the records of `m`: hash, count and ids; its status counts.
+fn check_data(data: &Path, m: &Manifest) -> Result<BTreeMap<String, usize>> {
     let bad = |why: String| Error::invalid(data.display().to_string(), &m.data_file, why);
-    if !data.exists() {
+    if !data.is_file() {
         return Err(bad("the shard's data file is missing".into()));
     }
     if file_hash(data)? != m.data_hash {
         return Err(bad("its bytes do not match its manifest's data_hash (truncated or changed)".into()));
     }
-    let f = std::io::BufReader::new(std::fs::File::open(data).map_err(Error::io(data))?);
-    let mut next = m.run.first_id;
-    for line in f.lines() {
-        let line = line.map_err(Error::io(data))?;
-        let id: Option<usize> = line.strip_prefix("{\"id\":").and_then(|r| r.split([',', '}']).next()).and_then(|x| x.parse().ok());
-        if id != Some(next) {
-            return Err(bad(format!("record {} has id {id:?}, expected {next}", next - m.run.first_id)));
-        }
-        next += 1;
+    let counts = check_ids(data, m.run.first_id, m.run.end_id)?;
+    if super::dataset::status_counts_of(&m.run.status_counts) != counts {
+        return Err(bad(format!("its records' statuses {counts:?} differ from its manifest's status_counts {:?}", m.run.status_counts)));
     }
-    if next != m.run.end_id {
-        return Err(bad(format!("holds ids {}..{next}, its manifest says {}..{}", m.run.first_id, m.run.first_id, m.run.end_id)));
+    Ok(counts)
+}
+
+/// The header fields every shard of one run shares (the shard's own blanked), as JSON.
+fn shared(m: &Manifest) -> String {
+    let run = Header {
+        adapter: String::new(),
+        shard: None,
+        first_id: 0,
+        end_id: 0,
+        status_counts: BTreeMap::new(),
+        trajectory_steps: 0,
+        wall_s: 0.0,
+        gpu_s: None,
+        ..m.run.clone()
+    };
+    let m = Manifest { run, data_file: String::new(), data_hash: String::new(), records: 0, ..m.clone() };
+    serde_json::to_string(&m).unwrap_or_default()
+}
+
+/// Check one shard manifest on its own: sweep and model against their hashes, the columns
+/// against the model's, the shard and its ids.
+fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
+    let field = p.display().to_string();
+    let damaged = |what: &str, value: String, why: String| Error::invalid(format!("{field}: {what}"), value, format!("a damaged manifest: {why}"));
+    if m.format != Format::Jsonl {
+        return Err(Error::invalid(field, "format json", "merge joins JSON Lines shards: run them with --format jsonl"));
+    }
+    if hash(&m.run.sweep) != m.run.sweep_hash {
+        return Err(damaged("sweep", m.run.sweep_hash.clone(), "the sweep does not match its sweep_hash".into()));
+    }
+    if hash(&m.run.model) != m.run.model_hash {
+        return Err(damaged("model", m.run.model_hash.clone(), "the model does not match its model_hash".into()));
+    }
+    let s = &m.run.model;
+    let want = flat_columns(s.cracks.len(), s.discs.len(), s.ambs.len(), m.run.sweep.run.orbit_points);
+    if m.columns != want {
+        return Err(damaged(
+            "columns",
+            format!("{} columns", m.columns.len()),
+            format!("its model and sweep make {} columns (names, types, units): this list differs", want.len()),
+        ));
+    }
+    let Some(sh) = m.run.shard else {
+        return Err(Error::invalid(field, "no shard", "is a whole-sweep file, not a shard"));
+    };
+    if !(1..=super::output::MAX_SHARDS).contains(&sh.count) || sh.index >= sh.count {
+        return Err(damaged("shard", format!("{}/{}", sh.index, sh.count), "the shard must be K/N with K < N".into()));
+    }
+    let r = sh.range(m.run.points);
+    if m.run.first_id != r.start || m.run.end_id != r.end || m.records != r.len() {
+        return Err(damaged(
+            "first_id",
+            format!("ids {}..{} ({} records)", m.run.first_id, m.run.end_id, m.records),
+            format!("shard {}/{} of {} points holds ids {}..{}", sh.index, sh.count, m.run.points, r.start, r.end),
+        ));
     }
     Ok(())
 }
 
-/// Merge the shards named by `inputs` into `out` (and its manifest).
+/// Merge the shards named by `inputs` into `out` (and its manifest; a device or FIFO `out`
+/// gets the data only).
 pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
-    if out.is_dir() {
-        return Err(Error::invalid("--out", out.display(), "is a directory: give a file name"));
-    }
+    let target = classify("--out", Some(out))?;
     if out.to_string_lossy().ends_with(".manifest.json") {
         return Err(Error::invalid("--out", out.display(), "names a manifest: give the merged data file (NAME.jsonl)"));
     }
-    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        if !parent.is_dir() {
-            return Err(Error::invalid("--out", out.display(), "its folder does not exist"));
-        }
-    }
-    let canon = |p: &Path| std::fs::canonicalize(p).ok();
-    let (out_c, out_m) = (canon(out), canon(&manifest_path(out)));
+    let out_manifest = manifest_path(out);
     let mut shards: Vec<(PathBuf, Manifest)> = Vec::new();
     for p in manifests(inputs)? {
-        let m = read_manifest(&p)?;
         // The output's own manifest, from an earlier merge into the same folder, is not an input.
-        if m.run.shard.is_none() && out_m.is_some() && canon(&p) == out_m {
+        let m = read_manifest(&p)?;
+        if m.run.shard.is_none() && matches!(target, Target::File(_)) && super::target::same_file(&p, &out_manifest) {
             continue;
         }
         shards.push((p, m));
@@ -113,51 +184,29 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     if shards.is_empty() {
         return Err(Error::invalid("FILES", format!("{inputs:?}"), "no shard manifests (*.manifest.json) found"));
     }
+    let read: Vec<PathBuf> = shards.iter().flat_map(|(p, m)| [p.clone(), p.with_file_name(&m.data_file)]).collect();
+    let outputs = match &target {
+        Target::File(_) => vec![out.to_path_buf(), out_manifest.clone(), lock_path(out)],
+        _ => vec![out.to_path_buf()],
+    };
+    refuse_inputs("--out", out, &outputs, &read)?;
+    let _lock = match &target {
+        Target::File(_) => Some(OutputLock::acquire("--out", out)?),
+        _ => None,
+    };
     for (p, m) in &shards {
-        let data = p.with_file_name(&m.data_file);
-        let clash = |x: &Option<PathBuf>| x.is_some() && (*x == canon(p) || *x == canon(&data));
-        if clash(&out_c) || clash(&out_m) {
-            return Err(Error::invalid("--out", out.display(), format!("is one of the inputs ({}): give a new file name", data.display())));
-        }
+        check_manifest(p, m)?;
     }
     let (p0, m0) = &shards[0];
+    let key0 = shared(m0);
     for (p, m) in &shards {
-        let field = p.display().to_string();
-        if m.format != Format::Jsonl {
-            return Err(Error::invalid(field, "format json", "merge joins JSON Lines shards: run them with --format jsonl"));
-        }
-        let Some(s) = m.run.shard else {
-            return Err(Error::invalid(field, "no shard", "is a whole-sweep file, not a shard"));
-        };
-        if !(1..=super::output::MAX_SHARDS).contains(&s.count) || s.index >= s.count {
+        if shared(m) != key0 {
+            let s = m.run.shard.expect("checked");
             return Err(Error::invalid(
-                field,
-                format!("shard {}/{}", s.index, s.count),
-                "a damaged manifest: the shard must be K/N with K < N",
-            ));
-        }
-        let r = s.range(m.run.points);
-        if m.run.first_id != r.start || m.run.end_id != r.end || m.records != r.len() {
-            return Err(Error::invalid(
-                field,
-                format!("ids {}..{} ({} records)", m.run.first_id, m.run.end_id, m.records),
-                format!("a damaged manifest: shard {}/{} of {} points holds ids {}..{}", s.index, s.count, m.run.points, r.start, r.end),
-            ));
-        }
-        let same = m.run.sweep_hash == m0.run.sweep_hash
-            && m.run.model_hash == m0.run.model_hash
-            && m.run.backend == m0.run.backend
-            && m.run.precision == m0.run.precision
-            && m.run.schema_version == m0.run.schema_version
-            && m.run.rotorsweep_version == m0.run.rotorsweep_version
-            && m.run.points == m0.run.points
-            && m.run.shard.map(|x| x.count) == m0.run.shard.map(|x| x.count);
-        if !same {
-            return Err(Error::invalid(
-                field,
+                p.display().to_string(),
                 format!("shard {}/{}", s.index, s.count),
                 format!(
-                    "belongs to another run than {} (sweep, model, backend, precision, schema, rotorsweep version or shard count differ)",
+                    "belongs to another run than {} (sweep, model, backend, precision, schema, rotorsweep version, shard count or columns differ)",
                     p0.display()
                 ),
             ));
@@ -181,14 +230,11 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         return Err(Error::invalid("FILES", format!("{} of {n} shards", n - missing.len()), format!("shards missing: {missing:?}")));
     }
     let order: Vec<&(PathBuf, Manifest)> = by_index.iter().map(|i| &shards[i.expect("checked")]).collect();
-    for (p, m) in &order {
-        check_data(&p.with_file_name(&m.data_file), m)?;
-    }
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     let (mut steps, mut wall, mut gpu) = (0u64, 0.0, None);
-    for (_, m) in &order {
-        for (k, v) in &m.run.status_counts {
-            *counts.entry(k.clone()).or_insert(0) += v;
+    for (p, m) in &order {
+        for (k, v) in check_data(&p.with_file_name(&m.data_file), m)? {
+            *counts.entry(k).or_insert(0) += v;
         }
         steps += m.run.trajectory_steps;
         wall += m.run.wall_s;
@@ -196,29 +242,45 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
             *gpu.get_or_insert(0.0) += g;
         }
     }
-    let name = out.file_name().map(|x| x.to_string_lossy().to_string()).unwrap_or_else(|| "merged.jsonl".into());
     let join = |w: &mut dyn Write| -> std::io::Result<()> {
         for (p, m) in &order {
             std::io::copy(&mut std::fs::File::open(p.with_file_name(&m.data_file))?, w)?;
         }
+        w.flush()
+    };
+    let summary = MergeSummary { shards: n, records: m0.run.points, status_counts: counts.clone() };
+    if let Target::Stream(p) = &target {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(p)
+            .map_err(|e| Error::invalid("--out", p.display(), format!("cannot be opened for writing: {e}")))?;
+        join(&mut f).map_err(Error::sink(p))?;
+        return Ok(summary);
+    }
+    let name = out.file_name().map(|x| x.to_string_lossy().to_string()).unwrap_or_else(|| "merged.jsonl".into());
+    let run = Header {
+        shard: None,
+        first_id: 0,
+        end_id: m0.run.points,
+        status_counts: counts,
+        trajectory_steps: steps,
+        wall_s: wall,
+        gpu_s: gpu,
+        ..m0.run.clone()
+    };
+    // The output contract (sweeps/README.md): the old manifest goes, the data file is replaced,
+    // then its manifest appears.
+    if out_manifest.exists() {
+        super::fault::point("unlink");
+        std::fs::remove_file(&out_manifest).map_err(Error::io(&out_manifest))?;
+    }
+    let mut data_hash = String::new();
+    write_atomic_with(out, join, |tmp| {
+        data_hash = file_hash(tmp)?;
         Ok(())
-    };
-    // The manifest goes in place first: the data file never appears without it.
-    let manifest = |tmp: &Path| -> Result<()> {
-        let run = Header {
-            shard: None,
-            first_id: 0,
-            end_id: m0.run.points,
-            status_counts: counts.clone(),
-            trajectory_steps: steps,
-            wall_s: wall,
-            gpu_s: gpu,
-            ..m0.run.clone()
-        };
-        let merged = Manifest { run, data_file: name.clone(), data_hash: file_hash(tmp)?, records: m0.run.points, ..m0.clone() };
-        let text = serde_json::to_string_pretty(&merged).map_err(|e| Error::Numerical(format!("cannot write the manifest: {e}")))? + "\n";
-        write_atomic(&manifest_path(out), &text)
-    };
-    write_atomic_with(out, join, manifest)?;
-    Ok(MergeSummary { shards: n, records: m0.run.points, status_counts: counts })
+    })?;
+    let merged = Manifest { run, data_file: name, data_hash, records: m0.run.points, ..m0.clone() };
+    let text = serde_json::to_string_pretty(&merged).map_err(|e| Error::Numerical(format!("cannot write the manifest: {e}")))? + "\n";
+    write_atomic(&out_manifest, &text)?;
+    Ok(summary)
 }

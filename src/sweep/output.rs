@@ -8,7 +8,7 @@ use super::spec::Sweep;
 use crate::error::{Error, Result};
 use crate::reduced::Precision;
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+pub use super::journal::{Journal, Partial};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -134,25 +134,6 @@ pub fn partial_paths(data: &Path) -> (PathBuf, PathBuf) {
     (data.with_file_name(format!(".{name}.partial")), data.with_file_name(format!(".{name}.partial.json")))
 }
 
-/// What a run needs to know to resume: which run the partial file belongs to, how far it got.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct Journal {
-    /// Identity of the run: sweep and model hashes, backend, precision, format, shard.
-    pub run_key: String,
-    /// Points completed (from the shard's first point).
-    pub done: usize,
-    /// Bytes of the partial file that hold those points' lines.
-    pub bytes: u64,
-    /// Trajectory steps so far.
-    pub steps: u64,
-    /// Wall time so far [s].
-    pub wall_s: f64,
-    /// GPU time so far [s].
-    pub gpu_s: Option<f64>,
-    /// Points per status so far.
-    pub status_counts: BTreeMap<String, usize>,
-}
-
 /// The manifest (dataset card) of a data file: the run's [`Header`] and what is in the file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Manifest {
@@ -204,10 +185,10 @@ pub fn file_hash(path: &Path) -> Result<String> {
     Ok(fnv_text(h))
 }
 
-/// Write `path` atomically: `fill` writes a temporary file in the same folder (buffered), which
-/// is synced and renamed to `path`; on any error the temporary file is removed and `path` is
-/// untouched. `before_rename` runs between the sync and the rename (e.g. to write a manifest
-/// first, so that a data file never appears without its manifest).
+/// Write `path` atomically: `fill` writes a temporary file `.NAME.tmp-PID` in the same folder
+/// (buffered), which is synced and renamed to `path`; on any error the temporary file is removed
+/// and `path` is untouched. `before_rename` runs between the sync and the rename. A kill leaves
+/// at most the temporary file, which the next lock holder of the output removes.
 pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
@@ -222,118 +203,27 @@ pub fn write_atomic_with(
         w.flush()?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()
     };
-    let done = write().map_err(&io).and_then(|_| before_rename(&tmp)).and_then(|_| std::fs::rename(&tmp, path).map_err(&io));
+    let done = write().map_err(&io).and_then(|_| before_rename(&tmp)).and_then(|_| rename_into(&tmp, path));
     if done.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     done
 }
 
+/// Rename `from` onto `to` (same folder) and sync the folder, so the new name survives a crash.
+pub fn rename_into(from: &Path, to: &Path) -> Result<()> {
+    super::fault::point("rename");
+    std::fs::rename(from, to).map_err(Error::io(to))?;
+    let dir = to.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
 /// Write `text` to `path` atomically ([`write_atomic_with`]).
 pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
     write_atomic_with(path, |w| w.write_all(text.as_bytes()), |_| Ok(()))
-}
-
-/// The partial data file of a run being written, chunk by chunk, with its journal.
-pub struct Partial {
-    /// The partial data file.
-    pub path: PathBuf,
-    /// Its journal.
-    pub journal_path: PathBuf,
-    file: std::fs::File,
-    /// Where the run stands.
-    pub journal: Journal,
-}
-
-impl Partial {
-    /// Open the partial file of `data`: continued from its journal when `resume` and the journal
-    /// belongs to `key` (the file cut back to the last completed chunk), else started empty.
-    pub fn open(data: &Path, key: &str, resume: bool) -> Result<Partial> {
-        let (path, journal_path) = partial_paths(data);
-        let fresh =
-            Journal { run_key: key.to_string(), done: 0, bytes: 0, steps: 0, wall_s: 0.0, gpu_s: None, status_counts: BTreeMap::new() };
-        let mut journal = fresh.clone();
-        if resume && journal_path.exists() && path.exists() {
-            let text = std::fs::read_to_string(&journal_path).map_err(Error::io(&journal_path))?;
-            let j: Journal = serde_json::from_str(&text)
-                .map_err(|e| Error::Parse { what: journal_path.display().to_string(), message: e.to_string() })?;
-            if j.run_key != key {
-                return Err(Error::invalid(
-                    "--resume",
-                    journal_path.display(),
-                    "the partial run there belongs to another sweep, model, backend, precision, format, shard or kernel version: delete it or run without --resume",
-                ));
-            }
-            journal = j;
-        }
-        let file = std::fs::OpenOptions::new().create(true).read(true).write(true).truncate(false).open(&path).map_err(Error::io(&path))?;
-        if journal.bytes > 0 {
-            // The journal commits whole chunks: the file holds at least that many bytes and the
-            // last committed one ends a line. Anything else was damaged after the fact.
-            use std::io::{Read, Seek};
-            let len = file.metadata().map_err(Error::io(&path))?.len();
-            let mut last = [0u8; 1];
-            let ok = len >= journal.bytes && {
-                let mut f = &file;
-                f.seek(std::io::SeekFrom::Start(journal.bytes - 1)).and_then(|_| f.read_exact(&mut last)).is_ok() && last[0] == b'\n'
-            };
-            if !ok {
-                return Err(Error::invalid(
-                    "--resume",
-                    path.display(),
-                    format!(
-                        "the partial file ({len} bytes) does not hold the {} bytes of whole records its journal commits: delete it and its journal, or run without --resume",
-                        journal.bytes
-                    ),
-                ));
-            }
-        }
-        file.set_len(journal.bytes).map_err(Error::io(&path))?;
-        let mut p = Partial { path, journal_path, file, journal };
-        use std::io::Seek;
-        p.file.seek(std::io::SeekFrom::Start(p.journal.bytes)).map_err(Error::io(&p.path))?;
-        if p.journal == fresh {
-            p.save()?;
-        }
-        Ok(p)
-    }
-
-    fn save(&self) -> Result<()> {
-        let text = serde_json::to_string(&self.journal).map_err(|e| Error::Numerical(format!("cannot write the journal: {e}")))?;
-        write_atomic(&self.journal_path, &text)
-    }
-
-    /// Append a completed chunk's lines (each without its newline) and commit it to the journal:
-    /// data synced first, then the journal replaced, so a kill at any moment leaves a journal
-    /// that points at whole chunks only.
-    pub fn append(&mut self, lines: &[String], statuses: &[&str], steps: u64, wall_s: f64, gpu_s: Option<f64>) -> Result<()> {
-        let mut buf = String::with_capacity(lines.iter().map(|l| l.len() + 1).sum());
-        for l in lines {
-            buf.push_str(l);
-            buf.push('\n');
-        }
-        self.file.write_all(buf.as_bytes()).map_err(Error::io(&self.path))?;
-        self.file.sync_data().map_err(Error::io(&self.path))?;
-        let j = &mut self.journal;
-        j.done += lines.len();
-        j.bytes += buf.len() as u64;
-        j.steps += steps;
-        j.wall_s += wall_s;
-        if let Some(g) = gpu_s {
-            *j.gpu_s.get_or_insert(0.0) += g;
-        }
-        for s in statuses {
-            *j.status_counts.entry(s.to_string()).or_insert(0) += 1;
-        }
-        self.save()
-    }
-
-    /// Remove the journal (the partial file has been renamed or copied into place).
-    pub fn finish(self) -> Result<()> {
-        drop(self.file);
-        let _ = std::fs::remove_file(&self.path);
-        std::fs::remove_file(&self.journal_path).map_err(Error::io(&self.journal_path))
-    }
 }
 
 /// The manifest of a finished file (what `run` and `merge` write).

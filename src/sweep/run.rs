@@ -6,7 +6,7 @@
 
 use super::dataset::{channel_columns, has_orbit, ChannelFeatures, Record};
 use super::spec::{Params, Sweep};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::gpu::ensemble::{advance_gpu, GpuOptions, GpuReal};
 use crate::gpu::GpuContext;
 use crate::reduced::basis::{build, Basis, Truncation};
@@ -96,6 +96,24 @@ pub fn basis_at(sweep: &Sweep, speed: f64) -> Result<Basis> {
     spec.speed = speed;
     let rotor = crate::model::Rotor::new(spec)?;
     build(&rotor, sweep.spec.run.steps_per_rev, truncation(sweep))
+}
+
+/// A basis refusal in terms of the sweep file: the CLI flags the reduced model names become the
+/// `run.*` fields they come from, and the speed `at` (a JSON path) is named.
+fn sweep_field(sweep: &Sweep, e: Error, at: &str, speed: f64) -> Error {
+    let truncation = if sweep.spec.run.modes.is_some() { "run.modes" } else { "run.cutoff_hz" };
+    match e {
+        Error::Invalid { field, value, allowed } => {
+            let field = match field.as_str() {
+                "--modes" | "--cutoff-hz" | "--modes / --cutoff-hz" => truncation.to_string(),
+                "steps_per_rev" | "--steps-per-rev" => "run.steps_per_rev".to_string(),
+                "speed" => at.to_string(),
+                _ => field,
+            };
+            Error::Invalid { field, value, allowed: format!("{allowed} (at {speed} rad/s, {at})") }
+        }
+        other => other,
+    }
 }
 
 /// A record from a finished run: the positions, or none (and status `diverged`) when the run
@@ -211,6 +229,17 @@ impl<'a> Runner<'a> {
     /// A runner of `sweep` at `precision` on `engine`.
     pub fn new(sweep: &'a Sweep, precision: Precision, engine: &'a Engine) -> Self {
         Runner { sweep, precision, engine, bases: HashMap::new() }
+    }
+
+    /// Check, before any point runs, that the sweep's settings hold at every point: the basis at
+    /// the lowest speed (the one needing the most steps per revolution) is built and kept. A
+    /// refusal names the sweep file's JSON path (`run.modes`, `run.cutoff_hz`,
+    /// `run.steps_per_rev`) and the speed's.
+    pub fn precheck(&mut self) -> Result<()> {
+        let (speed, at) = self.sweep.lowest_speed();
+        let b = basis_at(self.sweep, speed).map_err(|e| sweep_field(self.sweep, e, &at, speed))?;
+        self.bases.insert(speed.to_bits(), Arc::new(b));
+        Ok(())
     }
 
     /// Run the points `ids` (in this order): grouped by speed (one reduced basis each) and crack

@@ -263,6 +263,13 @@ impl Sampled {
                 check_dist(f, d, 0.1, 10.0, false, "(a scale of the model's gain)")?;
             }
         }
+        if let Some(d) = &p.p_scale {
+            let (lo, _) = d.bounds();
+            let floor = rotor.p_scale_floor();
+            if lo < floor {
+                return Err(bad("sample.params.p_scale", format!("lowest value {lo}"), super::spec::p_scale_rule(floor)));
+            }
+        }
         if let Some(d) = &p.speed_rad_s {
             check_dist("sample.params.speed_rad_s", d, MIN_SIMULATION_SPEED, 1e5, false, "rad/s")?;
         } else if s.speed < MIN_SIMULATION_SPEED {
@@ -294,6 +301,11 @@ impl Sampled {
             d: dd,
             speed,
         })
+    }
+
+    /// The range of the sampled speed [rad/s] (None: the model's speed).
+    pub fn speed_range(&self) -> Option<(f64, f64)> {
+        self.speed.as_ref().map(|d| d.dist.bounds())
     }
 
     /// Number of samples.

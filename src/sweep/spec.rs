@@ -199,6 +199,8 @@ pub struct Sweep {
     pub design: Design,
     /// Node of the node channels.
     pub node: usize,
+    /// The files it was read from (the sweep file, the model file): no output may be one of them.
+    pub inputs: Vec<PathBuf>,
 }
 
 /// The values of every axis (a one-value axis for what is not swept).
@@ -248,11 +250,25 @@ fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
                     if !ordered {
                         return Err(bad(&format!("{field}.step"), step, "must be > 0, with to >= from"));
                     }
-                    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-                    if n > MAX_AXIS {
-                        return Err(bad(&format!("{field}.step"), step, format!("gives {n} values: at most {MAX_AXIS}")));
+                    // from, from + step, … up to `to`, the last kept when within a relative 1e-9
+                    // of `to` (0.1…0.3 by 0.1 ends at 0.3, not 0.30000000000000004).
+                    let k = (to - from) / step;
+                    let n = (k * (1.0 + 1e-9) + 1e-9).floor() + 1.0;
+                    if !(n.is_finite() && n <= MAX_AXIS as f64) {
+                        return Err(bad(&format!("{field}.step"), step, format!("gives {n:.3e} values from {from} to {to}: at most {MAX_AXIS}")));
                     }
-                    (0..n).map(|i| from + step * i as f64).collect()
+                    let n = n as usize;
+                    let snap = 1e-9 * to.abs().max(step);
+                    (0..n)
+                        .map(|i| {
+                            let x = from + step * i as f64;
+                            if (x - to).abs() <= snap || x > to {
+                                to
+                            } else {
+                                x
+                            }
+                        })
+                        .collect()
                 }
                 (None, Some(c)) => {
                     let n = c
@@ -263,7 +279,11 @@ fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
                     if n == 1 {
                         vec![from]
                     } else {
-                        (0..n).map(|i| from + (to - from) * i as f64 / (n - 1) as f64).collect()
+                        // Both ends exactly as written; between them never past either end.
+                        let (lo, hi) = (from.min(to), from.max(to));
+                        (0..n)
+                            .map(|i| if i == n - 1 { to } else { (from + (to - from) * i as f64 / (n - 1) as f64).clamp(lo, hi) })
+                            .collect()
                     }
                 }
                 _ => return Err(bad(field, v, "a range needs exactly one of step and count")),
@@ -289,6 +309,13 @@ pub(crate) fn check_range(field: &str, vals: &[f64], lo: f64, hi: f64, open_lo: 
         }
     }
     Ok(())
+}
+
+/// Why a P-gain scale below `floor` ([`Rotor::p_scale_floor`]) is refused.
+pub(crate) fn p_scale_rule(floor: f64) -> String {
+    format!(
+        "must be >= {floor:.6}: below it an AMB's closed-loop stiffness k_i P - k_s is not clearly positive (the rule of ambs[i].p_gain), so the rotor falls onto the magnet"
+    )
 }
 
 /// RFC 7386 JSON merge patch.
@@ -373,6 +400,10 @@ fn grid_axes(rotor: &Rotor, g: &GridSpec) -> Result<Axes> {
         }
     };
     let p_scale = scale("grid.p_scale", &g.p_scale)?;
+    let floor = rotor.p_scale_floor();
+    if let Some((i, &x)) = p_scale.iter().enumerate().find(|(_, &x)| x < floor) {
+        return Err(bad(&format!("grid.p_scale[{i}]"), x, p_scale_rule(floor)));
+    }
     let d_scale = scale("grid.d_scale", &g.d_scale)?;
     let speed_rad_s = match &g.speed_rad_s {
         Some(v) => {
@@ -403,21 +434,27 @@ impl Sweep {
     pub fn from_file(path: &Path) -> Result<Self> {
         let text = read_bounded(path)?;
         let spec: SweepSpec = parse_json(&text, &path.display().to_string())?;
-        Self::new(spec, path.parent())
+        let mut sweep = Self::new(spec, path.parent())?;
+        sweep.inputs.insert(0, path.to_path_buf());
+        Ok(sweep)
     }
 
     /// Validate a parsed sweep (`dir`: where relative model paths start).
     pub fn new(spec: SweepSpec, dir: Option<&Path>) -> Result<Self> {
+        let mut inputs = Vec::new();
         let model_text = if spec.model == "default" {
             DEFAULT_RIG_JSON.to_string()
         } else {
             let p = PathBuf::from(&spec.model);
             let p = if p.is_relative() { dir.map(|d| d.join(&p)).unwrap_or(p) } else { p };
+            inputs.push(p.clone());
             read_bounded(&p).map_err(|e| match e {
                 Error::Io { cause, .. } => bad("model", &spec.model, format!("cannot read the model file {}: {cause}", p.display())),
                 other => other,
             })?
         };
+        crate::model::json::refuse_duplicate_keys(&model_text)
+            .map_err(|message| Error::Parse { what: format!("model {}", spec.model), message })?;
         let mut value: serde_json::Value = serde_json::from_str(&model_text)
             .map_err(|e| Error::Parse { what: format!("model {}", spec.model), message: e.to_string() })?;
         if let Some(o) = &spec.overrides {
@@ -428,8 +465,12 @@ impl Sweep {
         }
         let rotor = Rotor::from_json(&value.to_string(), &format!("model {} with the sweep's overrides", spec.model))?;
         let r = &spec.run;
-        if !(MIN_STEPS_PER_REV..=MAX_STEPS_PER_REV).contains(&r.steps_per_rev) {
-            return Err(bad("run.steps_per_rev", r.steps_per_rev, format!("must be in {MIN_STEPS_PER_REV}..={MAX_STEPS_PER_REV}")));
+        if !(r.steps_per_rev.is_power_of_two() && (MIN_STEPS_PER_REV..=MAX_STEPS_PER_REV).contains(&r.steps_per_rev)) {
+            return Err(bad(
+                "run.steps_per_rev",
+                r.steps_per_rev,
+                format!("must be a power of two in {MIN_STEPS_PER_REV}..={MAX_STEPS_PER_REV} (raised further where the kept modes need it)"),
+            ));
         }
         if !(r.tolerance > 0.0 && r.tolerance <= 0.1) {
             return Err(bad("run.tolerance", r.tolerance, "must be in (0, 0.1]"));
@@ -481,7 +522,7 @@ impl Sweep {
             (Some(_), Some(_)) => return Err(bad("sample", "given with grid", "give exactly one of grid and sample")),
             (None, None) => return Err(bad("grid", "missing", "give a grid or a sample")),
         };
-        Ok(Sweep { spec, rotor, design, node })
+        Ok(Sweep { spec, rotor, design, node, inputs })
     }
 
     /// Number of points.
@@ -489,6 +530,26 @@ impl Sweep {
         match &self.design {
             Design::Grid(a) => a.count() as usize,
             Design::Sample(s) => s.count(),
+        }
+    }
+
+    /// The lowest speed any point may run at [rad/s], with the JSON path that sets it: the one
+    /// that needs the most steps per revolution (the step resolves the same fastest mode at every
+    /// speed), so the basis there is the one to check before a run.
+    pub fn lowest_speed(&self) -> (f64, String) {
+        match &self.design {
+            Design::Grid(a) => {
+                let (i, &v) = a.speed_rad_s.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1)).expect("an axis has a value");
+                if self.spec.grid.as_ref().is_some_and(|g| g.speed_rad_s.is_some()) {
+                    (v, format!("grid.speed_rad_s[{i}]"))
+                } else {
+                    (v, "speed".into())
+                }
+            }
+            Design::Sample(s) => match s.speed_range() {
+                Some((lo, _)) => (lo, "sample.params.speed_rad_s".into()),
+                None => (self.rotor.spec.speed, "speed".into()),
+            },
         }
     }
 
