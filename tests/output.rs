@@ -434,7 +434,10 @@ fn axis_values(d: &Path, grid: Value, column: &str) -> Vec<f64> {
 fn ranges_end_exactly_at_to_and_say_how_many_values_they_would_give() {
     let d = scratch("ranges");
     // Count ranges: the last value is `to` as written (0.10000000000000002 was refused).
-    assert_eq!(axis_values(&d, json!({"eccentricity_m": [{"from": 0, "to": 0.1, "count": 4}, [1e-5]]}), "eccentricity_m").last(), Some(&0.1));
+    assert_eq!(
+        axis_values(&d, json!({"eccentricity_m": [{"from": 0, "to": 0.1, "count": 4}, [1e-5]]}), "eccentricity_m").last(),
+        Some(&0.1)
+    );
     let rig = rotorsweep::model::Rotor::default_rig();
     let half = 0.5 * rig.element_diameter[rig.spec.cracks[0].element - 1];
     let depths = axis_values(&d, json!({"depth_m": [{"from": 0.001, "to": half, "count": 4}, [0.0176]]}), "crack_depth_m");
@@ -521,7 +524,11 @@ fn a_closed_pipe_ends_quietly_and_leaves_nothing() {
     let mut many = fast();
     many["grid"]["psi_deg"] = json!({"from": 0, "to": 3599, "step": 0.05});
     write(&d, "many.json", &many);
-    for args in [&["run", "k.json", "-q", "--chunk-points", "1"][..], &["run", "k.json", "-q", "--format", "jsonl", "--chunk-points", "1"], &["points", "many.json"]] {
+    for args in [
+        &["run", "k.json", "-q", "--chunk-points", "1"][..],
+        &["run", "k.json", "-q", "--format", "jsonl", "--chunk-points", "1"],
+        &["points", "many.json"],
+    ] {
         let mut c = bin().current_dir(&d).args(args).env("TMPDIR", &tmp).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
         let mut head = [0u8; 50];
         use std::io::Read;

@@ -94,11 +94,18 @@ pub fn load_model(path: &Option<PathBuf>) -> Result<Rotor> {
 pub fn emit<T: serde::Serialize>(json: bool, value: &T, render: impl FnOnce(&T) -> String) -> Result<()> {
     if json {
         let text = serde_json::to_string_pretty(value).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))?;
-        println!("{text}");
+        print_stdout(&(text + "\n"))
     } else {
-        print!("{}", render(value));
+        print_stdout(&render(value))
     }
-    Ok(())
+}
+
+/// Write `text` to standard output: a reader that closed the pipe (`… | head`) ends the command
+/// quietly ([`Error::Closed`]) instead of a panic.
+pub fn print_stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    o.write_all(text.as_bytes()).and_then(|_| o.flush()).map_err(Error::sink(std::path::Path::new("<stdout>")))
 }
 
 /// `FROM:TO:N`: N equally spaced speeds from FROM to TO [rad/s] (a clap value parser).

@@ -248,7 +248,6 @@ pub fn run(a: &PaperArgs) -> Result<()> {
         plots(dir, &base, &valid)?;
     }
     out.commit()?;
-    print!("{text}");
-    println!("\nwrote {}", a.out.display());
+    super::print_stdout(&format!("{text}\nwrote {}\n", a.out.display()))?;
     reports.iter().try_for_each(CaseReport::flag)
 }

@@ -1407,7 +1407,7 @@ fn accumulate<T: Real>(lay: &Layout, sh: &[T], st: &mut State<T>, s: usize, valu
 /// (step `s` of the revolution), so the last recorded revolution's samples remain.
 fn record_orbit<T: Real>(lay: &Layout, st: &mut State<T>, si: &StateInts, s: usize, values: &[T; MAX_CHANNELS]) {
     let every = lay.orbit_every as usize;
-    if si.phase != PHASE_RECORD || every == 0 || s % every != 0 {
+    if si.phase != PHASE_RECORD || every == 0 || !s.is_multiple_of(every) {
         return;
     }
     let j = s / every;

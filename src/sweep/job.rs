@@ -11,8 +11,8 @@ use super::output::{
     file_hash, manifest, manifest_path, partial_paths, rename_into, run_key, shard_path, write_atomic, write_atomic_with, Format, Manifest,
     Shard,
 };
-use super::target::{classify, lock_path, refuse_inputs, OutputLock, Target};
 use super::run::{Engine, Runner};
+use super::target::{classify, lock_path, refuse_inputs, OutputLock, Target};
 use super::Sweep;
 use crate::error::{Error, Result};
 use crate::reduced::Precision;
@@ -77,7 +77,14 @@ fn progress(total: usize, done: usize, quiet: bool) -> indicatif::ProgressBar {
 
 /// A finished output that `--resume` may keep: its manifest matches this run, and the data file
 /// its hash, record count and ids.
-fn complete_already(data: &Path, sweep: &Sweep, backend: &str, precision: Precision, o: &JobOptions, range: &std::ops::Range<usize>) -> bool {
+fn complete_already(
+    data: &Path,
+    sweep: &Sweep,
+    backend: &str,
+    precision: Precision,
+    o: &JobOptions,
+    range: &std::ops::Range<usize>,
+) -> bool {
     let m = manifest_path(data);
     let Ok(text) = crate::model::read_bounded(&m) else { return false };
     let Ok(man) = crate::model::parse_json::<Manifest>(&text, "manifest") else { return false };
@@ -111,7 +118,11 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
     }
     match (&target, o.shard) {
         (Target::Stream(p), Some(_)) => {
-            return Err(Error::invalid("--shard", p.display(), "shards are written to files named NAME-KKKKK-of-NNNNN: give --out a file name"))
+            return Err(Error::invalid(
+                "--shard",
+                p.display(),
+                "shards are written to files named NAME-KKKKK-of-NNNNN: give --out a file name",
+            ))
         }
         (Target::Stdout, Some(_)) if o.format == Format::Jsonl => {
             return Err(Error::invalid("--shard", "without --out", "shards are written to files: give --out"))
@@ -122,15 +133,15 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
     let key = run_key(sweep, engine.name(), precision, o.format, o.shard);
     let mut job = Job { sweep, engine, precision, o, chunk, range, key, runner: Runner::new(sweep, precision, engine) };
     match target {
-        Target::File(out) => job.to_file(&out),
-        Target::Stdout => job.to_stream(Path::new("<stdout>"), &mut std::io::stdout().lock()),
+        Target::File(out) => job.write_file(&out),
+        Target::Stdout => job.write_stream(Path::new("<stdout>"), &mut std::io::stdout().lock()),
         Target::Stream(p) => {
             refuse_inputs("--out", &p, std::slice::from_ref(&p), &sweep.inputs)?;
             let mut f = std::fs::OpenOptions::new()
                 .write(true)
                 .open(&p)
                 .map_err(|e| Error::invalid("--out", p.display(), format!("cannot be opened for writing: {e}")))?;
-            job.to_stream(&p, &mut f)
+            job.write_stream(&p, &mut f)
         }
     }
 }
@@ -183,7 +194,7 @@ impl Job<'_> {
 
     /// Write to a stream: JSON Lines chunk by chunk straight through; a JSON document through an
     /// anonymous spool file (its header, which needs the totals, comes first).
-    fn to_stream(&mut self, what: &Path, sink: &mut dyn Write) -> Result<JobSummary> {
+    fn write_stream(&mut self, what: &Path, sink: &mut dyn Write) -> Result<JobSummary> {
         self.runner.precheck()?;
         let mut j = Journal::new(&self.key, self.range.start);
         let pb = progress(self.range.len(), 0, self.o.quiet);
@@ -220,7 +231,7 @@ impl Job<'_> {
     }
 
     /// Write to a file through the partial file and its journal, under the output's lock.
-    fn to_file(&mut self, out: &Path) -> Result<JobSummary> {
+    fn write_file(&mut self, out: &Path) -> Result<JobSummary> {
         let o = self.o;
         let data = shard_path(out, o.shard);
         if o.shard.is_some() && !matches!(classify("--out", Some(&data))?, Target::File(_)) {
@@ -240,7 +251,8 @@ impl Job<'_> {
         refuse_inputs("--out", out, &outputs, &self.sweep.inputs)?;
         let _lock = OutputLock::acquire("--out", &data)?;
         let (backend, precision) = (self.engine.name(), self.precision);
-        if o.resume && o.format == Format::Jsonl && data.exists() && complete_already(&data, self.sweep, backend, precision, o, &self.range) {
+        if o.resume && o.format == Format::Jsonl && data.exists() && complete_already(&data, self.sweep, backend, precision, o, &self.range)
+        {
             // A kill after the manifest was written may have left the journal.
             let _ = std::fs::remove_file(&partial);
             let _ = std::fs::remove_file(&journal);
@@ -292,7 +304,10 @@ impl Job<'_> {
                     std::fs::remove_file(&manifest_file).map_err(Error::io(&manifest_file))?;
                 }
                 if file_hash(&partial.path)? != j.hash {
-                    return Err(Error::Numerical(format!("{} changed while it was written (its hash no longer matches its journal)", partial.path.display())));
+                    return Err(Error::Numerical(format!(
+                        "{} changed while it was written (its hash no longer matches its journal)",
+                        partial.path.display()
+                    )));
                 }
                 rename_into(&partial.path, &data)?;
                 self.write_manifest(&data, &data, &j)?;
@@ -300,11 +315,7 @@ impl Job<'_> {
             Format::Json => {
                 let wrap = self.wrap(&j)?;
                 let p = partial.path.clone();
-                write_atomic_with(
-                    &data,
-                    |w| write_json_doc(w, std::io::BufReader::new(std::fs::File::open(&p)?), &wrap),
-                    |_| Ok(()),
-                )?;
+                write_atomic_with(&data, |w| write_json_doc(w, std::io::BufReader::new(std::fs::File::open(&p)?), &wrap), |_| Ok(()))?;
             }
         }
         partial.finish()?;
@@ -324,7 +335,11 @@ impl Job<'_> {
 /// An anonymous temporary file (created in the temp folder and unlinked at once): a kill leaves
 /// nothing behind.
 fn spool_file() -> Result<std::fs::File> {
-    let p = std::env::temp_dir().join(format!(".rotorsweep-spool-{}-{:x}", std::process::id(), std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0)));
+    let p = std::env::temp_dir().join(format!(
+        ".rotorsweep-spool-{}-{:x}",
+        std::process::id(),
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos()).unwrap_or(0)
+    ));
     let f = std::fs::OpenOptions::new().read(true).write(true).create_new(true).open(&p).map_err(Error::io(&p))?;
     let _ = std::fs::remove_file(&p);
     Ok(f)

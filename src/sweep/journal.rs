@@ -13,6 +13,9 @@ use std::collections::BTreeMap;
 use std::io::{BufRead, Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
+/// The seal field with an empty value, as serde writes it.
+const SEAL_EMPTY: &str = "\"seal\":\"\"";
+
 /// What a run needs to know to resume: which run the partial file belongs to, how far it got.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -35,7 +38,8 @@ pub struct Journal {
     pub gpu_s: Option<f64>,
     /// Points per status so far.
     pub status_counts: BTreeMap<String, usize>,
-    /// FNV-1a 64 of the journal's JSON with this field empty: an edited journal is refused.
+    /// FNV-1a 64 of the journal's JSON text with this field's value empty: an edited journal is
+    /// refused.
     #[serde(default)]
     pub seal: String,
 }
@@ -43,7 +47,7 @@ pub struct Journal {
 impl Journal {
     /// The journal of a run `run_key` starting at point `first_id` with nothing committed.
     pub fn new(run_key: &str, first_id: usize) -> Journal {
-        let mut j = Journal {
+        Journal {
             run_key: run_key.to_string(),
             first_id,
             done: 0,
@@ -54,9 +58,7 @@ impl Journal {
             gpu_s: None,
             status_counts: BTreeMap::new(),
             seal: String::new(),
-        };
-        j.seal = j.compute_seal();
-        j
+        }
     }
 
     /// Count a chunk of `statuses.len()` records in `bytes` bytes that took `steps` trajectory
@@ -74,23 +76,38 @@ impl Journal {
         }
     }
 
-    fn compute_seal(&self) -> String {
-        let bare = Journal { seal: String::new(), ..self.clone() };
-        fnv_text(fnv1a64(FNV_OFFSET, serde_json::to_string(&bare).unwrap_or_default().as_bytes()))
+    /// The journal's JSON, sealed: the seal is the hash of this text with the seal's value empty
+    /// (computed on the text, not on parsed numbers, which need not round-trip to the last bit).
+    fn sealed_text(&self) -> String {
+        let bare = serde_json::to_string(&Journal { seal: String::new(), ..self.clone() }).unwrap_or_default();
+        let seal = fnv_text(fnv1a64(FNV_OFFSET, bare.as_bytes()));
+        bare.replacen(SEAL_EMPTY, &format!("\"seal\":\"{seal}\""), 1)
+    }
+
+    /// True when `text` (a journal as written) carries the seal of its own other fields.
+    fn seal_holds(text: &str) -> bool {
+        let Some(at) = text.rfind("\"seal\":\"") else { return false };
+        let rest = &text[at + SEAL_EMPTY.len() - 1..];
+        let Some(end) = rest.find('"') else { return false };
+        let bare = format!("{}{SEAL_EMPTY}{}", &text[..at], &rest[end + 1..]);
+        rest[..end] == fnv_text(fnv1a64(FNV_OFFSET, bare.as_bytes()))
     }
 
     /// Read and check the journal at `path` of the run `key`: parsed strictly (no unknown or
     /// duplicate fields), sealed, and of this run. Refusals name `--resume` and the file.
     pub fn read(path: &Path, key: &str) -> Result<Journal> {
-        let bad = |why: String| Error::invalid("--resume", path.display(), format!("{why}: delete it and the partial file, or run without --resume"));
+        let bad = |why: String| {
+            Error::invalid("--resume", path.display(), format!("{why}: delete it and the partial file, or run without --resume"))
+        };
         let text = crate::model::read_bounded(path)?;
-        let j: Journal = crate::model::parse_json(&text, &path.display().to_string()).map_err(|e| bad(format!("the journal is damaged ({e})")))?;
-        if j.seal != j.compute_seal() {
+        let j: Journal =
+            crate::model::parse_json(&text, &path.display().to_string()).map_err(|e| bad(format!("the journal is damaged ({e})")))?;
+        if !Journal::seal_holds(text.trim_end()) {
             return Err(bad("the journal was changed after it was written (its seal does not match its fields)".into()));
         }
         if j.run_key != key {
             return Err(bad(
-                "the partial run there belongs to another sweep, model, backend, precision, format, shard or kernel version".into(),
+                "the partial run there belongs to another sweep, model, backend, precision, format, shard or kernel version".into()
             ));
         }
         Ok(j)
@@ -100,9 +117,8 @@ impl Journal {
     /// length, hash, one line a record with ids `first_id…first_id + done − 1`, and the status
     /// counts. Returns the hash state of those bytes (to continue it).
     pub fn verify(&self, path: &Path) -> Result<u64> {
-        let bad = |why: String| {
-            Error::invalid("--resume", path.display(), format!("{why}: delete it and its journal, or run without --resume"))
-        };
+        let bad =
+            |why: String| Error::invalid("--resume", path.display(), format!("{why}: delete it and its journal, or run without --resume"));
         let file = std::fs::File::open(path).map_err(Error::io(path))?;
         let len = file.metadata().map_err(Error::io(path))?.len();
         if len < self.bytes {
@@ -177,7 +193,11 @@ impl Partial {
         if resume && journal_path.exists() && path.exists() {
             let j = Journal::read(&journal_path, key)?;
             if j.first_id != first_id {
-                return Err(Error::invalid("--resume", journal_path.display(), format!("starts at point {}, this run at {first_id}", j.first_id)));
+                return Err(Error::invalid(
+                    "--resume",
+                    journal_path.display(),
+                    format!("starts at point {}, this run at {first_id}", j.first_id),
+                ));
             }
             state = j.verify(&path)?;
             journal = j;
@@ -192,16 +212,16 @@ impl Partial {
         // Written now even when continued: a stale journal of another run is replaced before the
         // first append, and a folder that takes no new file fails before any work.
         p.save().map_err(|e| match e {
-            Error::Io { cause, path } => Error::invalid("--out", data.display(), format!("cannot write the journal {}: {cause}", path.display())),
+            Error::Io { cause, path } => {
+                Error::invalid("--out", data.display(), format!("cannot write the journal {}: {cause}", path.display()))
+            }
             other => other,
         })?;
         Ok(p)
     }
 
     fn save(&mut self) -> Result<()> {
-        self.journal.seal = self.journal.compute_seal();
-        let text = serde_json::to_string(&self.journal).map_err(|e| Error::Numerical(format!("cannot write the journal: {e}")))?;
-        write_atomic(&self.journal_path, &text)
+        write_atomic(&self.journal_path, &self.journal.sealed_text())
     }
 
     /// Append a completed chunk's lines (each without its newline) and commit it to the journal:

@@ -128,7 +128,8 @@ fn shared(m: &Manifest) -> String {
 /// against the model's, the shard and its ids.
 fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
     let field = p.display().to_string();
-    let damaged = |what: &str, value: String, why: String| Error::invalid(format!("{field}: {what}"), value, format!("a damaged manifest: {why}"));
+    let damaged =
+        |what: &str, value: String, why: String| Error::invalid(format!("{field}: {what}"), value, format!("a damaged manifest: {why}"));
     if m.format != Format::Jsonl {
         return Err(Error::invalid(field, "format json", "merge joins JSON Lines shards: run them with --format jsonl"));
     }

@@ -4,11 +4,11 @@
 //! byte-identical, and the manifest written beside the data.
 
 use super::dataset::{flat_columns, fnv1a64, fnv_text, hash, header, Column, Header, FNV_OFFSET, SCHEMA_VERSION};
+pub use super::journal::{Journal, Partial};
 use super::spec::Sweep;
 use crate::error::{Error, Result};
 use crate::reduced::Precision;
 use serde::{Deserialize, Serialize};
-pub use super::journal::{Journal, Partial};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

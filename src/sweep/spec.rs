@@ -255,7 +255,11 @@ fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
                     let k = (to - from) / step;
                     let n = (k * (1.0 + 1e-9) + 1e-9).floor() + 1.0;
                     if !(n.is_finite() && n <= MAX_AXIS as f64) {
-                        return Err(bad(&format!("{field}.step"), step, format!("gives {n:.3e} values from {from} to {to}: at most {MAX_AXIS}")));
+                        return Err(bad(
+                            &format!("{field}.step"),
+                            step,
+                            format!("gives {n:.3e} values from {from} to {to}: at most {MAX_AXIS}"),
+                        ));
                     }
                     let n = n as usize;
                     let snap = 1e-9 * to.abs().max(step);
@@ -469,7 +473,9 @@ impl Sweep {
             return Err(bad(
                 "run.steps_per_rev",
                 r.steps_per_rev,
-                format!("must be a power of two in {MIN_STEPS_PER_REV}..={MAX_STEPS_PER_REV} (raised further where the kept modes need it)"),
+                format!(
+                    "must be a power of two in {MIN_STEPS_PER_REV}..={MAX_STEPS_PER_REV} (raised further where the kept modes need it)"
+                ),
             ));
         }
         if !(r.tolerance > 0.0 && r.tolerance <= 0.1) {

@@ -95,7 +95,7 @@ pub fn refuse_inputs(flag: &str, shown: &Path, outputs: &[PathBuf], inputs: &[Pa
     for o in outputs {
         for i in inputs {
             if same_file(o, i) {
-                let what = if o.as_path() == shown { String::new() } else { format!(" (through {})", o.display()) };
+                let what = if o.as_path() == shown { String::new() } else { format!(" (it would write {})", o.display()) };
                 return Err(Error::invalid(
                     flag,
                     shown.display(),
