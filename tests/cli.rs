@@ -258,3 +258,50 @@ fn a_free_rotor_runs_in_modes_simulate_and_compare() {
     assert_eq!(c["full"]["status"], "ok");
     assert!(c["worst_over_allowance"].as_f64().unwrap() <= 1.0, "{}", c["worst_over_allowance"]);
 }
+
+#[test]
+fn compare_refuses_bad_reduced_options_before_the_full_order_and_never_passes_a_diverged_case() {
+    // Issue 21: `--modes 0`, `--crack-iterations 0`, `--cutoff-hz -1` were refused only after the
+    // full order had run for seconds. Every reduced option is now checked first: exit 2 with the
+    // flag named, in well under the ~7 s of the default full-order run (bound 2 s: the binary's
+    // start and, for the cutoff below the lowest mode, the reduced basis, 0.15 s measured).
+    for (args, flag) in [
+        (vec!["--modes", "0"], "--modes"),
+        (vec!["--crack-iterations", "0"], "--crack-iterations"),
+        (vec!["--cutoff-hz", "-1"], "--cutoff-hz"),
+        (vec!["--periodic-starts", "17"], "--periodic-starts"),
+        (vec!["--cutoff-hz", "0.1"], "--cutoff-hz"),
+    ] {
+        let t0 = std::time::Instant::now();
+        let out = bin().arg("compare").args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(flag), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}: nothing printed on refusal");
+        assert!(t0.elapsed().as_secs_f64() < 2.0, "{args:?}: refused after {:?}", t0.elapsed());
+    }
+    // A case both models stop on (0.1 m eccentricity of D2: a journal reaches the magnet within
+    // a revolution): nothing is compared, so nothing passes: `worst_over_allowance` is null,
+    // `not_compared` says why, exit 3; the text says so and leaks no Debug formatting.
+    let dir = std::env::temp_dir().join(format!("rotorsweep-cli-cmp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ecc.json");
+    let mut v: serde_json::Value = serde_json::from_str(rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
+    v["discs"][1]["eccentricity"] = 0.1.into();
+    std::fs::write(&path, v.to_string()).unwrap();
+    let p = path.display().to_string();
+    let out = bin().args(["compare", "--model", &p, "--max-revs", "3", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let c: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(c["full"]["status"], "diverged");
+    assert!(c["worst_over_allowance"].is_null(), "{}", c["worst_over_allowance"]);
+    assert!(c["not_compared"].as_str().unwrap().contains("full order diverged"), "{}", c["not_compared"]);
+    assert_eq!(c["deviations"].as_array().unwrap().len(), 0);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nothing compared"));
+    let out = bin().args(["compare", "--model", &p, "--max-revs", "3"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("NOT COMPARED") && !text.contains("passes"), "{text}");
+    assert!(text.contains("reduced f64") && !text.contains("Some("), "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

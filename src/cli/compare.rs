@@ -3,9 +3,10 @@
 //! `docs/REDUCED.md`: 1X–4X within 2 %, or within 0.1 % of the channel's 1X where the harmonic is
 //! below 5 % of 1X).
 
-use super::simulate::{configure, run_case, run_reduced_case, CaseReport, PositionHarmonics, ReducedArgs, RunArgs};
+use super::simulate::{configure, run_case, run_reduced_case_on, CaseReport, PositionHarmonics, ReducedArgs, RunArgs};
 use super::{emit, load_model};
 use crate::error::{Error, Result};
+use crate::sim::steady::RunStatus;
 use crate::spectrum::Harmonic;
 use clap::Args;
 use serde::Serialize;
@@ -66,8 +67,12 @@ pub struct Comparison {
     pub reduced: CaseReport,
     /// Every channel and harmonic 0X…8X.
     pub deviations: Vec<Deviation>,
-    /// Largest deviation over the allowance on 1X–4X (≤ 1 passes the criterion).
-    pub worst_over_allowance: f64,
+    /// Largest deviation over the allowance on 1X–4X (≤ 1 passes the criterion); `null` when
+    /// nothing was compared (either side diverged: a stopped run has no harmonics).
+    pub worst_over_allowance: Option<f64>,
+    /// Why nothing was compared, when nothing was (then the command exits 3); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub not_compared: Option<String>,
     /// Full-order wall time over reduced wall time [-].
     pub speedup: f64,
 }
@@ -132,24 +137,42 @@ pub fn position_deviations(full: &[PositionHarmonics], reduced: &[PositionHarmon
     (out, worst)
 }
 
+/// Why two reports cannot be compared, if they cannot: a side that diverged has no harmonics
+/// (its `positions` are empty), and an empty deviation list compares nothing. `None` when there
+/// is something to compare.
+pub fn not_compared(full: &CaseReport, reduced: &CaseReport, deviations: &[Deviation]) -> Option<String> {
+    let why = |side: &str, r: &CaseReport| {
+        format!("the {side} diverged ({}): it has no harmonics", r.stats.failure.as_deref().unwrap_or("stopped"))
+    };
+    match (full.status == RunStatus::Diverged, reduced.status == RunStatus::Diverged) {
+        (true, true) => Some(format!("{}; {}", why("full order", full), why("reduced model", reduced))),
+        (true, false) => Some(why("full order", full)),
+        (false, true) => Some(why("reduced model", reduced)),
+        (false, false) if deviations.is_empty() => Some("no channel of the two runs could be compared".into()),
+        _ => None,
+    }
+}
+
 fn render(c: &Comparison) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{}: full order {:.2} s ({} revs, {}), reduced {:?} {:.2} s ({} revs, {}, {} modes): {:.1}x faster",
+        "{}: full order {:.2} s ({} revs, {}), reduced {} {:.2} s ({} revs, {}, {} modes): {:.1}x faster",
         c.full.model,
         c.full.wall_s,
         c.full.revs_to_steady,
         c.full.status.as_str(),
-        c.reduced.reduced.as_ref().map(|r| r.precision),
+        c.reduced.reduced.as_ref().map(|r| r.precision.as_str()).unwrap_or("-"),
         c.reduced.wall_s,
         c.reduced.revs_to_steady,
         c.reduced.status.as_str(),
         c.reduced.reduced.as_ref().map(|r| r.mode_frequencies_hz.len()).unwrap_or(0),
         c.speedup
     );
-    let _ = writeln!(s, "{:>22} {:>3} {:>11} {:>11} {:>10} {:>10}  criterion", "channel", "kX", "full", "reduced", "rel", "rel to 1X");
+    if !c.deviations.is_empty() {
+        let _ = writeln!(s, "{:>22} {:>3} {:>11} {:>11} {:>10} {:>10}  criterion", "channel", "kX", "full", "reduced", "rel", "rel to 1X");
+    }
     for d in &c.deviations {
         let _ = writeln!(
             s,
@@ -167,7 +190,15 @@ fn render(c: &Comparison) -> String {
             }
         );
     }
-    let _ = writeln!(s, "worst deviation on 1X-4X: {:.3} of the allowance (<= 1 passes)", c.worst_over_allowance);
+    match (c.not_compared.as_deref(), c.worst_over_allowance) {
+        (None, Some(w)) => {
+            let verdict = if w <= 1.0 { "passes" } else { "FAILS" };
+            let _ = writeln!(s, "worst deviation on 1X-4X: {w:.3} of the allowance (<= 1 passes): {verdict}");
+        }
+        (why, _) => {
+            let _ = writeln!(s, "NOT COMPARED: {}; no deviation, no pass", why.unwrap_or("nothing to compare"));
+        }
+    }
     s
 }
 
@@ -177,18 +208,41 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     let rotor = configure(&base, a.psi, a.depths.as_deref())?;
     let opt = a.run.options(base.n_dof())?;
     let node = a.node.unwrap_or_else(|| rotor.response_point().1);
+    if node >= rotor.n_nodes() {
+        return Err(Error::invalid("--node", node, format!("must be a node index in 0..={}", rotor.n_nodes() - 1)));
+    }
+    // Every refusal before the full order's seconds of work: the reduced options (ranges), then
+    // the reduced basis (a cutoff that keeps no mode, modes that need more than the largest step
+    // count) and its run settings; only then do the two models run side by side.
     let ro = a.model_reduction.options(&opt, node)?;
+    let t0 = std::time::Instant::now();
+    let basis = crate::reduced::basis::build(&rotor, ro.steps_per_rev, ro.truncation)?;
+    crate::reduced::run::check_case(&basis, &ro.case)?;
     let (full, reduced) = std::thread::scope(|s| {
         let f = s.spawn(|| run_case(&rotor, &opt, node));
-        let r = run_reduced_case(&rotor, &ro);
+        let r = run_reduced_case_on(&rotor, &basis, &ro, t0);
         (f.join().map_err(|_| Error::Numerical("the full-order run panicked".into())), r)
     });
     let (full, _) = full??;
     let (reduced, _) = reduced?;
     let (deviations, worst) = deviations(&full, &reduced);
+    let not_compared = not_compared(&full, &reduced, &deviations);
     let speedup = full.wall_s / reduced.wall_s.max(1e-9);
-    let c = Comparison { full, reduced, deviations, worst_over_allowance: worst, speedup };
+    let worst_over_allowance = if not_compared.is_none() { Some(worst) } else { None };
+    let c = Comparison { full, reduced, deviations, worst_over_allowance, not_compared, speedup };
     emit(a.json, &c, render)?;
+    if let Some(why) = &c.not_compared {
+        return Err(Error::Flagged(format!("nothing compared: {why}")));
+    }
     c.full.flag()?;
-    c.reduced.flag()
+    c.reduced.flag()?;
+    // A deviation outside the allowance (or NaN) is a failed check, not a pass: exit 3 as
+    // `validate` does.
+    match c.worst_over_allowance {
+        Some(w) if w <= 1.0 => Ok(()),
+        w => Err(Error::Flagged(format!(
+            "the reduced model is outside its allowance on 1X-4X: worst {} of the allowance (<= 1 passes)",
+            w.map(|w| format!("{w:.3}")).unwrap_or("NaN".into())
+        ))),
+    }
 }

@@ -208,6 +208,31 @@ impl ReducedArgs {
                 format!("the reduced model needs at least {} steps per revolution", crate::reduced::basis::MIN_STEPS_PER_REV),
             ));
         }
+        // Every reduced option is checked here, before any computation (the basis, the full
+        // order of `compare`): a refusal after seconds of work is a late refusal. The ranges are
+        // those the basis and the kernel enforce (`reduced::basis`, `reduced::prepare`).
+        if let Some(m) = self.modes {
+            let max = crate::reduced::basis::MAX_MODES;
+            if !(1..=max).contains(&m) {
+                return Err(Error::invalid("--modes", m, format!("must be in 1..={max}")));
+            }
+        }
+        if let Some(f) = self.cutoff_hz {
+            if !(f.is_finite() && f > 0.0 && f <= 1e6) {
+                return Err(Error::invalid("--cutoff-hz", limits::num(f), "must be in (0, 1e6] Hz"));
+            }
+        }
+        if let Some(k) = self.crack_iterations {
+            if !(1..=64).contains(&k) {
+                return Err(Error::invalid("--crack-iterations", k, "must be in 1..=64"));
+            }
+        }
+        if let Some(p) = self.periodic_starts {
+            let max = crate::reduced::prepare::MAX_PERIODIC_STARTS;
+            if p > max {
+                return Err(Error::invalid("--periodic-starts", p, format!("must be in 0..={max}")));
+            }
+        }
         let truncation = match (self.modes, self.cutoff_hz) {
             (Some(m), _) => Truncation::Modes(m),
             (None, Some(f)) => Truncation::CutoffHz(f),
@@ -446,6 +471,19 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
 /// Run one case on the reduced model and summarize it in the full order's format.
 pub fn run_reduced_case(rotor: &Rotor, opt: &ReducedOptions) -> Result<(CaseReport, ReducedRun)> {
     let run = crate::reduced::run::run(rotor, opt)?;
+    Ok((reduced_report(rotor, opt.case.crack_mode, opt.case.node, &run), run))
+}
+
+/// As [`run_reduced_case`] on a basis built beforehand (`compare` builds it first, so that a
+/// refusal of the basis, e.g. a `--cutoff-hz` below the lowest mode, comes before the full
+/// order); `t0` is when the basis build started (the reported wall time includes it).
+pub fn run_reduced_case_on(
+    rotor: &Rotor,
+    basis: &crate::reduced::Basis,
+    opt: &ReducedOptions,
+    t0: std::time::Instant,
+) -> Result<(CaseReport, ReducedRun)> {
+    let run = crate::reduced::run::run_on(rotor, basis, opt, t0)?;
     Ok((reduced_report(rotor, opt.case.crack_mode, opt.case.node, &run), run))
 }
 

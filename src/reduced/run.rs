@@ -23,6 +23,16 @@ pub enum Precision {
     F64,
 }
 
+impl Precision {
+    /// The name used in JSON and messages (`f32`, `f64`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+}
+
 /// Steps per chunk of the driver (the result does not depend on it: tested).
 pub const DEFAULT_CHUNK: u32 = 4096;
 
