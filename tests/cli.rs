@@ -305,3 +305,44 @@ fn compare_refuses_bad_reduced_options_before_the_full_order_and_never_passes_a_
     assert!(text.contains("reduced f64") && !text.contains("Some("), "{text}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn simulate_raises_the_step_for_the_amb_loop_and_refuses_what_65536_steps_cannot_resolve() {
+    // Issue 21: `simulate` at 0.5 rad/s with 256 steps per revolution exited 3 "a journal
+    // reached the magnet" at step 1 (h = 0.049 s against the 66.9 Hz AMB closed-loop mode). The
+    // full order now raises the step (10 per period of that mode) and says so in `step_raised`:
+    // one revolution at 16384 steps, flagged only as not steady (one revolution is a transient).
+    let dir = std::env::temp_dir().join(format!("rotorsweep-cli-step-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
+    v["speed"] = 0.5.into();
+    let slow = dir.join("slow.json");
+    std::fs::write(&slow, v.to_string()).unwrap();
+    let out = bin()
+        .args(["simulate", "--steps-per-rev", "256", "--max-revs", "1", "--record-revs", "1", "--json", "--model"])
+        .arg(&slow)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["status"], "not_steady", "{}", j["stats"]);
+    assert_eq!(j["steps_per_rev"], 16384);
+    assert_eq!(j["step_raised"]["requested_steps_per_rev"], 256);
+    assert_eq!(j["stats"]["touchdown"], false);
+    assert_eq!(j["stats"]["unconverged_steps"], 0);
+    // Ten times the P gain at 0.1 rad/s: its AMB mode (422 Hz) would need more than 65536 steps
+    // per revolution: exit 2 naming `--steps-per-rev`, before any step (bound 2 s).
+    v["speed"] = 0.1.into();
+    for a in v["ambs"].as_array_mut().unwrap() {
+        a["p_gain"] = (a["p_gain"].as_f64().unwrap() * 10.0).into();
+    }
+    let stiff = dir.join("stiff.json");
+    std::fs::write(&stiff, v.to_string()).unwrap();
+    let t0 = std::time::Instant::now();
+    let out = bin().args(["simulate", "--steps-per-rev", "256", "--model"]).arg(&stiff).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--steps-per-rev") && err.contains("65536"), "{err}");
+    assert!(t0.elapsed().as_secs_f64() < 2.0, "refused after {:?}", t0.elapsed());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -184,3 +184,57 @@ fn same_input_gives_bitwise_the_same_result() {
     assert_eq!(a.stats.iterations, b.stats.iterations);
     assert!(a.record.iter().zip(b.record.iter()).all(|(x, y)| x.to_bits() == y.to_bits()));
 }
+
+#[test]
+fn the_step_resolves_the_fastest_amb_closed_loop_mode() {
+    // Issue 21: at 0.5 rad/s and 256 steps per revolution (h = 0.049 s) the full order threw a
+    // journal into the magnet at step 1, an integrator failure reported as physics. The step now
+    // takes 10 steps per period of the fastest AMB closed-loop mode (`sim::steady::step_rule`):
+    // on the default rig the conical rigid-body pair on the bearings, |λ|/2π = 66.9 Hz at
+    // 18.1 rad/s (`rotorsweep modes`: f_n 66.905 Hz), so N ≥ 10 · 66.9 Hz / f_rot.
+    let r = rig(None);
+    let asm = Assembly::new(&r);
+    let st = equilibrium(&r, &asm).unwrap();
+    let f = rotorsweep::sim::steady::amb_mode_hz(&r, &asm, &st).unwrap().unwrap();
+    assert!((66.0..68.0).contains(&f), "fastest AMB mode {f} Hz");
+    // The seed paper's 512 steps at 18.1 rad/s are kept (256 would be enough: 232 needed).
+    let rule = rotorsweep::sim::steady::step_rule(&r, &asm, &st, 512).unwrap();
+    assert_eq!((rule.min_steps_per_rev, rule.steps_per_rev), (256, 512));
+    let rule = rotorsweep::sim::steady::step_rule(&r, &asm, &st, 64).unwrap();
+    assert_eq!(rule.steps_per_rev, 256);
+    // 0.5 rad/s: 10 · 66.9 · 2π / 0.5 = 8407 → 16384; 0.1 rad/s (the slowest allowed) → 65536.
+    for (speed, want) in [(0.5, 16384), (1.0, 8192), (0.1, 65536)] {
+        let mut s = Rotor::default_rig().spec;
+        s.speed = speed;
+        let slow = Rotor::new(s).unwrap();
+        let st = equilibrium(&slow, &Assembly::new(&slow)).unwrap();
+        let rule = rotorsweep::sim::steady::step_rule(&slow, &Assembly::new(&slow), &st, 256).unwrap();
+        assert_eq!(rule.steps_per_rev, want, "{speed} rad/s: {rule:?}");
+    }
+    // Ten times the P gain stiffens the AMB modes beyond what 65536 steps resolve at 0.1 rad/s:
+    // refused before any step, naming the flag, never run into a false touchdown.
+    let mut s = Rotor::default_rig().spec;
+    s.speed = 0.1;
+    for a in &mut s.ambs {
+        a.p_gain *= 10.0;
+    }
+    let stiff = Rotor::new(s).unwrap();
+    let asm = Assembly::new(&stiff);
+    let st = equilibrium(&stiff, &asm).unwrap();
+    let err = rotorsweep::sim::steady::step_rule(&stiff, &asm, &st, 256).unwrap_err().to_string();
+    assert!(err.contains("--steps-per-rev") && err.contains("65536"), "{err}");
+    // The run itself at 0.5 rad/s from 256 requested: 16384 steps, no step at the iteration
+    // limit, nothing diverged or touched down (one revolution: the transient, flagged not steady).
+    let mut s = Rotor::default_rig().spec;
+    s.speed = 0.5;
+    let slow = Rotor::new(s).unwrap();
+    let mut o = options(CrackMode::Breathing, 1e-6);
+    o.step.steps_per_rev = 256;
+    o.max_revs = 1;
+    o.record_revs = 1;
+    let run = run(&slow, &o).unwrap();
+    assert_eq!(run.samples_per_rev, 16384);
+    assert_eq!(run.step_rule.requested_steps_per_rev, 256);
+    assert!(!run.stats.diverged && !run.stats.touchdown, "{:?}", run.stats);
+    assert_eq!(run.stats.unconverged_steps, 0, "{:?}", run.stats);
+}

@@ -50,7 +50,9 @@ pub struct RunArgs {
     /// Crack behaviour.
     #[arg(long, value_enum, default_value_t = CrackModeArg::Breathing)]
     pub crack_mode: CrackModeArg,
-    /// Time steps per revolution (power of two, 64…65536; 512 ⇒ 0.70° per step).
+    /// Time steps per revolution (power of two, 64…65536; 512 ⇒ 0.70° per step). The full order
+    /// raises it to 10 steps per period of the fastest AMB closed-loop mode (66.9 Hz on the
+    /// default rig: at least 256 at 18.1 rad/s, 16384 at 0.5 rad/s; docs/SIMULATION.md).
     #[arg(long, default_value_t = 512)]
     pub steps_per_rev: usize,
     /// Recorded revolutions (power of two, 1…64).
@@ -322,6 +324,10 @@ pub struct CaseReport {
     pub time_step_s: f64,
     /// Steps per revolution (= samples per revolution of the record).
     pub steps_per_rev: usize,
+    /// The full order's step rule, present only when it raised the requested steps per
+    /// revolution (to resolve the fastest AMB closed-loop mode, `docs/SIMULATION.md`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_raised: Option<crate::sim::steady::StepRule>,
     /// Recorded revolutions.
     pub record_revs: usize,
     /// Revolutions integrated before the record.
@@ -453,6 +459,7 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
         speed_rad_s: rotor.spec.speed,
         time_step_s: run.dt,
         steps_per_rev: run.samples_per_rev,
+        step_raised: (run.step_rule.steps_per_rev != run.step_rule.requested_steps_per_rev).then(|| run.step_rule.clone()),
         record_revs: run.revs,
         revs_to_steady: run.revs_to_steady,
         status: run.status(),
@@ -497,6 +504,7 @@ pub fn reduced_report(rotor: &Rotor, crack_mode: CrackMode, node: usize, run: &R
         speed_rad_s: rotor.spec.speed,
         time_step_s: run.h,
         steps_per_rev: run.steps_per_rev,
+        step_raised: None,
         record_revs: run.record_revs,
         revs_to_steady: run.revs_to_steady,
         status: run.status(),
@@ -545,6 +553,15 @@ pub fn render_case(r: &CaseReport) -> String {
         if r.stats.touchdown { format!(", TOUCHDOWN at {:?}", r.stats.touchdown_bearings) } else { String::new() },
         if r.stats.diverged { ", DIVERGED" } else { "" },
     );
+    if let Some(rule) = &r.step_raised {
+        let _ = writeln!(
+            s,
+            "steps per revolution raised from {} to {}: 10 steps per period of the fastest AMB closed-loop mode ({:.1} Hz)",
+            rule.requested_steps_per_rev,
+            rule.steps_per_rev,
+            rule.amb_mode_hz.unwrap_or(0.0)
+        );
+    }
     if r.positions.is_empty() {
         let _ = writeln!(s, "no harmonics: the run DIVERGED ({})", r.stats.failure.as_deref().unwrap_or("stopped"));
         return s;

@@ -398,11 +398,21 @@ impl FullOrder {
         if !converged {
             self.stats.unconverged_steps += 1;
         }
+        // A stop in a step whose iterations did not converge is reached by no solution of the
+        // equations: the message says so, so that an integrator failure is not read as physics.
+        let unconverged = if converged {
+            String::new()
+        } else {
+            format!(
+                " in a step whose iterations did not converge ({iters} of {}): a state no solution reaches, the integrator failed",
+                self.max_iterations
+            )
+        };
         if !x.iter().all(|v| v.is_finite()) {
-            return self.fail("non-finite displacements");
+            return self.fail(&format!("non-finite displacements{unconverged}"));
         }
         if self.beyond_gap(&x) {
-            return self.fail("a journal reached the magnet (beyond 0.999 of the nominal air gap)");
+            return self.fail(&format!("a journal reached the magnet (beyond 0.999 of the nominal air gap){unconverged}"));
         }
         for amb in &self.ambs {
             if (x[amb.dof_y].powi(2) + x[amb.dof_z].powi(2)).sqrt() >= amb.clearance {

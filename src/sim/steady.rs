@@ -10,9 +10,10 @@ use super::integrator::{FullOrder, RunStats, StepOptions};
 use crate::error::Result;
 use crate::model::assembly::Assembly;
 use crate::model::dof::{index, TX, UX, UY, UZ};
-use crate::model::statics::equilibrium;
+use crate::model::statics::{equilibrium, StaticState};
 use crate::model::Rotor;
 use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
 
 /// Steady-state settings.
 #[derive(Debug, Clone)]
@@ -73,6 +74,9 @@ pub struct SteadyRun {
     pub revs: usize,
     /// Sampling interval [s].
     pub dt: f64,
+    /// The step rule applied ([`step_rule`]): the requested steps per revolution, the fastest
+    /// AMB closed-loop mode and the fewest steps per revolution that resolve it.
+    pub step_rule: StepRule,
     /// Counters and flags.
     pub stats: RunStats,
     /// Wall time [s].
@@ -137,6 +141,108 @@ pub const MAX_RECORD_BYTES: usize = 1 << 30;
 /// model on one core at 30 µs per step.
 pub const MAX_STEPS: usize = 100_000_000;
 
+/// Steps per period of the fastest AMB closed-loop mode the full order takes at least.
+///
+/// HHT-α is unconditionally stable for the linear part, but the nonlinear AMB law (and the
+/// crack loop) is iterated by modified Newton on a matrix factored once, and the AMB closed-loop
+/// modes (the rotor carried by its bearings' P and D gains: 23.7–66.9 Hz on the default rig,
+/// ζ up to 0.24) are what a transient excites and what the PD law acts on. Measured on the
+/// default rig (issue 21): with h·ω_AMB = 0.29 (18.1 rad/s, 512 steps) to 1.29 no step hits the
+/// iteration limit; at 2.3–2.6 (64 steps at 18.1 rad/s, 2048 at 0.5 rad/s) 23–82 steps do, and
+/// at ≥ 4.8 the first steps throw a journal into the magnet, a step-size failure that used to
+/// be reported as physics. Ten steps per period (h·ω_AMB ≤ 2π/10 = 0.63) is the usual rule for a
+/// mode that must be resolved (its period error (hω)²/12 ≤ 3 %), 2–4× inside that onset.
+pub const STEPS_PER_AMB_PERIOD: f64 = 10.0;
+
+/// Share of a damped mode's stiffness energy in the AMBs' closed-loop springs (k_eff |x|² summed
+/// over the AMB axes, over Re xᴴ K x) from which the mode counts as an AMB closed-loop mode. On the
+/// default rig the four rigid-body modes on the bearings have 0.96–0.99, the first bending pair
+/// 0.05 and every higher mode ≤ 0.001: any threshold between separates them; ½ is "mostly the
+/// bearings".
+pub const AMB_MODE_ENERGY: f64 = 0.5;
+
+/// The full order's step rule for one rotor at its speed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StepRule {
+    /// Steps per revolution asked for.
+    pub requested_steps_per_rev: usize,
+    /// Undamped-equivalent natural frequency |λ|/2π of the fastest AMB closed-loop mode [Hz]
+    /// (`None`: the rotor has no AMB).
+    pub amb_mode_hz: Option<f64>,
+    /// Fewest steps per revolution (power of two) with [`STEPS_PER_AMB_PERIOD`] steps per period
+    /// of that mode: N ≥ 10 f_AMB / f_rot.
+    pub min_steps_per_rev: usize,
+    /// Steps per revolution used: the larger of the two.
+    pub steps_per_rev: usize,
+}
+
+/// The fastest AMB closed-loop mode of `rotor` at its speed [Hz]: the largest |λ|/2π among the
+/// damped modes of the linearized system whose stiffness energy lies at least
+/// [`AMB_MODE_ENERGY`] in the AMBs. `None` without AMBs.
+pub fn amb_mode_hz(rotor: &Rotor, asm: &Assembly, st: &StaticState) -> Result<Option<f64>> {
+    let n_amb = rotor.spec.ambs.len();
+    if n_amb == 0 {
+        return Ok(None);
+    }
+    let sys = crate::model::assembly::LinearSystem::new(rotor, asm, rotor.spec.speed, &st.ambs);
+    let k = sys.k.map(|v| Complex64::new(v, 0.0));
+    let axes: Vec<(usize, f64)> = rotor
+        .spec
+        .ambs
+        .iter()
+        .zip(&st.ambs)
+        .flat_map(|(a, (ly, lz))| [(index(a.node, UY), ly.k_eff), (index(a.node, UZ), lz.k_eff)])
+        .collect();
+    let is_amb = |m: &crate::modal::DampedMode| {
+        let x = DVector::from_column_slice(&m.shape);
+        let total = (x.adjoint() * &k * &x)[(0, 0)].re;
+        let amb: f64 = axes.iter().map(|&(d, ke)| ke * x[d].norm_sqr()).sum();
+        total > 0.0 && amb >= AMB_MODE_ENERGY * total
+    };
+    // Two closed-loop modes per AMB and plane, plus room for the axial and torsional modes that
+    // interleave; widened until the highest mode listed is no AMB mode (nothing above it cut off).
+    let mut count = 4 * n_amb + 4;
+    loop {
+        let modes = crate::modal::damped_modes(&sys, count)?;
+        let last_is_amb = modes.iter().max_by(|a, b| a.natural_frequency_hz.total_cmp(&b.natural_frequency_hz)).is_some_and(is_amb);
+        if !last_is_amb || modes.len() < count || count >= 100 {
+            return Ok(modes.iter().filter(|m| is_amb(m)).map(|m| m.natural_frequency_hz).reduce(f64::max));
+        }
+        count *= 2;
+    }
+}
+
+/// Fewest steps per revolution (a power of two ≥ 64) with [`STEPS_PER_AMB_PERIOD`] steps per
+/// period of a mode of `mode_hz` at `speed` [rad/s].
+pub fn resolving_steps(speed: f64, mode_hz: f64) -> usize {
+    let need = (STEPS_PER_AMB_PERIOD * mode_hz * std::f64::consts::TAU / speed).ceil();
+    if !(need.is_finite()) || need > (1u64 << 40) as f64 {
+        return usize::MAX;
+    }
+    (need as usize).max(64).next_power_of_two()
+}
+
+/// The step rule of `rotor` for `requested` steps per revolution: raised to resolve the fastest
+/// AMB closed-loop mode with [`STEPS_PER_AMB_PERIOD`] steps (as the reduced model raises its step
+/// to keep RK4 stable, `reduced::basis`). Refused, naming `--steps-per-rev`, when that needs more
+/// than 65536 steps per revolution (a speed too low for this rotor's AMB loop).
+pub fn step_rule(rotor: &Rotor, asm: &Assembly, st: &StaticState, requested: usize) -> Result<StepRule> {
+    let f = amb_mode_hz(rotor, asm, st)?;
+    let min = f.map(|f| resolving_steps(rotor.spec.speed, f)).unwrap_or(64);
+    if min > 1 << 16 {
+        return Err(crate::Error::invalid(
+            "--steps-per-rev",
+            requested,
+            format!(
+                "the full order needs {STEPS_PER_AMB_PERIOD} steps per period of the fastest AMB closed-loop mode ({:.1} Hz), more than 65536 steps per revolution at {} rad/s: raise the speed",
+                f.unwrap_or(0.0),
+                crate::model::limits::num(rotor.spec.speed)
+            ),
+        ));
+    }
+    Ok(StepRule { requested_steps_per_rev: requested, amb_mode_hz: f, min_steps_per_rev: min, steps_per_rev: requested.max(min) })
+}
+
 /// Bytes of the record of a run.
 pub fn record_bytes(n_dof: usize, steps_per_rev: usize, record_revs: usize) -> usize {
     n_dof.saturating_mul(steps_per_rev).saturating_mul(record_revs).saturating_mul(8)
@@ -170,9 +276,40 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
     }
     let asm = Assembly::new(rotor);
     let st = equilibrium(rotor, &asm)?;
-    let mut sim = FullOrder::new(rotor, &asm, &st, &opt.step)?;
+    // The step resolves the AMB loop (`step_rule`); the bounds are checked again at the step used,
+    // before anything is integrated or the record allocated.
+    let rule = step_rule(rotor, &asm, &st, opt.step.steps_per_rev)?;
+    let n = rule.steps_per_rev;
+    if n != opt.step.steps_per_rev {
+        let why = format!(
+            "raised from {} to {n} to resolve the {:.1} Hz AMB mode",
+            rule.requested_steps_per_rev,
+            rule.amb_mode_hz.unwrap_or(0.0)
+        );
+        let bytes = record_bytes(rotor.n_dof(), n, opt.record_revs);
+        if bytes > MAX_RECORD_BYTES {
+            return Err(crate::Error::invalid(
+                "--steps-per-rev x --record-revs",
+                format!("{n} x {}", opt.record_revs),
+                format!(
+                    "the step {why}: the record would take {:.2} GB, more than {:.2} GB: lower --record-revs",
+                    bytes as f64 / 1e9,
+                    MAX_RECORD_BYTES as f64 / 1e9
+                ),
+            ));
+        }
+        if n.saturating_mul(opt.max_revs) > MAX_STEPS {
+            return Err(crate::Error::invalid(
+                "--steps-per-rev x --max-revs",
+                format!("{n} x {}", opt.max_revs),
+                format!("the step {why}: must be at most {MAX_STEPS} steps: lower --max-revs"),
+            ));
+        }
+    }
+    let mut step = opt.step.clone();
+    step.steps_per_rev = n;
+    let mut sim = FullOrder::new(rotor, &asm, &st, &step)?;
     let mon = monitored(rotor);
-    let n = opt.step.steps_per_rev;
     let mut prev: Option<Vec<Vec<f64>>> = None;
     let mut revs = 0;
     let mut steady = false;
@@ -233,6 +370,7 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
         samples_per_rev: n,
         revs: opt.record_revs,
         dt: sim.h,
+        step_rule: rule,
         stats: sim.stats.clone(),
         wall_s: t0.elapsed().as_secs_f64(),
     })
