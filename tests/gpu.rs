@@ -441,3 +441,48 @@ fn gpu_f32_and_f64_match_the_cpu_f64_reduced_model() {
         }
     }
 }
+
+#[test]
+#[cfg_attr(
+    rotorsweep_gpu_skip,
+    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
+)]
+fn kernel_twins_agree_on_the_motion_floor_and_the_touchdown_at_the_magnet() {
+    // Issue 21's two kernel branches, GPU against the f32 mirror (bit for bit on lavapipe): the
+    // default rig without gravity at ψ = 90°, whose axial and torsional channels carry only
+    // rounding (judged against the largest channel: `Real::MOTION_FLOOR`), and the same with
+    // 0.1 m of eccentricity on both discs, whose MB2 journal reaches the magnet (touchdown flag
+    // set before the stop). 7 revolutions at 512 steps/rev: the nominal point goes steady and
+    // records, the other stops in its first revolution.
+    let ctx = context();
+    let exact = bit_exact(&ctx);
+    let mut spec = Rotor::default_rig().spec;
+    spec.gravity = 0.0;
+    spec.cracks[1].angle = spec.cracks[0].angle + 90f64.to_radians();
+    let nominal = Rotor::new(spec.clone()).unwrap();
+    for d in &mut spec.discs {
+        d.eccentricity = 0.1;
+    }
+    let thrown = Rotor::new(spec).unwrap();
+    let basis = build(&nominal, 512, Truncation::StepLimit).unwrap();
+    let rotors = vec![nominal, thrown];
+    let mut o = options(1.0, 1.0, 1e-6);
+    (o.min_revs, o.max_revs, o.record_revs) = (1, 6, 1);
+    let opts = vec![o.clone(), o];
+    let steps = 7 * 512;
+    let mut cpu = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
+    on_cpu(&mut cpu, steps);
+    let (a, b) = (&cpu.state_ints[0], &cpu.state_ints[1]);
+    assert_eq!((a.steady, a.phase), (1, kernel::PHASE_DONE), "the gravity-free point goes steady: {a:?}");
+    assert!(a.revs < 6, "steady before the revolution limit: {a:?}");
+    assert_eq!(b.fail_code, kernel::FAIL_GAP, "{b:?}");
+    assert_eq!(b.flags & (kernel::FLAG_TOUCHDOWN << 1), kernel::FLAG_TOUCHDOWN << 1, "MB2 flagged: {b:?}");
+    let mut g = Ensemble::<f32>::new(&basis, &rotors, &opts).unwrap();
+    g.max_steps = steps as u64;
+    advance_gpu(&ctx, &mut g, &GpuOptions { chunk_steps: Some(steps), ..Default::default() }).unwrap();
+    compare("motion floor and touchdown", &g, &cpu, steps, exact, 1e-4);
+    for i in 0..2 {
+        assert_eq!(g.state_ints[i].flags, cpu.state_ints[i].flags, "point {i}: flags");
+        assert_eq!(g.state_ints[i].steady, cpu.state_ints[i].steady, "point {i}: steady");
+    }
+}

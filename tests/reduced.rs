@@ -486,3 +486,75 @@ fn periodic_restarts_reach_the_same_steady_state_in_a_few_revolutions() {
         }
     }
 }
+
+/// The default rig without gravity (a vertical rotor's case), ψ = 90°.
+fn gravity_free_psi90() -> Rotor {
+    rig_with(|s| {
+        s.gravity = 0.0;
+        s.cracks[1].angle = s.cracks[0].angle + 90f64.to_radians();
+    })
+}
+
+#[test]
+fn channels_that_do_not_move_do_not_hold_off_the_steady_state() {
+    // Issue 21: without gravity at ψ = 90° the axial and torsional channels carry only rounding
+    // (1e-26 m against 9e-8 m of lateral peak-to-peak); their change over their own peak-to-peak
+    // never fell below the tolerance and both models ended `not_steady` at 600 revolutions. A
+    // channel below MOTION_FLOOR (1e-12 in f64, 1e-6 in f32) of the largest peak-to-peak is now
+    // judged against the largest: both precisions of the reduced model and the full order end
+    // `ok` (measured: 5 and 66 revolutions), every last change within the tolerance.
+    let r = gravity_free_psi90();
+    let basis = build(&r, 512, Truncation::StepLimit).unwrap();
+    for precision in [Precision::F64, Precision::F32] {
+        let opt =
+            ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision, case: case(1.0, 1.0, 1e-6), chunk: 4096 };
+        let run = run_on(&r, &basis, &opt, std::time::Instant::now()).unwrap();
+        assert_eq!(run.status(), RunStatus::Ok, "{precision:?}: {} revs, {:?}", run.revs_to_steady, run.last_change);
+        assert!(run.revs_to_steady < 50, "{precision:?}: {} revs", run.revs_to_steady);
+        assert!(run.last_change.iter().all(|(_, c)| *c <= run.tolerance), "{precision:?}: {:?}", run.last_change);
+    }
+    let full = run(&r, &SteadyOptions::default()).unwrap();
+    assert_eq!(full.status(), RunStatus::Ok, "full order: {} revs, {:?}", full.revs_to_steady, full.last_change);
+    assert!(full.last_change.iter().all(|(_, c)| *c <= 1e-6), "{:?}", full.last_change);
+    // A run that is genuinely not steady is still flagged: the default rig stopped after 6
+    // revolutions (its slow torsional mode, 0.22 Hz at ζ = 0.5, needs ~40) in both models.
+    let nominal = Rotor::default_rig();
+    let nb = build(&nominal, 512, Truncation::StepLimit).unwrap();
+    let mut c = case(1.0, 1.0, 1e-6);
+    (c.max_revs, c.periodic_starts) = (6, 0);
+    let opt = ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision: Precision::F64, case: c, chunk: 4096 };
+    let red = run_on(&nominal, &nb, &opt, std::time::Instant::now()).unwrap();
+    assert_eq!(red.status(), RunStatus::NotSteady, "{:?}", red.last_change);
+    let o = SteadyOptions { max_revs: 6, ..Default::default() };
+    let full = run(&nominal, &o).unwrap();
+    assert_eq!(full.status(), RunStatus::NotSteady, "{:?}", full.last_change);
+    assert!(full.last_change.iter().any(|(_, c)| *c > 1e-6), "{:?}", full.last_change);
+}
+
+#[test]
+fn a_journal_at_the_magnet_is_flagged_as_touchdown_at_its_bearing() {
+    // Issue 21: 0.1 m of eccentricity on both discs throws the MB2 journal into the magnet; the
+    // reduced model stopped (`diverged`, "a journal reached the magnet") with every touchdown flag
+    // false, while the full order reported touchdown at MB2. A journal at the magnet is beyond
+    // its backup clearance, so both kernels (and the full order) set the AMB's touchdown flag
+    // before stopping: the record names MB2 (and only MB2) in both models.
+    let r = rig_with(|s| {
+        for d in &mut s.discs {
+            d.eccentricity = 0.1;
+        }
+    });
+    let basis = build(&r, 512, Truncation::StepLimit).unwrap();
+    for precision in [Precision::F64, Precision::F32] {
+        let opt =
+            ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision, case: case(1.0, 1.0, 1e-6), chunk: 4096 };
+        let run = run_on(&r, &basis, &opt, std::time::Instant::now()).unwrap();
+        assert_eq!(run.status(), RunStatus::Diverged, "{precision:?}");
+        assert!(run.stats.failure.as_deref().unwrap().contains("magnet"), "{:?}", run.stats.failure);
+        assert!(run.stats.touchdown, "{precision:?}: {:?}", run.stats);
+        assert_eq!(run.stats.touchdown_bearings, vec!["MB2".to_string()], "{precision:?}");
+    }
+    let o = SteadyOptions { max_revs: 3, ..Default::default() };
+    let full = run(&r, &o).unwrap();
+    assert_eq!(full.status(), RunStatus::Diverged);
+    assert_eq!(full.stats.touchdown_bearings, vec!["MB2".to_string()]);
+}

@@ -521,3 +521,37 @@ fn generated_cli_values_exit_0_or_2_with_the_flag_named() {
     }
     assert!(n_ok > 20, "some generated values are valid: {n_ok}");
 }
+
+#[test]
+fn a_sweep_point_stopped_at_the_magnet_names_its_touchdown_bearing() {
+    // Issue 21: `"grid": {"eccentricity_m": [[0.1], [0.1]]}` gave a `diverged` record ("a journal
+    // reached the magnet") with `touchdown: [false, false]`; the full order names MB2. The kernel
+    // now flags the AMB whose journal is at the magnet: the record says `[false, true]`.
+    let dir = scratch("ecc-sweep");
+    let mut s: Value =
+        serde_json::from_str(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/smoke.json")).unwrap()).unwrap();
+    s["grid"] = serde_json::json!({"eccentricity_m": [[0.1], [0.1]]});
+    let sweep = dir.join("ecc.json");
+    std::fs::write(&sweep, s.to_string()).unwrap();
+    let out_path = dir.join("ecc.jsonl");
+    let out = run_bounded(
+        &[
+            "run".into(),
+            sweep.display().to_string(),
+            "--backend".into(),
+            "cpu".into(),
+            "--format".into(),
+            "jsonl".into(),
+            "--out".into(),
+            out_path.display().to_string(),
+        ],
+        Duration::from_secs(120),
+    );
+    // Exit 0 or 3 (a flagged point): the exit rule for `run` is being settled in the same issue.
+    assert!(matches!(out.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&out_path).unwrap();
+    let rec: Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(rec["status"], "diverged", "{rec}");
+    assert_eq!(rec["touchdown"], serde_json::json!([false, true]), "{rec}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

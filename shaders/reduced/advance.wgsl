@@ -73,6 +73,16 @@ fn end_revolution(t: u32) {
         }
         if (si[t].revs >= 2u && !restart) {
             var all = true;
+            // The largest displacement channel's peak-to-peak; a channel below MOTION_FLOOR of it
+            // is judged against it (src/reduced/kernel.rs, Real::MOTION_FLOOR).
+            var big = R(0.0);
+            for (var ch = 0u; ch < nout; ch++) {
+                let p = st[t].mx[ch] - st[t].mn[ch];
+                if (p > big) {
+                    big = p;
+                }
+            }
+            let motion_floor = MOTION_FLOOR * big;
             for (var ch = 0u; ch < nout; ch++) {
                 var d = abs(st[t].cur[ch][0] - st[t].prev[ch][0]) / n;
                 for (var k = 1u; k < HARMONICS; k++) {
@@ -81,6 +91,9 @@ fn end_revolution(t: u32) {
                     d += R(2.0) * sqrt(dc * dc + ds * ds) / n;
                 }
                 var ptp = st[t].mx[ch] - st[t].mn[ch];
+                if (ptp < motion_floor) {
+                    ptp = big;
+                }
                 let tiny = TINY;
                 if (ptp < tiny) {
                     ptp = tiny;
@@ -190,18 +203,25 @@ fn advance(t: u32, n_steps: u32) {
             acc[i] = stage(t, &e, &vv, ji, dt_ref, it, i == 0u, &smp);
             vs[i] = vv;
             if (i == 0u) {
+                // Touchdown of every AMB first (a journal at the magnet is beyond its backup
+                // clearance), then the gap (src/reduced/kernel.rs, advance).
                 for (var a = 0u; a < lay.na; a++) {
                     let y = smp.journal[2u * a];
                     let z = smp.journal[2u * a + 1u];
-                    let s0 = traj[t].axis[2u * a].s0;
-                    let lim = GAP_FRACTION * s0;
+                    let lim = GAP_FRACTION * traj[t].axis[2u * a].s0;
+                    let at_magnet = abs(y) >= lim || abs(z) >= lim;
+                    if (at_magnet || sqrt(y * y + z * z) >= traj[t].clearance[a]) {
+                        si[t].flags |= FLAG_TOUCHDOWN << a;
+                    }
+                }
+                for (var a = 0u; a < lay.na; a++) {
+                    let y = smp.journal[2u * a];
+                    let z = smp.journal[2u * a + 1u];
+                    let lim = GAP_FRACTION * traj[t].axis[2u * a].s0;
                     if (!(abs(y) < lim && abs(z) < lim)) {
                         fail(t, FAIL_GAP);
                         stop = true;
                         break;
-                    }
-                    if (sqrt(y * y + z * z) >= traj[t].clearance[a]) {
-                        si[t].flags |= FLAG_TOUCHDOWN << a;
                     }
                 }
                 if (stop) {

@@ -365,7 +365,7 @@ impl CaseReport {
                 self.psi_deg.map(|p| format!("{p:.1} deg")).unwrap_or("-".into()),
                 st.as_str(),
                 self.stats.failure.as_deref().map(|f| format!(", {f}")).unwrap_or_default(),
-                if self.stats.touchdown { format!(", touchdown at {:?}", self.stats.touchdown_bearings) } else { String::new() },
+                if self.stats.touchdown { format!(", touchdown at {}", self.stats.touchdown_bearings.join(", ")) } else { String::new() },
             ))),
         }
     }
@@ -550,7 +550,7 @@ pub fn render_case(r: &CaseReport) -> String {
         r.mean_iterations,
         r.stats.max_iterations_in_step,
         r.wall_s,
-        if r.stats.touchdown { format!(", TOUCHDOWN at {:?}", r.stats.touchdown_bearings) } else { String::new() },
+        if r.stats.touchdown { format!(", TOUCHDOWN at {}", r.stats.touchdown_bearings.join(", ")) } else { String::new() },
         if r.stats.diverged { ", DIVERGED" } else { "" },
     );
     if let Some(rule) = &r.step_raised {

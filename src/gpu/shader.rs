@@ -87,6 +87,11 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         Precision::F64 => <f64 as Real>::CLOSE_TOL,
     };
     s.push_str(&format!("const CLOSE_TOL: R = {};\n", literal(precision, close)));
+    let motion = match precision {
+        Precision::F32 => <f32 as Real>::MOTION_FLOOR,
+        Precision::F64 => <f64 as Real>::MOTION_FLOOR,
+    };
+    s.push_str(&format!("const MOTION_FLOOR: R = {};\n", literal(precision, motion)));
     match precision {
         // Exponent bits: robust even where a compiler assumes no NaN in comparisons.
         Precision::F32 => s.push_str("fn finite(x: f32) -> bool { return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u; }\n"),

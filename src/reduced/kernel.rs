@@ -122,6 +122,15 @@ pub trait Real:
     /// slow support modes lose 4.6e-4 of an error per step, so f32 rounding of ≈ ε/4.6e-4 ≈ 1.3e-4
     /// of their amplitude is never damped out (`docs/REDUCED.md` §4).
     const STEADY_FLOOR: f64;
+    /// Floor of a channel's own motion in the steady-state check, relative to the largest
+    /// displacement channel's peak-to-peak (`end_revolution`): a channel below it (one no load
+    /// drives, e.g. axial and torsion without gravity at ψ = 90°) carries only the rounding of the
+    /// shared modal state, and its change is judged against the largest channel's peak-to-peak
+    /// instead of its own. 1e-12 in f64, 1e-6 in f32: measured rounding of such channels on the
+    /// default rig without gravity at ψ = 90° is 1e-19 (f64) and 3e-12 (f32) of the largest
+    /// channel, ≥ 1e6 below the floors; the smallest channel a load drives on the default rig
+    /// (the journals at 0.5 rad/s) is 3e-5 of it, above both (`docs/REDUCED.md` §4).
+    const MOTION_FLOOR: f64;
     /// From f64 (rounded to nearest).
     fn of(x: f64) -> Self;
     /// To f64 (exact).
@@ -137,10 +146,11 @@ pub trait Real:
 }
 
 macro_rules! real {
-    ($t:ty, $name:literal, $tol:literal, $floor:literal) => {
+    ($t:ty, $name:literal, $tol:literal, $floor:literal, $motion:literal) => {
         impl Real for $t {
             const CLOSE_TOL: Self = $tol;
             const STEADY_FLOOR: f64 = $floor;
+            const MOTION_FLOOR: f64 = $motion;
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             const NAME: &'static str = $name;
@@ -165,8 +175,8 @@ macro_rules! real {
         }
     };
 }
-real!(f32, "f32", 0.0, 1e-4);
-real!(f64, "f64", 0.0, 0.0);
+real!(f32, "f32", 0.0, 1e-4, 1e-6);
+real!(f64, "f64", 0.0, 0.0, 1e-12);
 
 fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
     if x < lo {
@@ -1461,6 +1471,17 @@ fn end_revolution<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &mut State<
         }
         if si.revs >= 2 && !restart {
             let mut all = true;
+            // The scale of the rotor's motion: the largest displacement channel's peak-to-peak.
+            // A channel that moves less than MOTION_FLOOR of it is judged against it (its own
+            // peak-to-peak is rounding noise, and so would be its relative change).
+            let mut big = T::ZERO;
+            for ch in 0..nout {
+                let p = st.mx[ch] - st.mn[ch];
+                if p > big {
+                    big = p;
+                }
+            }
+            let motion_floor = T::of(T::MOTION_FLOOR) * big;
             for ch in 0..nout {
                 // Σ_k |ΔX_k| bounds max_t |Δx(t)| of the band-limited change; over peak-to-peak.
                 let mut d = (st.cur[ch][0] - st.prev[ch][0]).abs() / n;
@@ -1470,6 +1491,9 @@ fn end_revolution<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &mut State<
                     d += T::of(2.0) * (dc * dc + ds * ds).sqrt() / n;
                 }
                 let mut ptp = st.mx[ch] - st.mn[ch];
+                if ptp < motion_floor {
+                    ptp = big;
+                }
                 let tiny = T::of(TINY);
                 if ptp < tiny {
                     ptp = tiny;
@@ -1588,17 +1612,26 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
             acc[i] = stage(lay, sh, tp, ti, st, si, &e, &vv, ji, dt_ref, it, if i == 0 { Some(&mut smp) } else { None });
             vs[i] = vv;
             if i == 0 {
-                // Journal checks on the sample.
+                // Journal checks on the sample: touchdown of every AMB first, then the gap. A
+                // journal at the magnet is beyond its backup clearance (clearance < nominal gap,
+                // validated), so the AMB(s) at the magnet are flagged as touched down before the
+                // run stops: the record names them (a step can carry a journal from inside the
+                // clearance to the magnet, and the stop used to leave every flag false).
                 for a in 0..lay.na as usize {
                     let (y, z) = (smp.journal[2 * a], smp.journal[2 * a + 1]);
-                    let s0 = tp.axis[2 * a].s0;
-                    let lim = T::of(GAP_FRACTION) * s0;
+                    let lim = T::of(GAP_FRACTION) * tp.axis[2 * a].s0;
+                    // False for NaN: a non-finite journal is a divergence, not a touchdown.
+                    let at_magnet = y.abs() >= lim || z.abs() >= lim;
+                    if at_magnet || (y * y + z * z).sqrt() >= tp.clearance[a] {
+                        si.flags |= FLAG_TOUCHDOWN << a;
+                    }
+                }
+                for a in 0..lay.na as usize {
+                    let (y, z) = (smp.journal[2 * a], smp.journal[2 * a + 1]);
+                    let lim = T::of(GAP_FRACTION) * tp.axis[2 * a].s0;
                     if !(y.abs() < lim && z.abs() < lim) {
                         fail(si, FAIL_GAP);
                         break 'steps;
-                    }
-                    if (y * y + z * z).sqrt() >= tp.clearance[a] {
-                        si.flags |= FLAG_TOUCHDOWN << a;
                     }
                 }
                 accumulate(lay, sh, st, s, &smp.values);

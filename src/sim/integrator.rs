@@ -411,16 +411,19 @@ impl FullOrder {
         if !x.iter().all(|v| v.is_finite()) {
             return self.fail(&format!("non-finite displacements{unconverged}"));
         }
-        if self.beyond_gap(&x) {
-            return self.fail(&format!("a journal reached the magnet (beyond 0.999 of the nominal air gap){unconverged}"));
-        }
+        // Touchdown before the gap: a journal at the magnet is beyond its backup clearance
+        // (clearance < nominal gap, validated), so a run that stops there names the bearing(s).
         for amb in &self.ambs {
-            if (x[amb.dof_y].powi(2) + x[amb.dof_z].powi(2)).sqrt() >= amb.clearance {
+            let at_magnet = [amb.dof_y, amb.dof_z].iter().any(|&d| x[d].abs() >= 0.999 * amb.law.s0);
+            if at_magnet || (x[amb.dof_y].powi(2) + x[amb.dof_z].powi(2)).sqrt() >= amb.clearance {
                 self.stats.touchdown = true;
                 if !self.stats.touchdown_bearings.contains(&amb.name) {
                     self.stats.touchdown_bearings.push(amb.name.clone());
                 }
             }
+        }
+        if self.beyond_gap(&x) {
+            return self.fail(&format!("a journal reached the magnet (beyond 0.999 of the nominal air gap){unconverged}"));
         }
         self.g_prev = self.internal_minus_external(&x, &v1, s1);
         self.x = x;

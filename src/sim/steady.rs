@@ -132,6 +132,16 @@ pub fn monitored(rotor: &Rotor) -> Vec<(String, usize)> {
     m
 }
 
+/// Floor of a monitored direction's own motion in the steady-state check, relative to the
+/// largest monitored peak-to-peak: a direction that moves less (axial and torsion of the default
+/// rig without gravity at ψ = 90°, which no load drives: 1e-23 m of rounding against 1e-7 m) is
+/// judged against the largest peak-to-peak instead of its own, whose ratio to its rounding never
+/// falls below a tolerance. 1e-12 lies 1e4 ε above the f64 rounding of a sum of terms of the
+/// largest motion's size and far below the smallest direction a load drives on the default rig
+/// (the journals at 0.5 rad/s, 3e-5 of D2); the reduced model's f64 kernel uses the same
+/// (`reduced::kernel::Real::MOTION_FLOOR`).
+pub const MOTION_FLOOR: f64 = 1e-12;
+
 /// Largest recorded time series [bytes]: every DOF at every recorded sample is kept
 /// (n_dof × steps_per_rev × record_revs f64), so the product is bounded before anything is
 /// allocated. 1 GiB is 3.2e5 samples of the default rig's 330 DOFs.
@@ -331,12 +341,22 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
             break;
         }
         if let Some(p) = &prev {
+            let ptps: Vec<f64> = cur
+                .iter()
+                .map(|c| {
+                    let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+                    hi - lo
+                })
+                .collect();
+            // The scale of the rotor's motion; a direction that moves less than MOTION_FLOOR of it
+            // carries only rounding and is judged against it instead of its own peak-to-peak.
+            let big = ptps.iter().copied().fold(0.0, f64::max);
             last_change = mon
                 .iter()
                 .enumerate()
                 .map(|(k, (name, _))| {
-                    let (lo, hi) = cur[k].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
-                    let ptp = (hi - lo).max(1e-300);
+                    let own = if ptps[k] < MOTION_FLOOR * big { big } else { ptps[k] };
+                    let ptp = own.max(1e-300);
                     let diff = cur[k].iter().zip(&p[k]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
                     (name.clone(), diff / ptp)
                 })
