@@ -258,3 +258,91 @@ fn a_free_rotor_runs_in_modes_simulate_and_compare() {
     assert_eq!(c["full"]["status"], "ok");
     assert!(c["worst_over_allowance"].as_f64().unwrap() <= 1.0, "{}", c["worst_over_allowance"]);
 }
+
+#[test]
+fn compare_refuses_bad_reduced_options_before_the_full_order_and_never_passes_a_diverged_case() {
+    // Issue 21: `--modes 0`, `--crack-iterations 0`, `--cutoff-hz -1` were refused only after the
+    // full order had run for seconds. Every reduced option is now checked first: exit 2 with the
+    // flag named, in well under the ~7 s of the default full-order run (bound 2 s: the binary's
+    // start and, for the cutoff below the lowest mode, the reduced basis, 0.15 s measured).
+    for (args, flag) in [
+        (vec!["--modes", "0"], "--modes"),
+        (vec!["--crack-iterations", "0"], "--crack-iterations"),
+        (vec!["--cutoff-hz", "-1"], "--cutoff-hz"),
+        (vec!["--periodic-starts", "17"], "--periodic-starts"),
+        (vec!["--cutoff-hz", "0.1"], "--cutoff-hz"),
+    ] {
+        let t0 = std::time::Instant::now();
+        let out = bin().arg("compare").args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(flag), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}: nothing printed on refusal");
+        assert!(t0.elapsed().as_secs_f64() < 2.0, "{args:?}: refused after {:?}", t0.elapsed());
+    }
+    // A case both models stop on (0.1 m eccentricity of D2: a journal reaches the magnet within
+    // a revolution): nothing is compared, so nothing passes: `worst_over_allowance` is null,
+    // `not_compared` says why, exit 3; the text says so and leaks no Debug formatting.
+    let dir = std::env::temp_dir().join(format!("rotorsweep-cli-cmp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ecc.json");
+    let mut v: serde_json::Value = serde_json::from_str(rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
+    v["discs"][1]["eccentricity"] = 0.1.into();
+    std::fs::write(&path, v.to_string()).unwrap();
+    let p = path.display().to_string();
+    let out = bin().args(["compare", "--model", &p, "--max-revs", "3", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let c: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(c["full"]["status"], "diverged");
+    assert!(c["worst_over_allowance"].is_null(), "{}", c["worst_over_allowance"]);
+    assert!(c["not_compared"].as_str().unwrap().contains("full order diverged"), "{}", c["not_compared"]);
+    assert_eq!(c["deviations"].as_array().unwrap().len(), 0);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nothing compared"));
+    let out = bin().args(["compare", "--model", &p, "--max-revs", "3"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("NOT COMPARED") && !text.contains("passes"), "{text}");
+    assert!(text.contains("reduced f64") && !text.contains("Some("), "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn simulate_raises_the_step_for_the_amb_loop_and_refuses_what_65536_steps_cannot_resolve() {
+    // Issue 21: `simulate` at 0.5 rad/s with 256 steps per revolution exited 3 "a journal
+    // reached the magnet" at step 1 (h = 0.049 s against the 66.9 Hz AMB closed-loop mode). The
+    // full order now raises the step (10 per period of that mode) and says so in `step_raised`:
+    // one revolution at 16384 steps, flagged only as not steady (one revolution is a transient).
+    let dir = std::env::temp_dir().join(format!("rotorsweep-cli-step-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
+    v["speed"] = 0.5.into();
+    let slow = dir.join("slow.json");
+    std::fs::write(&slow, v.to_string()).unwrap();
+    let out = bin()
+        .args(["simulate", "--steps-per-rev", "256", "--max-revs", "1", "--record-revs", "1", "--json", "--model"])
+        .arg(&slow)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["status"], "not_steady", "{}", j["stats"]);
+    assert_eq!(j["steps_per_rev"], 16384);
+    assert_eq!(j["step_raised"]["requested_steps_per_rev"], 256);
+    assert_eq!(j["stats"]["touchdown"], false);
+    assert_eq!(j["stats"]["unconverged_steps"], 0);
+    // Ten times the P gain at 0.1 rad/s: its AMB mode (422 Hz) would need more than 65536 steps
+    // per revolution: exit 2 naming `--steps-per-rev`, before any step (bound 2 s).
+    v["speed"] = 0.1.into();
+    for a in v["ambs"].as_array_mut().unwrap() {
+        a["p_gain"] = (a["p_gain"].as_f64().unwrap() * 10.0).into();
+    }
+    let stiff = dir.join("stiff.json");
+    std::fs::write(&stiff, v.to_string()).unwrap();
+    let t0 = std::time::Instant::now();
+    let out = bin().args(["simulate", "--steps-per-rev", "256", "--model"]).arg(&stiff).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--steps-per-rev") && err.contains("65536"), "{err}");
+    assert!(t0.elapsed().as_secs_f64() < 2.0, "refused after {:?}", t0.elapsed());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -50,7 +50,9 @@ pub struct RunArgs {
     /// Crack behaviour.
     #[arg(long, value_enum, default_value_t = CrackModeArg::Breathing)]
     pub crack_mode: CrackModeArg,
-    /// Time steps per revolution (power of two, 64…65536; 512 ⇒ 0.70° per step).
+    /// Time steps per revolution (power of two, 64…65536; 512 ⇒ 0.70° per step). The full order
+    /// raises it to 10 steps per period of the fastest AMB closed-loop mode (66.9 Hz on the
+    /// default rig: at least 256 at 18.1 rad/s, 16384 at 0.5 rad/s; docs/SIMULATION.md).
     #[arg(long, default_value_t = 512)]
     pub steps_per_rev: usize,
     /// Recorded revolutions (power of two, 1…64).
@@ -208,6 +210,31 @@ impl ReducedArgs {
                 format!("the reduced model needs at least {} steps per revolution", crate::reduced::basis::MIN_STEPS_PER_REV),
             ));
         }
+        // Every reduced option is checked here, before any computation (the basis, the full
+        // order of `compare`): a refusal after seconds of work is a late refusal. The ranges are
+        // those the basis and the kernel enforce (`reduced::basis`, `reduced::prepare`).
+        if let Some(m) = self.modes {
+            let max = crate::reduced::basis::MAX_MODES;
+            if !(1..=max).contains(&m) {
+                return Err(Error::invalid("--modes", m, format!("must be in 1..={max}")));
+            }
+        }
+        if let Some(f) = self.cutoff_hz {
+            if !(f.is_finite() && f > 0.0 && f <= 1e6) {
+                return Err(Error::invalid("--cutoff-hz", limits::num(f), "must be in (0, 1e6] Hz"));
+            }
+        }
+        if let Some(k) = self.crack_iterations {
+            if !(1..=64).contains(&k) {
+                return Err(Error::invalid("--crack-iterations", k, "must be in 1..=64"));
+            }
+        }
+        if let Some(p) = self.periodic_starts {
+            let max = crate::reduced::prepare::MAX_PERIODIC_STARTS;
+            if p > max {
+                return Err(Error::invalid("--periodic-starts", p, format!("must be in 0..={max}")));
+            }
+        }
         let truncation = match (self.modes, self.cutoff_hz) {
             (Some(m), _) => Truncation::Modes(m),
             (None, Some(f)) => Truncation::CutoffHz(f),
@@ -297,6 +324,10 @@ pub struct CaseReport {
     pub time_step_s: f64,
     /// Steps per revolution (= samples per revolution of the record).
     pub steps_per_rev: usize,
+    /// The full order's step rule, present only when it raised the requested steps per
+    /// revolution (to resolve the fastest AMB closed-loop mode, `docs/SIMULATION.md`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_raised: Option<crate::sim::steady::StepRule>,
     /// Recorded revolutions.
     pub record_revs: usize,
     /// Revolutions integrated before the record.
@@ -334,7 +365,7 @@ impl CaseReport {
                 self.psi_deg.map(|p| format!("{p:.1} deg")).unwrap_or("-".into()),
                 st.as_str(),
                 self.stats.failure.as_deref().map(|f| format!(", {f}")).unwrap_or_default(),
-                if self.stats.touchdown { format!(", touchdown at {:?}", self.stats.touchdown_bearings) } else { String::new() },
+                if self.stats.touchdown { format!(", touchdown at {}", self.stats.touchdown_bearings.join(", ")) } else { String::new() },
             ))),
         }
     }
@@ -428,6 +459,7 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
         speed_rad_s: rotor.spec.speed,
         time_step_s: run.dt,
         steps_per_rev: run.samples_per_rev,
+        step_raised: (run.step_rule.steps_per_rev != run.step_rule.requested_steps_per_rev).then(|| run.step_rule.clone()),
         record_revs: run.revs,
         revs_to_steady: run.revs_to_steady,
         status: run.status(),
@@ -449,6 +481,19 @@ pub fn run_reduced_case(rotor: &Rotor, opt: &ReducedOptions) -> Result<(CaseRepo
     Ok((reduced_report(rotor, opt.case.crack_mode, opt.case.node, &run), run))
 }
 
+/// As [`run_reduced_case`] on a basis built beforehand (`compare` builds it first, so that a
+/// refusal of the basis, e.g. a `--cutoff-hz` below the lowest mode, comes before the full
+/// order); `t0` is when the basis build started (the reported wall time includes it).
+pub fn run_reduced_case_on(
+    rotor: &Rotor,
+    basis: &crate::reduced::Basis,
+    opt: &ReducedOptions,
+    t0: std::time::Instant,
+) -> Result<(CaseReport, ReducedRun)> {
+    let run = crate::reduced::run::run_on(rotor, basis, opt, t0)?;
+    Ok((reduced_report(rotor, opt.case.crack_mode, opt.case.node, &run), run))
+}
+
 /// A reduced run summarized in the full order's format.
 pub fn reduced_report(rotor: &Rotor, crack_mode: CrackMode, node: usize, run: &ReducedRun) -> CaseReport {
     CaseReport {
@@ -459,6 +504,7 @@ pub fn reduced_report(rotor: &Rotor, crack_mode: CrackMode, node: usize, run: &R
         speed_rad_s: rotor.spec.speed,
         time_step_s: run.h,
         steps_per_rev: run.steps_per_rev,
+        step_raised: None,
         record_revs: run.record_revs,
         revs_to_steady: run.revs_to_steady,
         status: run.status(),
@@ -504,9 +550,18 @@ pub fn render_case(r: &CaseReport) -> String {
         r.mean_iterations,
         r.stats.max_iterations_in_step,
         r.wall_s,
-        if r.stats.touchdown { format!(", TOUCHDOWN at {:?}", r.stats.touchdown_bearings) } else { String::new() },
+        if r.stats.touchdown { format!(", TOUCHDOWN at {}", r.stats.touchdown_bearings.join(", ")) } else { String::new() },
         if r.stats.diverged { ", DIVERGED" } else { "" },
     );
+    if let Some(rule) = &r.step_raised {
+        let _ = writeln!(
+            s,
+            "steps per revolution raised from {} to {}: 10 steps per period of the fastest AMB closed-loop mode ({:.1} Hz)",
+            rule.requested_steps_per_rev,
+            rule.steps_per_rev,
+            rule.amb_mode_hz.unwrap_or(0.0)
+        );
+    }
     if r.positions.is_empty() {
         let _ = writeln!(s, "no harmonics: the run DIVERGED ({})", r.stats.failure.as_deref().unwrap_or("stopped"));
         return s;
