@@ -133,6 +133,9 @@ fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
     if m.format != Format::Jsonl {
         return Err(Error::invalid(field, "format json", "merge joins JSON Lines shards: run them with --format jsonl"));
     }
+    if m.data_file.is_empty() || m.data_file.contains('/') || m.data_file.starts_with('.') || m.data_file.ends_with(".manifest.json") {
+        return Err(damaged("data_file", m.data_file.clone(), "must name a data file beside the manifest".into()));
+    }
     if hash(&m.run.sweep) != m.run.sweep_hash {
         return Err(damaged("sweep", m.run.sweep_hash.clone(), "the sweep does not match its sweep_hash".into()));
     }
