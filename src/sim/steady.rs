@@ -237,6 +237,16 @@ pub fn resolving_steps(speed: f64, mode_hz: f64) -> usize {
 /// to keep RK4 stable, `reduced::basis`). Refused, naming `--steps-per-rev`, when that needs more
 /// than 65536 steps per revolution (a speed too low for this rotor's AMB loop).
 pub fn step_rule(rotor: &Rotor, asm: &Assembly, st: &StaticState, requested: usize) -> Result<StepRule> {
+    // The speed first (as `FullOrder::new` checks it): below it no step count is meaningful.
+    let min_speed = crate::model::limits::MIN_SIMULATION_SPEED;
+    let speed = rotor.spec.speed;
+    if speed.is_nan() || speed < min_speed {
+        return Err(crate::Error::invalid(
+            "speed",
+            crate::model::limits::num(speed),
+            format!("must be >= {min_speed} rad/s for a time simulation"),
+        ));
+    }
     let f = amb_mode_hz(rotor, asm, st)?;
     let min = f.map(|f| resolving_steps(rotor.spec.speed, f)).unwrap_or(64);
     if min > 1 << 16 {
