@@ -132,7 +132,7 @@ fn simulate_json_reports_harmonics_and_flags() {
 
 #[test]
 fn paper_writes_summary_table_and_pictures() {
-    // A short, coarse run (64 steps/rev, 3 revs, flagged not steady) only to exercise the outputs:
+    // A short, coarse run (64 steps/rev asked, 256 used; 3 revs, flagged not steady) only to exercise the outputs:
     // written, each case marked `not_steady`, and exit code 3 because the results are flagged.
     let dir = std::env::temp_dir().join(format!("rotorsweep-paper-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -160,7 +160,9 @@ fn paper_writes_summary_table_and_pictures() {
     let csv = std::fs::read_to_string(dir.join("timeseries_psi090.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(lines.next().unwrap(), "t_s,shaft_angle_rad,D2_y_m,D2_z_m,D2_axial_m,D2_torsion_rad,MB1_y_m,MB1_z_m,MB2_y_m,MB2_z_m");
-    assert_eq!(lines.count(), 64, "one recorded revolution at 64 samples");
+    // 64 steps/rev requested, raised to 256 by the full order's step rule (10 steps per period of
+    // the 66.9 Hz AMB closed-loop mode at 18.1 rad/s, docs/SIMULATION.md): one revolution.
+    assert_eq!(lines.count(), 256, "one recorded revolution at 256 samples");
     let png = std::fs::read(dir.join("orbit_D2_psi000.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     std::fs::remove_dir_all(&dir).unwrap();
