@@ -235,6 +235,32 @@ fn validate_checks_a_sweep_point_against_the_reduced_model_and_the_full_order() 
 }
 
 #[test]
+fn validate_never_passes_a_point_where_nothing_was_compared() {
+    // 0.1 m of disc unbalance throws a journal onto the magnet in every model (issue 21): no
+    // deviation exists, so the worst deviations are null, the text says NOT COMPARED and never
+    // "passes", the reasons are named, and the exit is 3.
+    let d = std::env::temp_dir().join(format!("rotorsweep-cli-{}-validate-diverged", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let sweep = d.join("k.json");
+    let spec = serde_json::json!({
+        "name": "diverged", "run": {"steps_per_rev": 256, "max_revs": 8, "record_revs": 1},
+        "grid": {"eccentricity_m": [[0.1], [0.1]]}
+    });
+    std::fs::write(&sweep, spec.to_string()).unwrap();
+    let out = bin().args(["validate", "--backend", "cpu", "--samples", "1", "--json"]).arg(&sweep).output().unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let p = &v["points"][0];
+    assert_eq!(v["precision"], "f32");
+    assert!(p["backend_worst_1x_2x"].is_null() && p["reduced_worst_over_allowance"].is_null(), "{p}");
+    assert!(p["failures"].as_array().unwrap().iter().any(|f| f.as_str().unwrap().contains("nothing compared")), "{p}");
+    let out = bin().args(["validate", "--backend", "cpu", "--samples", "1"]).arg(&sweep).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("NOT COMPARED") && !text.contains("passes") && text.contains("FAIL"), "{text}");
+}
+
+#[test]
 fn a_free_rotor_runs_in_modes_simulate_and_compare() {
     // `sweeps/free_rig.json` has no axial or torsional support: `modes` names its rigid-body
     // modes (0 Hz, flagged), the full order and the reduced model run it to steady state, and

@@ -253,8 +253,9 @@ fn a_run_killed_at_any_write_leaves_no_output_or_a_whole_one_and_resume_ends_byt
             let _ = std::fs::remove_dir_all(&d);
         }
     }
-    // 4 chunk commits; 7 renames (journal 5 times, data, manifest); 1 unlink of the old manifest.
-    assert_eq!(killed, 4 + 7 + 1);
+    // 4 chunk commits; 7 renames (journal 5 times, data, manifest); 2 unlinks (the old manifest,
+    // the journal).
+    assert_eq!(killed, 4 + 7 + 2);
 }
 
 #[test]
@@ -540,4 +541,49 @@ fn a_closed_pipe_ends_quietly_and_leaves_nothing() {
         assert!(names(&tmp).is_empty(), "{args:?}: nothing left in the temp folder: {:?}", names(&tmp));
         assert_eq!(names(&d), set(&["k.json", "many.json", "tmp"]));
     }
+}
+
+#[test]
+fn probed_aliases_mixed_splits_and_stale_manifests_are_refused_or_cleared() {
+    let d = scratch("probe");
+    write(&d, "k.json", &fast());
+    // Another output's hidden companions, and a manifest name, are never an output.
+    for out in [".o.jsonl.lock", ".o.jsonl.partial", ".o.jsonl.partial.json", ".o.jsonl.tmp-1", "o.manifest.json"] {
+        refused(&d, &["run", "k.json", "--out", out], "`--out`");
+        refused(&d, &["points", "k.json", "--out", out], "`--out`");
+    }
+    // Shards of two different splits never merge (ids would be lost or repeated).
+    for (out, split) in [("s.jsonl", 2), ("t.jsonl", 3)] {
+        for k in 0..split {
+            let s = format!("{k}/{split}");
+            assert!(run_in(&d, &["run", "k.json", "--out", out, "--shard", &s, "-q"], &[]).status.success());
+        }
+    }
+    for pair in [
+        ["t-00000-of-00003.jsonl", "s-00001-of-00002.jsonl"],
+        ["s-00000-of-00002.jsonl", "t-00001-of-00003.jsonl"],
+        ["s-00000-of-00002.jsonl", "t-00002-of-00003.jsonl"],
+    ] {
+        refused(&d, &["merge", pair[0], pair[1], "--out", "m.jsonl"], "another run");
+        assert!(!d.join("m.jsonl").exists());
+    }
+    // A JSON document or a points file replacing a JSON Lines output takes its manifest along.
+    assert!(run_in(&d, &["run", "k.json", "--out", "x.jsonl", "-q"], &[]).status.success());
+    assert!(run_in(&d, &["run", "k.json", "--out", "x.jsonl", "--format", "json", "-q"], &[]).status.success());
+    assert!(!d.join("x.manifest.json").exists(), "no manifest beside data it does not describe");
+    assert!(run_in(&d, &["run", "k.json", "--out", "y.jsonl", "-q"], &[]).status.success());
+    assert!(run_in(&d, &["points", "k.json", "--out", "y.jsonl"], &[]).status.success());
+    assert!(!d.join("y.manifest.json").exists());
+    // --resume keeps a finished output only when its manifest is the one this run writes.
+    assert!(run_in(&d, &["run", "k.json", "--out", "z.jsonl", "-q"], &[]).status.success());
+    let good = std::fs::read_to_string(d.join("z.manifest.json")).unwrap();
+    let mut v: Value = serde_json::from_str(&good).unwrap();
+    v["columns"] = json!(v["columns"].as_array().unwrap()[..3].to_vec());
+    std::fs::write(d.join("z.manifest.json"), serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let o = run_in(&d, &["run", "k.json", "--out", "z.jsonl", "--resume"], &[]);
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("recomputing"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(manifest(&d.join("z.manifest.json"))["columns"], serde_json::from_str::<Value>(&good).unwrap()["columns"]);
+    // `--out -` is standard output.
+    let o = run_in(&d, &["points", "k.json", "--out", "-"], &[]);
+    assert!(o.status.success() && o.stdout.iter().filter(|&&b| b == b'\n').count() == 8 && !d.join("-").exists());
 }

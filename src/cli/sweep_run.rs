@@ -55,7 +55,7 @@ pub struct RunSweepArgs {
     /// Points per chunk, the unit of streaming and of --resume (default: 256 on the CPU, 16384 on
     /// the GPU; results do not depend on it).
     #[arg(long)]
-    pub chunk_points: Option<usize>,
+    pub chunk_points: Option<i64>,
     /// No progress bar and no summary on stderr.
     #[arg(long, short)]
     pub quiet: bool,
@@ -129,7 +129,13 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
             precision
         );
     }
-    let o = JobOptions { format, shard, out: a.out.clone(), resume: a.resume, chunk_points: a.chunk_points, quiet: a.quiet };
+    let chunk_points = match a.chunk_points {
+        Some(n) if n < 1 => {
+            return Err(Error::invalid("--chunk-points", n, format!("must be in 1..={}", crate::sweep::job::MAX_CHUNK_POINTS)))
+        }
+        n => n.map(|n| n as usize),
+    };
+    let o = JobOptions { format, shard, out: a.out.clone(), resume: a.resume, chunk_points, quiet: a.quiet };
     let s = run_job(&sweep, &engine, precision, &o)?;
     let diverged = s.status_counts.get("diverged").copied().unwrap_or(0);
     let all_diverged = !s.already_complete && s.points > 0 && diverged == s.points;
@@ -227,8 +233,11 @@ pub fn points(a: &PointsArgs) -> Result<()> {
             write(&mut f).map_err(Error::sink(&p))
         }
         Target::File(out) => {
-            refuse_inputs("--out", &out, &[out.clone(), lock_path(&out)], &sweep.inputs)?;
+            let manifest = crate::sweep::output::manifest_path(&out);
+            refuse_inputs("--out", &out, &[out.clone(), lock_path(&out), manifest.clone()], &sweep.inputs)?;
             let _lock = OutputLock::acquire("--out", &out)?;
+            // A dataset's manifest beside the name no longer describes the file: it goes first.
+            crate::sweep::job::remove_manifest(&manifest)?;
             crate::sweep::output::write_atomic_with(&out, |w| write(w), |_| Ok(())).map_err(|e| match e {
                 Error::Io { cause, .. } => Error::invalid("--out", out.display(), format!("cannot be written: {cause}")),
                 other => other,

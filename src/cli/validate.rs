@@ -47,12 +47,16 @@ pub struct PointCheck {
     pub status: [String; 3],
     /// Backend vs CPU f64 reduced: every channel and harmonic.
     pub backend_vs_reduced: Vec<Deviation>,
-    /// Largest relative deviation of 1X and 2X (harmonics below 5 % of 1X relative to 1X).
-    pub backend_worst_1x_2x: f64,
+    /// Largest relative deviation of 1X and 2X (harmonics below 5 % of 1X relative to 1X); null
+    /// when nothing was compared (either run diverged).
+    pub backend_worst_1x_2x: Option<f64>,
     /// CPU f64 reduced vs full order.
     pub reduced_vs_full: Vec<Deviation>,
-    /// Worst deviation over the reduced model's allowance on 1X–4X (≤ 1 passes).
-    pub reduced_worst_over_allowance: f64,
+    /// Worst deviation over the reduced model's allowance on 1X–4X (≤ 1 passes); null when
+    /// nothing was compared (either run diverged).
+    pub reduced_worst_over_allowance: Option<f64>,
+    /// Why the point fails (empty: it passes).
+    pub failures: Vec<String>,
 }
 
 /// The result of `validate`.
@@ -60,8 +64,8 @@ pub struct PointCheck {
 pub struct Validation {
     /// Backend and adapter under test.
     pub backend: String,
-    /// Its precision.
-    pub precision: Precision,
+    /// Its precision (`f32` or `f64`).
+    pub precision: String,
     /// The points.
     pub points: Vec<PointCheck>,
 }
@@ -98,8 +102,6 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
     let eng = engine(a.backend, crate::gpu::shader::DEFAULT_WORKGROUP)?;
     let backend = format!("{} ({})", eng.name(), eng.describe());
     eprintln!("validating {k} of {n} points on {backend}, {precision:?}, against the CPU f64 reduced model and the full order");
-    let (under_test, _) = run_points(&sweep, &ids, precision, &eng)?;
-    let (reduced, _) = run_points(&sweep, &ids, Precision::F64, &Engine::Cpu)?;
     let r = &sweep.spec.run;
     let mut o = SteadyOptions::default();
     o.step.crack_mode = r.crack_mode;
@@ -108,50 +110,99 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
     o.min_revs = r.min_revs;
     o.max_revs = r.max_revs;
     o.record_revs = r.record_revs;
+    // Every full-order refusal before any run (the step rule and the record size of each point).
+    let rotors = ids.iter().map(|&id| full_order_checked(&sweep, id, &o)).collect::<Result<Vec<_>>>()?;
+    // The sweep's own checks first, named by their JSON paths (as `run` makes them).
+    crate::sweep::run::Runner::new(&sweep, Precision::F64, &Engine::Cpu).precheck()?;
+    let (under_test, _) = run_points(&sweep, &ids, precision, &eng)?;
+    let (reduced, _) = run_points(&sweep, &ids, Precision::F64, &Engine::Cpu)?;
     let mut points = Vec::new();
-    for ((&id, t), red) in ids.iter().zip(&under_test).zip(&reduced) {
-        let p = sweep.params(id);
-        let rotor = sweep.full_rotor_of(&p)?;
-        let (full, _) = run_case(&rotor, &o, sweep.node)?;
+    for (((&id, t), red), rotor) in ids.iter().zip(&under_test).zip(&reduced).zip(&rotors) {
+        let (full, _) = run_case(rotor, &o, sweep.node)?;
         let (bd, _) = position_deviations(&red.positions, &t.positions);
         let (rd, rw) = position_deviations(&full.positions, &red.positions);
+        let status: [String; 3] = [t.status.as_str().into(), red.status.as_str().into(), full.status.as_str().into()];
+        let backend_worst = (!bd.is_empty()).then(|| one_x_floor(&bd));
+        let reduced_worst = (!rd.is_empty()).then_some(rw);
+        let failures = failures(&status, backend_worst, reduced_worst);
         points.push(PointCheck {
             id,
-            params: p,
-            status: [t.status.as_str().into(), red.status.as_str().into(), full.status.as_str().into()],
-            backend_worst_1x_2x: one_x_floor(&bd),
+            params: sweep.params(id),
+            status,
+            backend_worst_1x_2x: backend_worst,
             backend_vs_reduced: bd,
             reduced_vs_full: rd,
-            reduced_worst_over_allowance: rw,
+            reduced_worst_over_allowance: reduced_worst,
+            failures,
         });
     }
-    let v = Validation { backend, precision, points };
+    let v = Validation { backend, precision: precision_name(precision).into(), points };
     emit(a.json, &v, render)?;
     // A failed check must not look like a pass: exit 3 (flagged) after the report.
-    let failed: Vec<String> = v
-        .points
-        .iter()
-        .filter(|p| {
-            // NaN fails too: it compares as neither ≤ nor >.
-            let within = |x: f64, limit: f64| x.partial_cmp(&limit).is_some_and(|o| o.is_le());
-            // A point where nothing could be compared (every run diverged) is no pass either.
-            p.status[0] != p.status[1]
-                || p.status[1] != p.status[2]
-                || p.backend_vs_reduced.is_empty()
-                || p.reduced_vs_full.is_empty()
-                || !within(p.backend_worst_1x_2x, BACKEND_TOLERANCE)
-                || !within(p.reduced_worst_over_allowance, 1.0)
-        })
-        .map(|p| p.id.to_string())
-        .collect();
+    let failed: Vec<String> =
+        v.points.iter().filter(|p| !p.failures.is_empty()).map(|p| format!("{} ({})", p.id, p.failures.join("; "))).collect();
     if failed.is_empty() {
         Ok(())
     } else {
-        Err(Error::Flagged(format!(
-            "validation failed at point(s) {}: statuses differ, nothing to compare (diverged), the backend is off the CPU f64 reduced model by more than {BACKEND_TOLERANCE:e} on 1X/2X of a channel, or the reduced model is outside its allowance against the full order",
-            failed.join(", ")
-        )))
+        Err(Error::Flagged(format!("validation failed at point(s) {}", failed.join(", "))))
     }
+}
+
+fn precision_name(p: Precision) -> &'static str {
+    match p {
+        Precision::F32 => "f32",
+        Precision::F64 => "f64",
+    }
+}
+
+/// The full-order rotor of point `id`, after the checks the full order makes before it runs
+/// (the step rule, the record's size), named in the sweep file's terms.
+fn full_order_checked(sweep: &Sweep, id: usize, o: &SteadyOptions) -> Result<crate::model::Rotor> {
+    let rotor = sweep.full_rotor_of(&sweep.params(id))?;
+    let asm = crate::model::assembly::Assembly::new(&rotor);
+    let st = crate::model::statics::equilibrium(&rotor, &asm)?;
+    let rule = crate::sim::steady::step_rule(&rotor, &asm, &st, o.step.steps_per_rev).map_err(|e| match e {
+        Error::Invalid { value, allowed, .. } => {
+            Error::Invalid { field: "run.steps_per_rev".into(), value, allowed: format!("{allowed} (validate's full order at point {id})") }
+        }
+        other => other,
+    })?;
+    let bytes = crate::sim::steady::record_bytes(rotor.n_dof(), rule.steps_per_rev, o.record_revs);
+    if bytes > crate::sim::steady::MAX_RECORD_BYTES {
+        return Err(Error::invalid(
+            "run.record_revs",
+            o.record_revs,
+            format!(
+                "validate's full order at point {id} would record {:.2} GB at {} steps per revolution",
+                bytes as f64 / 1e9,
+                rule.steps_per_rev
+            ),
+        ));
+    }
+    Ok(rotor)
+}
+
+/// Why a point fails: each reason that applies, in words.
+fn failures(status: &[String; 3], backend: Option<f64>, reduced: Option<f64>) -> Vec<String> {
+    // NaN fails too: it compares as neither ≤ nor >.
+    let within = |x: f64, limit: f64| x.partial_cmp(&limit).is_some_and(|o| o.is_le());
+    let mut f = Vec::new();
+    if status[0] != status[1] || status[1] != status[2] {
+        f.push(format!("statuses differ: backend {}, reduced {}, full order {}", status[0], status[1], status[2]));
+    }
+    match backend {
+        None => f.push("backend vs reduced: nothing compared (a run diverged)".into()),
+        Some(b) if !within(b, BACKEND_TOLERANCE) => {
+            f.push(format!("backend off the CPU f64 reduced model by {b:.2e} on 1X/2X (> {BACKEND_TOLERANCE:e})"))
+        }
+        _ => {}
+    }
+    match reduced {
+        None => f.push("reduced vs full order: nothing compared (a run diverged)".into()),
+        Some(r) if !within(r, 1.0) => f.push(format!("reduced model at {r:.3} of its allowance against the full order (> 1)")),
+        _ => {}
+    }
+    f
 }
 
 /// Largest 1X/2X deviation of the backend from the CPU f64 reduced model that passes: the f32
@@ -161,26 +212,32 @@ const BACKEND_TOLERANCE: f64 = 1e-3;
 fn render(v: &Validation) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let _ = writeln!(s, "backend {} ({:?}) vs CPU f64 reduced vs full order", v.backend, v.precision);
+    let _ = writeln!(s, "backend {} ({}) vs CPU f64 reduced vs full order", v.backend, v.precision);
     for p in &v.points {
+        let worst = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map(f).unwrap_or_else(|| "NOT COMPARED (a run diverged)".into());
         let _ = writeln!(
             s,
-            "\npoint {} {}: status {} / {} / {}; backend vs reduced: worst 1X/2X {:.2e}; reduced vs full: {:.3} of the allowance (<= 1 passes)",
+            "\npoint {} {}: status {} / {} / {}; backend vs reduced: {}; reduced vs full: {}",
             p.id,
             serde_json::to_string(&p.params).unwrap_or_default(),
-            p.status[0], p.status[1], p.status[2], p.backend_worst_1x_2x, p.reduced_worst_over_allowance
+            p.status[0],
+            p.status[1],
+            p.status[2],
+            worst(p.backend_worst_1x_2x, &|b| format!("worst 1X/2X {b:.2e} (<= {BACKEND_TOLERANCE:e} passes)")),
+            worst(p.reduced_worst_over_allowance, &|r| format!("{r:.3} of the allowance (<= 1 passes)")),
         );
-        let _ = writeln!(
-            s,
-            "{:>22} {:>3} {:>11} {:>11} {:>11} {:>10} {:>10}",
-            "channel", "kX", "full", "reduced", "backend", "red/full", "back/red"
-        );
-        for (r, b) in p.reduced_vs_full.iter().zip(&p.backend_vs_reduced) {
-            let _ = writeln!(
-                s,
-                "{:>22} {:>3} {:>11.4e} {:>11.4e} {:>11.4e} {:>10.2e} {:>10.2e}",
-                r.channel, r.order, r.full, r.reduced, b.reduced, r.relative, b.relative
-            );
+        let _ = writeln!(s, "{}", if p.failures.is_empty() { "  PASS".to_string() } else { format!("  FAIL: {}", p.failures.join("; ")) });
+        for (name, rows, a, b) in [
+            ("reduced vs full order", &p.reduced_vs_full, "full", "reduced"),
+            ("backend vs reduced", &p.backend_vs_reduced, "reduced", "backend"),
+        ] {
+            if rows.is_empty() {
+                continue;
+            }
+            let _ = writeln!(s, "  {name}:\n{:>22} {:>3} {:>11} {:>11} {:>10}", "channel", "kX", a, b, "relative");
+            for d in rows.iter() {
+                let _ = writeln!(s, "{:>22} {:>3} {:>11.4e} {:>11.4e} {:>10.2e}", d.channel, d.order, d.full, d.reduced, d.relative);
+            }
         }
     }
     s

@@ -97,7 +97,13 @@ fn complete_already(
         && man.run.first_id == range.start
         && man.run.end_id == range.end
         && man.records == range.len();
-    same && file_hash(data).map(|h| h == man.data_hash).unwrap_or(false) && super::merge::check_ids(data, range.start, range.end).is_ok()
+    let s = &sweep.rotor.spec;
+    let columns = super::dataset::flat_columns(s.cracks.len(), s.discs.len(), s.ambs.len(), sweep.spec.run.orbit_points);
+    let tolerance = Some(crate::reduced::run::effective_tolerance(precision, sweep.spec.run.tolerance));
+    let same = same && man.columns == columns && man.run.tolerance_applied == tolerance && man.run.points == sweep.len();
+    same && file_hash(data).map(|h| h == man.data_hash).unwrap_or(false)
+        && super::merge::check_ids(data, range.start, range.end)
+            .is_ok_and(|counts| counts == super::dataset::status_counts_of(&man.run.status_counts))
 }
 
 /// Run `sweep` (or `o.shard` of it) on `engine` at `precision` and write it as `o` says. The
@@ -117,11 +123,14 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
         return Err(Error::invalid("--resume", what, "resuming needs an output file (--out FILE): a stream cannot be continued"));
     }
     match (&target, o.shard) {
-        (Target::Stream(p), Some(_)) => {
+        (Target::Stream(p), Some(s)) => {
             return Err(Error::invalid(
                 "--shard",
-                p.display(),
-                "shards are written to files named NAME-KKKKK-of-NNNNN: give --out a file name",
+                format!("{}/{}", s.index, s.count),
+                format!(
+                    "shards are written to files named NAME-KKKKK-of-NNNNN, and --out {} is a stream: give --out a file name",
+                    p.display()
+                ),
             ))
         }
         (Target::Stdout, Some(_)) if o.format == Format::Jsonl => {
@@ -239,10 +248,7 @@ impl Job<'_> {
         }
         let (partial, journal) = partial_paths(&data);
         let manifest_file = manifest_path(&data);
-        let mut outputs = vec![data.clone(), partial.clone(), journal.clone(), lock_path(&data)];
-        if o.format == Format::Jsonl {
-            outputs.push(manifest_file.clone());
-        }
+        let outputs = vec![data.clone(), partial.clone(), journal.clone(), lock_path(&data), manifest_file.clone()];
         for p in &outputs[1..] {
             if std::fs::symlink_metadata(p).is_ok_and(|m| !m.is_file()) {
                 return Err(Error::invalid("--out", out.display(), format!("{} exists and is not a regular file: remove it", p.display())));
@@ -253,9 +259,12 @@ impl Job<'_> {
         let (backend, precision) = (self.engine.name(), self.precision);
         if o.resume && o.format == Format::Jsonl && data.exists() && complete_already(&data, self.sweep, backend, precision, o, &self.range)
         {
-            // A kill after the manifest was written may have left the journal.
-            let _ = std::fs::remove_file(&partial);
-            let _ = std::fs::remove_file(&journal);
+            // A kill after the manifest was written may have left this run's journal (another
+            // run's partial files are left as they are).
+            if Journal::read(&journal, &self.key).is_ok() {
+                let _ = std::fs::remove_file(&partial);
+                let _ = std::fs::remove_file(&journal);
+            }
             let mut s = self.summary(Some(data), &Journal::new(&self.key, self.range.start));
             s.already_complete = true;
             return Ok(s);
@@ -270,6 +279,12 @@ impl Job<'_> {
                     return Ok(self.summary(Some(data), &j));
                 }
             }
+        }
+        if o.resume && o.format == Format::Jsonl && data.exists() && !o.quiet {
+            eprintln!(
+                "{}: its manifest does not match this run or its data (checked: run, columns, hash, ids, statuses): recomputing",
+                data.display()
+            );
         }
         self.runner.precheck()?;
         let mut partial = Partial::open(&data, &self.key, self.range.start, o.resume)?;
@@ -299,10 +314,7 @@ impl Job<'_> {
                 // The old manifest goes first, then the data file replaces the old one, then its
                 // manifest appears: a data file is finished only beside a manifest whose hash it
                 // matches, and no state pairs a manifest with data it does not describe.
-                if manifest_file.exists() {
-                    super::fault::point("unlink");
-                    std::fs::remove_file(&manifest_file).map_err(Error::io(&manifest_file))?;
-                }
+                remove_manifest(&manifest_file)?;
                 if file_hash(&partial.path)? != j.hash {
                     return Err(Error::Numerical(format!(
                         "{} changed while it was written (its hash no longer matches its journal)",
@@ -313,6 +325,9 @@ impl Job<'_> {
                 self.write_manifest(&data, &data, &j)?;
             }
             Format::Json => {
+                // A manifest of an earlier JSON Lines output of this name does not describe this
+                // document: it goes first.
+                remove_manifest(&manifest_file)?;
                 let wrap = self.wrap(&j)?;
                 let p = partial.path.clone();
                 write_atomic_with(&data, |w| write_json_doc(w, std::io::BufReader::new(std::fs::File::open(&p)?), &wrap), |_| Ok(()))?;
@@ -330,6 +345,16 @@ impl Job<'_> {
         let text = serde_json::to_string_pretty(&m).map_err(|e| Error::Numerical(format!("cannot write the manifest: {e}")))? + "\n";
         write_atomic(&manifest_path(data), &text)
     }
+}
+
+/// Remove the manifest beside a data file about to be replaced (the output contract's first
+/// install step).
+pub fn remove_manifest(manifest: &Path) -> Result<()> {
+    if manifest.exists() {
+        super::fault::point("unlink");
+        std::fs::remove_file(manifest).map_err(Error::io(manifest))?;
+    }
+    Ok(())
 }
 
 /// An anonymous temporary file (created in the temp folder and unlinked at once): a kill leaves

@@ -105,6 +105,10 @@ impl Journal {
         if !Journal::seal_holds(text.trim_end()) {
             return Err(bad("the journal was changed after it was written (its seal does not match its fields)".into()));
         }
+        let times_ok = j.wall_s.is_finite() && j.wall_s >= 0.0 && j.gpu_s.is_none_or(|g| g.is_finite() && g >= 0.0);
+        if !times_ok {
+            return Err(bad(format!("the journal's times are not finite and >= 0 s ({} s, gpu {:?})", j.wall_s, j.gpu_s)));
+        }
         if j.run_key != key {
             return Err(bad(
                 "the partial run there belongs to another sweep, model, backend, precision, format, shard or kernel version".into()
@@ -246,6 +250,7 @@ impl Partial {
     pub fn finish(self) -> Result<()> {
         drop(self.file);
         let _ = std::fs::remove_file(&self.path);
+        super::fault::point("unlink");
         std::fs::remove_file(&self.journal_path).map_err(Error::io(&self.journal_path))
     }
 }

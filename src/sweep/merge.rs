@@ -49,7 +49,7 @@ fn manifests(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
             let m = manifest_path(p);
             if !m.exists() {
                 return Err(Error::invalid(
-                    "FILES",
+                    "INPUTS",
                     p.display(),
                     format!("has no manifest beside it ({}): is it a finished shard?", m.display()),
                 ));
@@ -60,7 +60,7 @@ fn manifests(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     out.sort();
     out.dedup();
     if out.is_empty() {
-        return Err(Error::invalid("FILES", format!("{inputs:?}"), "no shard manifests (*.manifest.json) found"));
+        return Err(Error::invalid("INPUTS", format!("{inputs:?}"), "no shard manifests (*.manifest.json) found"));
     }
     Ok(out)
 }
@@ -111,7 +111,8 @@ fn check_data(data: &Path, m: &Manifest) -> Result<BTreeMap<String, usize>> {
 fn shared(m: &Manifest) -> String {
     let run = Header {
         adapter: String::new(),
-        shard: None,
+        // The shard count is shared, the index is the shard's own.
+        shard: m.run.shard.map(|s| super::output::Shard { index: 0, count: s.count }),
         first_id: 0,
         end_id: 0,
         status_counts: BTreeMap::new(),
@@ -158,7 +159,22 @@ fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
         return Err(damaged("shard", format!("{}/{}", sh.index, sh.count), "the shard must be K/N with K < N".into()));
     }
     let r = sh.range(m.run.points);
-    if m.run.first_id != r.start || m.run.end_id != r.end || m.records != r.len() {
+    if m.records != r.len() {
+        return Err(damaged(
+            "records",
+            m.records.to_string(),
+            format!("shard {}/{} of {} points holds {} records", sh.index, sh.count, m.run.points, r.len()),
+        ));
+    }
+    let times_ok = m.run.wall_s.is_finite() && m.run.wall_s >= 0.0 && m.run.gpu_s.is_none_or(|g| g.is_finite() && g >= 0.0);
+    if !times_ok || (m.run.gpu_s.is_some() && m.run.backend != "gpu") {
+        return Err(damaged(
+            "wall_s",
+            format!("{} / gpu_s {:?}", m.run.wall_s, m.run.gpu_s),
+            "times must be finite and >= 0 s, gpu_s only on the gpu backend".into(),
+        ));
+    }
+    if m.run.first_id != r.start || m.run.end_id != r.end {
         return Err(damaged(
             "first_id",
             format!("ids {}..{} ({} records)", m.run.first_id, m.run.end_id, m.records),
@@ -186,7 +202,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         shards.push((p, m));
     }
     if shards.is_empty() {
-        return Err(Error::invalid("FILES", format!("{inputs:?}"), "no shard manifests (*.manifest.json) found"));
+        return Err(Error::invalid("INPUTS", format!("{inputs:?}"), "no shard manifests (*.manifest.json) found"));
     }
     let read: Vec<PathBuf> = shards.iter().flat_map(|(p, m)| [p.clone(), p.with_file_name(&m.data_file)]).collect();
     let outputs = match &target {
@@ -231,7 +247,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     }
     let missing: Vec<usize> = (0..n).filter(|&k| by_index[k].is_none()).collect();
     if !missing.is_empty() {
-        return Err(Error::invalid("FILES", format!("{} of {n} shards", n - missing.len()), format!("shards missing: {missing:?}")));
+        return Err(Error::invalid("INPUTS", format!("{} of {n} shards", n - missing.len()), format!("shards missing: {missing:?}")));
     }
     let order: Vec<&(PathBuf, Manifest)> = by_index.iter().map(|i| &shards[i.expect("checked")]).collect();
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();

@@ -246,19 +246,22 @@ fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
             };
             match (get("step")?, o.get("count")) {
                 (Some(step), None) => {
-                    let ordered = step > 0.0 && to >= from;
-                    if !ordered {
-                        return Err(bad(&format!("{field}.step"), step, "must be > 0, with to >= from"));
+                    if to < from {
+                        return Err(bad(&format!("{field}.to"), to, format!("must be >= from ({from}) in a step range")));
+                    }
+                    if !(step > 0.0) {
+                        return Err(bad(&format!("{field}.step"), step, "must be > 0"));
                     }
                     // from, from + step, … up to `to`, the last kept when within a relative 1e-9
                     // of `to` (0.1…0.3 by 0.1 ends at 0.3, not 0.30000000000000004).
                     let k = (to - from) / step;
                     let n = (k * (1.0 + 1e-9) + 1e-9).floor() + 1.0;
                     if !(n.is_finite() && n <= MAX_AXIS as f64) {
+                        let n = if n < 1e15 { format!("{n}") } else { format!("{n:.3e}") };
                         return Err(bad(
                             &format!("{field}.step"),
-                            step,
-                            format!("gives {n:.3e} values from {from} to {to}: at most {MAX_AXIS}"),
+                            format!("{step:e}"),
+                            format!("gives {n} values from {from:e} to {to:e}: at most {MAX_AXIS}"),
                         ));
                     }
                     let n = n as usize;

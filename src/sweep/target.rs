@@ -32,11 +32,20 @@ impl Target {
 /// in `/` names a folder and is refused, as is an existing folder, block device or socket, and a
 /// file whose folder does not exist or is not a folder.
 pub fn classify(flag: &str, out: Option<&Path>) -> Result<Target> {
-    let Some(out) = out else { return Ok(Target::Stdout) };
+    let Some(out) = out.filter(|o| o.as_os_str() != "-") else { return Ok(Target::Stdout) };
     let shown = out.display().to_string();
     let text = out.as_os_str().to_string_lossy();
     if text.is_empty() {
         return Err(Error::invalid(flag, "\"\"", "must name a file"));
+    }
+    let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let companion = name.starts_with('.')
+        && (name.ends_with(".partial") || name.ends_with(".partial.json") || name.ends_with(".lock") || name.contains(".tmp-"));
+    if companion {
+        return Err(Error::invalid(flag, &shown, "is a writer's hidden partial file, journal, lock or temporary: give a data file name"));
+    }
+    if name.ends_with(".manifest.json") {
+        return Err(Error::invalid(flag, &shown, "names a manifest (written beside a data file): give the data file's name (NAME.jsonl)"));
     }
     if text.ends_with('/') || text.ends_with("/.") || text.ends_with("/..") || text == "." || text == ".." {
         return Err(Error::invalid(flag, &shown, "names a folder: give a file name (e.g. data.jsonl)"));
