@@ -249,7 +249,7 @@ fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
                     if to < from {
                         return Err(bad(&format!("{field}.to"), to, format!("must be >= from ({from}) in a step range")));
                     }
-                    if !(step > 0.0) {
+                    if step <= 0.0 {
                         return Err(bad(&format!("{field}.step"), step, "must be > 0"));
                     }
                     // from, from + step, … up to `to`, the last kept when within a relative 1e-9
