@@ -207,7 +207,7 @@ pub struct PointsArgs {
 /// (the same columns as the dataset's, without results), streamed to standard output, a device
 /// or a FIFO, or written atomically to a file under its lock.
 pub fn points(a: &PointsArgs) -> Result<()> {
-    use crate::sweep::target::{classify, lock_path, refuse_inputs, OutputLock, Target};
+    use crate::sweep::target::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
     use std::io::Write;
     let sweep = Sweep::from_file(&a.sweep)?;
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
@@ -226,18 +226,14 @@ pub fn points(a: &PointsArgs) -> Result<()> {
         Target::Stdout => write(&mut std::io::stdout().lock()).map_err(Error::sink(std::path::Path::new("<stdout>"))),
         Target::Stream(p) => {
             refuse_inputs("--out", &p, std::slice::from_ref(&p), &sweep.inputs)?;
-            let mut f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(&p)
-                .map_err(|e| Error::invalid("--out", p.display(), format!("cannot be opened for writing: {e}")))?;
-            write(&mut f).map_err(Error::sink(&p))
+            write(&mut open_stream("--out", &p)?).map_err(Error::sink(&p))
         }
         Target::File(out) => {
             let manifest = crate::sweep::output::manifest_path(&out);
             refuse_inputs("--out", &out, &[out.clone(), lock_path(&out), manifest.clone()], &sweep.inputs)?;
             let _lock = OutputLock::acquire("--out", &out)?;
             // A dataset's manifest beside the name no longer describes the file: it goes first.
-            crate::sweep::job::remove_manifest(&manifest)?;
+            crate::sweep::output::remove_manifest(&manifest)?;
             crate::sweep::output::write_atomic_with(&out, |w| write(w), |_| Ok(())).map_err(|e| match e {
                 Error::Io { cause, .. } => Error::invalid("--out", out.display(), format!("cannot be written: {cause}")),
                 other => other,

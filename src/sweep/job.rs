@@ -8,11 +8,11 @@
 use super::dataset::{channel_columns, flat_line, header, nested_line};
 use super::journal::{Journal, Partial};
 use super::output::{
-    file_hash, manifest, manifest_path, partial_paths, rename_into, run_key, shard_path, write_atomic, write_atomic_with, Format, Manifest,
-    Shard,
+    file_hash, manifest, manifest_path, partial_paths, remove_manifest, rename_into, run_key, shard_path, write_atomic, write_atomic_with,
+    Format, Manifest, Shard,
 };
 use super::run::{Engine, Runner};
-use super::target::{classify, lock_path, refuse_inputs, OutputLock, Target};
+use super::target::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
 use super::Sweep;
 use crate::error::{Error, Result};
 use crate::reduced::Precision;
@@ -101,9 +101,8 @@ fn complete_already(
     let columns = super::dataset::flat_columns(s.cracks.len(), s.discs.len(), s.ambs.len(), sweep.spec.run.orbit_points);
     let tolerance = Some(crate::reduced::run::effective_tolerance(precision, sweep.spec.run.tolerance));
     let same = same && man.columns == columns && man.run.tolerance_applied == tolerance && man.run.points == sweep.len();
-    same && file_hash(data).map(|h| h == man.data_hash).unwrap_or(false)
-        && super::merge::check_ids(data, range.start, range.end)
-            .is_ok_and(|counts| counts == super::dataset::status_counts_of(&man.run.status_counts))
+    same && super::merge::check_records(data, range.start, range.end)
+        .is_ok_and(|(hash, counts)| hash == man.data_hash && counts == super::dataset::status_counts_of(&man.run.status_counts))
 }
 
 /// Run `sweep` (or `o.shard` of it) on `engine` at `precision` and write it as `o` says. The
@@ -146,11 +145,7 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
         Target::Stdout => job.write_stream(Path::new("<stdout>"), &mut std::io::stdout().lock()),
         Target::Stream(p) => {
             refuse_inputs("--out", &p, std::slice::from_ref(&p), &sweep.inputs)?;
-            let mut f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(&p)
-                .map_err(|e| Error::invalid("--out", p.display(), format!("cannot be opened for writing: {e}")))?;
-            job.write_stream(&p, &mut f)
+            job.write_stream(&p, &mut open_stream("--out", &p)?)
         }
     }
 }
@@ -274,7 +269,7 @@ impl Job<'_> {
             if let Ok(j) = Journal::read(&journal, &self.key) {
                 let whole = std::fs::metadata(&data).is_ok_and(|m| m.len() == j.bytes);
                 if j.done == self.range.len() && whole && j.verify(&data).is_ok() {
-                    self.write_manifest(&data, &data, &j)?;
+                    self.write_manifest(&data, &j)?;
                     std::fs::remove_file(&journal).map_err(Error::io(&journal))?;
                     return Ok(self.summary(Some(data), &j));
                 }
@@ -322,7 +317,7 @@ impl Job<'_> {
                     )));
                 }
                 rename_into(&partial.path, &data)?;
-                self.write_manifest(&data, &data, &j)?;
+                self.write_manifest(&data, &j)?;
             }
             Format::Json => {
                 // A manifest of an earlier JSON Lines output of this name does not describe this
@@ -337,24 +332,14 @@ impl Job<'_> {
         Ok(self.summary(Some(data), &j))
     }
 
-    /// Write the manifest of `data` (its bytes read from `bytes`), atomically.
-    fn write_manifest(&self, bytes: &Path, data: &Path, j: &Journal) -> Result<()> {
+    /// Write the manifest of `data` (holding the bytes `j` committed, checked by the caller),
+    /// atomically.
+    fn write_manifest(&self, data: &Path, j: &Journal) -> Result<()> {
         let (e, o) = (self.engine, self.o);
-        let m = manifest(self.sweep, o.format, bytes, o.shard, self.range.clone(), e.name(), &e.describe(), self.precision, j)?;
-        let m = Manifest { data_file: data.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default(), ..m };
+        let m = manifest(self.sweep, o.format, data, o.shard, self.range.clone(), e.name(), &e.describe(), self.precision, j)?;
         let text = serde_json::to_string_pretty(&m).map_err(|e| Error::Numerical(format!("cannot write the manifest: {e}")))? + "\n";
         write_atomic(&manifest_path(data), &text)
     }
-}
-
-/// Remove the manifest beside a data file about to be replaced (the output contract's first
-/// install step).
-pub fn remove_manifest(manifest: &Path) -> Result<()> {
-    if manifest.exists() {
-        super::fault::point("unlink");
-        std::fs::remove_file(manifest).map_err(Error::io(manifest))?;
-    }
-    Ok(())
 }
 
 /// An anonymous temporary file (created in the temp folder and unlinked at once): a kill leaves

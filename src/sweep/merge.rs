@@ -6,9 +6,10 @@
 //! is byte-identical to the unsharded run's. A device or FIFO as `--out` gets the data only.
 
 use super::dataset::{flat_columns, hash, Header};
+use super::dataset::{fnv1a64, fnv_text, FNV_OFFSET};
 use super::journal::record_head;
-use super::output::{file_hash, manifest_path, write_atomic, write_atomic_with, Format, Manifest};
-use super::target::{classify, lock_path, refuse_inputs, OutputLock, Target};
+use super::output::{file_hash, manifest_path, remove_manifest, write_atomic, write_atomic_with, Format, Manifest};
+use super::target::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
 use crate::error::{Error, Result};
 use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
@@ -65,18 +66,19 @@ fn manifests(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Check that `data` holds one record a line with ids `first…end − 1` in order; the status
-/// counts of its records.
-pub fn check_ids(data: &Path, first: usize, end: usize) -> Result<BTreeMap<String, usize>> {
+/// Check, in one read, that `data` holds one record a line with ids `first…end − 1` in order; the
+/// hash of its bytes and the status counts of its records.
+pub fn check_records(data: &Path, first: usize, end: usize) -> Result<(String, BTreeMap<String, usize>)> {
     let bad = |why: String| Error::invalid(data.display().to_string(), format!("ids {first}..{end}"), why);
     let mut f = std::io::BufReader::new(std::fs::File::open(data).map_err(Error::io(data))?);
-    let (mut next, mut line) = (first, Vec::new());
+    let (mut next, mut line, mut h) = (first, Vec::new(), FNV_OFFSET);
     let mut counts = BTreeMap::new();
     loop {
         line.clear();
         if f.read_until(b'\n', &mut line).map_err(Error::io(data))? == 0 {
             break;
         }
+        h = fnv1a64(h, &line);
         let head = record_head(&line).filter(|_| line.last() == Some(&b'\n'));
         let Some((id, status)) = head else { return Err(bad(format!("line {} is not a whole record", next - first + 1))) };
         if id != next {
@@ -88,7 +90,7 @@ pub fn check_ids(data: &Path, first: usize, end: usize) -> Result<BTreeMap<Strin
     if next != end {
         return Err(bad(format!("holds ids {first}..{next}")));
     }
-    Ok(super::dataset::status_counts_of(&counts))
+    Ok((fnv_text(h), super::dataset::status_counts_of(&counts)))
 }
 
 /// Check that `data` holds exactly the records of `m`: hash, count and ids; its status counts.
@@ -97,10 +99,15 @@ fn check_data(data: &Path, m: &Manifest) -> Result<BTreeMap<String, usize>> {
     if !data.is_file() {
         return Err(bad("the shard's data file is missing".into()));
     }
-    if file_hash(data)? != m.data_hash {
-        return Err(bad("its bytes do not match its manifest's data_hash (truncated or changed)".into()));
+    let changed = || bad("its bytes do not match its manifest's data_hash (truncated or changed)".into());
+    let (hash, counts) = match check_records(data, m.run.first_id, m.run.end_id) {
+        Ok(x) => x,
+        // Bytes that are not the manifest's say so first (the hash is read again only here).
+        Err(e) => return Err(if file_hash(data)? != m.data_hash { changed() } else { e }),
+    };
+    if hash != m.data_hash {
+        return Err(changed());
     }
-    let counts = check_ids(data, m.run.first_id, m.run.end_id)?;
     if super::dataset::status_counts_of(&m.run.status_counts) != counts {
         return Err(bad(format!("its records' statuses {counts:?} differ from its manifest's status_counts {:?}", m.run.status_counts)));
     }
@@ -270,11 +277,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     };
     let summary = MergeSummary { shards: n, records: m0.run.points, status_counts: counts.clone() };
     if let Target::Stream(p) = &target {
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .open(p)
-            .map_err(|e| Error::invalid("--out", p.display(), format!("cannot be opened for writing: {e}")))?;
-        join(&mut f).map_err(Error::sink(p))?;
+        join(&mut open_stream("--out", p)?).map_err(Error::sink(p))?;
         return Ok(summary);
     }
     let name = out.file_name().map(|x| x.to_string_lossy().to_string()).unwrap_or_else(|| "merged.jsonl".into());
@@ -290,10 +293,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     };
     // The output contract (sweeps/README.md): the old manifest goes, the data file is replaced,
     // then its manifest appears.
-    if out_manifest.exists() {
-        super::fault::point("unlink");
-        std::fs::remove_file(&out_manifest).map_err(Error::io(&out_manifest))?;
-    }
+    remove_manifest(&out_manifest)?;
     let mut data_hash = String::new();
     write_atomic_with(out, join, |tmp| {
         data_hash = file_hash(tmp)?;

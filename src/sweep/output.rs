@@ -169,6 +169,16 @@ pub fn run_key(sweep: &Sweep, backend: &str, precision: Precision, format: Forma
     )
 }
 
+/// Remove the manifest beside a data file about to be replaced (the output contract's first
+/// install step).
+pub fn remove_manifest(manifest: &Path) -> Result<()> {
+    if manifest.exists() {
+        super::fault::point("unlink");
+        std::fs::remove_file(manifest).map_err(Error::io(manifest))?;
+    }
+    Ok(())
+}
+
 /// FNV-1a 64 of a file's bytes, streamed.
 pub fn file_hash(path: &Path) -> Result<String> {
     use std::io::Read;
@@ -226,7 +236,8 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
     write_atomic_with(path, |w| w.write_all(text.as_bytes()), |_| Ok(()))
 }
 
-/// The manifest of a finished file (what `run` and `merge` write).
+/// The manifest of the finished file `data` whose bytes are the ones journal `j` committed (its
+/// `data_hash` is the journal's hash of them).
 #[allow(clippy::too_many_arguments)]
 pub fn manifest(
     sweep: &Sweep,
@@ -245,7 +256,7 @@ pub fn manifest(
         run: header(sweep, shard, range.clone(), backend, adapter.into(), precision, j),
         format,
         data_file: data.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default(),
-        data_hash: file_hash(data)?,
+        data_hash: j.hash.clone(),
         records: range.len(),
         seed: sample.map(|x| x.seed),
         method: sample.map(|x| serde_json::to_value(x.method).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()),

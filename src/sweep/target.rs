@@ -116,6 +116,14 @@ pub fn refuse_inputs(flag: &str, shown: &Path, outputs: &[PathBuf], inputs: &[Pa
     Ok(())
 }
 
+/// Open a stream target (a character device or a FIFO) as it is: no create, no truncate.
+pub fn open_stream(flag: &str, p: &Path) -> Result<std::fs::File> {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(p)
+        .map_err(|e| Error::invalid(flag, p.display(), format!("cannot be opened for writing: {e}")))
+}
+
 /// The lock file of an output: `.NAME.lock` beside it.
 pub fn lock_path(data: &Path) -> PathBuf {
     let name = data.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
