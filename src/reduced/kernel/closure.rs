@@ -1,0 +1,137 @@
+//! The crack closure line from the sign of K_I along the crack front, and the motion of its ends:
+//! twin of `shaders/reduced/closure.wgsl`, function for function.
+
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+use super::*;
+
+/// Lagrange weights at local coordinate t ∈ [0, 3] on 4 unit-spaced nodes.
+pub fn lagrange4<T: Real>(t: T) -> [T; 4] {
+    let one = T::ONE;
+    let two = T::of(2.0);
+    let three = T::of(3.0);
+    let six = T::of(6.0);
+    [
+        -((t - one) * (t - two) * (t - three)) / six,
+        t * (t - two) * (t - three) / two,
+        -(t * (t - one) * (t - three)) / two,
+        t * (t - one) * (t - two) / six,
+    ]
+}
+
+/// Sign function of K_I at closure-grid coordinate u ∈ [0, 60] (interpolated between nodes;
+/// exact at the nodes): F_z R²/4 − M_η b sin θ + M_ξ ρ(θ).
+pub fn kin_sign<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize, u: T) -> T {
+    let j0 = if k == 0 { 0 } else { (k - 1).min(CLOSURE_NODES - 4) };
+    let l = lagrange4(u - T::of(j0 as f64));
+    let mut sn = T::ZERO;
+    let mut rho = T::ZERO;
+    for i in 0..4 {
+        sn += l[i] * csin[j0 + i];
+        rho += l[i] * tc.rho[j0 + i];
+    }
+    fz * tc.r2q - meta * tc.b * sn + mxi * rho
+}
+/// Derivatives of the 4-point Lagrange weights at local coordinate t.
+pub fn lagrange4_slope<T: Real>(t: T) -> [T; 4] {
+    let (one, two, three, six) = (T::ONE, T::of(2.0), T::of(3.0), T::of(6.0));
+    let p = |a: T, b: T, c: T| (t - a) * (t - b) + (t - a) * (t - c) + (t - b) * (t - c);
+    [-p(one, two, three) / six, p(T::ZERO, two, three) / two, -p(T::ZERO, one, three) / two, p(T::ZERO, one, two) / six]
+}
+
+/// Motion of a closure-line end: at the root u (closure-grid coordinate) of the K_I sign
+/// function S, returns (∂S/∂Q, ∂S/∂u), so that u̇ = −(∂S/∂Q · Q̇)/(∂S/∂u).
+pub fn closure_gradient<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6], u: T) -> ([T; 6], T) {
+    let f = u.floor();
+    let k = if f < T::ZERO { 0 } else { (f.to_f64() as usize).min(CLOSURE_NODES - 2) };
+    let j0 = if k == 0 { 0 } else { (k - 1).min(CLOSURE_NODES - 4) };
+    let tt = u - T::of(j0 as f64);
+    let l = lagrange4(tt);
+    let ld = lagrange4_slope(tt);
+    let (mut sn, mut rho, mut snd, mut rhod) = (T::ZERO, T::ZERO, T::ZERO, T::ZERO);
+    for i in 0..4 {
+        sn += l[i] * csin[j0 + i];
+        rho += l[i] * tc.rho[j0 + i];
+        snd += ld[i] * csin[j0 + i];
+        rhod += ld[i] * tc.rho[j0 + i];
+    }
+    ([T::ZERO, T::ZERO, tc.r2q, rho, -(tc.b * sn), T::ZERO], q[3] * rhod - q[4] * tc.b * snd)
+}
+/// The open part of a crack from its section forces Q: at most two intervals in table
+/// coordinates τ ∈ [0, 180] (τ = 3u); returns (count, ends, overflowed).
+pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32, [T; 4], bool) {
+    let (fz, mxi, meta) = (q[2], q[3], q[4]);
+    let node = |k: usize| fz * tc.r2q - meta * tc.b * csin[k] + mxi * tc.rho[k] > T::ZERO;
+    let mut ends = [T::ZERO; 4];
+    let mut n = 0u32;
+    let mut overflow = false;
+    let mut open = node(0);
+    let mut start = T::ZERO;
+    let tpn = T::of(TABLE_PER_NODE as f64);
+    let half = T::of(0.5);
+    for k in 0..CLOSURE_NODES - 1 {
+        let next = node(k + 1);
+        if next != open {
+            // Illinois (modified regula falsi) on the bracket [k, k + 1]: superlinear, and the
+            // bracket never opens (the interpolant is exact at the nodes).
+            let mut lo = T::of(k as f64);
+            let mut hi = T::of((k + 1) as f64);
+            let mut flo = kin_sign(tc, csin, fz, mxi, meta, k, lo);
+            let mut fhi = kin_sign(tc, csin, fz, mxi, meta, k, hi);
+            let mut side = 0i32;
+            let mut root = half * (lo + hi);
+            for _ in 0..ROOT_STEPS {
+                let den = fhi - flo;
+                let mut x = if den != T::ZERO { hi - fhi * (hi - lo) / den } else { half * (lo + hi) };
+                if !(x > lo && x < hi) {
+                    x = half * (lo + hi);
+                }
+                let fx = kin_sign(tc, csin, fz, mxi, meta, k, x);
+                root = x;
+                if fx == T::ZERO {
+                    break;
+                }
+                if (fx > T::ZERO) == (flo > T::ZERO) {
+                    lo = x;
+                    flo = fx;
+                    if side == -1 {
+                        fhi *= half;
+                    }
+                    side = -1;
+                } else {
+                    hi = x;
+                    fhi = fx;
+                    if side == 1 {
+                        flo *= half;
+                    }
+                    side = 1;
+                }
+            }
+            if open {
+                // An interval ends.
+                if n < 2 {
+                    ends[2 * n as usize] = start * tpn;
+                    ends[2 * n as usize + 1] = root * tpn;
+                    n += 1;
+                } else {
+                    ends[3] = root * tpn;
+                    overflow = true;
+                }
+            } else {
+                start = root;
+            }
+            open = next;
+        }
+    }
+    if open {
+        let last = T::of((CLOSURE_NODES - 1) as f64);
+        if n < 2 {
+            ends[2 * n as usize] = start * tpn;
+            ends[2 * n as usize + 1] = last * tpn;
+            n += 1;
+        } else {
+            ends[3] = last * tpn;
+            overflow = true;
+        }
+    }
+    (n, ends, overflow)
+}
