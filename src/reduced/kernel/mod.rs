@@ -56,6 +56,8 @@ pub const MAX_CRACKS: usize = 2;
 pub const MAX_AMBS: usize = 2;
 /// Most AMB axes (y, z per AMB).
 pub const MAX_AXES: usize = 2 * MAX_AMBS;
+/// Crack pairs (k, l) of the coupling blocks, k MAX_CRACKS + l.
+pub const MAX_PAIRS: usize = MAX_CRACKS * MAX_CRACKS;
 /// Most discs with unbalance.
 pub const MAX_DISCS: usize = 4;
 /// Displacement channels: node y, z, axial, torsion, then each AMB y, z.

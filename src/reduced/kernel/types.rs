@@ -117,7 +117,7 @@ pub struct AxisOffsets {
     /// Φ row (nm).
     pub phi: usize,
     /// Ψ row (nm).
-    pub psi: usize,
+    pub psi_basis: usize,
     /// G row × disc axes (2nd).
     pub gu: usize,
     /// G row × AMB axes (2na).
@@ -169,7 +169,7 @@ impl Layout {
         let (nm, nd, na) = (self.nm as usize, self.nd as usize, self.na as usize);
         let o = self.o_axis as usize + a * self.axis_stride();
         let gc = o + 2 * nm + 2 * nd + 2 * na;
-        AxisOffsets { phi: o, psi: o + nm, gu: o + 2 * nm, ga: o + 2 * nm + 2 * nd, gc, gl: gc + 18 * self.ncr as usize }
+        AxisOffsets { phi: o, psi_basis: o + nm, gu: o + 2 * nm, ga: o + 2 * nm + 2 * nd, gc, gl: gc + 18 * self.ncr as usize }
     }
     /// Floats of one output block.
     pub fn out_stride(&self) -> usize {
