@@ -1,7 +1,7 @@
 // The RK4 step, online harmonics, the slow modes' periodic restart and the steady-state check:
-// mirror of `accumulate`, `record_orbit`, `periodic_start`, `keep_slow_start`, `end_revolution`,
-// `fail` and `advance` in `src/reduced/kernel.rs`; the entry point runs one
-// invocation per trajectory for `ctl.n_steps` steps (fewer when it finishes).
+// twin of `src/reduced/kernel/advance.rs` (its host-only `settle` excepted: the initial settle
+// runs on the host before upload); the entry point `advance_main` runs one invocation per
+// trajectory for `ctl.n_steps` steps (fewer when it finishes).
 
 fn accumulate(t: u32, s: u32, values: ptr<function, array<R, MAX_CHANNELS>>) {
     let nch = lay.nout + 2u * lay.na;
@@ -74,7 +74,7 @@ fn end_revolution(t: u32) {
         if (si[t].revs >= 2u && !restart) {
             var all = true;
             // The largest displacement channel's peak-to-peak; a channel below MOTION_FLOOR of it
-            // is judged against it (src/reduced/kernel.rs, Real::MOTION_FLOOR).
+            // is judged against it (src/reduced/kernel/mod.rs, Real::MOTION_FLOOR).
             var big = R(0.0);
             for (var ch = 0u; ch < nout; ch++) {
                 let p = st[t].mx[ch] - st[t].mn[ch];
@@ -140,7 +140,7 @@ fn fail(t: u32, code: u32) {
 
 // True when a loop of nm + 1 passes ran all of them (llvmpipe ends every loop early once the
 // invocation's 65535 loop passes are spent: a complete last loop proves that every loop before it
-// was complete; see FAIL_LOOP_LIMIT in src/reduced/kernel.rs).
+// was complete; see FAIL_LOOP_LIMIT in src/reduced/kernel/mod.rs).
 fn loops_complete(nm: u32) -> bool {
     var passes = 0u;
     for (var m = 0u; m <= nm; m++) {
@@ -204,7 +204,7 @@ fn advance(t: u32, n_steps: u32) {
             vs[i] = vv;
             if (i == 0u) {
                 // Touchdown of every AMB first (a journal at the magnet is beyond its backup
-                // clearance), then the gap (src/reduced/kernel.rs, advance).
+                // clearance), then the gap (src/reduced/kernel/advance.rs).
                 for (var a = 0u; a < lay.na; a++) {
                     let y = smp.journal[2u * a];
                     let z = smp.journal[2u * a + 1u];

@@ -1,5 +1,5 @@
-// The exact AMB force law of one axis relative to the static point: mirror of `amb_axis` in
-// `src/reduced/kernel.rs` (cancellation-free; see there).
+// The exact AMB force law of one axis relative to the static point: twin of
+// `src/reduced/kernel/amb.rs` (cancellation-free; see there).
 
 struct AmbOut { df: R, dip: R }
 
@@ -8,19 +8,19 @@ fn amb_axis(t: u32, ax: u32, p: R, pdot: R) -> AmbOut {
     let x = a.xs + p;
     let dip = -a.dpx - a.p * p - a.d * pdot;
     let lo = R(0.0);
-    let ups = clampr(a.up, lo, a.imax);
-    let ums = clampr(a.um, lo, a.imax);
+    let ups = clamp_to(a.up, lo, a.imax);
+    let ums = clamp_to(a.um, lo, a.imax);
     let up = a.up + dip;
     let um = a.um - dip;
     let in_p = a.up >= lo && a.up <= a.imax && up >= lo && up <= a.imax;
     let in_m = a.um >= lo && a.um <= a.imax && um >= lo && um <= a.imax;
     var dp = dip;
     if (!in_p) {
-        dp = clampr(up, lo, a.imax) - ups;
+        dp = clamp_to(up, lo, a.imax) - ups;
     }
     var dm = -dip;
     if (!in_m) {
-        dm = clampr(um, lo, a.imax) - ums;
+        dm = clamp_to(um, lo, a.imax) - ums;
     }
     let ip = ups + dp;
     let im = ums + dm;

@@ -1,5 +1,5 @@
-// The crack closure line from the sign of K_I: mirror of `lagrange4`, `kin_sign`,
-// `closure_line`, `lagrange4_slope` and `closure_gradient` in `src/reduced/kernel.rs`.
+// The crack closure line from the sign of K_I: twin of `src/reduced/kernel/closure.rs`, function
+// for function (`csin_at` is WGSL's only: the Rust side passes the table as a slice).
 
 fn lagrange4(t: R) -> array<R, 4> {
     let one = R(1.0);

@@ -1,5 +1,4 @@
-// C_crack of the open part from the depth tables: mirror of `table_accumulate`, `to_si`,
-// `crack_flexibility` and `crack_flexibility_slope` in `src/reduced/kernel.rs`.
+// C_crack of the open part from the depth tables: twin of `src/reduced/kernel/flex.rs`.
 
 fn table_accumulate(t: u32, c: u32, tau: R, sign: R, slope: bool, acc: ptr<function, array<R, SYM>>) {
     let hth = HTH;
@@ -51,7 +50,7 @@ fn to_si(t: u32, c: u32, acc: ptr<function, array<R, SYM>>) {
     for (var i = 0u; i < 6u; i++) {
         for (var j = i; j < 6u; j++) {
             let cat = u32(i >= 3u) + u32(j >= 3u);
-            (*acc)[sym(i, j)] *= traj[t].crack[c].si[cat];
+            (*acc)[sym(i, j)] *= traj[t].crack[c].si_factors[cat];
         }
     }
 }

@@ -1,5 +1,5 @@
 // Small dense algebra: LU with partial pivoting of the crack compatibility system (n ≤ 12, row
-// stride 12), mirror of `lu_factor` and `lu_solve` in `src/reduced/kernel.rs`.
+// stride 12): twin of `src/reduced/kernel/linalg.rs`.
 
 fn lu_factor(a: ptr<function, array<R, 144>>, piv: ptr<function, array<u32, 12>>, n: u32) -> bool {
     for (var col = 0u; col < n; col++) {

@@ -19,7 +19,7 @@ use super::context::GpuContext;
 use super::shader::{self, ENTRY};
 use crate::error::{Error, Result};
 use crate::reduced::ensemble::Ensemble;
-use crate::reduced::kernel::{Real, State, StateInts, Traj, FAIL_LOOP_LIMIT, PHASE_DONE};
+use crate::reduced::kernel::{Access, Control, Real, State, StateInts, Traj, BINDINGS, FAIL_LOOP_LIMIT, PHASE_DONE};
 use crate::reduced::Precision;
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
@@ -137,9 +137,6 @@ fn staging(dev: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
     })
 }
 
-/// Bytes of the control uniform (`Control` in `types.wgsl`: four u32).
-const CONTROL_BYTES: usize = 16;
-
 /// How the kernel is given to the driver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -176,7 +173,7 @@ pub fn shader_path(ctx: &GpuContext) -> Result<ShaderPath> {
 pub struct Kernel {
     /// The compute pipeline.
     pub pipeline: wgpu::ComputePipeline,
-    /// Group 0's layout (bindings of `shaders/reduced/types.wgsl`).
+    /// Group 0's layout (from `kernel::BINDINGS`).
     pub bind_layout: wgpu::BindGroupLayout,
     /// How the kernel reached the driver.
     pub path: ShaderPath,
@@ -194,40 +191,32 @@ pub fn pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32, path: Sh
     Ok(p)
 }
 
-/// Group 0 of the kernel (`shaders/reduced/types.wgsl`): layout, shared data, trajectories and
-/// their integers read-only; state and its integers read-write; the control uniform.
+/// Group 0 of the kernel, from [`BINDINGS`] (the declarations the prelude is generated from).
 fn bind_layout(dev: &wgpu::Device) -> wgpu::BindGroupLayout {
     // A passed-through module has no reflection: the fixed-size bindings state their sizes here,
     // so an undersized buffer is a validation error, not a read past its end.
-    let size = |n: usize| std::num::NonZeroU64::new(n as u64);
-    let storage = |binding, read_only, min_binding_size| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only }, has_dynamic_offset: false, min_binding_size },
-        count: None,
-    };
-    let uniform = wgpu::BindGroupLayoutEntry {
-        binding: 6,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: size(CONTROL_BYTES),
-        },
-        count: None,
-    };
-    dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("reduced"),
-        entries: &[
-            storage(0, true, size(std::mem::size_of::<crate::reduced::kernel::Layout>())),
-            storage(1, true, None),
-            storage(2, true, None),
-            storage(3, true, None),
-            storage(4, false, None),
-            storage(5, false, None),
-            uniform,
-        ],
-    })
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = BINDINGS
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let ty = match b.access {
+                Access::Read => wgpu::BufferBindingType::Storage { read_only: true },
+                Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                Access::Uniform => wgpu::BufferBindingType::Uniform,
+            };
+            wgpu::BindGroupLayoutEntry {
+                binding: i as u32,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty,
+                    has_dynamic_offset: false,
+                    min_binding_size: b.bytes.and_then(|n| std::num::NonZeroU64::new(n as u64)),
+                },
+                count: None,
+            }
+        })
+        .collect();
+    dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("reduced"), entries: &entries })
 }
 
 fn build_pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32, path: ShaderPath) -> Result<Kernel> {
@@ -260,7 +249,7 @@ fn build_pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32, path: 
             };
             // SAFETY: the words are naga's SPIR-V of a module naga validated, with only
             // `OpDecorate … NoContraction` added on float arithmetic results (valid SPIR-V); the
-            // explicit layout below matches the module's bindings (`types.wgsl`).
+            // explicit layout below matches the module's bindings (both from `kernel::BINDINGS`).
             unsafe { ctx.device.create_shader_module_passthrough(desc) }
         }
     };
@@ -314,7 +303,7 @@ where
     let sh_buf = storage(dev, "shared", shared_bytes, wgpu::BufferUsages::empty());
     let ctl_buf = dev.create_buffer(&wgpu::BufferDescriptor {
         label: Some("control"),
-        size: CONTROL_BYTES as u64,
+        size: std::mem::size_of::<Control>() as u64,
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
@@ -351,19 +340,12 @@ where
         let si_bytes: &[u8] = bytemuck::cast_slice(&ens.state_ints[b0..b1]);
         let si_buf = storage(dev, "state ints", si_bytes, wgpu::BufferUsages::COPY_SRC);
         let si_stage = staging(dev, "state ints staging", si_bytes.len() as u64);
-        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("reduced"),
-            layout: &kern.bind_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: lay_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: sh_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: traj_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: ints_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 4, resource: st_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 5, resource: si_buf.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 6, resource: ctl_buf.as_entire_binding() },
-            ],
-        });
+        // In the order of BINDINGS: lay, sh, traj, tints, st, si, ctl.
+        let bufs = [&lay_buf, &sh_buf, &traj_buf, &ints_buf, &st_buf, &si_buf, &ctl_buf];
+        let entries: Vec<wgpu::BindGroupEntry> =
+            bufs.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
+        let bind =
+            dev.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("reduced"), layout: &kern.bind_layout, entries: &entries });
         let groups = n.div_ceil(opt.workgroup);
         let (gx, gy) = if groups <= max_dim { (groups, 1) } else { (max_dim, groups.div_ceil(max_dim)) };
         if gy > max_dim {
@@ -377,8 +359,8 @@ where
             // The last submission stops at `max_steps` exactly.
             let this = (chunk as u64).min(ens.max_steps.saturating_sub(steps)).max(1) as u32;
             let (per_dispatch, dispatches) = if loop_limit.is_some() { (1, this) } else { (this, 1) };
-            let ctl = [0u32, n, per_dispatch, gx * opt.workgroup];
-            ctx.queue.write_buffer(&ctl_buf, 0, bytemuck::cast_slice(&ctl));
+            let ctl = Control { first: 0, count: n, n_steps: per_dispatch, row: gx * opt.workgroup };
+            ctx.queue.write_buffer(&ctl_buf, 0, bytemuck::bytes_of(&ctl));
             let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("advance") });
             {
                 let tw = timestamps.as_ref().map(|(set, _, _)| wgpu::ComputePassTimestampWrites {

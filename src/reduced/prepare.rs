@@ -175,7 +175,15 @@ fn check_counts(rotor: &Rotor, ncr: usize) -> Result<()> {
 
 impl<T: Real> TrajCrack<T> {
     fn zero() -> Self {
-        TrajCrack { ca: T::ONE, sa: T::ZERO, w: [T::ZERO; 4], si: [T::ZERO; 3], b: T::ZERO, r2q: T::ZERO, rho: [T::ZERO; CLOSURE_NODES] }
+        TrajCrack {
+            ca: T::ONE,
+            sa: T::ZERO,
+            w: [T::ZERO; 4],
+            si_factors: [T::ZERO; 3],
+            b: T::ZERO,
+            r2q: T::ZERO,
+            rho: [T::ZERO; CLOSURE_NODES],
+        }
     }
 }
 
@@ -554,7 +562,7 @@ pub fn point<T: Real>(
             *tw = T::of(wq * depth_scale(ratio) / depth_scale(dq));
         }
         let (ep, r) = (sec.e_prime(), sec.radius);
-        tc.si = [T::of(1.0 / (ep * r)), T::of(1.0 / (ep * r * r)), T::of(1.0 / (ep * r.powi(3)))];
+        tc.si_factors = [T::of(1.0 / (ep * r)), T::of(1.0 / (ep * r * r)), T::of(1.0 / (ep * r.powi(3)))];
         let b = sec.half_width();
         tc.b = T::of(b);
         tc.r2q = T::of(r * r / 4.0);

@@ -164,15 +164,17 @@ pub struct Manifest {
 }
 
 /// The identity of a run, for its journal: sweep, model, backend, precision, format, shard,
-/// schema, and the kernel (the hash of its WGSL source, the CPU mirror's twin), so that a partial
-/// run of another kernel version is not continued with this one's records.
+/// schema, and the kernel (the hashes of its generated WGSL source and of the CPU mirror's
+/// source, `reduced::kernel::MIRROR_SOURCES`), so that a partial run of another kernel version
+/// is not continued with this one's records.
 pub fn run_key(sweep: &Sweep, backend: &str, precision: Precision, format: Format, shard: Option<Shard>) -> String {
     format!(
-        "{}|{}|{backend}|{precision:?}|{format:?}|{:?}|schema{SCHEMA_VERSION}|kernel{}",
+        "{}|{}|{backend}|{precision:?}|{format:?}|{:?}|schema{SCHEMA_VERSION}|kernel{}|mirror{}",
         hash(&sweep.spec),
         hash(&sweep.rotor.spec),
         shard.map(|s| (s.index, s.count)),
-        hash(&crate::gpu::shader::source(precision, crate::gpu::shader::DEFAULT_WORKGROUP))
+        hash(&crate::gpu::shader::source(precision, crate::gpu::shader::DEFAULT_WORKGROUP)),
+        hash(&crate::reduced::kernel::MIRROR_SOURCES.concat())
     )
 }
 

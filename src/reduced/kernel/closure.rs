@@ -18,6 +18,13 @@ pub fn lagrange4<T: Real>(t: T) -> [T; 4] {
     ]
 }
 
+/// Derivatives of the 4-point Lagrange weights at local coordinate t.
+pub fn lagrange4_slope<T: Real>(t: T) -> [T; 4] {
+    let (one, two, three, six) = (T::ONE, T::of(2.0), T::of(3.0), T::of(6.0));
+    let p = |a: T, b: T, c: T| (t - a) * (t - b) + (t - a) * (t - c) + (t - b) * (t - c);
+    [-p(one, two, three) / six, p(T::ZERO, two, three) / two, -p(T::ZERO, one, three) / two, p(T::ZERO, one, two) / six]
+}
+
 /// Sign function of K_I at closure-grid coordinate u ∈ [0, 60] (interpolated between nodes;
 /// exact at the nodes): F_z R²/4 − M_η b sin θ + M_ξ ρ(θ).
 pub fn kin_sign<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize, u: T) -> T {
@@ -31,45 +38,25 @@ pub fn kin_sign<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, 
     }
     fz * tc.r2q - meta * tc.b * sn + mxi * rho
 }
-/// Derivatives of the 4-point Lagrange weights at local coordinate t.
-pub fn lagrange4_slope<T: Real>(t: T) -> [T; 4] {
-    let (one, two, three, six) = (T::ONE, T::of(2.0), T::of(3.0), T::of(6.0));
-    let p = |a: T, b: T, c: T| (t - a) * (t - b) + (t - a) * (t - c) + (t - b) * (t - c);
-    [-p(one, two, three) / six, p(T::ZERO, two, three) / two, -p(T::ZERO, one, three) / two, p(T::ZERO, one, two) / six]
+
+/// K_I sign at closure node k open (> 0): F_z R²/4 − M_η b sin θ_k + M_ξ ρ(θ_k).
+pub fn node_open<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize) -> bool {
+    fz * tc.r2q - meta * tc.b * csin[k] + mxi * tc.rho[k] > T::ZERO
 }
 
-/// Motion of a closure-line end: at the root u (closure-grid coordinate) of the K_I sign
-/// function S, returns (∂S/∂Q, ∂S/∂u), so that u̇ = −(∂S/∂Q · Q̇)/(∂S/∂u).
-pub fn closure_gradient<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6], u: T) -> ([T; 6], T) {
-    let f = u.floor();
-    let k = if f < T::ZERO { 0 } else { (f.to_f64() as usize).min(CLOSURE_NODES - 2) };
-    let j0 = if k == 0 { 0 } else { (k - 1).min(CLOSURE_NODES - 4) };
-    let tt = u - T::of(j0 as f64);
-    let l = lagrange4(tt);
-    let ld = lagrange4_slope(tt);
-    let (mut sn, mut rho, mut snd, mut rhod) = (T::ZERO, T::ZERO, T::ZERO, T::ZERO);
-    for i in 0..4 {
-        sn += l[i] * csin[j0 + i];
-        rho += l[i] * tc.rho[j0 + i];
-        snd += ld[i] * csin[j0 + i];
-        rhod += ld[i] * tc.rho[j0 + i];
-    }
-    ([T::ZERO, T::ZERO, tc.r2q, rho, -(tc.b * sn), T::ZERO], q[3] * rhod - q[4] * tc.b * snd)
-}
 /// The open part of a crack from its section forces Q: at most two intervals in table
 /// coordinates τ ∈ [0, 180] (τ = 3u); returns (count, ends, overflowed).
 pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32, [T; 4], bool) {
     let (fz, mxi, meta) = (q[2], q[3], q[4]);
-    let node = |k: usize| fz * tc.r2q - meta * tc.b * csin[k] + mxi * tc.rho[k] > T::ZERO;
     let mut ends = [T::ZERO; 4];
     let mut n = 0u32;
     let mut overflow = false;
-    let mut open = node(0);
+    let mut open = node_open(tc, csin, fz, mxi, meta, 0);
     let mut start = T::ZERO;
     let tpn = T::of(TABLE_PER_NODE as f64);
     let half = T::of(0.5);
     for k in 0..CLOSURE_NODES - 1 {
-        let next = node(k + 1);
+        let next = node_open(tc, csin, fz, mxi, meta, k + 1);
         if next != open {
             // Illinois (modified regula falsi) on the bracket [k, k + 1]: superlinear, and the
             // bracket never opens (the interpolant is exact at the nodes).
@@ -134,4 +121,23 @@ pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32,
         }
     }
     (n, ends, overflow)
+}
+
+/// Motion of a closure-line end: at the root u (closure-grid coordinate) of the K_I sign
+/// function S, returns (∂S/∂Q, ∂S/∂u), so that u̇ = −(∂S/∂Q · Q̇)/(∂S/∂u).
+pub fn closure_gradient<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6], u: T) -> ([T; 6], T) {
+    let f = u.floor();
+    let k = if f < T::ZERO { 0 } else { (f.to_f64() as usize).min(CLOSURE_NODES - 2) };
+    let j0 = if k == 0 { 0 } else { (k - 1).min(CLOSURE_NODES - 4) };
+    let tt = u - T::of(j0 as f64);
+    let l = lagrange4(tt);
+    let ld = lagrange4_slope(tt);
+    let (mut sn, mut rho, mut snd, mut rhod) = (T::ZERO, T::ZERO, T::ZERO, T::ZERO);
+    for i in 0..4 {
+        sn += l[i] * csin[j0 + i];
+        rho += l[i] * tc.rho[j0 + i];
+        snd += ld[i] * csin[j0 + i];
+        rhod += ld[i] * tc.rho[j0 + i];
+    }
+    ([T::ZERO, T::ZERO, tc.r2q, rho, -(tc.b * sn), T::ZERO], q[3] * rhod - q[4] * tc.b * snd)
 }

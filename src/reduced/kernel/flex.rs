@@ -50,7 +50,7 @@ pub fn to_si<T: Real>(tc: &TrajCrack<T>, acc: &mut [T; SYM]) {
     for i in 0..6 {
         for j in i..6 {
             let cat = (i >= 3) as usize + (j >= 3) as usize;
-            acc[sym(i, j)] *= tc.si[cat];
+            acc[sym(i, j)] *= tc.si_factors[cat];
         }
     }
 }

@@ -45,6 +45,21 @@ pub use stage::*;
 pub use types::*;
 
 use crate::crack::table::POSITIONS;
+
+/// The mirror's own source, every file of this module: a run's resume key hashes it with the
+/// generated WGSL (`sweep::output::run_key`), so that a change of the Rust mirror alone (the CPU
+/// backend's kernel) does not continue a partial run made with the old one.
+pub const MIRROR_SOURCES: [&str; 9] = [
+    include_str!("mod.rs"),
+    include_str!("types.rs"),
+    include_str!("amb.rs"),
+    include_str!("closure.rs"),
+    include_str!("flex.rs"),
+    include_str!("linalg.rs"),
+    include_str!("stage.rs"),
+    include_str!("advance.rs"),
+    include_str!("cost.rs"),
+];
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
@@ -141,7 +156,9 @@ pub trait Real:
     /// "f32" or "f64".
     const NAME: &'static str;
     /// A closure-line end that moved by at most this much (table units τ, 1° each) keeps the
-    /// crack's flexibility: 1e-8° in f64; 1e-4° in f32 (several ulps of τ ≈ 100).
+    /// crack's flexibility and the factors of the compatibility system: 0 in both precisions, so
+    /// every move of an end, however small, refreshes them (the open part never lags the closure
+    /// line the iteration found).
     const CLOSE_TOL: Self;
     /// Smallest steady-state tolerance this precision honours (a requested one below it is
     /// raised to it): 0 in f64; 1e-4 in f32, where the revolution-to-revolution change of the

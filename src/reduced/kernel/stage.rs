@@ -453,7 +453,15 @@ pub fn local_loop<T: Real>(
 
 /// C_eff of crack k: C of the open part used plus the motion of its closure-line ends,
 /// τ̇ = −3 (∂S/∂Q · Q̇)/(∂S/∂u): C_eff = C + Σ_ends ±(dC/dτ Q) ⊗ (−3 ∂S/∂Q / ∂S/∂u) (row-major).
-pub fn effective_flexibility<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: &State<T>, fr: &Frame<T>, k: usize) -> [T; 36] {
+pub fn effective_flexibility<T: Real>(
+    lay: &Layout,
+    sh: &[T],
+    tp: &Traj<T>,
+    ti: &TrajInts,
+    st: &State<T>,
+    fr: &Frame<T>,
+    k: usize,
+) -> [T; 36] {
     let mut ceff = [T::ZERO; 36];
     let csin = &sh[lay.o_csin as usize..lay.o_csin as usize + CLOSURE_NODES];
     let top = T::of((POSITIONS - 1) as f64);
