@@ -287,7 +287,7 @@ fn kernel_static_limit_equals_the_full_order() {
     // modes (the axial elastic mode at 1.79 kHz kept) need pivots below the diagonal in the
     // 12×12 compatibility LU: they found the interleaved row swaps of the old `lu_solve`
     // (30 % off before the fix).
-    use rotorsweep::reduced::kernel::{stage, Sample, MM};
+    use rotorsweep::reduced::kernel::{angle_frame, stage, Frame, Sample, Segments, MM};
     let mut spec = Rotor::default_rig().spec;
     for d in &mut spec.discs {
         d.eccentricity = 0.0;
@@ -317,6 +317,8 @@ fn kernel_static_limit_equals_the_full_order() {
         let eval = |p: &mut rotorsweep::reduced::prepare::Prepared<f64>, eta: &[f64; MM]| {
             let v = [0.0; MM];
             let mut smp = Sample { values: [0.0; 12], journal: [0.0; 4] };
+            let mut fr = Frame::zero();
+            angle_frame(&p.layout, &p.shared, &p.traj, &p.state, 0, kernel::NO_RATE_REFERENCE, &mut fr);
             let a = stage(
                 &p.layout,
                 &p.shared,
@@ -324,10 +326,10 @@ fn kernel_static_limit_equals_the_full_order() {
                 &p.ints,
                 &mut p.state,
                 &mut p.state_ints,
+                &mut fr,
+                &mut Segments::empty(),
                 eta,
                 &v,
-                0,
-                kernel::NO_RATE_REFERENCE,
                 8,
                 Some(&mut smp),
             );

@@ -160,6 +160,11 @@ fn advance(t: u32, n_steps: u32) {
     // No `return` inside the loops (a flag and `break`s instead): every exit of the step loop
     // reaches the final loops_complete check.
     var stop = false;
+    // The angle part of the frame and its key (shaft-angle index, half step): see angle_frame.
+    var fr: Frame;
+    var fr_j = 0xffffffffu;
+    var fr_half = false;
+    var seg: Segments;
     for (var step = 0u; step < n_steps; step++) {
         if (si[t].phase == PHASE_DONE) {
             break;
@@ -196,11 +201,17 @@ fn advance(t: u32, n_steps: u32) {
             }
             var smp: Sample;
             // Time since the reference rate (State::rate_ref).
+            let half = i == 1u || i == 2u;
             var dt_ref = h;
-            if (i == 1u || i == 2u) {
+            if (half) {
                 dt_ref = hh;
             }
-            acc[i] = stage(t, &e, &vv, ji, dt_ref, it, i == 0u, &smp);
+            if (fr_j != ji || fr_half != half) {
+                angle_frame(t, ji, dt_ref, &fr);
+                fr_j = ji;
+                fr_half = half;
+            }
+            acc[i] = stage(t, &fr, &seg, &e, &vv, it, i == 0u, &smp);
             vs[i] = vv;
             if (i == 0u) {
                 // Touchdown of every AMB first (a journal at the magnet is beyond its backup
@@ -233,6 +244,8 @@ fn advance(t: u32, n_steps: u32) {
                 record_orbit(t, s, &vals);
                 st[t].rate_ref = st[t].ddelta;
                 st[t].delta_ref = st[t].delta;
+                // New references: the next frame is computed afresh.
+                fr_j = 0xffffffffu;
             }
         }
         if (stop) {

@@ -31,20 +31,29 @@ fn csin_at(k: u32) -> R {
     return sh[lay.o_csin + k];
 }
 
-// Sign function of K_I at closure-grid coordinate u (interpolated between nodes).
-fn kin_sign(t: u32, c: u32, fz: R, mxi: R, m_eta: R, k: u32, u: R) -> R {
+// The K_I sign function on closure bracket [k, k + 1] as a cubic in Newton form (see the twin).
+struct Cubic { d: array<R, 4>, j0: u32 }
+
+fn bracket_cubic(t: u32, c: u32, fz: R, mxi: R, m_eta: R, k: u32) -> Cubic {
     var j0 = 0u;
     if (k != 0u) {
         j0 = min(k - 1u, CLOSURE_NODES - 4u);
     }
-    let l = lagrange4(u - R(j0));
-    var sn = R(0.0);
-    var rho = R(0.0);
+    var sv: array<R, 4>;
     for (var i = 0u; i < 4u; i++) {
-        sn += l[i] * csin_at(j0 + i);
-        rho += l[i] * traj[t].crack[c].rho[j0 + i];
+        sv[i] = fz * traj[t].crack[c].r2q - m_eta * traj[t].crack[c].b * csin_at(j0 + i) + mxi * traj[t].crack[c].rho[j0 + i];
     }
-    return fz * traj[t].crack[c].r2q - m_eta * traj[t].crack[c].b * sn + mxi * rho;
+    let two = R(2.0);
+    let three = R(3.0);
+    let six = R(6.0);
+    let d1 = sv[1] - sv[0];
+    let d2 = (sv[2] - two * sv[1] + sv[0]) / two;
+    let d3 = (sv[3] - three * sv[2] + three * sv[1] - sv[0]) / six;
+    return Cubic(array<R, 4>(sv[0], d1, d2, d3), j0);
+}
+
+fn cubic_at(d: array<R, 4>, x: R) -> R {
+    return d[0] + x * (d[1] + (x - R(1.0)) * (d[2] + (x - R(2.0)) * d[3]));
 }
 
 struct ClosureOut { n: u32, ends: array<R, 4>, overflow: bool }
@@ -70,8 +79,10 @@ fn closure_line(t: u32, c: u32, q: array<R, 6>) -> ClosureOut {
         if (next != open) {
             var lo = R(k);
             var hi = R(k + 1u);
-            var flo = kin_sign(t, c, fz, mxi, m_eta, k, lo);
-            var fhi = kin_sign(t, c, fz, mxi, m_eta, k, hi);
+            let cub = bracket_cubic(t, c, fz, mxi, m_eta, k);
+            let off = R(cub.j0);
+            var flo = cubic_at(cub.d, lo - off);
+            var fhi = cubic_at(cub.d, hi - off);
             var side = 0i;
             var root = half * (lo + hi);
             for (var it = 0u; it < ROOT_STEPS; it++) {
@@ -83,7 +94,7 @@ fn closure_line(t: u32, c: u32, q: array<R, 6>) -> ClosureOut {
                 if (!(x > lo && x < hi)) {
                     x = half * (lo + hi);
                 }
-                let fx = kin_sign(t, c, fz, mxi, m_eta, k, x);
+                let fx = cubic_at(cub.d, x - off);
                 root = x;
                 if (fx == R(0.0)) {
                     break;

@@ -1,48 +1,73 @@
-// C_crack of the open part from the depth tables: twin of `src/reduced/kernel/flex.rs`.
+// C_crack of the open part from the depth tables, with the kept depth-interpolated table segments
+// of the closure-line ends: twin of `src/reduced/kernel/flex.rs`.
 
-fn table_accumulate(t: u32, c: u32, tau: R, sign: R, slope: bool, acc: ptr<function, array<R, SYM>>) {
+struct Segments { vals: array<array<array<R, SEGMENT>, 4>, MAX_CRACKS>, cell: array<array<u32, 4>, MAX_CRACKS> }
+
+fn table_cell(tau: R) -> u32 {
+    let f = floor(tau);
+    var k = 0u;
+    if (!(f < R(0.0))) {
+        k = u32(f);
+    }
+    return min(k, POSITIONS - 2u);
+}
+
+fn table_segment(t: u32, c: u32, k: u32) -> array<R, SEGMENT> {
+    var seg: array<R, SEGMENT>;
+    for (var q = 0u; q < 4u; q++) {
+        let base = lay.o_tab + tints[t].slots[c][q] * SLOT;
+        let at = array<u32, 4>(base + k * SYM, base + POSITIONS * SYM + k * SYM, base + (k + 1u) * SYM,
+                               base + POSITIONS * SYM + (k + 1u) * SYM);
+        let wq = traj[t].crack[c].w[q];
+        for (var p = 0u; p < 4u; p++) {
+            for (var e = 0u; e < SYM; e++) {
+                seg[p * SYM + e] += wq * sh[at[p] + e];
+            }
+        }
+    }
+    return seg;
+}
+
+fn keep_segment(t: u32, seg: ptr<function, Segments>, c: u32, x: u32, tau: R) {
+    let k = table_cell(tau);
+    if ((*seg).cell[c][x] != k + 1u) {
+        (*seg).vals[c][x] = table_segment(t, c, k);
+        (*seg).cell[c][x] = k + 1u;
+    }
+}
+
+fn segment_accumulate(seg: ptr<function, Segments>, c: u32, x: u32, tau: R, sign: R, slope: bool, acc: ptr<function, array<R, SYM>>) {
     let hth = HTH;
     let one = R(1.0);
     let two = R(2.0);
     let three = R(3.0);
     let four = R(4.0);
     let six = R(6.0);
-    let f = floor(tau);
-    var k = 0u;
-    if (!(f < R(0.0))) {
-        k = u32(f);
-    }
-    if (k > POSITIONS - 2u) {
-        k = POSITIONS - 2u;
-    }
-    let x = tau - R(k);
-    let x2 = x * x;
-    let x3 = x2 * x;
+    let u = tau - R(table_cell(tau));
+    let u2 = u * u;
+    let u3 = u2 * u;
     var h00: R;
     var h10: R;
     var h01: R;
     var h11: R;
     if (slope) {
-        h00 = six * x2 - six * x;
-        h10 = (three * x2 - four * x + one) * hth;
-        h01 = six * x - six * x2;
-        h11 = (three * x2 - two * x) * hth;
+        h00 = six * u2 - six * u;
+        h10 = (three * u2 - four * u + one) * hth;
+        h01 = six * u - six * u2;
+        h11 = (three * u2 - two * u) * hth;
     } else {
-        h00 = two * x3 - three * x2 + one;
-        h10 = (x3 - two * x2 + x) * hth;
-        h01 = three * x2 - two * x3;
-        h11 = (x3 - x2) * hth;
+        h00 = two * u3 - three * u2 + one;
+        h10 = (u3 - two * u2 + u) * hth;
+        h01 = three * u2 - two * u3;
+        h11 = (u3 - u2) * hth;
     }
-    for (var q = 0u; q < 4u; q++) {
-        let base = lay.o_tab + tints[t].slots[c][q] * SLOT;
-        let wq = traj[t].crack[c].w[q] * sign;
-        let g0 = base + k * SYM;
-        let g1 = g0 + SYM;
-        let d0 = base + POSITIONS * SYM + k * SYM;
-        let d1 = d0 + SYM;
-        for (var e = 0u; e < SYM; e++) {
-            (*acc)[e] += wq * (h00 * sh[g0 + e] + h10 * sh[d0 + e] + h01 * sh[g1 + e] + h11 * sh[d1 + e]);
-        }
+    let a = sign * h00;
+    let b = sign * h10;
+    let cc = sign * h01;
+    let d = sign * h11;
+    for (var e = 0u; e < SYM; e++) {
+        (*acc)[e] += a * (*seg).vals[c][x][e] + b * (*seg).vals[c][x][SYM + e] + cc * (*seg).vals[c][x][2u * SYM + e]
+            + d * (*seg).vals[c][x][3u * SYM + e];
     }
 }
 
@@ -55,19 +80,24 @@ fn to_si(t: u32, c: u32, acc: ptr<function, array<R, SYM>>) {
     }
 }
 
-fn crack_flexibility(t: u32, c: u32, n: u32, ends: array<R, 4>) -> array<R, SYM> {
+fn crack_flexibility(t: u32, seg: ptr<function, Segments>, c: u32, n: u32, ends: array<R, 4>) -> array<R, SYM> {
     var acc: array<R, SYM>;
     for (var p = 0u; p < n; p++) {
-        table_accumulate(t, c, ends[2u * p + 1u], R(1.0), false, &acc);
-        table_accumulate(t, c, ends[2u * p], -R(1.0), false, &acc);
+        let x1 = 2u * p + 1u;
+        keep_segment(t, seg, c, x1, ends[x1]);
+        segment_accumulate(seg, c, x1, ends[x1], R(1.0), false, &acc);
+        let x0 = 2u * p;
+        keep_segment(t, seg, c, x0, ends[x0]);
+        segment_accumulate(seg, c, x0, ends[x0], -R(1.0), false, &acc);
     }
     to_si(t, c, &acc);
     return acc;
 }
 
-fn crack_flexibility_slope(t: u32, c: u32, tau: R) -> array<R, SYM> {
+fn crack_flexibility_slope(t: u32, seg: ptr<function, Segments>, c: u32, x: u32, tau: R) -> array<R, SYM> {
     var acc: array<R, SYM>;
-    table_accumulate(t, c, tau, R(1.0), true, &acc);
+    keep_segment(t, seg, c, x, tau);
+    segment_accumulate(seg, c, x, tau, R(1.0), true, &acc);
     to_si(t, c, &acc);
     return acc;
 }

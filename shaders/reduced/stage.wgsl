@@ -20,9 +20,22 @@ struct Frame {
     el: array<array<R, 36>, MAX_PAIRS>,
     lagq: array<R, 12>,
     lagr: array<R, 12>,
+    wr: array<array<array<R, 6>, 3>, MAX_CRACKS>,
     cused: array<array<R, SYM>, MAX_CRACKS>,
     oused: array<array<R, 4>, MAX_CRACKS>,
     nused: array<u32, MAX_CRACKS>,
+}
+
+// Refresh the rate of each crack's rotated opening, w_kr = ṫ_r δ_k + t_r δ̇_k.
+fn rotated_rates(t: u32, fr: ptr<function, Frame>) {
+    for (var k = 0u; k < lay.ncr; k++) {
+        (*fr).wr[k][0] = st[t].ddelta[k];
+        for (var r = 1u; r < 3u; r++) {
+            for (var i = 0u; i < 6u; i++) {
+                (*fr).wr[k][r][i] = (*fr).td[k][r] * st[t].delta[k][i] + (*fr).t[k][r] * st[t].ddelta[k][i];
+            }
+        }
+    }
 }
 
 // x plus the motion the openings cause at a point with the rows gc and gl.
@@ -33,32 +46,28 @@ fn add_openings(t: u32, fr: ptr<function, Frame>, gc: u32, gl: u32, x_in: R) -> 
             let base = gc + 18u * k + 6u * r;
             let lag = gl + 18u * k + 6u * r;
             var dot = R(0.0);
-            var l0 = R(0.0);
-            var l1 = R(0.0);
+            var l = R(0.0);
             for (var i = 0u; i < 6u; i++) {
                 dot += sh[base + i] * st[t].delta[k][i];
-                l0 += sh[lag + i] * st[t].delta[k][i];
-                l1 += sh[lag + i] * st[t].ddelta[k][i];
+                l += sh[lag + i] * (*fr).wr[k][r][i];
             }
-            x += (*fr).t[k][r] * dot - ((*fr).td[k][r] * l0 + (*fr).t[k][r] * l1);
+            x += (*fr).t[k][r] * dot - l;
         }
     }
     return x;
 }
 
-fn axis_residual_velocity(t: u32, fr: ptr<function, Frame>, a: u32) -> R {
+fn axis_residual_velocity(fr: ptr<function, Frame>, a: u32) -> R {
     let o = axis_gc(a);
     var v = R(0.0);
     for (var k = 0u; k < lay.ncr; k++) {
         for (var r = 0u; r < 3u; r++) {
             let base = o + 18u * k + 6u * r;
-            var d0 = R(0.0);
-            var d1 = R(0.0);
+            var d = R(0.0);
             for (var i = 0u; i < 6u; i++) {
-                d0 += sh[base + i] * st[t].delta[k][i];
-                d1 += sh[base + i] * st[t].ddelta[k][i];
+                d += sh[base + i] * (*fr).wr[k][r][i];
             }
-            v += (*fr).td[k][r] * d0 + (*fr).t[k][r] * d1;
+            v += d;
         }
     }
     return v;
@@ -75,10 +84,11 @@ fn axis_position(t: u32, fr: ptr<function, Frame>, a: u32) -> R {
 
 // AMB corrections Δf of every axis at the current openings and corrections (Jacobi).
 fn amb_corrections(t: u32, fr: ptr<function, Frame>) {
+    rotated_rates(t, fr);
     var dfn: array<R, MAX_AXES>;
     for (var a = 0u; a < 2u * lay.na; a++) {
         let x = axis_position(t, fr, a);
-        let v = (*fr).va[a] + axis_residual_velocity(t, fr, a);
+        let v = (*fr).va[a] + axis_residual_velocity(fr, a);
         dfn[a] = amb_axis(t, a, x, v).df;
     }
     st[t].df = dfn;
@@ -217,11 +227,12 @@ fn damping_lag(t: u32, fr: ptr<function, Frame>, dt_ref: R) {
                         tdd = w2 * tt;
                     }
                     let acc2 = (*fr).td[k][a] * (*fr).td[l][b] - tdd;
+                    let lc = tdt + tt * inv_dt;
                     let o = v_at(k, l, a, b);
                     for (var x = 0u; x < 36u; x++) {
                         let val = sh[o + x];
                         vt[x] += tt * val;
-                        (*fr).el[blk][x] -= (tdt + tt * inv_dt) * val;
+                        (*fr).el[blk][x] -= lc * val;
                         (*fr).e[blk][x] -= rate * val;
                         (*fr).ed[blk][x] -= acc2 * val;
                     }
@@ -307,7 +318,7 @@ fn openings(t: u32, qv: ptr<function, array<R, 12>>) {
 }
 
 // Closure lines and the flexibility of every open part that moved; true when one did.
-fn open_parts(t: u32) -> bool {
+fn open_parts(t: u32, seg: ptr<function, Segments>) -> bool {
     var changed = false;
     for (var k = 0u; k < lay.ncr; k++) {
         let cl = closure_line(t, k, st[t].q[k]);
@@ -323,7 +334,7 @@ fn open_parts(t: u32) -> bool {
         if (moved) {
             si[t].nint[k] = cl.n;
             st[t].open[k] = cl.ends;
-            st[t].cf[k] = crack_flexibility(t, k, cl.n, cl.ends);
+            st[t].cf[k] = crack_flexibility(t, seg, k, cl.n, cl.ends);
             changed = true;
         }
     }
@@ -331,7 +342,7 @@ fn open_parts(t: u32) -> bool {
 }
 
 // Step 6: the local loop; true when Q was solved (false: singular, the run stops).
-fn local_loop(t: u32, fr: ptr<function, Frame>, iterations: u32, am: ptr<function, array<R, 144>>,
+fn local_loop(t: u32, fr: ptr<function, Frame>, seg: ptr<function, Segments>, iterations: u32, am: ptr<function, array<R, 144>>,
               piv: ptr<function, array<u32, 12>>) -> bool {
     let n6 = 6u * lay.ncr;
     var changed_last = false;
@@ -358,7 +369,7 @@ fn local_loop(t: u32, fr: ptr<function, Frame>, iterations: u32, am: ptr<functio
         solved = true;
         openings(t, &qv);
         changed_last = false;
-        if (lay.open_mode == 0u && open_parts(t)) {
+        if (lay.open_mode == 0u && open_parts(t, seg)) {
             changed_last = true;
             factored = false;
         }
@@ -370,7 +381,7 @@ fn local_loop(t: u32, fr: ptr<function, Frame>, iterations: u32, am: ptr<functio
 }
 
 // C_eff of crack k: C of the open part used plus the motion of its closure-line ends.
-fn effective_flexibility(t: u32, fr: ptr<function, Frame>, k: u32) -> array<R, 36> {
+fn effective_flexibility(t: u32, fr: ptr<function, Frame>, seg: ptr<function, Segments>, k: u32) -> array<R, 36> {
     var ceff: array<R, 36>;
     let top = R(POSITIONS - 1u);
     let third = R(1.0) / R(TABLE_PER_NODE);
@@ -391,7 +402,7 @@ fn effective_flexibility(t: u32, fr: ptr<function, Frame>, k: u32) -> array<R, 3
         if (!(abs(gr.su) > R(0.0))) {
             continue;
         }
-        let slope = crack_flexibility_slope(t, k, tau);
+        let slope = crack_flexibility_slope(t, seg, k, end, tau);
         var sign = -R(1.0);
         if (end % 2u == 1u) {
             sign = R(1.0);
@@ -411,11 +422,11 @@ fn effective_flexibility(t: u32, fr: ptr<function, Frame>, k: u32) -> array<R, 3
 }
 
 // Step 7: the opening rates from (I − E C_eff) Q̇ = ẏ + Ė δ.
-fn opening_rates(t: u32, fr: ptr<function, Frame>, am: ptr<function, array<R, 144>>, piv: ptr<function, array<u32, 12>>) {
+fn opening_rates(t: u32, fr: ptr<function, Frame>, seg: ptr<function, Segments>, am: ptr<function, array<R, 144>>, piv: ptr<function, array<u32, 12>>) {
     let ncr = lay.ncr;
     var ceff: array<array<R, 36>, MAX_CRACKS>;
     for (var k = 0u; k < ncr; k++) {
-        ceff[k] = effective_flexibility(t, fr, k);
+        ceff[k] = effective_flexibility(t, fr, seg, k);
     }
     var rhs: array<R, 12>;
     for (var k = 0u; k < ncr; k++) {
@@ -491,13 +502,11 @@ fn modal_acceleration(t: u32, fr: ptr<function, Frame>, eta: ptr<function, array
                 let row = 6u * (r * nm + m);
                 var pm = R(0.0);
                 var pd = R(0.0);
-                var pdd = R(0.0);
                 for (var i = 0u; i < 6u; i++) {
                     pm += sh[opm + row + i] * st[t].delta[k][i];
-                    pd += sh[opd + row + i] * st[t].delta[k][i];
-                    pdd += sh[opd + row + i] * st[t].ddelta[k][i];
+                    pd += sh[opd + row + i] * (*fr).wr[k][r][i];
                 }
-                a += (*fr).t[k][r] * pm - ((*fr).td[k][r] * pd + (*fr).t[k][r] * pdd);
+                a += (*fr).t[k][r] * pm - pd;
             }
         }
         accel[m] = a;
@@ -529,31 +538,36 @@ fn outputs(t: u32, fr: ptr<function, Frame>, eta: ptr<function, array<R, MM>>, s
     }
     for (var a = 0u; a < nx; a++) {
         let x = axis_position(t, fr, a);
-        let vv = (*fr).va[a] + axis_residual_velocity(t, fr, a);
+        let vv = (*fr).va[a] + axis_residual_velocity(fr, a);
         (*smp).values[nout + a] = amb_axis(t, a, x, vv).dip;
         (*smp).journal[a] = traj[t].axis[a].xs + x;
     }
 }
 
-fn stage(t: u32, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>>, j: u32, dt_ref: R, iterations: u32,
+// The angle part of a stage's frame (steps 1, 2, 4, 5): shared by stages at the same shaft angle,
+// dt_ref and references (see the twin).
+fn angle_frame(t: u32, j: u32, dt_ref: R, fr: ptr<function, Frame>) {
+    *fr = Frame();
+    unbalance(t, j, fr);
+    rotations(t, j, fr);
+    coupling(fr);
+    damping_lag(t, fr, dt_ref);
+}
+
+fn stage(t: u32, fr: ptr<function, Frame>, seg: ptr<function, Segments>, eta: ptr<function, array<R, MM>>, v: ptr<function, array<R, MM>>, iterations: u32,
          want: bool, smp: ptr<function, Sample>) -> array<R, MM> {
-    var fr: Frame;
-    unbalance(t, j, &fr);
-    rotations(t, j, &fr);
-    rigid_inputs(&fr, eta, v);
-    coupling(&fr);
-    damping_lag(t, &fr, dt_ref);
+    rigid_inputs(fr, eta, v);
     var am: array<R, 144>;
     var piv: array<u32, 12>;
-    if (local_loop(t, &fr, iterations, &am, &piv)) {
-        opening_rates(t, &fr, &am, &piv);
+    if (local_loop(t, fr, seg, iterations, &am, &piv)) {
+        opening_rates(t, fr, seg, &am, &piv);
     }
     if (lay.ncr > 0u) {
-        amb_corrections(t, &fr);
+        amb_corrections(t, fr);
     }
-    let accel = modal_acceleration(t, &fr, eta, v);
+    let accel = modal_acceleration(t, fr, eta, v);
     if (want) {
-        outputs(t, &fr, eta, smp);
+        outputs(t, fr, eta, smp);
     }
     return accel;
 }

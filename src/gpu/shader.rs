@@ -45,7 +45,7 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         Precision::F32 => s.push_str("alias R = f32;\n"),
         Precision::F64 => s.push_str("alias R = f64;\n"),
     }
-    let ints: [(&str, usize); 28] = [
+    let ints: [(&str, usize); 29] = [
         ("MM", MM),
         ("MAX_CRACKS", MAX_CRACKS),
         ("MAX_PAIRS", MAX_PAIRS),
@@ -64,6 +64,7 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         ("POSITIONS", POSITIONS),
         ("SYM", SYM),
         ("SLOT", SLOT),
+        ("SEGMENT", SEGMENT),
         ("ROOT_STEPS", ROOT_STEPS),
         ("PHASE_TRANSIENT", PHASE_TRANSIENT as usize),
         ("PHASE_RECORD", PHASE_RECORD as usize),

@@ -159,7 +159,10 @@ pub fn fail(si: &mut StateInts, code: u32) {
 /// iterations of the local loop at shaft angle 0.
 pub fn settle<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: &mut State<T>, si: &mut StateInts, iterations: usize) {
     let (eta, v) = (st.eta, st.v);
-    stage(lay, sh, tp, ti, st, si, &eta, &v, 0, T::of(NO_RATE_REFERENCE), iterations, None);
+    let mut fr = Frame::zero();
+    let mut seg = Segments::empty();
+    angle_frame(lay, sh, tp, st, 0, T::of(NO_RATE_REFERENCE), &mut fr);
+    stage(lay, sh, tp, ti, st, si, &mut fr, &mut seg, &eta, &v, iterations, None);
     st.rate_ref = st.ddelta;
     st.delta_ref = st.delta;
     si.unconverged = 0;
@@ -181,7 +184,8 @@ pub fn loops_complete(nm: usize) -> bool {
 /// stages run as one loop (one call site of [`stage`]: the WGSL twin stays a quarter the size
 /// for the shader compilers); stage i is evaluated at (η + c_i h v_{i−1}, v + c_i h a_{i−1}),
 /// c = (0, ½, ½, 1), shaft-angle half-steps (0, 1, 1, 2). Every exit of the step loop is a
-/// `break` to the final [`loops_complete`] check (as in the WGSL twin).
+/// `break` to the final [`loops_complete`] check (as in the WGSL twin). The angle part of the
+/// stage frame is computed twice per step ([`angle_frame`]).
 pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: &mut State<T>, si: &mut StateInts, n_steps: u32) {
     let nm = lay.nm as usize;
     let n = lay.steps_per_rev as usize;
@@ -190,6 +194,10 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
     let hh = T::of(0.5) * h;
     let h6 = h / T::of(6.0);
     let two = T::of(2.0);
+    // The angle part of the frame and its key (shaft-angle index, half step): see `angle_frame`.
+    let mut fr = Frame::zero();
+    let mut fr_key = (usize::MAX, false);
+    let mut seg = Segments::empty();
     'steps: for _ in 0..n_steps {
         if si.phase == PHASE_DONE {
             break;
@@ -225,8 +233,13 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
             let mut smp = Sample { values: [T::ZERO; MAX_CHANNELS], journal: [T::ZERO; MAX_AXES] };
             // Time since the reference rate (`State::rate_ref`): the last step's first stage for
             // stage 0, this step's first stage for the others.
-            let dt_ref = if i == 1 || i == 2 { hh } else { h };
-            acc[i] = stage(lay, sh, tp, ti, st, si, &e, &vv, ji, dt_ref, it, if i == 0 { Some(&mut smp) } else { None });
+            let half = i == 1 || i == 2;
+            let dt_ref = if half { hh } else { h };
+            if fr_key != (ji, half) {
+                angle_frame(lay, sh, tp, st, ji, dt_ref, &mut fr);
+                fr_key = (ji, half);
+            }
+            acc[i] = stage(lay, sh, tp, ti, st, si, &mut fr, &mut seg, &e, &vv, it, if i == 0 { Some(&mut smp) } else { None });
             vs[i] = vv;
             if i == 0 {
                 // Journal checks on the sample: touchdown of every AMB first, then the gap. A
@@ -255,6 +268,8 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
                 record_orbit(lay, st, si, s, &smp.values);
                 st.rate_ref = st.ddelta;
                 st.delta_ref = st.delta;
+                // New references: the next frame is computed afresh.
+                fr_key = (usize::MAX, false);
             }
         }
         let mut ok = true;

@@ -25,18 +25,26 @@ pub fn lagrange4_slope<T: Real>(t: T) -> [T; 4] {
     [-p(one, two, three) / six, p(T::ZERO, two, three) / two, -p(T::ZERO, one, three) / two, p(T::ZERO, one, two) / six]
 }
 
-/// Sign function of K_I at closure-grid coordinate u ∈ [0, 60] (interpolated between nodes;
-/// exact at the nodes): F_z R²/4 − M_η b sin θ + M_ξ ρ(θ).
-pub fn kin_sign<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize, u: T) -> T {
+/// The sign function of K_I on closure bracket [k, k + 1] as the cubic through its 4
+/// interpolation nodes j0 … j0 + 3 (j0 = k − 1 clamped to the grid; exact at the nodes), in
+/// Newton form in x = u − j0: S = d0 + x (d1 + (x − 1)(d2 + (x − 2) d3)), with node values
+/// s_i = F_z R²/4 − M_η b sin θ_i + M_ξ ρ(θ_i). Returns (d, j0).
+pub fn bracket_cubic<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize) -> ([T; 4], usize) {
     let j0 = if k == 0 { 0 } else { (k - 1).min(CLOSURE_NODES - 4) };
-    let l = lagrange4(u - T::of(j0 as f64));
-    let mut sn = T::ZERO;
-    let mut rho = T::ZERO;
+    let mut sv = [T::ZERO; 4];
     for i in 0..4 {
-        sn += l[i] * csin[j0 + i];
-        rho += l[i] * tc.rho[j0 + i];
+        sv[i] = fz * tc.r2q - meta * tc.b * csin[j0 + i] + mxi * tc.rho[j0 + i];
     }
-    fz * tc.r2q - meta * tc.b * sn + mxi * rho
+    let (two, three, six) = (T::of(2.0), T::of(3.0), T::of(6.0));
+    let d1 = sv[1] - sv[0];
+    let d2 = (sv[2] - two * sv[1] + sv[0]) / two;
+    let d3 = (sv[3] - three * sv[2] + three * sv[1] - sv[0]) / six;
+    ([sv[0], d1, d2, d3], j0)
+}
+
+/// The cubic of [`bracket_cubic`] at x = u − j0 (nested, 8 flops).
+pub fn cubic_at<T: Real>(d: &[T; 4], x: T) -> T {
+    d[0] + x * (d[1] + (x - T::ONE) * (d[2] + (x - T::of(2.0)) * d[3]))
 }
 
 /// K_I sign at closure node k open (> 0): F_z R²/4 − M_η b sin θ_k + M_ξ ρ(θ_k).
@@ -60,10 +68,12 @@ pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32,
         if next != open {
             // Illinois (modified regula falsi) on the bracket [k, k + 1]: superlinear, and the
             // bracket never opens (the interpolant is exact at the nodes).
+            let (d, j0) = bracket_cubic(tc, csin, fz, mxi, meta, k);
+            let off = T::of(j0 as f64);
             let mut lo = T::of(k as f64);
             let mut hi = T::of((k + 1) as f64);
-            let mut flo = kin_sign(tc, csin, fz, mxi, meta, k, lo);
-            let mut fhi = kin_sign(tc, csin, fz, mxi, meta, k, hi);
+            let mut flo = cubic_at(&d, lo - off);
+            let mut fhi = cubic_at(&d, hi - off);
             let mut side = 0i32;
             let mut root = half * (lo + hi);
             for _ in 0..ROOT_STEPS {
@@ -72,7 +82,7 @@ pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32,
                 if !(x > lo && x < hi) {
                     x = half * (lo + hi);
                 }
-                let fx = kin_sign(tc, csin, fz, mxi, meta, k, x);
+                let fx = cubic_at(&d, x - off);
                 root = x;
                 if fx == T::ZERO {
                     break;

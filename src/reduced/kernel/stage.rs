@@ -1,8 +1,9 @@
 //! One RK4 stage of the reduced model, in named steps: twin of `shaders/reduced/stage.wgsl`,
 //! function for function (derivation: `docs/REDUCED.md`).
 //!
-//! [`stage`] runs, in order: [`unbalance`], [`rotations`], [`rigid_inputs`], [`coupling`],
-//! [`damping_lag`] (what the stage's [`Frame`] holds), then [`local_loop`] (AMB corrections,
+//! [`angle_frame`] runs [`unbalance`], [`rotations`], [`coupling`] and [`damping_lag`] (the part
+//! of a stage's [`Frame`] that stages at the same shaft angle share); [`stage`] then runs
+//! [`rigid_inputs`], [`local_loop`] (AMB corrections,
 //! section forces, the compatibility system, openings, closure lines), [`opening_rates`], the AMB
 //! corrections with the fresh rates, [`modal_acceleration`] and, at a step's first stage,
 //! [`outputs`].
@@ -50,6 +51,9 @@ pub struct Frame<T> {
     pub lagq: [T; 12],
     /// The same in their rates.
     pub lagr: [T; 12],
+    /// The rate of each crack's rotated opening w_kr = ṫ_r δ_k + t_r δ̇_k ([`rotated_rates`]):
+    /// refreshed by every [`amb_corrections`], read by the modal acceleration and the outputs.
+    pub wr: [[[T; 6]; 3]; MAX_CRACKS],
     /// C of the open part the last factorization used, per crack (symmetric storage, SI).
     pub cused: [[T; SYM]; MAX_CRACKS],
     /// Its open intervals (table coordinates τ).
@@ -76,46 +80,59 @@ impl<T: Real> Frame<T> {
             lagq: [T::ZERO; 12],
             lagr: [T::ZERO; 12],
             cused: [[T::ZERO; SYM]; MAX_CRACKS],
+            wr: [[[T::ZERO; 6]; 3]; MAX_CRACKS],
             oused: [[T::ZERO; 4]; MAX_CRACKS],
             nused: [0; MAX_CRACKS],
         }
     }
 }
 
+/// Refresh `Frame::wr`, the rate of each crack's rotated opening, w_kr = ṫ_r δ_k + t_r δ̇_k
+/// (t_0 = 1, ṫ_0 = 0: w_k0 = δ̇_k), from the current openings and rates.
+pub fn rotated_rates<T: Real>(lay: &Layout, st: &State<T>, fr: &mut Frame<T>) {
+    for k in 0..lay.ncr as usize {
+        fr.wr[k][0] = st.ddelta[k];
+        for r in 1..3 {
+            for i in 0..6 {
+                fr.wr[k][r][i] = fr.td[k][r] * st.delta[k][i] + fr.t[k][r] * st.ddelta[k][i];
+            }
+        }
+    }
+}
+
 /// `x` plus the motion the openings cause at a point with the rows `gc` (G × L_c P_aᵀ B) and `gl`
-/// ((G C_L G) × L_c P_aᵀ B) per crack and rotation part: Σ t_a (g_a · δ) − (ṫ_a (l_a · δ) +
-/// t_a (l_a · δ̇)), the residual motion and its damping lag, −(G C_L G) d/dt(Rᵀ B δ).
+/// ((G C_L G) × L_c P_aᵀ B) per crack and rotation part: Σ t_a (g_a · δ) − l_a · w_a, the
+/// residual motion and its damping lag, −(G C_L G) d/dt(Rᵀ B δ) (w: [`rotated_rates`]).
 pub fn add_openings<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T>, gc: usize, gl: usize, x: T) -> T {
     let mut x = x;
     for k in 0..lay.ncr as usize {
         for r in 0..3 {
             let base = gc + 18 * k + 6 * r;
             let lag = gl + 18 * k + 6 * r;
-            let (mut dot, mut l0, mut l1) = (T::ZERO, T::ZERO, T::ZERO);
+            let (mut dot, mut l) = (T::ZERO, T::ZERO);
             for i in 0..6 {
                 dot += sh[base + i] * st.delta[k][i];
-                l0 += sh[lag + i] * st.delta[k][i];
-                l1 += sh[lag + i] * st.ddelta[k][i];
+                l += sh[lag + i] * fr.wr[k][r][i];
             }
-            x += fr.t[k][r] * dot - (fr.td[k][r] * l0 + fr.t[k][r] * l1);
+            x += fr.t[k][r] * dot - l;
         }
     }
     x
 }
 
-/// Velocity of AMB axis `a` caused by the openings (the residual motion G Ḟ of the cracks).
-pub fn axis_residual_velocity<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T>, a: usize) -> T {
+/// Velocity of AMB axis `a` caused by the openings (the residual motion G Ḟ of the cracks):
+/// Σ g_a · w_a.
+pub fn axis_residual_velocity<T: Real>(lay: &Layout, sh: &[T], fr: &Frame<T>, a: usize) -> T {
     let o = lay.axis(a);
     let mut v = T::ZERO;
     for k in 0..lay.ncr as usize {
         for r in 0..3 {
             let base = o.gc + 18 * k + 6 * r;
-            let (mut d0, mut d1) = (T::ZERO, T::ZERO);
+            let mut d = T::ZERO;
             for i in 0..6 {
-                d0 += sh[base + i] * st.delta[k][i];
-                d1 += sh[base + i] * st.ddelta[k][i];
+                d += sh[base + i] * fr.wr[k][r][i];
             }
-            v += fr.td[k][r] * d0 + fr.t[k][r] * d1;
+            v += d;
         }
     }
     v
@@ -133,11 +150,12 @@ pub fn axis_position<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<
 
 /// AMB corrections Δf of every axis at the current openings and corrections (Jacobi: every
 /// axis from the corrections before this call).
-pub fn amb_corrections<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &mut State<T>, fr: &Frame<T>) {
+pub fn amb_corrections<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &mut State<T>, fr: &mut Frame<T>) {
+    rotated_rates(lay, st, fr);
     let mut dfn = [T::ZERO; MAX_AXES];
     for a in 0..2 * lay.na as usize {
         let x = axis_position(lay, sh, st, fr, a);
-        let v = fr.va[a] + axis_residual_velocity(lay, sh, st, fr, a);
+        let v = fr.va[a] + axis_residual_velocity(lay, sh, fr, a);
         dfn[a] = amb_axis(&tp.axis[a], x, v).0;
     }
     st.df = dfn;
@@ -281,11 +299,12 @@ pub fn damping_lag<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &State<T>,
                     let rate = tdt + tdt + fr.td[k][a] * fr.t[l][b] + tt * inv_dt;
                     let tdd = if b == 0 { T::ZERO } else { w2 * tt };
                     let acc2 = fr.td[k][a] * fr.td[l][b] - tdd;
+                    let lc = tdt + tt * inv_dt;
                     let o = lay.v(k, l, a, b);
                     for x in 0..36 {
                         let val = sh[o + x];
                         vt[x] += tt * val;
-                        fr.el[blk][x] -= (tdt + tt * inv_dt) * val;
+                        fr.el[blk][x] -= lc * val;
                         fr.e[blk][x] -= rate * val;
                         fr.ed[blk][x] -= acc2 * val;
                     }
@@ -372,7 +391,8 @@ pub fn openings<T: Real>(lay: &Layout, st: &mut State<T>, qv: &[T; 12]) {
 
 /// Closure lines from the section forces and the flexibility of every open part that moved;
 /// true when one did.
-pub fn open_parts<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: &mut State<T>, si: &mut StateInts) -> bool {
+#[allow(clippy::too_many_arguments)]
+pub fn open_parts<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: &mut State<T>, si: &mut StateInts, seg: &mut Segments<T>) -> bool {
     let mut changed = false;
     let csin = &sh[lay.o_csin as usize..lay.o_csin as usize + CLOSURE_NODES];
     for k in 0..lay.ncr as usize {
@@ -389,7 +409,7 @@ pub fn open_parts<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, 
         if moved {
             si.nint[k] = n;
             st.open[k] = ends;
-            st.cf[k] = crack_flexibility(lay, sh, &tp.crack[k], &ti.slots[k], n, &ends);
+            st.cf[k] = crack_flexibility(lay, sh, &tp.crack[k], &ti.slots[k], seg, k, n, &ends);
             changed = true;
         }
     }
@@ -409,6 +429,7 @@ pub fn local_loop<T: Real>(
     st: &mut State<T>,
     si: &mut StateInts,
     fr: &mut Frame<T>,
+    seg: &mut Segments<T>,
     iterations: usize,
     am: &mut [T; 144],
     piv: &mut [usize; 12],
@@ -440,7 +461,7 @@ pub fn local_loop<T: Real>(
         solved = true;
         openings(lay, st, &qv);
         changed_last = false;
-        if lay.open_mode == 0 && open_parts(lay, sh, tp, ti, st, si) {
+        if lay.open_mode == 0 && open_parts(lay, sh, tp, ti, st, si, seg) {
             changed_last = true;
             factored = false;
         }
@@ -460,6 +481,7 @@ pub fn effective_flexibility<T: Real>(
     ti: &TrajInts,
     st: &State<T>,
     fr: &Frame<T>,
+    seg: &mut Segments<T>,
     k: usize,
 ) -> [T; 36] {
     let mut ceff = [T::ZERO; 36];
@@ -483,7 +505,7 @@ pub fn effective_flexibility<T: Real>(
         if !(su.abs() > T::ZERO) {
             continue;
         }
-        let slope = crack_flexibility_slope(lay, sh, &tp.crack[k], &ti.slots[k], tau);
+        let slope = crack_flexibility_slope(lay, sh, &tp.crack[k], &ti.slots[k], seg, k, end, tau);
         let sign = if end % 2 == 1 { T::ONE } else { -T::ONE };
         let scale = -T::of(TABLE_PER_NODE as f64) / su * sign;
         for i in 0..6 {
@@ -510,13 +532,14 @@ pub fn opening_rates<T: Real>(
     ti: &TrajInts,
     st: &mut State<T>,
     fr: &Frame<T>,
+    seg: &mut Segments<T>,
     am: &mut [T; 144],
     piv: &mut [usize; 12],
 ) {
     let ncr = lay.ncr as usize;
     let mut ceff = [[T::ZERO; 36]; MAX_CRACKS];
     for k in 0..ncr {
-        ceff[k] = effective_flexibility(lay, sh, tp, ti, st, fr, k);
+        ceff[k] = effective_flexibility(lay, sh, tp, ti, st, fr, seg, k);
     }
     let mut rhs = [T::ZERO; 12];
     for k in 0..ncr {
@@ -587,13 +610,11 @@ pub fn modal_acceleration<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &F
                 let row = 6 * (r * nm + m);
                 let mut pm = T::ZERO;
                 let mut pd = T::ZERO;
-                let mut pdd = T::ZERO;
                 for i in 0..6 {
                     pm += sh[o.pm + row + i] * st.delta[k][i];
-                    pd += sh[o.pd + row + i] * st.delta[k][i];
-                    pdd += sh[o.pd + row + i] * st.ddelta[k][i];
+                    pd += sh[o.pd + row + i] * fr.wr[k][r][i];
                 }
-                a += fr.t[k][r] * pm - (fr.td[k][r] * pd + fr.t[k][r] * pdd);
+                a += fr.t[k][r] * pm - pd;
             }
         }
         acc[m] = a;
@@ -621,15 +642,29 @@ pub fn outputs<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &State<T>, fr:
     }
     for a in 0..nx {
         let x = axis_position(lay, sh, st, fr, a);
-        let v = fr.va[a] + axis_residual_velocity(lay, sh, st, fr, a);
+        let v = fr.va[a] + axis_residual_velocity(lay, sh, fr, a);
         out.values[nout + a] = amb_axis(&tp.axis[a], x, v).1;
         out.journal[a] = tp.axis[a].xs + x;
     }
 }
 
-/// One stage: the local forces at (η, v) and shaft-angle index `j` (of 2N), then the modal
-/// acceleration. `iterations` iterations of the local loop (more at the initial settle);
-/// `dt_ref` the time since the reference rate (`State::rate_ref`).
+/// The part of a stage's [`Frame`] that depends on the shaft-angle index `j`, `dt_ref` and the
+/// references `State::delta_ref`, `rate_ref` only (steps 1, 2, 4, 5): stages with the same
+/// three share it (the RK4 step's stages 2 and 3 at j + 1, and its stage 4 with the next step's
+/// stage 1 at j + 2: the references change only after a step's first stage), so [`advance`]
+/// computes it twice per step instead of four times; the values are the same either way.
+pub fn angle_frame<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &State<T>, j: usize, dt_ref: T, fr: &mut Frame<T>) {
+    *fr = Frame::zero();
+    unbalance(lay, sh, tp, j, fr);
+    rotations(lay, sh, tp, j, fr);
+    coupling(lay, sh, fr);
+    damping_lag(lay, sh, tp, st, fr, dt_ref);
+}
+
+/// One stage: the local forces at (η, v) with the angle part of `fr` ([`angle_frame`]), then
+/// the modal acceleration. `iterations` iterations of the local loop (more at the initial
+/// settle). Writes only the stage's own part of `fr` (rigid inputs, the open part used); `seg`
+/// keeps the table segments of the closure-line ends (`flex.rs`).
 #[allow(clippy::too_many_arguments)]
 pub fn stage<T: Real>(
     lay: &Layout,
@@ -638,30 +673,25 @@ pub fn stage<T: Real>(
     ti: &TrajInts,
     st: &mut State<T>,
     si: &mut StateInts,
+    fr: &mut Frame<T>,
+    seg: &mut Segments<T>,
     eta: &[T; MM],
     v: &[T; MM],
-    j: usize,
-    dt_ref: T,
     iterations: usize,
     sample: Option<&mut Sample<T>>,
 ) -> [T; MM] {
-    let mut fr = Frame::zero();
-    unbalance(lay, sh, tp, j, &mut fr);
-    rotations(lay, sh, tp, j, &mut fr);
-    rigid_inputs(lay, sh, &mut fr, eta, v);
-    coupling(lay, sh, &mut fr);
-    damping_lag(lay, sh, tp, st, &mut fr, dt_ref);
+    rigid_inputs(lay, sh, fr, eta, v);
     let mut am = [T::ZERO; 144];
     let mut piv = [0usize; 12];
-    if local_loop(lay, sh, tp, ti, st, si, &mut fr, iterations, &mut am, &mut piv) {
-        opening_rates(lay, sh, tp, ti, st, &fr, &mut am, &mut piv);
+    if local_loop(lay, sh, tp, ti, st, si, fr, seg, iterations, &mut am, &mut piv) {
+        opening_rates(lay, sh, tp, ti, st, fr, seg, &mut am, &mut piv);
     }
     if lay.ncr > 0 {
-        amb_corrections(lay, sh, tp, st, &fr);
+        amb_corrections(lay, sh, tp, st, fr);
     }
-    let acc = modal_acceleration(lay, sh, st, &fr, eta, v);
+    let acc = modal_acceleration(lay, sh, st, fr, eta, v);
     if let Some(out) = sample {
-        outputs(lay, sh, tp, st, &fr, eta, out);
+        outputs(lay, sh, tp, st, fr, eta, out);
     }
     acc
 }
