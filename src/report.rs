@@ -116,13 +116,5 @@ pub fn reduced_positions(rotor: &Rotor, node: usize, run: &ReducedRun) -> Vec<Po
 
 /// ψ [deg] in [0, 360) of a rotor with two cracks or more.
 pub fn psi_of(rotor: &Rotor) -> Option<f64> {
-    (rotor.spec.cracks.len() >= 2).then(|| {
-        let p = (rotor.spec.cracks[1].angle - rotor.spec.cracks[0].angle).to_degrees().rem_euclid(360.0);
-        // −1e-15° wraps to 360 − 1e-15 (= 360.0 in f64): that is 0.
-        if 360.0 - p < 1e-9 {
-            0.0
-        } else {
-            p + 0.0
-        }
-    })
+    (rotor.spec.cracks.len() >= 2).then(|| crate::model::psi::psi_deg_between(rotor.spec.cracks[0].angle, rotor.spec.cracks[1].angle))
 }

@@ -375,13 +375,11 @@ impl CaseReport {
 pub fn configure(rotor: &Rotor, psi_deg: Option<f64>, depths: Option<&[f64]>) -> Result<Rotor> {
     let mut spec = rotor.spec.clone();
     if let Some(psi) = psi_deg {
-        if !(psi.is_finite() && psi.abs() <= 3600.0) {
-            return Err(Error::invalid("--psi", limits::num(psi), "must be finite and in [-3600, 3600] deg"));
-        }
+        crate::model::psi::check("--psi", psi)?;
         if spec.cracks.len() < 2 {
             return Err(Error::invalid("--psi", psi, format!("needs a model with two cracks (this one has {})", spec.cracks.len())));
         }
-        spec.cracks[1].angle = spec.cracks[0].angle + psi.to_radians();
+        spec.cracks[1].angle = crate::model::psi::cr2_angle(spec.cracks[0].angle, psi);
     }
     if let Some(d) = depths {
         if d.len() != spec.cracks.len() {

@@ -4,7 +4,8 @@
 //! geometry (element lengths, node positions). The finite-element matrices are built in
 //! [`element`] (shaft), [`disc`], [`assembly`] (global matrices, supports, DOF map in [`dof`]),
 //! [`amb`] (force law and linearization), [`rigid`] (rigid-body modes of a free rotor) and
-//! [`statics`] (equilibrium under gravity).
+//! [`statics`] (equilibrium under gravity); [`psi`] is the angle ψ between the two cracks (CR2 = CR1 + ψ)
+//! and its allowed range.
 
 pub mod amb;
 pub mod assembly;
@@ -13,6 +14,7 @@ pub mod dof;
 pub mod element;
 pub mod json;
 pub mod limits;
+pub mod psi;
 pub mod rigid;
 pub mod spec;
 pub mod statics;

@@ -8,6 +8,7 @@ use super::sample::{Design, Distribution, Method, SOBOL_DIMS};
 use super::spec::{bad, crack_params, CrackParams, Params, MAX_POINTS};
 use crate::error::Result;
 use crate::model::limits::MIN_SIMULATION_SPEED;
+use crate::model::psi::{self, PSI_DEG};
 use crate::model::Rotor;
 use serde::{Deserialize, Serialize};
 
@@ -232,7 +233,7 @@ impl Sampled {
                         "needs points with two cracks (a model with two cracks, class two_cracks)",
                     ));
                 }
-                check_dist("sample.params.psi_deg", d, -3600.0, 3600.0, false, "deg")?;
+                check_dist("sample.params.psi_deg", d, PSI_DEG.lo, PSI_DEG.hi, PSI_DEG.lo_open, PSI_DEG.unit)?;
                 Some(take(d))
             }
             None => None,
@@ -459,7 +460,7 @@ impl Sampled {
                 let angle = match (k, angle1, psi) {
                     (0, ..) => cr1,
                     (_, Some(a), _) => a,
-                    (_, None, Some(p)) if moved => cr1 + p.to_radians(),
+                    (_, None, Some(p)) if moved => psi::cr2_angle(cr1, p),
                     _ => c.angle,
                 };
                 crack_params(rotor, e, position_m, depth_m, angle)

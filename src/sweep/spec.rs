@@ -5,7 +5,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::limits::MIN_SIMULATION_SPEED;
-use crate::model::{parse_json, read_bounded, Rotor, DEFAULT_RIG_JSON};
+use crate::model::{parse_json, psi, read_bounded, Rotor, DEFAULT_RIG_JSON};
 use crate::reduced::basis::{MAX_MODES, MAX_STEPS_PER_REV, MIN_STEPS_PER_REV};
 use crate::sim::crack::CrackMode;
 use serde::{Deserialize, Serialize};
@@ -372,7 +372,9 @@ fn grid_axes(rotor: &Rotor, g: &GridSpec) -> Result<Axes> {
                 return Err(bad("grid.psi_deg", v, format!("needs a model with two cracks (this one has {})", s.cracks.len())));
             }
             let a = axis("grid.psi_deg", v)?;
-            check_range("grid.psi_deg", &a, -3600.0, 3600.0, false, "deg")?;
+            for (i, &x) in a.iter().enumerate() {
+                psi::check(format!("grid.psi_deg[{i}]"), x)?;
+            }
             a
         }
         None => crate::report::psi_of(rotor).into_iter().collect(),
@@ -684,7 +686,7 @@ impl Axes {
             .enumerate()
             .map(|(k, c)| {
                 let angle = match (k, psi_deg) {
-                    (1, Some(psi)) => s.cracks[0].angle + psi.to_radians(),
+                    (1, Some(psi)) => psi::cr2_angle(s.cracks[0].angle, psi),
                     _ => c.angle,
                 };
                 crack_params(rotor, c.element, c.position, a.depth_m[k][idx[4 + k]], angle)
