@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
+    let mut c = Command::new(crate::common::rotorsweep_bin());
     if std::env::var_os("GALLIVM_PERF").is_none() {
         c.env("GALLIVM_PERF", "nopt"); // see tests/gpu.rs: lavapipe compiles faster, same arithmetic
     }

@@ -88,3 +88,16 @@ pub fn case_options(p_scale: f64, d_scale: f64, tolerance: f64) -> rotorsweep::r
 pub fn free_rig() -> Rotor {
     Rotor::from_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/free_rig.json")).expect("free_rig.json is valid")
 }
+
+/// The `rotorsweep` binary a test runs: `ROTORSWEEP_BIN` when set (a test binary carried to
+/// another machine beside its release binary, as `scripts/gpu-check.sh` does: cargo's path is
+/// compiled in and absent there), else the one cargo built with this test binary.
+pub fn rotorsweep_bin() -> std::path::PathBuf {
+    std::env::var_os("ROTORSWEEP_BIN").map_or_else(|| env!("CARGO_BIN_EXE_rotorsweep").into(), Into::into)
+}
+
+/// The folder holding the repository's `sweeps/` and `scripts/`: `ROTORSWEEP_REPO` when set (a
+/// carried test binary, `scripts/gpu-check.sh`), else the crate's root.
+pub fn repo_dir() -> std::path::PathBuf {
+    std::env::var_os("ROTORSWEEP_REPO").map_or_else(|| env!("CARGO_MANIFEST_DIR").into(), Into::into)
+}
