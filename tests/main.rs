@@ -20,6 +20,9 @@ mod sim;
 /// GPU backend: naga validation and layouts; the reduced kernel against its f32 mirror (lavapipe in CI).
 mod gpu;
 
+/// `scripts/gpu-check.sh --quick` (the one-call hardware check) on the binaries under test.
+mod gpu_check;
+
 /// The binary: exit codes, JSON output.
 mod cli;
 
