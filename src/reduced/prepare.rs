@@ -628,7 +628,8 @@ pub fn point<T: Real>(
     for k in 0..ncr {
         state_ints.nint[k] = 1;
         state.open[k] = [T::ZERO, T::of((POSITIONS - 1) as f64), T::ZERO, T::ZERO];
-        state.cf[k] = kernel::crack_flexibility(&lay, shared_t, &traj.crack[k], &ints.slots[k], &mut kernel::Segments::empty(), k, 1, &state.open[k]);
+        state.cf[k] =
+            kernel::crack_flexibility(&lay, shared_t, &traj.crack[k], &ints.slots[k], &mut kernel::Segments::empty(), k, 1, &state.open[k]);
     }
     kernel::settle(&lay, shared_t, &traj, &ints, &mut state, &mut state_ints, SETTLE_ITERATIONS);
     Ok((traj, ints, state, state_ints))

@@ -58,7 +58,16 @@ pub fn table_segment<T: Real>(lay: &Layout, sh: &[T], tc: &TrajCrack<T>, slots: 
 /// Keep the segment of the cell of τ for crack `c`'s end slot `x` (computed only when τ left the
 /// kept one's cell).
 #[allow(clippy::too_many_arguments)]
-pub fn keep_segment<T: Real>(lay: &Layout, sh: &[T], tc: &TrajCrack<T>, slots: &[u32; 4], seg: &mut Segments<T>, c: usize, x: usize, tau: T) {
+pub fn keep_segment<T: Real>(
+    lay: &Layout,
+    sh: &[T],
+    tc: &TrajCrack<T>,
+    slots: &[u32; 4],
+    seg: &mut Segments<T>,
+    c: usize,
+    x: usize,
+    tau: T,
+) {
     let k = table_cell(tau);
     if seg.cell[c][x] != k as u32 + 1 {
         seg.vals[c][x] = table_segment(lay, sh, tc, slots, k);
@@ -100,7 +109,16 @@ pub fn to_si<T: Real>(tc: &TrajCrack<T>, acc: &mut [T; SYM]) {
 /// C_crack [SI, symmetric storage] of crack `c`'s open intervals `ends` (n of them): G(end) −
 /// G(start) per interval.
 #[allow(clippy::too_many_arguments)]
-pub fn crack_flexibility<T: Real>(lay: &Layout, sh: &[T], tc: &TrajCrack<T>, slots: &[u32; 4], seg: &mut Segments<T>, c: usize, n: u32, ends: &[T; 4]) -> [T; SYM] {
+pub fn crack_flexibility<T: Real>(
+    lay: &Layout,
+    sh: &[T],
+    tc: &TrajCrack<T>,
+    slots: &[u32; 4],
+    seg: &mut Segments<T>,
+    c: usize,
+    n: u32,
+    ends: &[T; 4],
+) -> [T; SYM] {
     let mut acc = [T::ZERO; SYM];
     for p in 0..n as usize {
         for (x, sign) in [(2 * p + 1, T::ONE), (2 * p, -T::ONE)] {
@@ -115,7 +133,16 @@ pub fn crack_flexibility<T: Real>(lay: &Layout, sh: &[T], tc: &TrajCrack<T>, slo
 /// dC_crack/dτ [SI per table unit] at crack `c`'s end `x`, τ: the derivative of the Hermite
 /// interpolant of the cumulative tables (what [`crack_flexibility`] differentiates to).
 #[allow(clippy::too_many_arguments)]
-pub fn crack_flexibility_slope<T: Real>(lay: &Layout, sh: &[T], tc: &TrajCrack<T>, slots: &[u32; 4], seg: &mut Segments<T>, c: usize, x: usize, tau: T) -> [T; SYM] {
+pub fn crack_flexibility_slope<T: Real>(
+    lay: &Layout,
+    sh: &[T],
+    tc: &TrajCrack<T>,
+    slots: &[u32; 4],
+    seg: &mut Segments<T>,
+    c: usize,
+    x: usize,
+    tau: T,
+) -> [T; SYM] {
     let mut acc = [T::ZERO; SYM];
     keep_segment(lay, sh, tc, slots, seg, c, x, tau);
     segment_accumulate(seg, c, x, tau, T::ONE, true, &mut acc);

@@ -392,7 +392,15 @@ pub fn openings<T: Real>(lay: &Layout, st: &mut State<T>, qv: &[T; 12]) {
 /// Closure lines from the section forces and the flexibility of every open part that moved;
 /// true when one did.
 #[allow(clippy::too_many_arguments)]
-pub fn open_parts<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st: &mut State<T>, si: &mut StateInts, seg: &mut Segments<T>) -> bool {
+pub fn open_parts<T: Real>(
+    lay: &Layout,
+    sh: &[T],
+    tp: &Traj<T>,
+    ti: &TrajInts,
+    st: &mut State<T>,
+    si: &mut StateInts,
+    seg: &mut Segments<T>,
+) -> bool {
     let mut changed = false;
     let csin = &sh[lay.o_csin as usize..lay.o_csin as usize + CLOSURE_NODES];
     for k in 0..lay.ncr as usize {
@@ -474,6 +482,7 @@ pub fn local_loop<T: Real>(
 
 /// C_eff of crack k: C of the open part used plus the motion of its closure-line ends,
 /// τ̇ = −3 (∂S/∂Q · Q̇)/(∂S/∂u): C_eff = C + Σ_ends ±(dC/dτ Q) ⊗ (−3 ∂S/∂Q / ∂S/∂u) (row-major).
+#[allow(clippy::too_many_arguments)]
 pub fn effective_flexibility<T: Real>(
     lay: &Layout,
     sh: &[T],
