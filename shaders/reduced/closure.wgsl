@@ -31,25 +31,29 @@ fn csin_at(k: u32) -> R {
     return sh[lay.o_csin + k];
 }
 
-// The K_I sign function on closure bracket [k, k + 1] as a cubic in Newton form (see the twin).
-struct Cubic { d: array<R, 4>, j0: u32 }
+// Cubics of sin θ and ρ(θ) in Newton form on closure bracket [k, k + 1]'s 4 nodes (see the twin).
+struct Cubic { sn: array<R, 4>, rho: array<R, 4>, j0: u32 }
 
-fn bracket_cubic(t: u32, c: u32, fz: R, mxi: R, m_eta: R, k: u32) -> Cubic {
+fn bracket_cubic(t: u32, c: u32, k: u32) -> Cubic {
     var j0 = 0u;
     if (k != 0u) {
         j0 = min(k - 1u, CLOSURE_NODES - 4u);
     }
-    var sv: array<R, 4>;
-    for (var i = 0u; i < 4u; i++) {
-        sv[i] = fz * traj[t].crack[c].r2q - m_eta * traj[t].crack[c].b * csin_at(j0 + i) + mxi * traj[t].crack[c].rho[j0 + i];
-    }
     let two = R(2.0);
     let three = R(3.0);
     let six = R(6.0);
-    let d1 = sv[1] - sv[0];
-    let d2 = (sv[2] - two * sv[1] + sv[0]) / two;
-    let d3 = (sv[3] - three * sv[2] + three * sv[1] - sv[0]) / six;
-    return Cubic(array<R, 4>(sv[0], d1, d2, d3), j0);
+    var out: Cubic;
+    out.j0 = j0;
+    var v: array<R, 4>;
+    for (var i = 0u; i < 4u; i++) {
+        v[i] = csin_at(j0 + i);
+    }
+    out.sn = array<R, 4>(v[0], v[1] - v[0], (v[2] - two * v[1] + v[0]) / two, (v[3] - three * v[2] + three * v[1] - v[0]) / six);
+    for (var i = 0u; i < 4u; i++) {
+        v[i] = traj[t].crack[c].rho[j0 + i];
+    }
+    out.rho = array<R, 4>(v[0], v[1] - v[0], (v[2] - two * v[1] + v[0]) / two, (v[3] - three * v[2] + three * v[1] - v[0]) / six);
+    return out;
 }
 
 fn cubic_at(d: array<R, 4>, x: R) -> R {
@@ -58,8 +62,12 @@ fn cubic_at(d: array<R, 4>, x: R) -> R {
 
 struct ClosureOut { n: u32, ends: array<R, 4>, overflow: bool }
 
+fn node_value(t: u32, c: u32, fz: R, mxi: R, m_eta: R, k: u32) -> R {
+    return fz * traj[t].crack[c].r2q - m_eta * traj[t].crack[c].b * csin_at(k) + mxi * traj[t].crack[c].rho[k];
+}
+
 fn node_open(t: u32, c: u32, fz: R, mxi: R, m_eta: R, k: u32) -> bool {
-    return fz * traj[t].crack[c].r2q - m_eta * traj[t].crack[c].b * csin_at(k) + mxi * traj[t].crack[c].rho[k] > R(0.0);
+    return node_value(t, c, fz, mxi, m_eta, k) > R(0.0);
 }
 
 // The open part of crack c from its section forces q: at most two intervals in τ ∈ [0, 180].
@@ -79,10 +87,12 @@ fn closure_line(t: u32, c: u32, q: array<R, 6>) -> ClosureOut {
         if (next != open) {
             var lo = R(k);
             var hi = R(k + 1u);
-            let cub = bracket_cubic(t, c, fz, mxi, m_eta, k);
+            let cub = bracket_cubic(t, c, k);
+            let r2q = traj[t].crack[c].r2q;
+            let bb = traj[t].crack[c].b;
             let off = R(cub.j0);
-            var flo = cubic_at(cub.d, lo - off);
-            var fhi = cubic_at(cub.d, hi - off);
+            var flo = node_value(t, c, fz, mxi, m_eta, k);
+            var fhi = node_value(t, c, fz, mxi, m_eta, k + 1u);
             var side = 0i;
             var root = half * (lo + hi);
             for (var it = 0u; it < ROOT_STEPS; it++) {
@@ -94,7 +104,8 @@ fn closure_line(t: u32, c: u32, q: array<R, 6>) -> ClosureOut {
                 if (!(x > lo && x < hi)) {
                     x = half * (lo + hi);
                 }
-                let fx = cubic_at(cub.d, x - off);
+                let xx = x - off;
+                let fx = fz * r2q - m_eta * bb * cubic_at(cub.sn, xx) + mxi * cubic_at(cub.rho, xx);
                 root = x;
                 if (fx == R(0.0)) {
                     break;

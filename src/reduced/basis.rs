@@ -70,7 +70,7 @@ pub struct Basis {
     /// Mode shapes Φ (n_dof × n_modes), mass-normalized.
     pub phi: DMatrix<f64>,
     /// Force projection Ψ = Φ M_r⁻ᵀ (modal force = Ψᵀ F).
-    pub psi: DMatrix<f64>,
+    pub psi_basis: DMatrix<f64>,
     /// M_r⁻¹ K_r.
     pub kd: DMatrix<f64>,
     /// M_r⁻¹ C_r.
@@ -89,7 +89,7 @@ pub struct Basis {
     pub c_l: DMatrix<f64>,
     /// Ψᵀ C_L G (n_modes × n_dof): the damping force on the kept modes of the residual
     /// (quasi-static) motion G Ḟ, first order in C_L (`docs/REDUCED.md` §3).
-    pub psi_cg: DMatrix<f64>,
+    pub psi_basis_cg: DMatrix<f64>,
     /// Static equilibrium of the uncracked rotor (q_s, static currents, AMB linearization).
     pub statics: StaticState,
     /// AMB force laws (nominal gains).
@@ -226,16 +226,16 @@ pub fn build(rotor: &Rotor, steps_per_rev: usize, trunc: Truncation) -> Result<B
     if !g.iter().all(|v| v.is_finite()) {
         return Err(Error::Numerical("reduced basis: non-finite residual flexibility".into()));
     }
-    let psi = &phi * mr_inv.transpose();
-    let psi_cg = psi.transpose() * &sys.c * &g;
+    let psi_basis = &phi * mr_inv.transpose();
+    let psi_basis_cg = psi_basis.transpose() * &sys.c * &g;
     Ok(Basis {
-        psi_cg,
+        psi_basis_cg,
         omega,
         steps_per_rev: steps,
         h: 2.0 * PI / (omega * steps as f64),
         frequencies_hz: keep.iter().map(|m| m.frequency_hz).collect(),
         kinds: keep.iter().map(|m| m.kind).collect(),
-        psi,
+        psi_basis,
         kd: &mr_inv * &kr,
         cd: &mr_inv * &cr,
         phi,

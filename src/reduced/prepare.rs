@@ -420,7 +420,7 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         left(&mut sh, 2 * nd, &|d, u| g[(d, disc_dofs[u])]);
         left(&mut sh, 2 * na, &|d, a| g[(d, axis_dofs[a])]);
         // Ψ_cᵀ P_aᵀ B and (Ψᵀ C_L G)_c P_aᵀ B (nm × 6 each).
-        for src in [&basis.psi.transpose(), &basis.psi_cg] {
+        for src in [&basis.psi_basis.transpose(), &basis.psi_basis_cg] {
             for pa in &parts {
                 let pb = pa.transpose() * b;
                 for m in 0..nm {
@@ -440,7 +440,7 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
     lay.o_axis = mark(&sh);
     for &da in &axis_dofs {
         sh.extend((0..nm).map(|m| basis.phi[(da, m)]));
-        sh.extend((0..nm).map(|m| basis.psi[(da, m)]));
+        sh.extend((0..nm).map(|m| basis.psi_basis[(da, m)]));
         sh.extend(disc_dofs.iter().map(|&u| g[(da, u)]));
         sh.extend(axis_dofs.iter().map(|&b| g[(da, b)]));
         for k in 0..ncr {
@@ -452,11 +452,11 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
     }
     lay.o_disc = mark(&sh);
     for &du in &disc_dofs {
-        sh.extend((0..nm).map(|m| basis.psi[(du, m)]));
+        sh.extend((0..nm).map(|m| basis.psi_basis[(du, m)]));
     }
     lay.o_du = mark(&sh);
     for m in 0..nm {
-        sh.extend(disc_dofs.iter().map(|&u| basis.psi_cg[(m, u)]));
+        sh.extend(disc_dofs.iter().map(|&u| basis.psi_basis_cg[(m, u)]));
     }
     lay.o_out = mark(&sh);
     for (_, d) in &outputs {
@@ -614,7 +614,7 @@ pub fn point<T: Real>(
     for d in &spec.discs {
         let amp = Complex64::from_polar(d.mass * d.eccentricity * w * w, d.eccentricity_angle);
         for m in 0..nm {
-            f[m] += basis.psi[(index(d.node, UY), m)] * Complex64::i() * amp + basis.psi[(index(d.node, UZ), m)] * amp;
+            f[m] += basis.psi_basis[(index(d.node, UY), m)] * Complex64::i() * amp + basis.psi_basis[(index(d.node, UZ), m)] * amp;
         }
     }
     let hres =

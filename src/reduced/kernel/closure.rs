@@ -25,31 +25,37 @@ pub fn lagrange4_slope<T: Real>(t: T) -> [T; 4] {
     [-p(one, two, three) / six, p(T::ZERO, two, three) / two, -p(T::ZERO, one, three) / two, p(T::ZERO, one, two) / six]
 }
 
-/// The sign function of K_I on closure bracket [k, k + 1] as the cubic through its 4
-/// interpolation nodes j0 … j0 + 3 (j0 = k − 1 clamped to the grid; exact at the nodes), in
-/// Newton form in x = u − j0: S = d0 + x (d1 + (x − 1)(d2 + (x − 2) d3)), with node values
-/// s_i = F_z R²/4 − M_η b sin θ_i + M_ξ ρ(θ_i). Returns (d, j0).
-pub fn bracket_cubic<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize) -> ([T; 4], usize) {
+/// The sign function of K_I on closure bracket [k, k + 1] from cubics through its 4
+/// interpolation nodes j0 … j0 + 3 (j0 = k − 1 clamped to the grid; exact at the nodes) of
+/// sin θ and ρ(θ), each in Newton form in x = u − j0 ([`cubic_at`]); S = F_z R²/4 − M_η b
+/// sin θ + M_ξ ρ is formed from the interpolated values, as [`closure_gradient`] does (forming
+/// the cubic of S itself rounds its near-cancelling node values first: ten times the noise in
+/// the roots, which the steady-state check then sees). Returns (sin θ's, ρ's, j0).
+pub fn bracket_cubic<T: Real>(tc: &TrajCrack<T>, csin: &[T], k: usize) -> ([T; 4], [T; 4], usize) {
     let j0 = if k == 0 { 0 } else { (k - 1).min(CLOSURE_NODES - 4) };
-    let mut sv = [T::ZERO; 4];
-    for i in 0..4 {
-        sv[i] = fz * tc.r2q - meta * tc.b * csin[j0 + i] + mxi * tc.rho[j0 + i];
-    }
-    let (two, three, six) = (T::of(2.0), T::of(3.0), T::of(6.0));
-    let d1 = sv[1] - sv[0];
-    let d2 = (sv[2] - two * sv[1] + sv[0]) / two;
-    let d3 = (sv[3] - three * sv[2] + three * sv[1] - sv[0]) / six;
-    ([sv[0], d1, d2, d3], j0)
+    let newton = |v: [T; 4]| {
+        let (two, three, six) = (T::of(2.0), T::of(3.0), T::of(6.0));
+        [v[0], v[1] - v[0], (v[2] - two * v[1] + v[0]) / two, (v[3] - three * v[2] + three * v[1] - v[0]) / six]
+    };
+    let sn = newton([csin[j0], csin[j0 + 1], csin[j0 + 2], csin[j0 + 3]]);
+    let rho = newton([tc.rho[j0], tc.rho[j0 + 1], tc.rho[j0 + 2], tc.rho[j0 + 3]]);
+    (sn, rho, j0)
 }
 
-/// The cubic of [`bracket_cubic`] at x = u − j0 (nested, 8 flops).
+/// A cubic in Newton form on the nodes 0, 1, 2, 3 at x (nested, 8 flops).
 pub fn cubic_at<T: Real>(d: &[T; 4], x: T) -> T {
     d[0] + x * (d[1] + (x - T::ONE) * (d[2] + (x - T::of(2.0)) * d[3]))
 }
 
-/// K_I sign at closure node k open (> 0): F_z R²/4 − M_η b sin θ_k + M_ξ ρ(θ_k).
+/// The K_I sign function at closure node k: F_z R²/4 − M_η b sin θ_k + M_ξ ρ(θ_k) (the value
+/// the interpolants take there exactly).
+pub fn node_value<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize) -> T {
+    fz * tc.r2q - meta * tc.b * csin[k] + mxi * tc.rho[k]
+}
+
+/// Closure node k open (K_I > 0).
 pub fn node_open<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize) -> bool {
-    fz * tc.r2q - meta * tc.b * csin[k] + mxi * tc.rho[k] > T::ZERO
+    node_value(tc, csin, fz, mxi, meta, k) > T::ZERO
 }
 
 /// The open part of a crack from its section forces Q: at most two intervals in table
@@ -68,12 +74,15 @@ pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32,
         if next != open {
             // Illinois (modified regula falsi) on the bracket [k, k + 1]: superlinear, and the
             // bracket never opens (the interpolant is exact at the nodes).
-            let (d, j0) = bracket_cubic(tc, csin, fz, mxi, meta, k);
+            let (csn, crho, j0) = bracket_cubic(tc, csin, k);
+            let sign_at = |x: T| fz * tc.r2q - meta * tc.b * cubic_at(&csn, x) + mxi * cubic_at(&crho, x);
             let off = T::of(j0 as f64);
             let mut lo = T::of(k as f64);
             let mut hi = T::of((k + 1) as f64);
-            let mut flo = cubic_at(&d, lo - off);
-            let mut fhi = cubic_at(&d, hi - off);
+            // The bracket's ends at their exact node values (the Newton form rounds there, and a
+            // sign flipped by rounding would move the root to the wrong end).
+            let mut flo = node_value(tc, csin, fz, mxi, meta, k);
+            let mut fhi = node_value(tc, csin, fz, mxi, meta, k + 1);
             let mut side = 0i32;
             let mut root = half * (lo + hi);
             for _ in 0..ROOT_STEPS {
@@ -82,7 +91,7 @@ pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32,
                 if !(x > lo && x < hi) {
                     x = half * (lo + hi);
                 }
-                let fx = cubic_at(&d, x - off);
+                let fx = sign_at(x - off);
                 root = x;
                 if fx == T::ZERO {
                     break;

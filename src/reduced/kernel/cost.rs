@@ -31,9 +31,10 @@ pub fn step_cost(lay: &Layout) -> Vec<(&'static str, u64)> {
     let angle = nd * 14 + ncr * 9 + ncr * 36 + ncr * ncr * (9 * (4 + 36 * 4) + 9 * (12 + 36 * 8) + 168);
     let rigid = ncr * 18 * (nm + nu) * 4 + nx * (nm + nu) * 4;
     let iteration = amb + ncr * 6 * (3 * (2 * nx + 2) + 1) + ncr * ncr * 36 * 13 + lu + ncr * 72;
-    // Closure line: the node scan (6 per node), two roots (their cubic 50, 10 Illinois steps of
-    // 17), the move check, and the flexibility of the new open part (two look-ups, SI factors).
-    let closure = CLOSURE_NODES as u64 * 6 + 2 * (50 + ROOT_STEPS as u64 * 17) + 12;
+    // Closure line: the node scan (6 per node), two roots (the bracket's two cubics and end
+    // values 36, 10 Illinois steps of 30), the move check, and the flexibility of the new open
+    // part (two look-ups, SI factors).
+    let closure = CLOSURE_NODES as u64 * 6 + 2 * (36 + ROOT_STEPS as u64 * 30) + 12;
     let open_parts = ncr * (closure + 2 * lookup + sym);
     // Opening rates: C_eff (per end: closure gradient 96, slope look-up, the rank-one update
     // 180), the right-hand side, I − E C_eff, its LU, δ̇ = C_eff Q̇.
