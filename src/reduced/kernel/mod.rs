@@ -1,4 +1,4 @@
-//! One step of the reduced model, written loop for loop as the WGSL kernel will be: flat
+//! One step of the reduced model, written loop for loop as the WGSL kernel is: flat
 //! buffers with fixed maximum sizes, no allocation, no nalgebra, generic over the precision
 //! ([`Real`]: `f32` is the shader's twin, `f64` the reduced model's reference).
 //!
@@ -14,7 +14,6 @@
 //! from (I − E C) Q = Bᵀ R (u0 + G_cA Δf), crack openings δ = C Q and forces g = Rᵀ B δ, the
 //! closure line from the sign of K_I and C of the open part from the tables. The modal
 //! acceleration follows. Derivation: `docs/REDUCED.md`.
-
 //!
 //! One Rust file per WGSL file of `shaders/reduced/`, in the order they are concatenated, each
 //! function beside its same-named twin (a device-less test checks that the names agree):
