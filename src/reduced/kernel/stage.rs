@@ -324,13 +324,14 @@ pub fn damping_lag<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &State<T>,
 }
 
 /// Rigid section force component i of crack k's rotation part r with the current AMB
-/// corrections: z_r,i + (Bᵀ P_r G_cA Δf)_i.
-pub fn rigid_section<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T>, k: usize, r: usize, i: usize) -> T {
+/// corrections: z_r,i + (Bᵀ P_r G_cA Δf)_i; `ya` is the crack's `CrackOffsets::ya` (looked up
+/// once per crack by the callers: this runs 18 times per crack and call).
+#[allow(clippy::too_many_arguments)]
+pub fn rigid_section<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T>, ya: usize, k: usize, r: usize, i: usize) -> T {
     let nx = 2 * lay.na as usize;
-    let o = lay.crack(k);
     let mut zr = fr.z[k][r][i];
     for b in 0..nx {
-        zr += sh[o.ya + (6 * r + i) * nx + b] * st.df[b];
+        zr += sh[ya + (6 * r + i) * nx + b] * st.df[b];
     }
     zr
 }
@@ -339,10 +340,11 @@ pub fn rigid_section<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<
 pub fn section_forces<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T>) -> [T; 12] {
     let mut y = [T::ZERO; 12];
     for k in 0..lay.ncr as usize {
+        let ya = lay.crack(k).ya;
         for i in 0..6 {
             let mut acc = T::ZERO;
             for r in 0..3 {
-                acc += fr.t[k][r] * rigid_section(lay, sh, st, fr, k, r, i);
+                acc += fr.t[k][r] * rigid_section(lay, sh, st, fr, ya, k, r, i);
             }
             y[6 * k + i] = acc + fr.lagq[6 * k + i];
         }
@@ -552,10 +554,11 @@ pub fn opening_rates<T: Real>(
     }
     let mut rhs = [T::ZERO; 12];
     for k in 0..ncr {
+        let ya = lay.crack(k).ya;
         for i in 0..6 {
             let mut acc = T::ZERO;
             for r in 0..3 {
-                let zr = rigid_section(lay, sh, st, fr, k, r, i);
+                let zr = rigid_section(lay, sh, st, fr, ya, k, r, i);
                 acc += fr.td[k][r] * zr + fr.t[k][r] * fr.zd[k][r][i];
             }
             for l in 0..ncr {
@@ -602,6 +605,9 @@ pub fn opening_rates<T: Real>(
 pub fn modal_acceleration<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T>, eta: &[T; MM], v: &[T; MM]) -> [T; MM] {
     let (nm, nu, nx) = (lay.nm as usize, 2 * lay.nd as usize, 2 * lay.na as usize);
     let mut acc = [T::ZERO; MM];
+    // Offsets looked up once, not per mode.
+    let psi_rows: [usize; MAX_AXES] = std::array::from_fn(|b| if b < nx { lay.axis(b).psi_basis } else { 0 });
+    let cracks: [CrackOffsets; MAX_CRACKS] = std::array::from_fn(|k| lay.crack(k));
     for m in 0..nm {
         let mut a = T::ZERO;
         for n in 0..nm {
@@ -611,10 +617,10 @@ pub fn modal_acceleration<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &F
             a += sh[lay.o_disc as usize + u * nm + m] * fr.fu[u] - sh[lay.o_du as usize + m * nu + u] * fr.dfu[u];
         }
         for b in 0..nx {
-            a += sh[lay.axis(b).psi_basis + m] * st.df[b];
+            a += sh[psi_rows[b] + m] * st.df[b];
         }
         for k in 0..lay.ncr as usize {
-            let o = lay.crack(k);
+            let o = &cracks[k];
             for r in 0..3 {
                 let row = 6 * (r * nm + m);
                 let mut pm = T::ZERO;
