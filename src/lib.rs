@@ -22,6 +22,7 @@
 //! - [`plot`]: PNG/SVG pictures (orbits, spectra, time histories).
 //! - [`quadrature`]: Gauss–Legendre rules.
 //! - [`gpu`]: the wgpu context and the adapter policy (`ROTORSWEEP_GPU`).
+//! - [`identify`]: the inverse problem: cracks and unbalance from measured AMB harmonics.
 //! - [`cli`]: the subcommands behind the thin `rotorsweep` binary (the only place clap is used).
 //!
 //! Axes: x along the shaft from the coupling end, y horizontal, z vertical (up). The shaft spins
@@ -31,6 +32,7 @@ pub mod cli;
 pub mod crack;
 pub mod error;
 pub mod gpu;
+pub mod identify;
 pub mod modal;
 pub mod model;
 pub mod plot;

@@ -181,3 +181,85 @@ pub fn harmonic_panels(base: &Path, title: &str, yl: &str, panels: &[(String, Ve
     }
     both(base, (1000, 700), |a| draw(a, title, yl, panels), |a| draw(a, title, yl, panels))
 }
+
+/// One panel of [`harmonic_fit`]: label, measured and fitted amplitudes of 1X…, and the noise σ
+/// of each order (units of the channel).
+pub struct FitPanel {
+    /// Panel title.
+    pub label: String,
+    /// Measured amplitudes, order 1 first.
+    pub measured: Vec<f64>,
+    /// Fitted amplitudes.
+    pub fitted: Vec<f64>,
+    /// Noise σ per order.
+    pub sigma: Vec<f64>,
+}
+
+/// Measured (bars) against fitted (crosses) harmonic amplitudes per channel, on a log scale with
+/// the noise σ as a dashed line, PNG + SVG at `base`.
+pub fn harmonic_fit(base: &Path, title: &str, panels: &[FitPanel]) -> Result<()> {
+    fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, panels: &[FitPanel]) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let area = area.titled(title, ("sans-serif", 20)).map_err(err)?;
+        let cells = area.split_evenly((panels.len().div_ceil(2), 2.min(panels.len()).max(1)));
+        for (p, cell) in panels.iter().zip(cells.iter()) {
+            let all = p.measured.iter().chain(&p.fitted).chain(&p.sigma).copied().filter(|v| *v > 0.0 && v.is_finite());
+            let (lo, hi) = all.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+            let (lo, hi) = if hi > 0.0 { (lo / 3.0, hi * 3.0) } else { (1e-12, 1.0) };
+            let n = p.measured.len();
+            let mut chart = ChartBuilder::on(cell)
+                .caption(&p.label, ("sans-serif", 14))
+                .margin(6)
+                .x_label_area_size(28)
+                .y_label_area_size(64)
+                .build_cartesian_2d(0.5f64..(n as f64 + 0.5), (lo..hi).log_scale())
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_labels(n)
+                .x_label_formatter(&|v| format!("{:.0}X", v))
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .label_style(("sans-serif", 10))
+                .draw()
+                .map_err(err)?;
+            let c = COLOURS[0];
+            chart
+                .draw_series(
+                    p.measured.iter().enumerate().map(|(k, &a)| {
+                        Rectangle::new([(k as f64 + 1.0 - 0.2, lo), (k as f64 + 1.0 + 0.2, a.max(lo))], c.mix(0.6).filled())
+                    }),
+                )
+                .map_err(err)?
+                .label("measured")
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
+            let f = COLOURS[1];
+            chart
+                .draw_series(p.fitted.iter().enumerate().map(|(k, &a)| Cross::new((k as f64 + 1.0, a.max(lo)), 6, f.stroke_width(2))))
+                .map_err(err)?
+                .label("fitted")
+                .legend(move |(x, y)| Cross::new((x + 5, y), 5, f.stroke_width(2)));
+            chart
+                .draw_series(DashedLineSeries::new(
+                    p.sigma.iter().enumerate().map(|(k, &s)| (k as f64 + 1.0, s.max(lo))),
+                    5,
+                    4,
+                    BLACK.mix(0.6).stroke_width(1),
+                ))
+                .map_err(err)?
+                .label("noise σ")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 12, y)], BLACK.mix(0.6)));
+            chart
+                .configure_series_labels()
+                .border_style(BLACK)
+                .background_style(WHITE.mix(0.85))
+                .label_font(("sans-serif", 10))
+                .draw()
+                .map_err(err)?;
+        }
+        Ok(())
+    }
+    let rows = panels.len().div_ceil(2) as u32;
+    both(base, (1100, 60 + 260 * rows.max(1)), |a| draw(a, title, panels), |a| draw(a, title, panels))
+}

@@ -49,3 +49,6 @@ mod reduced;
 
 /// `--format parquet`: values, schema, stored manifest, determinism, merge, kills and resume, streams.
 mod parquet;
+
+/// `identify`: cracks from full-order AMB signals, a healthy rotor healthy, bad input refused.
+mod identify;

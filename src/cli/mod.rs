@@ -4,6 +4,7 @@
 pub mod adapters;
 pub mod compare;
 pub mod crack;
+pub mod identify;
 pub mod modes;
 pub mod output;
 pub mod paper;
@@ -57,6 +58,9 @@ pub enum Command {
     /// A few points of a sweep on the backend, the CPU f64 reduced model and the full order: deviations.
     #[command(allow_negative_numbers = true)]
     Validate(validate::ValidateArgs),
+    /// Find the cracks from measured AMB harmonics: global ensemble search, local refinement, BIC choice of 0, 1 or 2 cracks.
+    #[command(allow_negative_numbers = true)]
+    Identify(identify::IdentifyArgs),
     /// List the GPU adapters wgpu finds and the one `run` would use.
     Adapters(adapters::AdaptersArgs),
     /// The seed paper's study on the default rig (ψ = 0°, 90°, 180°, 270°): summary, table, pictures.
@@ -77,6 +81,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Merge(a) => sweep_run::merge(&a),
         Command::Points(a) => sweep_run::points(&a),
         Command::Validate(a) => validate::run(&a),
+        Command::Identify(a) => identify::run(&a),
         Command::Adapters(a) => adapters::run(&a),
     }
 }

@@ -1,0 +1,258 @@
+//! The misfit and the local fit of `identify`: noise-weighted residuals of the complex harmonics,
+//! a Levenberg–Marquardt refinement of a candidate's continuous parameters (depths, angles,
+//! unbalance) with finite-difference Jacobians run as one batch of trajectories, and the
+//! Gauss–Newton covariance at the optimum.
+//!
+//! Misfit (`docs/IDENTIFY.md` § "Misfit"): r = (Re, Im)(X_model − X_measured)/σ for every
+//! channel, order 1…8 and speed; χ² = Σ r². With independent Gaussian noise of the stated σ, χ²
+//! at the truth is χ²-distributed with as many degrees of freedom as data.
+
+use super::forward::{Candidate, Forward, Prediction};
+use super::measured::{Measured, ORDERS};
+use super::prior::Prior;
+use crate::error::Result;
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+/// The weighted residuals of a prediction.
+pub fn residuals(m: &Measured, p: &Prediction) -> Vec<f64> {
+    let mut r = Vec::with_capacity(m.data_count());
+    for (s, ps) in m.speeds.iter().zip(p) {
+        for (c, pc) in s.channels.iter().zip(ps) {
+            for ((p, x), s) in pc.iter().zip(&c.harmonics).zip(&c.sigma).take(ORDERS).skip(1) {
+                let d = p - x;
+                r.push(d.re / s);
+                r.push(d.im / s);
+            }
+        }
+    }
+    r
+}
+
+/// χ² of residuals.
+pub fn chi2(r: &[f64]) -> f64 {
+    r.iter().map(|x| x * x).sum()
+}
+
+/// The continuous parameters of a candidate, scaled to order one: per crack a/D / 0.01 and its
+/// angle / 0.05 rad, per disc Re u and Im u / 1e-7 m (the scales set the finite-difference
+/// steps: [`STEP`] of each).
+#[derive(Debug, Clone)]
+pub struct Packing {
+    /// Cracks and discs.
+    pub cracks: usize,
+    /// Discs.
+    pub discs: usize,
+}
+
+/// Scale of a/D, of a crack angle [rad] and of an unbalance component [m].
+pub const SCALES: [f64; 3] = [0.01, 0.05, 1e-7];
+
+/// Finite-difference step in scaled units: 0.002 in a/D, 0.6° in angle, 5e-8 m of unbalance;
+/// large against the runs' steady-state tolerance (1e-5 of peak-to-peak), small against the
+/// curvature of the response in depth.
+pub const STEP: f64 = 0.2;
+
+impl Packing {
+    /// Number of parameters.
+    pub fn len(&self) -> usize {
+        2 * self.cracks + 2 * self.discs
+    }
+
+    /// True when there is none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The scale of parameter j.
+    pub fn scale(&self, j: usize) -> f64 {
+        if j < 2 * self.cracks {
+            SCALES[j % 2]
+        } else {
+            SCALES[2]
+        }
+    }
+
+    /// Scaled parameters of `c`.
+    pub fn pack(&self, c: &Candidate) -> Vec<f64> {
+        let mut x = Vec::with_capacity(self.len());
+        for g in &c.cracks {
+            x.push(g.a_over_d / SCALES[0]);
+            x.push(g.angle / SCALES[1]);
+        }
+        for u in &c.unbalance {
+            x.push(u.re / SCALES[2]);
+            x.push(u.im / SCALES[2]);
+        }
+        x
+    }
+
+    /// `template` with the parameters `x` (a/D clamped to the prior's range, unbalance to its
+    /// largest eccentricity, angles wrapped to (−π, π]).
+    pub fn unpack(&self, template: &Candidate, x: &[f64], prior: &Prior) -> Candidate {
+        let mut c = template.clone();
+        for (i, g) in c.cracks.iter_mut().enumerate() {
+            g.a_over_d = (x[2 * i] * SCALES[0]).clamp(prior.a_over_d[0], prior.a_over_d[1]);
+            g.angle = wrap(x[2 * i + 1] * SCALES[1]);
+        }
+        for (d, u) in c.unbalance.iter_mut().enumerate() {
+            let j = 2 * self.cracks + 2 * d;
+            let v = Complex64::new(x[j], x[j + 1]) * SCALES[2];
+            *u = if v.norm() > prior.eccentricity_max_m { v / v.norm() * prior.eccentricity_max_m } else { v };
+        }
+        c
+    }
+}
+
+/// An angle wrapped to (−π, π].
+pub fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let w = a - t * (a / t).round();
+    if w <= -std::f64::consts::PI {
+        w + t
+    } else {
+        w
+    }
+}
+
+/// A refined candidate.
+#[derive(Debug, Clone)]
+pub struct Fit {
+    /// The candidate at the optimum.
+    pub candidate: Candidate,
+    /// Its prediction.
+    pub prediction: Prediction,
+    /// χ².
+    pub chi2: f64,
+    /// Covariance of the scaled parameters (Gauss–Newton, (JᵀJ)⁻¹ with the weighted Jacobian,
+    /// scaled by χ²/dof where that exceeds 1), when JᵀJ is invertible.
+    pub covariance: Option<DMatrix<f64>>,
+    /// Levenberg–Marquardt iterations taken.
+    pub iterations: usize,
+}
+
+/// The weighted Jacobian at `x` (scaled parameters) of `template` with residuals `r0`, by
+/// forward differences run as one batch.
+fn jacobian(
+    fw: &Forward,
+    m: &Measured,
+    prior: &Prior,
+    pk: &Packing,
+    template: &Candidate,
+    x: &[f64],
+    r0: &[f64],
+) -> Result<Option<DMatrix<f64>>> {
+    let cands: Vec<Candidate> = (0..pk.len())
+        .map(|j| {
+            let mut xj = x.to_vec();
+            // Step away from the a/D bound so the difference is not clamped to zero.
+            let up = j >= 2 * pk.cracks || j % 2 == 1 || (x[j] + STEP) * SCALES[0] <= prior.a_over_d[1];
+            xj[j] += if up { STEP } else { -STEP };
+            pk.unpack(template, &xj, prior)
+        })
+        .collect();
+    let preds = fw.evaluate(&cands)?;
+    let mut jm = DMatrix::zeros(r0.len(), pk.len());
+    for (j, p) in preds.iter().enumerate() {
+        let Some(p) = p else { return Ok(None) };
+        let up = j >= 2 * pk.cracks || j % 2 == 1 || (x[j] + STEP) * SCALES[0] <= prior.a_over_d[1];
+        let h = if up { STEP } else { -STEP };
+        for (i, (a, b)) in residuals(m, p).iter().zip(r0).enumerate() {
+            jm[(i, j)] = (a - b) / h;
+        }
+    }
+    Ok(Some(jm))
+}
+
+/// The χ² decrease below which Levenberg–Marquardt stops: 0.1, against a χ² that changes by
+/// (Δx/σ)² when a parameter moves by Δx (so a parameter is within 0.3 σ of the optimum).
+pub const CONVERGED_CHI2: f64 = 0.1;
+
+/// Covariance of the scaled parameters from the weighted Jacobian `j` at χ² `chi2`.
+pub fn covariance(j: &DMatrix<f64>, chi2: f64) -> Option<DMatrix<f64>> {
+    let dof = j.nrows().saturating_sub(j.ncols()).max(1) as f64;
+    let a = j.transpose() * j;
+    a.try_inverse().map(|c| c * (chi2 / dof).max(1.0))
+}
+
+/// Levenberg–Marquardt from `start` (its elements fixed), at most `max_iter` iterations: each
+/// iteration one Jacobian batch and one batch of three damped steps (λ/10, λ, 10λ).
+pub fn refine(fw: &Forward, m: &Measured, prior: &Prior, start: &Candidate, max_iter: usize) -> Result<Option<Fit>> {
+    let pk = Packing { cracks: start.cracks.len(), discs: start.unbalance.len() };
+    let Some(Some(mut pred)) = fw.evaluate(std::slice::from_ref(start))?.pop() else { return Ok(None) };
+    let mut x = pk.pack(start);
+    let mut cand = start.clone();
+    let mut r = residuals(m, &pred);
+    let mut best = chi2(&r);
+    let mut lambda = 1e-2;
+    let mut iterations = 0;
+    let mut last_j = None;
+    for _ in 0..max_iter {
+        let Some(j) = jacobian(fw, m, prior, &pk, &cand, &x, &r)? else { break };
+        iterations += 1;
+        let a = j.transpose() * &j;
+        let g = j.transpose() * DVector::from_column_slice(&r);
+        let trials: Vec<(f64, Vec<f64>)> = [0.1, 1.0, 10.0]
+            .iter()
+            .filter_map(|&f| {
+                let l = lambda * f;
+                let mut d = a.clone();
+                for i in 0..pk.len() {
+                    d[(i, i)] += l * a[(i, i)].max(1e-12);
+                }
+                let step = d.cholesky()?.solve(&(-&g));
+                Some((l, x.iter().zip(step.iter()).map(|(a, b)| a + b).collect()))
+            })
+            .collect();
+        let cands: Vec<Candidate> = trials.iter().map(|(_, xt)| pk.unpack(&cand, xt, prior)).collect();
+        let preds = fw.evaluate(&cands)?;
+        let mut accepted = None;
+        for (((l, _), c), p) in trials.iter().zip(&cands).zip(preds) {
+            if let Some(p) = p {
+                let rt = residuals(m, &p);
+                let ct = chi2(&rt);
+                if ct < best && accepted.as_ref().is_none_or(|(_, _, _, _, b): &(f64, Candidate, Prediction, Vec<f64>, f64)| ct < *b) {
+                    accepted = Some((*l, c.clone(), p, rt, ct));
+                }
+            }
+        }
+        last_j = Some(j);
+        match accepted {
+            Some((l, c, p, rt, ct)) => {
+                let gain = best - ct;
+                lambda = (l / 3.0).max(1e-6);
+                x = pk.pack(&c);
+                cand = c;
+                pred = p;
+                r = rt;
+                best = ct;
+                last_j = None;
+                // A χ² change below 0.1 moves no parameter by more than a third of its σ.
+                if gain < CONVERGED_CHI2 {
+                    break;
+                }
+            }
+            None => {
+                lambda *= 100.0;
+                if lambda > 1e4 {
+                    break;
+                }
+            }
+        }
+    }
+    let j = match last_j {
+        Some(j) => Some(j),
+        None => jacobian(fw, m, prior, &pk, &cand, &x, &r)?,
+    };
+    let covariance = j.as_ref().and_then(|j| covariance(j, best));
+    Ok(Some(Fit { candidate: cand, prediction: pred, chi2: best, covariance, iterations }))
+}
+
+/// The upper `p` quantile of the χ² distribution with `k` degrees of freedom (Wilson–Hilferty:
+/// relative error below 1 % for k ≥ 3, and below 3 % at k = 1 for p = 0.95).
+pub fn chi2_quantile(p: f64, k: usize) -> f64 {
+    let k = k.max(1) as f64;
+    let z = crate::sweep::sample::normal_quantile(p);
+    let a = 2.0 / (9.0 * k);
+    k * (1.0 - a + z * a.sqrt()).powi(3)
+}

@@ -1,0 +1,362 @@
+//! What a test rig measured, as `identify` reads it: per speed, per channel, the complex
+//! harmonics 1X…8X (phases from the keyphasor mark, x(t) = Σ A_k cos(kΩt + φ_k)) and the noise
+//! of each, the standard deviation σ_k of the real and of the imaginary part of harmonic kX
+//! (channel units: m for probes, A for coil currents).
+//!
+//! Three inputs are accepted (`docs/IDENTIFY.md` § "Measured data"):
+//! - the project's measured format, `{"format": "rotorsweep-measured/1", "speeds": [...]}`;
+//! - a `simulate --json` document (full order or `--reduced`): clean simulator values, so the
+//!   noise comes from `--noise` (and is drawn into the values with `--add-noise SEED`);
+//! - dataset records of `rotorsweep run` (JSON Lines, or one record), each a speed: their
+//!   values are already what the sweep's sensors report; the noise again from `--noise` (N of
+//!   `--noise sensors` is `--record-samples`, the sweep's steps per revolution × recorded
+//!   revolutions, 2048 by default).
+//!
+//! 0X is read but not fitted: it carries the sensors' offsets (5 µm for a probe, 5 mA for a
+//! current sensor by default), which no rotor parameter explains.
+
+use crate::error::{Error, Result};
+use crate::reduced::kernel::MAX_AMBS;
+use crate::sweep::dataset::channel_columns;
+use crate::sweep::sensor::{effective_rms, Sensors, SensorsSpec};
+use num_complex::Complex64;
+use serde::Deserialize;
+use serde_json::Value;
+
+/// Harmonic orders a channel carries (0X…8X).
+pub const ORDERS: usize = 9;
+
+/// One measured channel at one speed.
+#[derive(Debug, Clone)]
+pub struct Channel {
+    /// Column name (`channel_columns`: `amb0_y`, `amb0_current_z`, `node_y`, …).
+    pub column: String,
+    /// Complex harmonics 0X…8X, A_k e^{iφ_k} [m, A or rad].
+    pub harmonics: Vec<Complex64>,
+    /// σ_k of the real and of the imaginary part of kX (index k; 0X unused) [channel units].
+    pub sigma: Vec<f64>,
+}
+
+/// Everything measured at one speed.
+#[derive(Debug, Clone)]
+pub struct Speed {
+    /// Shaft speed [rad/s].
+    pub speed_rad_s: f64,
+    /// Channels.
+    pub channels: Vec<Channel>,
+}
+
+/// A measurement: one or more speeds.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// The speeds.
+    pub speeds: Vec<Speed>,
+    /// Where the values came from: "measured", "simulate" or "dataset".
+    pub source: String,
+    /// Whether the noise was drawn into the values here (`--add-noise`).
+    pub noise_added: bool,
+}
+
+/// How the noise of inputs that carry none is set (`--noise`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Noise {
+    /// The default sensor model of the datasets (`sweep::sensor`): σ_k = σ_eff √(2/N) with N the
+    /// samples of the record (steps per revolution × recorded revolutions).
+    Sensors,
+    /// A fraction of each channel's 1X amplitude (the same σ for every order of the channel).
+    Fraction(f64),
+}
+
+impl Noise {
+    /// Parse `--noise`: `sensors` or `fraction:F` with 0 < F ≤ 1.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        let bad = || "must be `sensors` or `fraction:F` with 0 < F <= 1 (e.g. fraction:0.01)".to_string();
+        if s == "sensors" {
+            return Ok(Noise::Sensors);
+        }
+        let f: f64 = s.strip_prefix("fraction:").ok_or_else(bad)?.parse().map_err(|_| bad())?;
+        if f > 0.0 && f <= 1.0 {
+            Ok(Noise::Fraction(f))
+        } else {
+            Err(bad())
+        }
+    }
+}
+
+/// The measured format's channel entry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileChannel {
+    amplitude: Vec<f64>,
+    phase_rad: Vec<f64>,
+    noise_std: NoiseStd,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum NoiseStd {
+    One(f64),
+    PerOrder(Vec<f64>),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileSpeed {
+    speed_rad_s: f64,
+    channels: std::collections::BTreeMap<String, FileChannel>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileMeasured {
+    format: String,
+    speeds: Vec<FileSpeed>,
+}
+
+/// The format tag of the measured format.
+pub const FORMAT: &str = "rotorsweep-measured/1";
+
+fn harmonics_of(amp: &[f64], phase: &[f64]) -> Vec<Complex64> {
+    amp.iter().zip(phase).map(|(&a, &p)| Complex64::from_polar(a, p)).collect()
+}
+
+/// The noise σ_k of a channel without one, from `noise` (`samples`: N of the record).
+fn sigma_of(column: &str, h: &[Complex64], noise: Noise, samples: usize) -> Vec<f64> {
+    match noise {
+        Noise::Sensors => {
+            let sensors = Sensors::new(&SensorsSpec::default(), 0).expect("the default sensors are valid");
+            let s = effective_rms(sensors.of(column)) * (2.0 / samples as f64).sqrt();
+            vec![s; ORDERS]
+        }
+        Noise::Fraction(f) => vec![f * h[1].norm(); ORDERS],
+    }
+}
+
+fn bad(field: impl Into<String>, value: impl ToString, why: &str) -> Error {
+    Error::invalid(field, value, why.to_string())
+}
+
+/// Parse the measured format (`what`: the file name, for errors).
+fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
+    let f: FileMeasured = serde_path_to_error::deserialize(v).map_err(|e| {
+        let path = e.path().to_string();
+        Error::invalid(format!("{what}: {path}"), "", e.into_inner().to_string())
+    })?;
+    if f.format != FORMAT {
+        return Err(bad("format", &f.format, &format!("must be \"{FORMAT}\"")));
+    }
+    let mut speeds = Vec::new();
+    for (i, s) in f.speeds.iter().enumerate() {
+        let at = format!("speeds[{i}]");
+        if !(s.speed_rad_s.is_finite() && s.speed_rad_s > 0.0) {
+            return Err(bad(format!("{at}.speed_rad_s"), s.speed_rad_s, "must be a speed > 0 rad/s"));
+        }
+        let mut channels = Vec::new();
+        for (name, c) in &s.channels {
+            let at = format!("{at}.channels.{name}");
+            if c.amplitude.len() != ORDERS || c.phase_rad.len() != ORDERS {
+                return Err(bad(format!("{at}.amplitude"), c.amplitude.len(), "amplitude and phase_rad need 9 values each (0X…8X)"));
+            }
+            if c.amplitude.iter().chain(&c.phase_rad).any(|x| !x.is_finite()) {
+                return Err(bad(format!("{at}.amplitude"), "non-finite", "every amplitude and phase must be finite"));
+            }
+            let sigma = match &c.noise_std {
+                NoiseStd::One(s) => vec![*s; ORDERS],
+                NoiseStd::PerOrder(v) if v.len() == ORDERS => v.clone(),
+                NoiseStd::PerOrder(v) => return Err(bad(format!("{at}.noise_std"), v.len(), "one number, or 9 (0X…8X)")),
+            };
+            if sigma.iter().skip(1).any(|s| !(s.is_finite() && *s > 0.0)) {
+                return Err(bad(
+                    format!("{at}.noise_std"),
+                    format!("{sigma:?}"),
+                    "must be > 0 (the std of the real and imaginary parts of each harmonic, channel units)",
+                ));
+            }
+            channels.push(Channel { column: name.clone(), harmonics: harmonics_of(&c.amplitude, &c.phase_rad), sigma });
+        }
+        speeds.push(Speed { speed_rad_s: s.speed_rad_s, channels });
+    }
+    Ok(speeds)
+}
+
+/// The harmonics list of a `simulate --json` position entry.
+fn sim_list(v: &Value, at: &str) -> Result<Vec<Complex64>> {
+    let list = v.as_array().ok_or_else(|| bad(at, "", "must be a list of harmonics"))?;
+    let mut h = vec![Complex64::new(0.0, 0.0); ORDERS];
+    for e in list {
+        let k = e["order"].as_u64().unwrap_or(u64::MAX) as usize;
+        let (a, p) = (e["amplitude"].as_f64(), e["phase"].as_f64());
+        match (a, p) {
+            (Some(a), Some(p)) if k < ORDERS && a.is_finite() && p.is_finite() => h[k] = Complex64::from_polar(a, p),
+            _ => return Err(bad(at, e.to_string(), "each harmonic needs order 0…8 and a finite amplitude and phase")),
+        }
+    }
+    Ok(h)
+}
+
+/// Parse a `simulate --json` document.
+fn parse_simulate(v: &Value, noise: Noise) -> Result<Vec<Speed>> {
+    let speed = v["speed_rad_s"].as_f64().ok_or_else(|| bad("speed_rad_s", "", "a simulate document has its speed"))?;
+    if v["status"].as_str() != Some("ok") {
+        return Err(bad("status", v["status"].to_string(), "must be \"ok\": a run that is not steady or diverged is no measurement"));
+    }
+    let samples = v["steps_per_rev"].as_u64().unwrap_or(512) as usize * v["record_revs"].as_u64().unwrap_or(4) as usize;
+    let pos = v["positions"].as_array().ok_or_else(|| bad("positions", "", "a simulate document lists positions"))?;
+    let mut channels = Vec::new();
+    let mut push = |column: String, h: Vec<Complex64>| {
+        let sigma = sigma_of(&column, &h, noise, samples);
+        channels.push(Channel { column, harmonics: h, sigma });
+    };
+    for (i, p) in pos.iter().enumerate() {
+        let at = format!("positions[{i}]");
+        if i == 0 {
+            for (key, col) in [("horizontal", "node_y"), ("vertical", "node_z"), ("axial", "node_axial"), ("torsional", "node_torsion")] {
+                push(col.into(), sim_list(&p[key], &format!("{at}.{key}"))?);
+            }
+        } else {
+            let a = i - 1;
+            push(format!("amb{a}_y"), sim_list(&p["horizontal"], &format!("{at}.horizontal"))?);
+            push(format!("amb{a}_z"), sim_list(&p["vertical"], &format!("{at}.vertical"))?);
+            let c = &p["control_current"];
+            push(format!("amb{a}_current_y"), sim_list(&c["horizontal"], &format!("{at}.control_current.horizontal"))?);
+            push(format!("amb{a}_current_z"), sim_list(&c["vertical"], &format!("{at}.control_current.vertical"))?);
+        }
+    }
+    Ok(vec![Speed { speed_rad_s: speed, channels }])
+}
+
+/// Parse one dataset record (a JSON Lines line of `rotorsweep run`: flat `{column}_amp` and
+/// `{column}_phase` lists, the speed in `speed_rad_s`).
+fn parse_record(v: &Value, line: usize, noise: Noise, samples: usize) -> Result<Speed> {
+    let at = format!("line {line}");
+    if v["status"].as_str() != Some("ok") {
+        return Err(bad(
+            format!("{at}: status"),
+            v["status"].to_string(),
+            "must be \"ok\": a record that is not steady or diverged is no measurement",
+        ));
+    }
+    let speed = v["speed_rad_s"].as_f64().ok_or_else(|| bad(format!("{at}: speed_rad_s"), "", "a record has its speed"))?;
+    let mut channels = Vec::new();
+    for name in channel_columns(MAX_AMBS) {
+        let nums = |key: String| -> Result<Option<Vec<f64>>> {
+            let Some(l) = v.get(&key) else { return Ok(None) };
+            let list = l.as_array().map(|l| l.iter().filter_map(Value::as_f64).collect::<Vec<f64>>());
+            match list {
+                Some(x) if x.len() == ORDERS && x.iter().all(|y| y.is_finite()) => Ok(Some(x)),
+                _ => Err(bad(format!("{at}: {key}"), l.to_string(), "must be a list of 9 finite numbers (0X…8X)")),
+            }
+        };
+        let (Some(a), Some(p)) = (nums(format!("{name}_amp"))?, nums(format!("{name}_phase"))?) else { continue };
+        let h = harmonics_of(&a, &p);
+        let sigma = sigma_of(&name, &h, noise, samples);
+        channels.push(Channel { column: name, harmonics: h, sigma });
+    }
+    if channels.is_empty() {
+        return Err(bad(at, "", "holds no channel (`{column}_amp` and `{column}_phase` lists)"));
+    }
+    Ok(Speed { speed_rad_s: speed, channels })
+}
+
+/// Read `text` (from `what`): the measured format, a `simulate --json` document or dataset
+/// records; `noise` sets σ where the input carries none (`samples`: N of a dataset record).
+pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Result<Measured> {
+    let need = |src: &str| {
+        noise.ok_or_else(|| {
+            Error::invalid(
+                "--noise",
+                "(none)",
+                format!("{what} is a {src} without noise levels: give --noise sensors or --noise fraction:F"),
+            )
+        })
+    };
+    let first: Option<Value> = serde_json::from_str(text).ok();
+    let (speeds, source) = match first {
+        Some(v) if v.get("format").is_some() => (parse_file(v, what)?, "measured"),
+        Some(v) if v.get("positions").is_some() => (parse_simulate(&v, need("simulate document")?)?, "simulate"),
+        Some(v) if v.get("speed_rad_s").is_some() && v.get("status").is_some() => {
+            (vec![parse_record(&v, 1, need("dataset record")?, samples)?], "dataset")
+        }
+        _ => {
+            let mut speeds = Vec::new();
+            for (i, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+                let v: Value = serde_json::from_str(line).map_err(|e| {
+                    bad(
+                        format!("{what}: line {}", i + 1),
+                        "",
+                        &format!("is not JSON ({e}); expected the measured format, a simulate --json document or dataset records"),
+                    )
+                })?;
+                speeds.push(parse_record(&v, i + 1, need("dataset")?, samples)?);
+            }
+            (speeds, "dataset")
+        }
+    };
+    check(&speeds, what)?;
+    Ok(Measured { speeds, source: source.into(), noise_added: false })
+}
+
+fn check(speeds: &[Speed], what: &str) -> Result<()> {
+    if speeds.is_empty() {
+        return Err(bad(what, "", "holds no speed"));
+    }
+    for (i, s) in speeds.iter().enumerate() {
+        if !(s.speed_rad_s.is_finite() && s.speed_rad_s > 0.0) {
+            return Err(bad(format!("speeds[{i}].speed_rad_s"), s.speed_rad_s, "must be > 0 rad/s"));
+        }
+    }
+    Ok(())
+}
+
+impl Measured {
+    /// Keep only the channels `keep` says (by column name); an error when none is left, or when a
+    /// kept channel has a harmonic without noise (σ = 0 gives it infinite weight).
+    pub fn select(&mut self, keep: &dyn Fn(&str) -> bool, flag: &str) -> Result<()> {
+        for (i, s) in self.speeds.iter_mut().enumerate() {
+            s.channels.retain(|c| keep(&c.column));
+            if s.channels.is_empty() {
+                return Err(Error::invalid(flag, "", format!("leaves no channel at {} rad/s", s.speed_rad_s)));
+            }
+            for c in &s.channels {
+                if c.sigma.iter().skip(1).any(|x| !(x.is_finite() && *x > 0.0)) {
+                    return Err(bad(
+                        format!("speeds[{i}].channels.{}", c.column),
+                        "noise 0",
+                        "every fitted harmonic needs a noise > 0 (a channel without 1X has no fraction noise: use --noise sensors, or leave it out with --channels)",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Draw the noise into the values (seeded; for synthetic measurements from clean simulator
+    /// output): each of Re and Im of kX (k ≥ 1) gets an independent N(0, σ_k²).
+    pub fn add_noise(&mut self, seed: u64) {
+        for (i, s) in self.speeds.iter_mut().enumerate() {
+            for (c, ch) in s.channels.iter_mut().enumerate() {
+                let ch_id = (i * 64 + c) as u64;
+                for k in 1..ORDERS {
+                    let slot = 2 * k as u64;
+                    let re = ch.sigma[k] * crate::sweep::sensor::normal(seed, 0x1de_0000, ch_id, slot);
+                    let im = ch.sigma[k] * crate::sweep::sensor::normal(seed, 0x1de_0000, ch_id, slot + 1);
+                    ch.harmonics[k] += Complex64::new(re, im);
+                }
+            }
+        }
+        self.noise_added = true;
+    }
+
+    /// Add the speeds of `other` (a second file); the sources are joined.
+    pub fn join(&mut self, other: Measured) {
+        if other.source != self.source {
+            self.source = format!("{}+{}", self.source, other.source);
+        }
+        self.speeds.extend(other.speeds);
+    }
+
+    /// Number of fitted real data: 2 per channel and order 1…8, every speed.
+    pub fn data_count(&self) -> usize {
+        self.speeds.iter().map(|s| s.channels.len() * 2 * (ORDERS - 1)).sum()
+    }
+}

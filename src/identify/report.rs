@@ -1,0 +1,390 @@
+//! The answer of `identify` as people and programs read it: the ranked candidates (crack count,
+//! per crack element, position, depth, angle with their standard deviations, ψ, the disc
+//! unbalance, χ², BIC), the choice of crack count, the candidates the noise cannot tell from the
+//! best, and the measured against fitted harmonics of the chosen one.
+
+use super::fit::{chi2_quantile, Fit, Packing};
+use super::forward::Forward;
+use super::measured::{Measured, ORDERS};
+use super::prior::Prior;
+use super::search::Search;
+use serde::Serialize;
+
+/// One crack of a reported candidate (σ: one standard deviation from the Gauss–Newton
+/// covariance; absent where it could not be formed).
+#[derive(Debug, Clone, Serialize)]
+pub struct CrackOut {
+    /// Element, 1-based.
+    pub element: usize,
+    /// Distance from the element's first node [m] (the prior's, not fitted).
+    pub position_m: f64,
+    /// Axial position from the shaft's first node [m].
+    pub z_m: f64,
+    /// Depth [m].
+    pub depth_m: f64,
+    /// σ of the depth [m].
+    pub depth_sigma_m: Option<f64>,
+    /// Relative depth a/D [-].
+    pub a_over_d: f64,
+    /// σ of a/D [-].
+    pub a_over_d_sigma: Option<f64>,
+    /// Angle of the mouth from the keyphasor mark, rotor-fixed, in the direction of rotation [deg].
+    pub angle_deg: f64,
+    /// σ of the angle [deg].
+    pub angle_sigma_deg: Option<f64>,
+}
+
+/// One disc's unbalance.
+#[derive(Debug, Clone, Serialize)]
+pub struct UnbalanceOut {
+    /// Disc name.
+    pub disc: String,
+    /// Eccentricity [m].
+    pub eccentricity_m: f64,
+    /// Its angle from the keyphasor mark [deg].
+    pub angle_deg: f64,
+    /// σ of each of the eccentricity's two components [m] (the larger).
+    pub sigma_m: Option<f64>,
+}
+
+/// A reported candidate.
+#[derive(Debug, Clone, Serialize)]
+pub struct CandidateOut {
+    /// Rank by BIC (1: best).
+    pub rank: usize,
+    /// Crack count.
+    pub n_cracks: usize,
+    /// Cracks, ascending element.
+    pub cracks: Vec<CrackOut>,
+    /// ψ = angle of the second crack − the first's [deg], (−180, 180] (two cracks only).
+    pub psi_deg: Option<f64>,
+    /// σ of ψ [deg].
+    pub psi_sigma_deg: Option<f64>,
+    /// Disc unbalance.
+    pub unbalance: Vec<UnbalanceOut>,
+    /// χ² of the misfit.
+    pub chi2: f64,
+    /// Degrees of freedom: data − free parameters (the element of each crack counted as one).
+    pub dof: usize,
+    /// χ² / dof (about 1 when the fit explains the data to the noise).
+    pub chi2_per_dof: f64,
+    /// BIC = χ² + k ln n (k free parameters, n data).
+    pub bic: f64,
+    /// BIC − the best's.
+    pub delta_bic: f64,
+    /// True when the noise cannot tell it from the best: the same crack count and χ² within the
+    /// 95 % quantile of χ² with that count's continuous parameters, or another count within a
+    /// BIC difference of 2.
+    pub within_noise: bool,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: usize,
+}
+
+/// One crack count's summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClassOut {
+    /// Crack count.
+    pub n_cracks: usize,
+    /// Global candidates run.
+    pub global_candidates: usize,
+    /// Global candidates that diverged or touched down.
+    pub global_failed: usize,
+    /// Best profiled χ² of the global stage.
+    pub global_best_chi2: Option<f64>,
+    /// Best χ² after refinement.
+    pub best_chi2: Option<f64>,
+    /// Best BIC.
+    pub best_bic: Option<f64>,
+}
+
+/// Measured against fitted harmonics of one channel at one speed (the chosen candidate).
+#[derive(Debug, Clone, Serialize)]
+pub struct ChannelFit {
+    /// Speed [rad/s].
+    pub speed_rad_s: f64,
+    /// Column.
+    pub column: String,
+    /// Measured amplitudes 1X…8X [channel units].
+    pub measured_amp: Vec<f64>,
+    /// Fitted amplitudes 1X…8X.
+    pub fitted_amp: Vec<f64>,
+    /// Measured phases 1X…8X [rad, keyphasor].
+    pub measured_phase: Vec<f64>,
+    /// Fitted phases.
+    pub fitted_phase: Vec<f64>,
+    /// σ of Re and Im of 1X…8X.
+    pub sigma: Vec<f64>,
+}
+
+/// The whole answer.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Where the measurement came from.
+    pub source: String,
+    /// Whether `--add-noise` drew the noise into it.
+    pub noise_added: bool,
+    /// Speeds [rad/s].
+    pub speeds_rad_s: Vec<f64>,
+    /// Channels fitted.
+    pub channels: Vec<String>,
+    /// Real data fitted.
+    pub data: usize,
+    /// The prior searched.
+    pub prior: Prior,
+    /// Backend and precision.
+    pub backend: String,
+    /// Kernel precision.
+    pub precision: String,
+    /// Crack count chosen (lowest BIC).
+    pub n_cracks: usize,
+    /// True when the chosen count is 0.
+    pub healthy: bool,
+    /// Per crack count.
+    pub classes: Vec<ClassOut>,
+    /// Every refined candidate, by BIC.
+    pub candidates: Vec<CandidateOut>,
+    /// The `--hypotheses`, refined (rank 0; BIC and χ² comparable with the candidates'; `None`
+    /// where a run diverged).
+    pub hypotheses: Vec<Option<CandidateOut>>,
+    /// The chosen candidate's harmonics against the measured ones.
+    pub fit: Vec<ChannelFit>,
+    /// Trajectories run.
+    pub trajectories: u64,
+    /// Trajectory steps.
+    pub trajectory_steps: u64,
+    /// Wall time of the healthy runs, the global and the local stage, and in all [s].
+    pub wall_s: [f64; 4],
+}
+
+fn candidate_out(fw: &Forward, f: &Fit, rotor: &crate::model::Rotor, n: usize) -> CandidateOut {
+    let c = &f.candidate;
+    let pk = Packing { cracks: c.cracks.len(), discs: c.unbalance.len() };
+    let sd = |j: usize| f.covariance.as_ref().map(|cv| cv[(j, j)].max(0.0).sqrt() * pk.scale(j));
+    let cracks = c
+        .cracks
+        .iter()
+        .enumerate()
+        .map(|(i, g)| CrackOut {
+            element: g.element,
+            position_m: fw.crack_z(g) - rotor.node_x[g.element - 1],
+            z_m: fw.crack_z(g),
+            depth_m: fw.depth_m(g),
+            depth_sigma_m: sd(2 * i).map(|s| s * rotor.element_diameter[g.element - 1]),
+            a_over_d: g.a_over_d,
+            a_over_d_sigma: sd(2 * i),
+            angle_deg: g.angle.to_degrees(),
+            angle_sigma_deg: sd(2 * i + 1).map(f64::to_degrees),
+        })
+        .collect();
+    let (psi_deg, psi_sigma_deg) = if c.cracks.len() == 2 {
+        let psi = super::fit::wrap(c.cracks[1].angle - c.cracks[0].angle).to_degrees();
+        let s = f.covariance.as_ref().map(|cv| {
+            let v = cv[(1, 1)] + cv[(3, 3)] - 2.0 * cv[(1, 3)];
+            (v.max(0.0).sqrt() * pk.scale(1)).to_degrees()
+        });
+        (Some(psi), s)
+    } else {
+        (None, None)
+    };
+    let unbalance = c
+        .unbalance
+        .iter()
+        .zip(&rotor.spec.discs)
+        .enumerate()
+        .map(|(d, (u, disc))| {
+            let j = 2 * c.cracks.len() + 2 * d;
+            UnbalanceOut {
+                disc: disc.name.clone(),
+                eccentricity_m: u.norm(),
+                angle_deg: u.arg().to_degrees(),
+                sigma_m: sd(j).zip(sd(j + 1)).map(|(a, b)| a.max(b)),
+            }
+        })
+        .collect();
+    let k = pk.len() + c.cracks.len();
+    let dof = n.saturating_sub(k).max(1);
+    CandidateOut {
+        rank: 0,
+        n_cracks: c.cracks.len(),
+        cracks,
+        psi_deg,
+        psi_sigma_deg,
+        unbalance,
+        chi2: f.chi2,
+        dof,
+        chi2_per_dof: f.chi2 / dof as f64,
+        bic: f.chi2 + k as f64 * (n as f64).ln(),
+        delta_bic: 0.0,
+        within_noise: false,
+        iterations: f.iterations,
+    }
+}
+
+/// The report of a search.
+#[allow(clippy::too_many_arguments)]
+pub fn report(
+    fw: &Forward,
+    m: &Measured,
+    prior: &Prior,
+    rotor: &crate::model::Rotor,
+    s: &Search,
+    backend: &str,
+    precision: &str,
+    total_s: f64,
+) -> Report {
+    let n = m.data_count();
+    let mut all: Vec<(CandidateOut, &Fit)> = Vec::new();
+    for cl in &s.classes {
+        for f in &cl.fits {
+            all.push((candidate_out(fw, f, rotor, n), f));
+        }
+    }
+    all.sort_by(|a, b| a.0.bic.total_cmp(&b.0.bic));
+    let (best_bic, best_chi2, best_n) = all.first().map_or((f64::NAN, f64::NAN, 0), |(c, _)| (c.bic, c.chi2, c.n_cracks));
+    for (i, (c, _)) in all.iter_mut().enumerate() {
+        c.rank = i + 1;
+        c.delta_bic = c.bic - best_bic;
+        let p = 2 * c.n_cracks + 2 * rotor.spec.discs.len();
+        c.within_noise = if c.n_cracks == best_n { c.chi2 - best_chi2 <= chi2_quantile(0.95, p) } else { c.delta_bic < 2.0 };
+    }
+    let fit = all.first().map_or(Vec::new(), |(_, f)| {
+        let mut out = Vec::new();
+        for (sp, ps) in m.speeds.iter().zip(&f.prediction) {
+            for (ch, pc) in sp.channels.iter().zip(ps) {
+                out.push(ChannelFit {
+                    speed_rad_s: sp.speed_rad_s,
+                    column: ch.column.clone(),
+                    measured_amp: (1..ORDERS).map(|k| ch.harmonics[k].norm()).collect(),
+                    fitted_amp: (1..ORDERS).map(|k| pc[k].norm()).collect(),
+                    measured_phase: (1..ORDERS).map(|k| ch.harmonics[k].arg()).collect(),
+                    fitted_phase: (1..ORDERS).map(|k| pc[k].arg()).collect(),
+                    sigma: ch.sigma[1..].to_vec(),
+                });
+            }
+        }
+        out
+    });
+    let classes = s
+        .classes
+        .iter()
+        .map(|cl| {
+            let mine: Vec<&CandidateOut> = all.iter().map(|x| &x.0).filter(|c| c.n_cracks == cl.cracks).collect();
+            ClassOut {
+                n_cracks: cl.cracks,
+                global_candidates: cl.global,
+                global_failed: cl.failed,
+                global_best_chi2: cl.global_best_chi2.is_finite().then_some(cl.global_best_chi2),
+                best_chi2: mine.iter().map(|c| c.chi2).min_by(f64::total_cmp),
+                best_bic: mine.iter().map(|c| c.bic).min_by(f64::total_cmp),
+            }
+        })
+        .collect();
+    let hypotheses = s
+        .hypotheses
+        .iter()
+        .map(|h| {
+            h.as_ref().map(|f| {
+                let mut c = candidate_out(fw, f, rotor, n);
+                c.delta_bic = c.bic - best_bic;
+                c
+            })
+        })
+        .collect();
+    let (runs, steps) = fw.counts();
+    Report {
+        hypotheses,
+        source: m.source.clone(),
+        noise_added: m.noise_added,
+        speeds_rad_s: m.speeds.iter().map(|s| s.speed_rad_s).collect(),
+        channels: m.speeds[0].channels.iter().map(|c| c.column.clone()).collect(),
+        data: n,
+        prior: prior.clone(),
+        backend: backend.into(),
+        precision: precision.into(),
+        n_cracks: best_n,
+        healthy: best_n == 0,
+        classes,
+        candidates: all.into_iter().map(|x| x.0).collect(),
+        fit,
+        trajectories: runs,
+        trajectory_steps: steps,
+        wall_s: [s.healthy_s, s.global_s, s.local_s, total_s],
+    }
+}
+
+fn sig(x: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    x.map_or("-".into(), |v| format!("± {}", f(v)))
+}
+
+/// The report as text.
+pub fn render(r: &Report) -> String {
+    let mut s = String::new();
+    let verdict = if r.healthy { "healthy (no crack)".to_string() } else { format!("{} crack(s)", r.n_cracks) };
+    s.push_str(&format!(
+        "identify: {} data ({} channels at {:?} rad/s, from a {} input{}), {} backend, {}\n",
+        r.data,
+        r.channels.len(),
+        r.speeds_rad_s,
+        r.source,
+        if r.noise_added { ", noise drawn in" } else { "" },
+        r.backend,
+        r.precision
+    ));
+    s.push_str(&format!("verdict: {verdict} (lowest BIC)\n\n"));
+    s.push_str("count  global  failed  best chi2   best BIC\n");
+    for c in &r.classes {
+        let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.1}"));
+        s.push_str(&format!(
+            "{:>5}  {:>6}  {:>6}  {:>9}  {:>9}\n",
+            c.n_cracks,
+            c.global_candidates,
+            c.global_failed,
+            f(c.best_chi2),
+            f(c.best_bic)
+        ));
+    }
+    s.push_str("\nrank  cracks  chi2/dof  dBIC   within noise  cracks (element, z, depth, a/D, angle)  psi  unbalance\n");
+    for c in r.candidates.iter().take(12) {
+        let cr: Vec<String> = c
+            .cracks
+            .iter()
+            .map(|g| {
+                format!(
+                    "e{} z={:.3} m a={:.2} mm {} (a/D {:.3}) {:.0}° {}",
+                    g.element,
+                    g.z_m,
+                    g.depth_m * 1e3,
+                    sig(g.depth_sigma_m, |v| format!("{:.2} mm", v * 1e3)),
+                    g.a_over_d,
+                    g.angle_deg,
+                    sig(g.angle_sigma_deg, |v| format!("{v:.1}°"))
+                )
+            })
+            .collect();
+        let psi = c.psi_deg.map_or("-".into(), |p| format!("{p:.0}° {}", sig(c.psi_sigma_deg, |v| format!("{v:.0}°"))));
+        let ub: Vec<String> =
+            c.unbalance.iter().map(|u| format!("{} {:.2} µm at {:.0}°", u.disc, u.eccentricity_m * 1e6, u.angle_deg)).collect();
+        s.push_str(&format!(
+            "{:>4}  {:>6}  {:>8.2}  {:>5.1}  {:>12}  {}  {}  {}\n",
+            c.rank,
+            c.n_cracks,
+            c.chi2_per_dof,
+            c.delta_bic,
+            if c.within_noise { "yes" } else { "no" },
+            if cr.is_empty() { "none".to_string() } else { cr.join("; ") },
+            psi,
+            ub.join(", ")
+        ));
+    }
+    for (i, h) in r.hypotheses.iter().enumerate() {
+        match h {
+            Some(c) => s.push_str(&format!("hypothesis {}: chi2/dof {:.2}, dBIC {:.1}\n", i + 1, c.chi2_per_dof, c.delta_bic)),
+            None => s.push_str(&format!("hypothesis {}: diverged\n", i + 1)),
+        }
+    }
+    s.push_str(&format!(
+        "\n{} trajectories, {} steps; wall {:.1} s (healthy {:.1}, global {:.1}, local {:.1})\n",
+        r.trajectories, r.trajectory_steps, r.wall_s[3], r.wall_s[0], r.wall_s[1], r.wall_s[2]
+    ));
+    s
+}

@@ -1,0 +1,187 @@
+//! `rotorsweep identify`, tested on measurements from the full-order model (never the reduced
+//! model it fits: no inverse crime): a deep crack found at its element and depth, a healthy rotor
+//! reported healthy, the unbalance profiling's premise (a healthy rotor's 1X is linear in the
+//! complex eccentricity), the χ² quantiles against their table, and bad input refused before any
+//! run with nothing written.
+
+use num_complex::Complex64;
+use rotorsweep::identify::fit::chi2_quantile;
+use rotorsweep::identify::measured::{Channel, Measured, Speed, ORDERS};
+use rotorsweep::identify::{Candidate, Forward, Prior, PriorSpec};
+use rotorsweep::model::Rotor;
+use rotorsweep::reduced::Precision;
+use rotorsweep::sweep::run::Engine;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(crate::common::rotorsweep_bin())
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rotorsweep-identify-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The default rig with `cracks` (element, a/D, angle [rad]) in place of its own.
+fn rig_with(dir: &Path, cracks: &[(usize, f64, f64)]) -> PathBuf {
+    let mut v: Value = serde_json::from_str(rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
+    let rotor = Rotor::default_rig();
+    v["cracks"] = cracks
+        .iter()
+        .enumerate()
+        .map(|(i, &(e, a, angle))| {
+            json!({"name": format!("CR{}", i + 1), "element": e, "position": 0.01, "depth": a * rotor.element_diameter[e - 1], "angle": angle})
+        })
+        .collect();
+    let p = dir.join("rig.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    p
+}
+
+/// A full-order `simulate --json` run of `model` (extra flags `args`) into `dir/full.json`.
+fn full_order(dir: &Path, model: &Path, args: &[&str]) -> PathBuf {
+    let out = bin().arg("simulate").arg("--model").arg(model).args(args).arg("--json").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let p = dir.join("full.json");
+    std::fs::write(&p, &out.stdout).unwrap();
+    p
+}
+
+fn identify(measured: &Path, args: &[&str]) -> Value {
+    let out = bin().arg("identify").arg("--measured").arg(measured).args(args).arg("--json").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn chi2_quantiles_are_the_tabulated_ones() {
+    // Upper 5 % critical values of χ² (NIST/SEMATECH e-Handbook of Statistical Methods, table
+    // 1.3.6.7.4). Wilson–Hilferty is within 1 % from k = 3 on, 3 % at k = 1.
+    for (k, q, tol) in [(1, 3.841, 0.03), (2, 5.991, 0.015), (4, 9.488, 0.01), (10, 18.307, 0.01), (30, 43.773, 0.01), (100, 124.342, 0.01)]
+    {
+        let x = chi2_quantile(0.95, k);
+        assert!((x - q).abs() / q < tol, "k = {k}: {x} against {q}");
+    }
+}
+
+#[test]
+fn healthy_one_x_is_linear_in_the_complex_unbalance() {
+    // The unbalance profiling's premise: the unbalance force at angle β is the force at 0 shifted
+    // in time by β/Ω, so a time-invariant (healthy) rotor's 1X turns by e^{iβ}, and it scales
+    // with the eccentricity. Checked on the reduced model with its nonlinear AMB law.
+    let rotor = Rotor::default_rig();
+    let prior = Prior::new(&PriorSpec::default(), &rotor).unwrap();
+    let channels = ["amb0_y", "amb0_z", "amb1_current_y", "amb1_current_z"]
+        .iter()
+        .map(|c| Channel { column: c.to_string(), harmonics: vec![Complex64::new(0.0, 0.0); ORDERS], sigma: vec![1.0; ORDERS] })
+        .collect();
+    let m = Measured { speeds: vec![Speed { speed_rad_s: 18.1, channels }], source: "test".into(), noise_added: false };
+    let fw = Forward::new(&rotor, &prior, &m, &Engine::Cpu, Precision::F64).unwrap();
+    let u = |d: usize, z: Complex64| {
+        let mut v = vec![Complex64::new(0.0, 0.0); 2];
+        v[d] = z;
+        Candidate { cracks: Vec::new(), unbalance: v }
+    };
+    let beta = 1.1;
+    let cands = [
+        u(0, Complex64::new(0.0, 0.0)),
+        u(0, Complex64::new(5e-6, 0.0)),
+        u(0, Complex64::from_polar(5e-6, beta)),
+        u(0, Complex64::new(1e-5, 0.0)),
+    ];
+    let p: Vec<_> = fw.evaluate(&cands).unwrap().into_iter().map(Option::unwrap).collect();
+    // The 1X change of every channel from no unbalance, per run.
+    let one_x: Vec<Vec<Complex64>> = p.iter().map(|q| q[0].iter().zip(&p[0][0]).map(|(a, b)| a[1] - b[1]).collect()).collect();
+    for (c, ((&h1, &h2), &h3)) in one_x[1].iter().zip(&one_x[2]).zip(&one_x[3]).enumerate() {
+        let turned = h1 * Complex64::from_polar(1.0, beta);
+        // Rounding and the 1e-5 steady-state tolerance: 1e-4 of the 1X.
+        assert!((h2 - turned).norm() < 1e-4 * h1.norm(), "channel {c}: {h2} against {turned}");
+        assert!((h3 - h1 * 2.0).norm() < 1e-4 * h1.norm(), "channel {c}: not proportional");
+    }
+}
+
+#[test]
+fn identify_finds_a_deep_crack_from_full_order_amb_signals() {
+    // One crack of a/D 0.3 between the bearings, 40° from the keyphasor mark, the rig's
+    // unbalance; measured by the full order, 1 % of each channel's 1X as noise (seeded); only the
+    // AMB probes and coil currents are fitted. The issue's targets: count right, element within
+    // ±1, depth within 15 %.
+    let dir = scratch("one");
+    let model = rig_with(&dir, &[(24, 0.3, 40f64.to_radians())]);
+    let full = full_order(&dir, &model, &[]);
+    // The prior's elements narrowed to the bearing span (one third of the shaft) to keep the
+    // test to a minute: the method is the same, the scans shorter.
+    let prior = dir.join("prior.json");
+    std::fs::write(&prior, r#"{"elements": [10, 32]}"#).unwrap();
+    let p = prior.to_str().unwrap();
+    let r = identify(
+        &full,
+        &["--noise", "fraction:0.01", "--add-noise", "7", "--budget", "64", "--starts", "2", "--max-iter", "8", "--prior", p],
+    );
+    let best = &r["candidates"][0];
+    assert_eq!(r["n_cracks"], 1, "{}", serde_json::to_string_pretty(&r["candidates"]).unwrap());
+    let g = &best["cracks"][0];
+    let e = g["element"].as_i64().unwrap();
+    assert!((e - 24).abs() <= 1, "element {e}");
+    let depth = g["a_over_d"].as_f64().unwrap();
+    assert!((depth - 0.3).abs() / 0.3 < 0.15, "a/D {depth}");
+    let angle = g["angle_deg"].as_f64().unwrap();
+    assert!((angle - 40.0).abs() < 20.0, "angle {angle}");
+    // A fit to the noise: χ²/dof near 1 (the reduced model is within 0.2 % of the full order).
+    assert!(best["chi2_per_dof"].as_f64().unwrap() < 2.0, "{}", best["chi2_per_dof"]);
+}
+
+#[test]
+fn identify_reports_a_healthy_rotor_healthy() {
+    // The full order with its cracks closed (an intact shaft), 1 % noise: BIC must prefer no
+    // crack over the one- and two-crack fits of the noise.
+    let dir = scratch("healthy");
+    let model = rig_with(&dir, &[(24, 0.2, 0.0)]);
+    let full = full_order(&dir, &model, &["--crack-mode", "closed"]);
+    let prior = dir.join("prior.json");
+    std::fs::write(&prior, r#"{"elements": [10, 32]}"#).unwrap();
+    let p = prior.to_str().unwrap();
+    let r = identify(
+        &full,
+        &["--noise", "fraction:0.01", "--add-noise", "3", "--budget", "48", "--starts", "1", "--max-iter", "6", "--prior", p],
+    );
+    assert_eq!(r["healthy"], true, "{}", serde_json::to_string_pretty(&r["candidates"]).unwrap());
+    let best = &r["candidates"][0];
+    assert!(best["chi2_per_dof"].as_f64().unwrap() < 2.0, "{}", best["chi2_per_dof"]);
+}
+
+#[test]
+fn identify_refuses_bad_input_before_running() {
+    let dir = scratch("bad");
+    let measured = dir.join("m.json");
+    let channel = json!({"amplitude": [0.0, 1e-8, 1e-9, 1e-9, 0.0, 0.0, 0.0, 0.0, 0.0], "phase_rad": vec![0.0; 9], "noise_std": 1e-10});
+    let doc = json!({"format": "rotorsweep-measured/1", "speeds": [{"speed_rad_s": 18.1, "channels": {"amb0_y": channel}}]});
+    std::fs::write(&measured, serde_json::to_string(&doc).unwrap()).unwrap();
+    let before = std::fs::read(&measured).unwrap();
+    let prior = dir.join("prior.json");
+    std::fs::write(&prior, r#"{"elements": [0, 70]}"#).unwrap();
+    let mut bad_speed = doc.clone();
+    bad_speed["speeds"][0]["speed_rad_s"] = json!(-1.0);
+    let bad_file = dir.join("bad.json");
+    std::fs::write(&bad_file, serde_json::to_string(&bad_speed).unwrap()).unwrap();
+    let m = measured.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--measured", m, "--budget", "2"], "--budget"),
+        (vec!["--measured", m, "--prior", prior.to_str().unwrap()], "prior.elements"),
+        (vec!["--measured", bad_file.to_str().unwrap()], "speeds[0].speed_rad_s"),
+        (vec!["--measured", m, "--channels", "amb9_y"], "--channels"),
+        (vec!["--measured", m, "--out", m], "--out"),
+        (vec!["--measured", m, "--noise", "fraction:2"], "--noise"),
+    ];
+    for (args, field) in cases {
+        let out = bin().arg("identify").args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(field), "{args:?}: {err} does not name {field}");
+    }
+    assert_eq!(std::fs::read(&measured).unwrap(), before, "an input was changed");
+}
