@@ -255,6 +255,7 @@ pub fn harmonic_fit(base: &Path, title: &str, panels: &[FitPanel]) -> Result<()>
                 .border_style(BLACK)
                 .background_style(WHITE.mix(0.85))
                 .label_font(("sans-serif", 10))
+                .position(SeriesLabelPosition::UpperRight)
                 .draw()
                 .map_err(err)?;
         }

@@ -185,3 +185,39 @@ fn identify_refuses_bad_input_before_running() {
     }
     assert_eq!(std::fs::read(&measured).unwrap(), before, "an input was changed");
 }
+
+#[test]
+fn identify_reads_a_dataset_record_and_the_measured_format_alike() {
+    // One record of `run sweeps/smoke.json` (its first rotor), and the same harmonics written
+    // in the measured format with the same noise: the same data, so the same healthy fit.
+    let dir = scratch("formats");
+    let data = dir.join("smoke.jsonl");
+    let sweep = crate::common::repo_dir().join("sweeps/smoke.json");
+    let out = bin().arg("run").arg(&sweep).arg("--out").arg(&data).arg("-q").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let line = std::fs::read_to_string(&data).unwrap().lines().next().unwrap().to_string();
+    let rec = dir.join("one.jsonl");
+    std::fs::write(&rec, format!("{line}\n")).unwrap();
+    let v: Value = serde_json::from_str(&line).unwrap();
+    let mut channels = serde_json::Map::new();
+    for col in ["amb0_y", "amb0_z", "amb1_y", "amb1_z", "amb0_current_y", "amb0_current_z", "amb1_current_y", "amb1_current_z"] {
+        let amp = v[format!("{col}_amp")].clone();
+        let sigma = 0.01 * amp[1].as_f64().unwrap();
+        channels.insert(col.into(), json!({"amplitude": amp, "phase_rad": v[format!("{col}_phase")].clone(), "noise_std": sigma}));
+    }
+    let doc = json!({"format": "rotorsweep-measured/1", "speeds": [{"speed_rad_s": v["speed_rad_s"], "channels": channels}]});
+    let file = dir.join("measured.json");
+    std::fs::write(&file, serde_json::to_string_pretty(&doc).unwrap()).unwrap();
+    let prior = dir.join("prior.json");
+    std::fs::write(&prior, r#"{"cracks": [0]}"#).unwrap();
+    let p = prior.to_str().unwrap();
+    let a = identify(&rec, &["--noise", "fraction:0.01", "--prior", p, "--budget", "8"]);
+    let b = identify(&file, &["--prior", p, "--budget", "8"]);
+    assert_eq!((a["source"].as_str(), b["source"].as_str()), (Some("dataset"), Some("measured")));
+    assert_eq!(a["data"], 128);
+    let (ca, cb) = (a["candidates"][0]["chi2"].as_f64().unwrap(), b["candidates"][0]["chi2"].as_f64().unwrap());
+    // f32 record values (the dataset's storage) read either way: identical inputs, identical fit.
+    assert!((ca - cb).abs() <= 1e-9 * ca, "{ca} against {cb}");
+    // A two-crack rotor (smoke point 0) is no healthy rotor: the healthy fit is far from the noise.
+    assert!(a["candidates"][0]["chi2_per_dof"].as_f64().unwrap() > 5.0);
+}

@@ -269,8 +269,8 @@ fn same_elements(a: &Candidate, b: &Candidate) -> bool {
 }
 
 /// Two-crack starts from a one-crack fit `c1`: a second crack in every other element of the
-/// prior, at a/D 0.1, 0.2 and 0.3 (clamped to the prior), its angle that of the first and
-/// opposite to it.
+/// prior, at a/D 0.1, 0.2 and 0.3 (clamped to the prior), its angle the first's plus 0°, 90°,
+/// 180° and 270°.
 fn second_crack(c1: &Candidate, prior: &Prior) -> Vec<Candidate> {
     let mut out = Vec::new();
     let g0 = &c1.cracks[0];
@@ -279,7 +279,7 @@ fn second_crack(c1: &Candidate, prior: &Prior) -> Vec<Candidate> {
             continue;
         }
         for a in [0.1, 0.2, 0.3] {
-            for da in [0.0, std::f64::consts::PI] {
+            for da in [0.0, 0.5, 1.0, 1.5].map(|f| f * std::f64::consts::PI) {
                 let mut v = c1.clone();
                 let a_over_d = f64::clamp(a, prior.a_over_d[0], prior.a_over_d[1]);
                 v.cracks.push(CrackGuess { element: e, a_over_d, angle: super::fit::wrap(g0.angle + da) });
@@ -332,9 +332,10 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
         if let (2, Some(c1)) = (n, &one_crack) {
             // A second crack added to the best one-crack fit, anywhere: cracks that are small
             // against the shaft add their harmonics nearly linearly, so the best single crack is
-            // often one of the two (or between them).
+            // often one of the two (or between them); twice as many of these starts are refined
+            // as from the global design.
             let (added, _) = score(fw, m, &sens, prior, second_crack(c1, prior))?;
-            for c in distinct(&added, o.starts) {
+            for c in distinct(&added, 2 * o.starts) {
                 if !starts.iter().any(|x| same_elements(x, &c)) {
                     starts.push(c);
                 }
