@@ -187,13 +187,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     let mut m: Option<measured::Measured> = None;
     for path in &a.measured {
         let what = path.display().to_string();
-        let mut one = measured::parse(&crate::model::read_bounded(path)?, &what, a.noise, samples)?;
-        if let (Some(Noise::Fraction(f)), "measured") = (a.noise, one.source.as_str()) {
-            // The flag overrides the file's noise levels.
-            for c in one.speeds.iter_mut().flat_map(|s| s.channels.iter_mut()) {
-                c.sigma = vec![f * c.harmonics[1].norm(); measured::ORDERS];
-            }
-        }
+        let one = measured::parse(&crate::model::read_bounded(path)?, &what, a.noise, samples)?;
         match &mut m {
             None => m = Some(one),
             Some(all) => all.join(one),

@@ -98,7 +98,7 @@ impl Packing {
         for (d, u) in c.unbalance.iter_mut().enumerate() {
             let j = 2 * self.cracks + 2 * d;
             let v = Complex64::new(x[j], x[j + 1]) * SCALES[2];
-            *u = if v.norm() > prior.eccentricity_max_m { v / v.norm() * prior.eccentricity_max_m } else { v };
+            *u = prior.clamp_eccentricity(v);
         }
         c
     }
@@ -142,21 +142,24 @@ fn jacobian(
     x: &[f64],
     r0: &[f64],
 ) -> Result<Option<DMatrix<f64>>> {
-    let cands: Vec<Candidate> = (0..pk.len())
-        .map(|j| {
+    // Each parameter's step; an a/D at its upper bound steps down, so the difference is not
+    // clamped to zero.
+    let steps: Vec<f64> = (0..pk.len())
+        .map(|j| if j >= 2 * pk.cracks || j % 2 == 1 || (x[j] + STEP) * SCALES[0] <= prior.a_over_d[1] { STEP } else { -STEP })
+        .collect();
+    let cands: Vec<Candidate> = steps
+        .iter()
+        .enumerate()
+        .map(|(j, h)| {
             let mut xj = x.to_vec();
-            // Step away from the a/D bound so the difference is not clamped to zero.
-            let up = j >= 2 * pk.cracks || j % 2 == 1 || (x[j] + STEP) * SCALES[0] <= prior.a_over_d[1];
-            xj[j] += if up { STEP } else { -STEP };
+            xj[j] += h;
             pk.unpack(template, &xj, prior)
         })
         .collect();
     let preds = fw.evaluate(&cands)?;
     let mut jm = DMatrix::zeros(r0.len(), pk.len());
-    for (j, p) in preds.iter().enumerate() {
+    for (j, (p, h)) in preds.iter().zip(&steps).enumerate() {
         let Some(p) = p else { return Ok(None) };
-        let up = j >= 2 * pk.cracks || j % 2 == 1 || (x[j] + STEP) * SCALES[0] <= prior.a_over_d[1];
-        let h = if up { STEP } else { -STEP };
         for (i, (a, b)) in residuals(m, p).iter().zip(r0).enumerate() {
             jm[(i, j)] = (a - b) / h;
         }

@@ -259,7 +259,8 @@ fn parse_record(v: &Value, line: usize, noise: Noise, samples: usize) -> Result<
 }
 
 /// Read `text` (from `what`): the measured format, a `simulate --json` document or dataset
-/// records; `noise` sets σ where the input carries none (`samples`: N of a dataset record).
+/// records; `noise` sets σ where the input carries none, and a fraction overrides a measured
+/// file's (`samples`: N of a dataset record).
 pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Result<Measured> {
     let need = |src: &str| {
         noise.ok_or_else(|| {
@@ -272,7 +273,16 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
     };
     let first: Option<Value> = serde_json::from_str(text).ok();
     let (speeds, source) = match first {
-        Some(v) if v.get("format").is_some() => (parse_file(v, what)?, "measured"),
+        Some(v) if v.get("format").is_some() => {
+            let mut speeds = parse_file(v, what)?;
+            if let Some(n @ Noise::Fraction(_)) = noise {
+                // `--noise fraction:F` overrides the file's noise levels.
+                for c in speeds.iter_mut().flat_map(|s| s.channels.iter_mut()) {
+                    c.sigma = sigma_of(&c.column, &c.harmonics, n, samples);
+                }
+            }
+            (speeds, "measured")
+        }
         Some(v) if v.get("positions").is_some() => (parse_simulate(&v, need("simulate document")?)?, "simulate"),
         Some(v) if v.get("speed_rad_s").is_some() && v.get("status").is_some() => {
             (vec![parse_record(&v, 1, need("dataset record")?, samples)?], "dataset")

@@ -97,6 +97,15 @@ impl Prior {
         Ok(Prior { cracks, elements, position, a_over_d, eccentricity_max_m, p_scale, d_scale })
     }
 
+    /// `u` [m] scaled down to the largest eccentricity where it is beyond it.
+    pub fn clamp_eccentricity(&self, u: num_complex::Complex64) -> num_complex::Complex64 {
+        if u.norm() > self.eccentricity_max_m {
+            u / u.norm() * self.eccentricity_max_m
+        } else {
+            u
+        }
+    }
+
     /// Elements in the range.
     pub fn element_count(&self) -> usize {
         self.elements[1] - self.elements[0] + 1

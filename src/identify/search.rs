@@ -121,18 +121,7 @@ pub struct Search {
 }
 
 fn with_unbalance(mut c: Candidate, u: &[Complex64], du: &[Complex64], prior: &Prior) -> Candidate {
-    c.unbalance = u
-        .iter()
-        .zip(du)
-        .map(|(a, b)| {
-            let v = a + b;
-            if v.norm() > prior.eccentricity_max_m {
-                v / v.norm() * prior.eccentricity_max_m
-            } else {
-                v
-            }
-        })
-        .collect();
+    c.unbalance = u.iter().zip(du).map(|(a, b)| prior.clamp_eccentricity(a + b)).collect();
     c
 }
 
