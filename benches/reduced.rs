@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 use rotorsweep::model::Rotor;
 use rotorsweep::reduced::basis::{build, Truncation};
-use rotorsweep::reduced::kernel::flops_per_step;
+use rotorsweep::reduced::kernel::{flops_per_step, flops_per_step_worst, step_cost, Branches};
 use rotorsweep::reduced::prepare::{prepare, CaseOptions, DEFAULT_ITERATIONS};
 use rotorsweep::reduced::run::{integrate, run_on, ReducedOptions};
 use rotorsweep::reduced::Precision;
@@ -71,7 +71,14 @@ fn main() {
     );
     let p = prepare::<f32>(&basis, &rotor, &case()).expect("prepare");
     let fl = flops_per_step(&p.layout);
-    println!("kernel: {fl} flops per step (two breathing cracks, {} modes, {DEFAULT_ITERATIONS} iterations per stage)", basis.n_modes());
+    println!(
+        "kernel: {fl} flops per step at the default rig's branch frequencies, {} with every branch taken (two breathing cracks, {} modes, {DEFAULT_ITERATIONS} iterations per stage)",
+        flops_per_step_worst(&p.layout),
+        basis.n_modes()
+    );
+    for (part, f) in step_cost(&p.layout, &Branches::DEFAULT_RIG) {
+        println!("  {part}: {f} ({:.1} %)", 100.0 * f as f64 / fl as f64);
+    }
     // Ensemble over ψ: a fixed number of steps per trajectory (no early finish), all cores.
     let n = 32;
     let steps = 20 * 512u32;

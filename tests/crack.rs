@@ -359,6 +359,49 @@ fn breathing_cycle_shape() {
 }
 
 #[test]
+fn tables_vanish_across_mode_groups() {
+    // crack-mechanics.md §3.4: cross-mode products never appear in the strain energy, so C_crack
+    // couples only inside {F_z, M_ξ, M_η} and inside {F_ξ, F_η, M_z}, and c(F_ξ, F_η) = 0. The
+    // kernel keeps only those blocks (`kernel::FLEX_ENTRIES`): every other entry of every table
+    // (cumulative and density, every position, depths over the grid) must be exactly zero, and
+    // the kept storage must index every same-group pair once.
+    use rotorsweep::reduced::kernel::{flex_entry, group_member, mode_group, FLEX_ENTRIES};
+    let mut seen = [0usize; FLEX_ENTRIES];
+    for i in 0..6 {
+        for j in 0..6 {
+            if mode_group(i) == mode_group(j) {
+                assert_eq!(flex_entry(i, j), flex_entry(j, i));
+                if i <= j {
+                    seen[flex_entry(i, j)] += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(seen, [1; FLEX_ENTRIES], "kept storage is not one slot per same-group pair");
+    for g in 0..2 {
+        for a in 0..3 {
+            assert_eq!(mode_group(group_member(g, a)), g);
+        }
+    }
+    for ad in [0.0125, 0.1, 0.2375, 0.4, 0.5] {
+        let t = CrackTable::new(ad, NU, CrackConstants::default());
+        let mut kept_nonzero = [0usize; 2];
+        for m in t.cumulative.iter().chain(t.density.iter()) {
+            for i in 0..6 {
+                for j in 0..6 {
+                    if mode_group(i) != mode_group(j) || (i.max(j) == q::FETA && i.min(j) == q::FXI) {
+                        assert!(m[(i, j)] == 0.0, "a/D {ad}: entry ({i}, {j}) = {:e}, not zero", m[(i, j)]);
+                    } else if m[(i, j)] != 0.0 {
+                        kept_nonzero[mode_group(i)] += 1;
+                    }
+                }
+            }
+        }
+        assert!(kept_nonzero[0] > 0 && kept_nonzero[1] > 0, "a/D {ad}: a group is all zero");
+    }
+}
+
+#[test]
 fn closure_line_tables_interpolate_accurately() {
     // Table look-ups against direct quadrature at positions between the nodes, for one depth and
     // across depths. Errors relative to the fully open value of each entry.

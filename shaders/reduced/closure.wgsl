@@ -62,37 +62,36 @@ fn cubic_at(d: array<R, 4>, x: R) -> R {
 
 struct ClosureOut { n: u32, ends: array<R, 4>, overflow: bool }
 
-fn node_value(t: u32, c: u32, fz: R, mxi: R, m_eta: R, k: u32) -> R {
-    return fz * traj[t].crack[c].r2q - m_eta * traj[t].crack[c].b * csin_at(k) + mxi * traj[t].crack[c].rho[k];
+// fa = F_z R²/4, mb = M_η b (formed once per closure line).
+fn node_value(t: u32, c: u32, fa: R, mxi: R, mb: R, k: u32) -> R {
+    return fa - mb * csin_at(k) + mxi * traj[t].crack[c].rho[k];
 }
 
-fn node_open(t: u32, c: u32, fz: R, mxi: R, m_eta: R, k: u32) -> bool {
-    return node_value(t, c, fz, mxi, m_eta, k) > R(0.0);
+fn node_open(t: u32, c: u32, fa: R, mxi: R, mb: R, k: u32) -> bool {
+    return node_value(t, c, fa, mxi, mb, k) > R(0.0);
 }
 
 // The open part of crack c from its section forces q: at most two intervals in τ ∈ [0, 180].
 fn closure_line(t: u32, c: u32, q: array<R, 6>) -> ClosureOut {
-    let fz = q[2];
     let mxi = q[3];
-    let m_eta = q[4];
+    let fa = q[2] * traj[t].crack[c].r2q;
+    let mb = q[4] * traj[t].crack[c].b;
     var ends = array<R, 4>(R(0.0), R(0.0), R(0.0), R(0.0));
     var n = 0u;
     var overflow = false;
-    var open = node_open(t, c, fz, mxi, m_eta, 0u);
+    var open = node_open(t, c, fa, mxi, mb, 0u);
     var start = R(0.0);
     let tpn = R(TABLE_PER_NODE);
     let half = R(0.5);
     for (var k = 0u; k < CLOSURE_NODES - 1u; k++) {
-        let next = node_open(t, c, fz, mxi, m_eta, k + 1u);
+        let next = node_open(t, c, fa, mxi, mb, k + 1u);
         if (next != open) {
             var lo = R(k);
             var hi = R(k + 1u);
             let cub = bracket_cubic(t, c, k);
-            let r2q = traj[t].crack[c].r2q;
-            let bb = traj[t].crack[c].b;
             let off = R(cub.j0);
-            var flo = node_value(t, c, fz, mxi, m_eta, k);
-            var fhi = node_value(t, c, fz, mxi, m_eta, k + 1u);
+            var flo = node_value(t, c, fa, mxi, mb, k);
+            var fhi = node_value(t, c, fa, mxi, mb, k + 1u);
             var side = 0i;
             var root = half * (lo + hi);
             for (var it = 0u; it < ROOT_STEPS; it++) {
@@ -105,7 +104,7 @@ fn closure_line(t: u32, c: u32, q: array<R, 6>) -> ClosureOut {
                     x = half * (lo + hi);
                 }
                 let xx = x - off;
-                let fx = fz * r2q - m_eta * bb * cubic_at(cub.sn, xx) + mxi * cubic_at(cub.rho, xx);
+                let fx = fa - mb * cubic_at(cub.sn, xx) + mxi * cubic_at(cub.rho, xx);
                 root = x;
                 if (fx == R(0.0)) {
                     break;

@@ -16,12 +16,12 @@ fn table_segment(t: u32, c: u32, k: u32) -> array<R, SEGMENT> {
     var seg: array<R, SEGMENT>;
     for (var q = 0u; q < 4u; q++) {
         let base = lay.o_tab + tints[t].slots[c][q] * SLOT;
-        let at = array<u32, 4>(base + k * SYM, base + POSITIONS * SYM + k * SYM, base + (k + 1u) * SYM,
-                               base + POSITIONS * SYM + (k + 1u) * SYM);
+        let n = FLEX_ENTRIES;
+        let at = array<u32, 4>(base + k * n, base + POSITIONS * n + k * n, base + (k + 1u) * n, base + POSITIONS * n + (k + 1u) * n);
         let wq = traj[t].crack[c].w[q];
         for (var p = 0u; p < 4u; p++) {
-            for (var e = 0u; e < SYM; e++) {
-                seg[p * SYM + e] += wq * sh[at[p] + e];
+            for (var e = 0u; e < FLEX_ENTRIES; e++) {
+                seg[p * FLEX_ENTRIES + e] += wq * sh[at[p] + e];
             }
         }
     }
@@ -36,7 +36,7 @@ fn keep_segment(t: u32, seg: ptr<function, Segments>, c: u32, x: u32, tau: R) {
     }
 }
 
-fn segment_accumulate(seg: ptr<function, Segments>, c: u32, x: u32, tau: R, sign: R, slope: bool, acc: ptr<function, array<R, SYM>>) {
+fn segment_accumulate(seg: ptr<function, Segments>, c: u32, x: u32, tau: R, sign: R, slope: bool, acc: ptr<function, array<R, FLEX_ENTRIES>>) {
     let hth = HTH;
     let one = R(1.0);
     let two = R(2.0);
@@ -65,23 +65,28 @@ fn segment_accumulate(seg: ptr<function, Segments>, c: u32, x: u32, tau: R, sign
     let b = sign * h10;
     let cc = sign * h01;
     let d = sign * h11;
-    for (var e = 0u; e < SYM; e++) {
-        (*acc)[e] += a * (*seg).vals[c][x][e] + b * (*seg).vals[c][x][SYM + e] + cc * (*seg).vals[c][x][2u * SYM + e]
-            + d * (*seg).vals[c][x][3u * SYM + e];
+    let n = FLEX_ENTRIES;
+    for (var e = 0u; e < n; e++) {
+        (*acc)[e] += a * (*seg).vals[c][x][e] + b * (*seg).vals[c][x][n + e] + cc * (*seg).vals[c][x][2u * n + e]
+            + d * (*seg).vals[c][x][3u * n + e];
     }
 }
 
-fn to_si(t: u32, c: u32, acc: ptr<function, array<R, SYM>>) {
-    for (var i = 0u; i < 6u; i++) {
-        for (var j = i; j < 6u; j++) {
-            let cat = u32(i >= 3u) + u32(j >= 3u);
-            (*acc)[sym(i, j)] *= traj[t].crack[c].si_factors[cat];
+fn to_si(t: u32, c: u32, acc: ptr<function, array<R, FLEX_ENTRIES>>) {
+    for (var g = 0u; g < 2u; g++) {
+        for (var a = 0u; a < 3u; a++) {
+            for (var b = a; b < 3u; b++) {
+                let i = group_member(g, a);
+                let j = group_member(g, b);
+                let cat = u32(i >= 3u) + u32(j >= 3u);
+                (*acc)[flex_entry(i, j)] *= traj[t].crack[c].si_factors[cat];
+            }
         }
     }
 }
 
-fn crack_flexibility(t: u32, seg: ptr<function, Segments>, c: u32, n: u32, ends: array<R, 4>) -> array<R, SYM> {
-    var acc: array<R, SYM>;
+fn crack_flexibility(t: u32, seg: ptr<function, Segments>, c: u32, n: u32, ends: array<R, 4>) -> array<R, FLEX_ENTRIES> {
+    var acc: array<R, FLEX_ENTRIES>;
     for (var p = 0u; p < n; p++) {
         let x1 = 2u * p + 1u;
         keep_segment(t, seg, c, x1, ends[x1]);
@@ -94,8 +99,8 @@ fn crack_flexibility(t: u32, seg: ptr<function, Segments>, c: u32, n: u32, ends:
     return acc;
 }
 
-fn crack_flexibility_slope(t: u32, seg: ptr<function, Segments>, c: u32, x: u32, tau: R) -> array<R, SYM> {
-    var acc: array<R, SYM>;
+fn crack_flexibility_slope(t: u32, seg: ptr<function, Segments>, c: u32, x: u32, tau: R) -> array<R, FLEX_ENTRIES> {
+    var acc: array<R, FLEX_ENTRIES>;
     keep_segment(t, seg, c, x, tau);
     segment_accumulate(seg, c, x, tau, R(1.0), true, &acc);
     to_si(t, c, &acc);

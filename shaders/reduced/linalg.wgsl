@@ -1,6 +1,7 @@
 // Small dense algebra: LU with partial pivoting of the crack compatibility system (n ≤ 12, row
 // stride 12): twin of `src/reduced/kernel/linalg.rs`.
 
+// U's diagonal is kept as its reciprocals (see the twin).
 fn lu_factor(a: ptr<function, array<R, 144>>, piv: ptr<function, array<u32, 12>>, n: u32) -> bool {
     for (var col = 0u; col < n; col++) {
         var p = col;
@@ -23,9 +24,10 @@ fn lu_factor(a: ptr<function, array<R, 144>>, piv: ptr<function, array<u32, 12>>
                 (*a)[p * 12u + c] = tmp;
             }
         }
-        let d = (*a)[col * 12u + col];
+        let inv = R(1.0) / (*a)[col * 12u + col];
+        (*a)[col * 12u + col] = inv;
         for (var r = col + 1u; r < n; r++) {
-            let f = (*a)[r * 12u + col] / d;
+            let f = (*a)[r * 12u + col] * inv;
             (*a)[r * 12u + col] = f;
             for (var c = col + 1u; c < n; c++) {
                 let v = (*a)[col * 12u + c];
@@ -55,6 +57,6 @@ fn lu_solve(a: ptr<function, array<R, 144>>, piv: ptr<function, array<u32, 12>>,
         for (var c = r + 1u; c < n; c++) {
             x -= (*a)[r * 12u + c] * (*b)[c];
         }
-        (*b)[r] = x / (*a)[r * 12u + r];
+        (*b)[r] = x * (*a)[r * 12u + r];
     }
 }

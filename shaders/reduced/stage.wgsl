@@ -13,15 +13,17 @@ struct Frame {
     td: array<array<R, 3>, MAX_CRACKS>,
     z: array<array<array<R, 6>, 3>, MAX_CRACKS>,
     zd: array<array<array<R, 6>, 3>, MAX_CRACKS>,
+    zr: array<array<array<R, 6>, 3>, MAX_CRACKS>,
     x0: array<R, MAX_AXES>,
     va: array<R, MAX_AXES>,
+    amb: array<array<array<array<R, 6>, 4>, MAX_CRACKS>, MAX_AXES>,
     e: array<array<R, 36>, MAX_PAIRS>,
     ed: array<array<R, 36>, MAX_PAIRS>,
     el: array<array<R, 36>, MAX_PAIRS>,
     lagq: array<R, 12>,
     lagr: array<R, 12>,
     wr: array<array<array<R, 6>, 3>, MAX_CRACKS>,
-    cused: array<array<R, SYM>, MAX_CRACKS>,
+    cused: array<array<R, FLEX_ENTRIES>, MAX_CRACKS>,
     oused: array<array<R, 4>, MAX_CRACKS>,
     nused: array<u32, MAX_CRACKS>,
 }
@@ -57,38 +59,42 @@ fn add_openings(t: u32, fr: ptr<function, Frame>, gc: u32, gl: u32, x_in: R) -> 
     return x;
 }
 
-fn axis_residual_velocity(fr: ptr<function, Frame>, a: u32) -> R {
-    let o = axis_gc(a);
+fn dot6(row: array<R, 6>, x: array<R, 6>) -> R {
+    var d = row[0] * x[0];
+    for (var i = 1u; i < 6u; i++) {
+        d += row[i] * x[i];
+    }
+    return d;
+}
+
+// vd · δ + vv · δ̇ per crack (amb_rows).
+fn axis_residual_velocity(t: u32, fr: ptr<function, Frame>, a: u32) -> R {
     var v = R(0.0);
     for (var k = 0u; k < lay.ncr; k++) {
-        for (var r = 0u; r < 3u; r++) {
-            let base = o + 18u * k + 6u * r;
-            var d = R(0.0);
-            for (var i = 0u; i < 6u; i++) {
-                d += sh[base + i] * (*fr).wr[k][r][i];
-            }
-            v += d;
-        }
+        v += dot6((*fr).amb[a][k][2], st[t].delta[k]) + dot6((*fr).amb[a][k][3], st[t].ddelta[k]);
     }
     return v;
 }
 
+// x0 + G_A Δf + xd · δ − xv · δ̇ per crack (amb_rows).
 fn axis_position(t: u32, fr: ptr<function, Frame>, a: u32) -> R {
     var x = (*fr).x0[a];
     let ga = axis_ga(a);
     for (var b = 0u; b < 2u * lay.na; b++) {
         x += sh[ga + b] * st[t].df[b];
     }
-    return add_openings(t, fr, axis_gc(a), axis_gl(a), x);
+    for (var k = 0u; k < lay.ncr; k++) {
+        x += dot6((*fr).amb[a][k][0], st[t].delta[k]) - dot6((*fr).amb[a][k][1], st[t].ddelta[k]);
+    }
+    return x;
 }
 
 // AMB corrections Δf of every axis at the current openings and corrections (Jacobi).
 fn amb_corrections(t: u32, fr: ptr<function, Frame>) {
-    rotated_rates(t, fr);
     var dfn: array<R, MAX_AXES>;
     for (var a = 0u; a < 2u * lay.na; a++) {
         let x = axis_position(t, fr, a);
-        let v = (*fr).va[a] + axis_residual_velocity(fr, a);
+        let v = (*fr).va[a] + axis_residual_velocity(t, fr, a);
         dfn[a] = amb_axis(t, a, x, v).df;
     }
     st[t].df = dfn;
@@ -130,6 +136,33 @@ fn rotations(t: u32, j: u32, fr: ptr<function, Frame>) {
         let sk = s * ca + c * sa;
         (*fr).t[k] = array<R, 3>(R(1.0), ck, sk);
         (*fr).td[k] = array<R, 3>(R(0.0), -(w * sk), w * ck);
+    }
+}
+
+// Step 2b: the openings' rows [xd, xv, vd, vv] of each AMB axis at this angle (see the twin).
+fn amb_rows(fr: ptr<function, Frame>) {
+    for (var a = 0u; a < 2u * lay.na; a++) {
+        let gc = axis_gc(a);
+        let gl = axis_gl(a);
+        for (var k = 0u; k < lay.ncr; k++) {
+            let t1 = (*fr).t[k][1];
+            let t2 = (*fr).t[k][2];
+            let d1 = (*fr).td[k][1];
+            let d2 = (*fr).td[k][2];
+            for (var i = 0u; i < 6u; i++) {
+                let g0 = sh[gc + 18u * k + i];
+                let g1 = sh[gc + 18u * k + 6u + i];
+                let g2 = sh[gc + 18u * k + 12u + i];
+                let l0 = sh[gl + 18u * k + i];
+                let l1 = sh[gl + 18u * k + 6u + i];
+                let l2 = sh[gl + 18u * k + 12u + i];
+                let vv = g0 + t1 * g1 + t2 * g2;
+                (*fr).amb[a][k][0][i] = vv - (d1 * l1 + d2 * l2);
+                (*fr).amb[a][k][1][i] = l0 + t1 * l1 + t2 * l2;
+                (*fr).amb[a][k][2][i] = d1 * g1 + d2 * g2;
+                (*fr).amb[a][k][3][i] = vv;
+            }
+        }
     }
 }
 
@@ -269,7 +302,9 @@ fn section_forces(t: u32, fr: ptr<function, Frame>) -> array<R, 12> {
         for (var i = 0u; i < 6u; i++) {
             var acc = R(0.0);
             for (var r = 0u; r < 3u; r++) {
-                acc += (*fr).t[k][r] * rigid_section(t, fr, k, r, i);
+                let zr = rigid_section(t, fr, k, r, i);
+                (*fr).zr[k][r][i] = zr;
+                acc += (*fr).t[k][r] * zr;
             }
             y[6u * k + i] = acc + (*fr).lagq[6u * k + i];
         }
@@ -288,9 +323,12 @@ fn compatibility(t: u32, fr: ptr<function, Frame>, am: ptr<function, array<R, 14
             let blk = k * MAX_CRACKS + l;
             for (var i = 0u; i < 6u; i++) {
                 for (var jj = 0u; jj < 6u; jj++) {
-                    var acc = R(0.0);
-                    for (var m = 0u; m < 6u; m++) {
-                        acc += (*fr).el[blk][i * 6u + m] * st[t].cf[l][sym(m, jj)];
+                    let g = mode_group(jj);
+                    let m0 = group_member(g, 0u);
+                    var acc = (*fr).el[blk][i * 6u + m0] * st[t].cf[l][flex_entry(m0, jj)];
+                    for (var a = 1u; a < 3u; a++) {
+                        let m = group_member(g, a);
+                        acc += (*fr).el[blk][i * 6u + m] * st[t].cf[l][flex_entry(m, jj)];
                     }
                     var diag = R(0.0);
                     if (k == l && i == jj) {
@@ -307,9 +345,12 @@ fn compatibility(t: u32, fr: ptr<function, Frame>, am: ptr<function, array<R, 14
 fn openings(t: u32, qv: ptr<function, array<R, 12>>) {
     for (var k = 0u; k < lay.ncr; k++) {
         for (var i = 0u; i < 6u; i++) {
-            var acc = R(0.0);
-            for (var m = 0u; m < 6u; m++) {
-                acc += st[t].cf[k][sym(i, m)] * (*qv)[6u * k + m];
+            let g = mode_group(i);
+            let m0 = group_member(g, 0u);
+            var acc = st[t].cf[k][flex_entry(i, m0)] * (*qv)[6u * k + m0];
+            for (var a = 1u; a < 3u; a++) {
+                let m = group_member(g, a);
+                acc += st[t].cf[k][flex_entry(i, m)] * (*qv)[6u * k + m];
             }
             st[t].delta[k][i] = acc;
             st[t].q[k][i] = (*qv)[6u * k + i];
@@ -387,7 +428,9 @@ fn effective_flexibility(t: u32, fr: ptr<function, Frame>, seg: ptr<function, Se
     let third = R(1.0) / R(TABLE_PER_NODE);
     for (var i = 0u; i < 6u; i++) {
         for (var jj = 0u; jj < 6u; jj++) {
-            ceff[i * 6u + jj] = (*fr).cused[k][sym(i, jj)];
+            if (mode_group(i) == mode_group(jj)) {
+                ceff[i * 6u + jj] = (*fr).cused[k][flex_entry(i, jj)];
+            }
         }
     }
     if (lay.open_mode != 0u) {
@@ -409,16 +452,36 @@ fn effective_flexibility(t: u32, fr: ptr<function, Frame>, seg: ptr<function, Se
         }
         let scale = -R(TABLE_PER_NODE) / gr.su * sign;
         for (var i = 0u; i < 6u; i++) {
-            var cq = R(0.0);
-            for (var m = 0u; m < 6u; m++) {
-                cq += slope[sym(i, m)] * st[t].q[k][m];
+            let g = mode_group(i);
+            let m0 = group_member(g, 0u);
+            var cq = slope[flex_entry(i, m0)] * st[t].q[k][m0];
+            for (var a = 1u; a < 3u; a++) {
+                let m = group_member(g, a);
+                cq += slope[flex_entry(i, m)] * st[t].q[k][m];
             }
-            for (var jj = 0u; jj < 6u; jj++) {
+            for (var a = 0u; a < 3u; a++) {
+                let jj = group_member(0u, a);
                 ceff[i * 6u + jj] += cq * scale * gr.g[jj];
             }
         }
     }
     return ceff;
+}
+
+// Rows of column j of C_eff that can be non-zero: six in a mode-I column, three in the others.
+fn ceff_rows(j: u32) -> u32 {
+    if (mode_group(j) == 0u) {
+        return 6u;
+    }
+    return 3u;
+}
+
+// Row a (ascending) of those of column j of C_eff.
+fn ceff_row(j: u32, a: u32) -> u32 {
+    if (mode_group(j) == 0u) {
+        return a;
+    }
+    return group_member(1u, a);
 }
 
 // Step 7: the opening rates from (I − E C_eff) Q̇ = ẏ + Ė δ.
@@ -433,7 +496,7 @@ fn opening_rates(t: u32, fr: ptr<function, Frame>, seg: ptr<function, Segments>,
         for (var i = 0u; i < 6u; i++) {
             var acc = R(0.0);
             for (var r = 0u; r < 3u; r++) {
-                let zr = rigid_section(t, fr, k, r, i);
+                let zr = (*fr).zr[k][r][i];
                 acc += (*fr).td[k][r] * zr + (*fr).t[k][r] * (*fr).zd[k][r][i];
             }
             for (var l = 0u; l < ncr; l++) {
@@ -448,8 +511,10 @@ fn opening_rates(t: u32, fr: ptr<function, Frame>, seg: ptr<function, Segments>,
             let blk = k * MAX_CRACKS + l;
             for (var i = 0u; i < 6u; i++) {
                 for (var jj = 0u; jj < 6u; jj++) {
-                    var acc = R(0.0);
-                    for (var m = 0u; m < 6u; m++) {
+                    let m0 = ceff_row(jj, 0u);
+                    var acc = (*fr).e[blk][i * 6u + m0] * ceff[l][m0 * 6u + jj];
+                    for (var a = 1u; a < ceff_rows(jj); a++) {
+                        let m = ceff_row(jj, a);
                         acc += (*fr).e[blk][i * 6u + m] * ceff[l][m * 6u + jj];
                     }
                     var diag = R(0.0);
@@ -538,7 +603,7 @@ fn outputs(t: u32, fr: ptr<function, Frame>, eta: ptr<function, array<R, MM>>, s
     }
     for (var a = 0u; a < nx; a++) {
         let x = axis_position(t, fr, a);
-        let vv = (*fr).va[a] + axis_residual_velocity(fr, a);
+        let vv = (*fr).va[a] + axis_residual_velocity(t, fr, a);
         (*smp).values[nout + a] = amb_axis(t, a, x, vv).dip;
         (*smp).journal[a] = traj[t].axis[a].xs + x;
     }
@@ -550,6 +615,7 @@ fn angle_frame(t: u32, j: u32, dt_ref: R, fr: ptr<function, Frame>) {
     *fr = Frame();
     unbalance(t, j, fr);
     rotations(t, j, fr);
+    amb_rows(fr);
     coupling(fr);
     damping_lag(t, fr, dt_ref);
 }
@@ -565,6 +631,7 @@ fn stage(t: u32, fr: ptr<function, Frame>, seg: ptr<function, Segments>, eta: pt
     if (lay.ncr > 0u) {
         amb_corrections(t, fr);
     }
+    rotated_rates(t, fr);
     let accel = modal_acceleration(t, fr, eta, v);
     if (want) {
         outputs(t, fr, eta, smp);

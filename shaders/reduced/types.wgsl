@@ -36,7 +36,7 @@ struct State {
     delta: array<array<R, 6>, MAX_CRACKS>,
     ddelta: array<array<R, 6>, MAX_CRACKS>,
     q: array<array<R, 6>, MAX_CRACKS>,
-    cf: array<array<R, SYM>, MAX_CRACKS>,
+    cf: array<array<R, FLEX_ENTRIES>, MAX_CRACKS>,
     open: array<array<R, 4>, MAX_CRACKS>,
     chg: array<R, MAX_OUT>,
     cur: array<array<R, H2>, MAX_CHANNELS>,
@@ -65,13 +65,29 @@ fn clamp_to(x: R, lo: R, hi: R) -> R {
     return x;
 }
 
-// Index of entry (i, j) of a symmetric 6×6 in its 21-entry upper-triangle storage.
-fn sym(i: u32, j: u32) -> u32 {
-    var a = i;
-    var b = j;
-    if (a > b) {
-        a = j;
-        b = i;
+// The mode group of Q index i: 0 for {F_z, M_ξ, M_η} (2, 3, 4), 1 for {F_ξ, F_η, M_z} (0, 1, 5).
+fn mode_group(i: u32) -> u32 {
+    return u32(i < 2u || i == 5u);
+}
+
+// Q index of member a (0…2, ascending) of mode group g.
+fn group_member(g: u32, a: u32) -> u32 {
+    if (g == 0u) {
+        return 2u + a;
     }
-    return a * (13u - a) / 2u + (b - a);
+    return a + 3u * (a / 2u);
+}
+
+// Index of entry (i, j) of C_crack in its kept storage (i and j of one mode group).
+fn flex_entry(i: u32, j: u32) -> u32 {
+    let g = mode_group(i);
+    var pi = min(i, 2u);
+    var pj = min(j, 2u);
+    if (g == 0u) {
+        pi = i - 2u;
+        pj = j - 2u;
+    }
+    let a = min(pi, pj);
+    let b = max(pi, pj);
+    return 6u * g + a * (7u - a) / 2u + (b - a);
 }

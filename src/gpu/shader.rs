@@ -62,7 +62,7 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         ("CLOSURE_NODES", CLOSURE_NODES),
         ("TABLE_PER_NODE", TABLE_PER_NODE),
         ("POSITIONS", POSITIONS),
-        ("SYM", SYM),
+        ("FLEX_ENTRIES", FLEX_ENTRIES),
         ("SLOT", SLOT),
         ("SEGMENT", SEGMENT),
         ("ROOT_STEPS", ROOT_STEPS),

@@ -477,9 +477,12 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         let t = CrackTable::new((gi + 1) as f64 * DEPTH_STEP, nu, spec.crack_constants);
         for mats in [&t.cumulative, &t.density] {
             for m in mats.iter().take(POSITIONS) {
-                for i in 0..6 {
-                    for j in i..6 {
-                        sh.push(m[(i, j)]);
+                // The kept entries (`kernel::FLEX_ENTRIES`), in `kernel::flex_entry` order.
+                for g in 0..2 {
+                    for x in 0..3 {
+                        for y in x..3 {
+                            sh.push(m[(kernel::group_member(g, x), kernel::group_member(g, y))]);
+                        }
                     }
                 }
             }

@@ -48,41 +48,42 @@ pub fn cubic_at<T: Real>(d: &[T; 4], x: T) -> T {
 }
 
 /// The K_I sign function at closure node k: F_z R²/4 − M_η b sin θ_k + M_ξ ρ(θ_k) (the value
-/// the interpolants take there exactly).
-pub fn node_value<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize) -> T {
-    fz * tc.r2q - meta * tc.b * csin[k] + mxi * tc.rho[k]
+/// the interpolants take there exactly), from fa = F_z R²/4 and mb = M_η b (formed once per
+/// closure line: the same values, 4 flops a node).
+pub fn node_value<T: Real>(tc: &TrajCrack<T>, csin: &[T], fa: T, mxi: T, mb: T, k: usize) -> T {
+    fa - mb * csin[k] + mxi * tc.rho[k]
 }
 
 /// Closure node k open (K_I > 0).
-pub fn node_open<T: Real>(tc: &TrajCrack<T>, csin: &[T], fz: T, mxi: T, meta: T, k: usize) -> bool {
-    node_value(tc, csin, fz, mxi, meta, k) > T::ZERO
+pub fn node_open<T: Real>(tc: &TrajCrack<T>, csin: &[T], fa: T, mxi: T, mb: T, k: usize) -> bool {
+    node_value(tc, csin, fa, mxi, mb, k) > T::ZERO
 }
 
 /// The open part of a crack from its section forces Q: at most two intervals in table
 /// coordinates τ ∈ [0, 180] (τ = 3u); returns (count, ends, overflowed).
 pub fn closure_line<T: Real>(tc: &TrajCrack<T>, csin: &[T], q: &[T; 6]) -> (u32, [T; 4], bool) {
-    let (fz, mxi, meta) = (q[2], q[3], q[4]);
+    let (mxi, fa, mb) = (q[3], q[2] * tc.r2q, q[4] * tc.b);
     let mut ends = [T::ZERO; 4];
     let mut n = 0u32;
     let mut overflow = false;
-    let mut open = node_open(tc, csin, fz, mxi, meta, 0);
+    let mut open = node_open(tc, csin, fa, mxi, mb, 0);
     let mut start = T::ZERO;
     let tpn = T::of(TABLE_PER_NODE as f64);
     let half = T::of(0.5);
     for k in 0..CLOSURE_NODES - 1 {
-        let next = node_open(tc, csin, fz, mxi, meta, k + 1);
+        let next = node_open(tc, csin, fa, mxi, mb, k + 1);
         if next != open {
             // Illinois (modified regula falsi) on the bracket [k, k + 1]: superlinear, and the
             // bracket never opens (the interpolant is exact at the nodes).
             let (csn, crho, j0) = bracket_cubic(tc, csin, k);
-            let sign_at = |x: T| fz * tc.r2q - meta * tc.b * cubic_at(&csn, x) + mxi * cubic_at(&crho, x);
+            let sign_at = |x: T| fa - mb * cubic_at(&csn, x) + mxi * cubic_at(&crho, x);
             let off = T::of(j0 as f64);
             let mut lo = T::of(k as f64);
             let mut hi = T::of((k + 1) as f64);
             // The bracket's ends at their exact node values (the Newton form rounds there, and a
             // sign flipped by rounding would move the root to the wrong end).
-            let mut flo = node_value(tc, csin, fz, mxi, meta, k);
-            let mut fhi = node_value(tc, csin, fz, mxi, meta, k + 1);
+            let mut flo = node_value(tc, csin, fa, mxi, mb, k);
+            let mut fhi = node_value(tc, csin, fa, mxi, mb, k + 1);
             let mut side = 0i32;
             let mut root = half * (lo + hi);
             for _ in 0..ROOT_STEPS {

@@ -11,8 +11,9 @@
 use super::*;
 use crate::crack::table::POSITIONS;
 
-/// Floats of one table segment: G and w at both ends of a cell, [G_k, w_k, G_k+1, w_k+1] × SYM.
-pub const SEGMENT: usize = 4 * SYM;
+/// Floats of one table segment: G and w at both ends of a cell, [G_k, w_k, G_k+1, w_k+1] × the kept
+/// entries of C ([`FLEX_ENTRIES`]).
+pub const SEGMENT: usize = 4 * FLEX_ENTRIES;
 
 /// The kept table segments: per crack and end slot (the four ends of `State::open`), the
 /// segment of the cell the end was last looked up in. Local to one `advance` call (recomputed
@@ -45,10 +46,11 @@ pub fn table_segment<T: Real>(lay: &Layout, sh: &[T], tc: &TrajCrack<T>, slots: 
     let mut seg = [T::ZERO; SEGMENT];
     for q in 0..4 {
         let base = lay.o_tab as usize + slots[q] as usize * SLOT;
-        let at = [base + k * SYM, base + POSITIONS * SYM + k * SYM, base + (k + 1) * SYM, base + POSITIONS * SYM + (k + 1) * SYM];
+        let n = FLEX_ENTRIES;
+        let at = [base + k * n, base + POSITIONS * n + k * n, base + (k + 1) * n, base + POSITIONS * n + (k + 1) * n];
         for p in 0..4 {
-            for e in 0..SYM {
-                seg[p * SYM + e] += tc.w[q] * sh[at[p] + e];
+            for e in 0..FLEX_ENTRIES {
+                seg[p * FLEX_ENTRIES + e] += tc.w[q] * sh[at[p] + e];
             }
         }
     }
@@ -78,7 +80,7 @@ pub fn keep_segment<T: Real>(
 /// Add `sign` × the Hermite interpolant at τ of the kept segment of crack `c`'s end slot `x`, or
 /// its τ-derivative (`slope`), to `acc`.
 #[allow(clippy::too_many_arguments)]
-pub fn segment_accumulate<T: Real>(seg: &Segments<T>, c: usize, x: usize, tau: T, sign: T, slope: bool, acc: &mut [T; SYM]) {
+pub fn segment_accumulate<T: Real>(seg: &Segments<T>, c: usize, x: usize, tau: T, sign: T, slope: bool, acc: &mut [T; FLEX_ENTRIES]) {
     let hth = T::of(std::f64::consts::PI / (POSITIONS - 1) as f64);
     let (one, two, three, four, six) = (T::ONE, T::of(2.0), T::of(3.0), T::of(4.0), T::of(6.0));
     let t = tau - T::of(table_cell(tau) as f64);
@@ -91,22 +93,26 @@ pub fn segment_accumulate<T: Real>(seg: &Segments<T>, c: usize, x: usize, tau: T
     };
     let (a, b, cc, d) = (sign * h00, sign * h10, sign * h01, sign * h11);
     let v = &seg.vals[c][x];
-    for e in 0..SYM {
-        acc[e] += a * v[e] + b * v[SYM + e] + cc * v[2 * SYM + e] + d * v[3 * SYM + e];
+    let n = FLEX_ENTRIES;
+    for e in 0..n {
+        acc[e] += a * v[e] + b * v[n + e] + cc * v[2 * n + e] + d * v[3 * n + e];
     }
 }
 
 /// Dimensionless → SI, entry by entry (force–force, mixed, moment–moment factors).
-pub fn to_si<T: Real>(tc: &TrajCrack<T>, acc: &mut [T; SYM]) {
-    for i in 0..6 {
-        for j in i..6 {
-            let cat = (i >= 3) as usize + (j >= 3) as usize;
-            acc[sym(i, j)] *= tc.si_factors[cat];
+pub fn to_si<T: Real>(tc: &TrajCrack<T>, acc: &mut [T; FLEX_ENTRIES]) {
+    for g in 0..2 {
+        for a in 0..3 {
+            for b in a..3 {
+                let (i, j) = (group_member(g, a), group_member(g, b));
+                let cat = (i >= 3) as usize + (j >= 3) as usize;
+                acc[flex_entry(i, j)] *= tc.si_factors[cat];
+            }
         }
     }
 }
 
-/// C_crack [SI, symmetric storage] of crack `c`'s open intervals `ends` (n of them): G(end) −
+/// C_crack [SI, kept entries] of crack `c`'s open intervals `ends` (n of them): G(end) −
 /// G(start) per interval.
 #[allow(clippy::too_many_arguments)]
 pub fn crack_flexibility<T: Real>(
@@ -118,8 +124,8 @@ pub fn crack_flexibility<T: Real>(
     c: usize,
     n: u32,
     ends: &[T; 4],
-) -> [T; SYM] {
-    let mut acc = [T::ZERO; SYM];
+) -> [T; FLEX_ENTRIES] {
+    let mut acc = [T::ZERO; FLEX_ENTRIES];
     for p in 0..n as usize {
         for (x, sign) in [(2 * p + 1, T::ONE), (2 * p, -T::ONE)] {
             keep_segment(lay, sh, tc, slots, seg, c, x, ends[x]);
@@ -142,8 +148,8 @@ pub fn crack_flexibility_slope<T: Real>(
     c: usize,
     x: usize,
     tau: T,
-) -> [T; SYM] {
-    let mut acc = [T::ZERO; SYM];
+) -> [T; FLEX_ENTRIES] {
+    let mut acc = [T::ZERO; FLEX_ENTRIES];
     keep_segment(lay, sh, tc, slots, seg, c, x, tau);
     segment_accumulate(seg, c, x, tau, T::ONE, true, &mut acc);
     to_si(tc, &mut acc);

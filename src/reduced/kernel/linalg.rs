@@ -4,8 +4,9 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 use super::*;
 
-/// LU factorization with partial pivoting of A (n ≤ 12, row stride 12) in place; false when
-/// singular.
+/// LU factorization with partial pivoting of A (n ≤ 12, row stride 12) in place, U's diagonal
+/// kept as its reciprocals (one division per column instead of one per entry of L, and none in
+/// [`lu_solve`]); false when singular.
 pub fn lu_factor<T: Real>(a: &mut [T; 144], piv: &mut [usize; 12], n: usize) -> bool {
     for col in 0..n {
         let mut p = col;
@@ -26,9 +27,10 @@ pub fn lu_factor<T: Real>(a: &mut [T; 144], piv: &mut [usize; 12], n: usize) -> 
                 a.swap(col * 12 + c, p * 12 + c);
             }
         }
-        let d = a[col * 12 + col];
+        let inv = T::ONE / a[col * 12 + col];
+        a[col * 12 + col] = inv;
         for r in col + 1..n {
-            let f = a[r * 12 + col] / d;
+            let f = a[r * 12 + col] * inv;
             a[r * 12 + col] = f;
             for c in col + 1..n {
                 let v = a[col * 12 + c];
@@ -59,6 +61,6 @@ pub fn lu_solve<T: Real>(a: &[T; 144], piv: &[usize; 12], b: &mut [T; 12], n: us
         for c in r + 1..n {
             x -= a[r * 12 + c] * b[c];
         }
-        b[r] = x / a[r * 12 + r];
+        b[r] = x * a[r * 12 + r];
     }
 }

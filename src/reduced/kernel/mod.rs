@@ -91,10 +91,14 @@ pub const MAX_SLOW: usize = 4;
 pub const CLOSURE_NODES: usize = 61;
 /// Table nodes per closure-line node interval (181 table positions = 60 × 3 + 1).
 pub const TABLE_PER_NODE: usize = (POSITIONS - 1) / (CLOSURE_NODES - 1);
-/// Unique entries of a symmetric 6×6.
-pub const SYM: usize = 21;
+/// Kept entries of C_crack (crack frame): cross-mode products never appear in the strain energy
+/// (`docs/CRACK.md`, from the crack-mechanics reference §3.4), so C is two symmetric 3×3 blocks,
+/// the mode-I group {F_z, M_ξ, M_η} (Q indices 2, 3, 4) and the shear/torsion group {F_ξ, F_η,
+/// M_z} (0, 1, 5), 6 entries each ([`flex_entry`]). The other 9 of the 21 are identically zero
+/// (so is c(F_ξ, F_η), kept to keep the blocks whole); `crack::table`'s tests check it.
+pub const FLEX_ENTRIES: usize = 12;
 /// Floats per depth table slot: cumulative G and density w at every table position.
-pub const SLOT: usize = 2 * POSITIONS * SYM;
+pub const SLOT: usize = 2 * POSITIONS * FLEX_ENTRIES;
 /// Illinois steps of a closure-line root inside its 3° bracket (to ~1e-12 of the bracket on the
 /// smooth interpolant: measured in the tests).
 pub const ROOT_STEPS: usize = 10;

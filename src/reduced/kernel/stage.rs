@@ -37,10 +37,16 @@ pub struct Frame<T> {
     pub z: [[[T; 6]; 3]; MAX_CRACKS],
     /// Their rates zd_a = Bᵀ P_a (Φ_c v + G_cU ḟ_U).
     pub zd: [[[T; 6]; 3]; MAX_CRACKS],
+    /// The rigid section forces z_a + Bᵀ P_a G_cA Δf of the last [`section_forces`]: the opening
+    /// rates' (the same Δf).
+    pub zr: [[[T; 6]; 3]; MAX_CRACKS],
     /// Modal + unbalance part of each AMB axis's position (relative to x_s) [m].
     pub x0: [T; MAX_AXES],
     /// Its velocity [m/s].
     pub va: [T; MAX_AXES],
+    /// Per AMB axis and crack, the rows of the openings' part of the axis position and velocity
+    /// at this angle, [xd, xv, vd, vv] ([`amb_rows`]).
+    pub amb: [[[[T; 6]; 4]; MAX_CRACKS]; MAX_AXES],
     /// Coupling E_kl per crack pair (k MAX_CRACKS + l), with the damping lag of the rates.
     pub e: [[T; 36]; MAX_PAIRS],
     /// Its rate Ė_kl.
@@ -52,10 +58,10 @@ pub struct Frame<T> {
     /// The same in their rates.
     pub lagr: [T; 12],
     /// The rate of each crack's rotated opening w_kr = ṫ_r δ_k + t_r δ̇_k ([`rotated_rates`]):
-    /// refreshed by every [`amb_corrections`], read by the modal acceleration and the outputs.
+    /// refreshed at the end of a stage, read by the modal acceleration and the outputs.
     pub wr: [[[T; 6]; 3]; MAX_CRACKS],
-    /// C of the open part the last factorization used, per crack (symmetric storage, SI).
-    pub cused: [[T; SYM]; MAX_CRACKS],
+    /// C of the open part the last factorization used, per crack (kept entries, SI).
+    pub cused: [[T; FLEX_ENTRIES]; MAX_CRACKS],
     /// Its open intervals (table coordinates τ).
     pub oused: [[T; 4]; MAX_CRACKS],
     /// Their count.
@@ -72,14 +78,16 @@ impl<T: Real> Frame<T> {
             td: [[T::ZERO; 3]; MAX_CRACKS],
             z: [[[T::ZERO; 6]; 3]; MAX_CRACKS],
             zd: [[[T::ZERO; 6]; 3]; MAX_CRACKS],
+            zr: [[[T::ZERO; 6]; 3]; MAX_CRACKS],
             x0: [T::ZERO; MAX_AXES],
             va: [T::ZERO; MAX_AXES],
+            amb: [[[[T::ZERO; 6]; 4]; MAX_CRACKS]; MAX_AXES],
             e: [[T::ZERO; 36]; MAX_PAIRS],
             ed: [[T::ZERO; 36]; MAX_PAIRS],
             el: [[T::ZERO; 36]; MAX_PAIRS],
             lagq: [T::ZERO; 12],
             lagr: [T::ZERO; 12],
-            cused: [[T::ZERO; SYM]; MAX_CRACKS],
+            cused: [[T::ZERO; FLEX_ENTRIES]; MAX_CRACKS],
             wr: [[[T::ZERO; 6]; 3]; MAX_CRACKS],
             oused: [[T::ZERO; 4]; MAX_CRACKS],
             nused: [0; MAX_CRACKS],
@@ -120,42 +128,46 @@ pub fn add_openings<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T
     x
 }
 
-/// Velocity of AMB axis `a` caused by the openings (the residual motion G Ḟ of the cracks):
-/// Σ g_a · w_a.
-pub fn axis_residual_velocity<T: Real>(lay: &Layout, sh: &[T], fr: &Frame<T>, a: usize) -> T {
-    let o = lay.axis(a);
+/// Σ_i row_i x_i over a crack's six openings (or rates).
+pub fn dot6<T: Real>(row: &[T; 6], x: &[T; 6]) -> T {
+    let mut d = row[0] * x[0];
+    for i in 1..6 {
+        d += row[i] * x[i];
+    }
+    d
+}
+
+/// Velocity of AMB axis `a` caused by the openings (the residual motion G Ḟ of the cracks),
+/// Σ_r g_r · w_r = vd · δ + vv · δ̇ ([`amb_rows`]).
+pub fn axis_residual_velocity<T: Real>(lay: &Layout, st: &State<T>, fr: &Frame<T>, a: usize) -> T {
     let mut v = T::ZERO;
     for k in 0..lay.ncr as usize {
-        for r in 0..3 {
-            let base = o.gc + 18 * k + 6 * r;
-            let mut d = T::ZERO;
-            for i in 0..6 {
-                d += sh[base + i] * fr.wr[k][r][i];
-            }
-            v += d;
-        }
+        v += dot6(&fr.amb[a][k][2], &st.delta[k]) + dot6(&fr.amb[a][k][3], &st.ddelta[k]);
     }
     v
 }
 
-/// Position of AMB axis `a` (relative to x_s) with the current corrections and openings.
+/// Position of AMB axis `a` (relative to x_s) with the current corrections and openings: the
+/// openings' part Σ_r t_r g_r · δ − l_r · w_r = xd · δ − xv · δ̇ ([`amb_rows`]).
 pub fn axis_position<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T>, a: usize) -> T {
     let o = lay.axis(a);
     let mut x = fr.x0[a];
     for b in 0..2 * lay.na as usize {
         x += sh[o.ga + b] * st.df[b];
     }
-    add_openings(lay, sh, st, fr, o.gc, o.gl, x)
+    for k in 0..lay.ncr as usize {
+        x += dot6(&fr.amb[a][k][0], &st.delta[k]) - dot6(&fr.amb[a][k][1], &st.ddelta[k]);
+    }
+    x
 }
 
 /// AMB corrections Δf of every axis at the current openings and corrections (Jacobi: every
 /// axis from the corrections before this call).
 pub fn amb_corrections<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &mut State<T>, fr: &mut Frame<T>) {
-    rotated_rates(lay, st, fr);
     let mut dfn = [T::ZERO; MAX_AXES];
     for a in 0..2 * lay.na as usize {
         let x = axis_position(lay, sh, st, fr, a);
-        let v = fr.va[a] + axis_residual_velocity(lay, sh, fr, a);
+        let v = fr.va[a] + axis_residual_velocity(lay, st, fr, a);
         dfn[a] = amb_axis(&tp.axis[a], x, v).0;
     }
     st.df = dfn;
@@ -197,6 +209,30 @@ pub fn rotations<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, j: usize, fr: &m
         let sk = s * tp.crack[k].ca + c * tp.crack[k].sa;
         fr.t[k] = [T::ONE, ck, sk];
         fr.td[k] = [T::ZERO, -(w * sk), w * ck];
+    }
+}
+
+/// Step 2b, the openings' rows of each AMB axis at this angle (rows g_r, l_r: the axis's `gc`,
+/// `gl` per crack and rotation part; t_0 = 1, ṫ_0 = 0). With w_r = ṫ_r δ + t_r δ̇ the position's
+/// Σ_r t_r g_r · δ − l_r · w_r is xd · δ − xv · δ̇ (xd = Σ_r t_r g_r − ṫ_r l_r, xv = Σ_r t_r l_r)
+/// and the velocity's Σ_r g_r · w_r is vd · δ + vv · δ̇ (vd = Σ_r ṫ_r g_r, vv = Σ_r t_r g_r):
+/// formed twice per step, they make each of the twelve AMB updates per step four dot products
+/// per axis and crack instead of nine.
+pub fn amb_rows<T: Real>(lay: &Layout, sh: &[T], fr: &mut Frame<T>) {
+    for a in 0..2 * lay.na as usize {
+        let o = lay.axis(a);
+        for k in 0..lay.ncr as usize {
+            let (t, td) = (fr.t[k], fr.td[k]);
+            for i in 0..6 {
+                let g = |r: usize| sh[o.gc + 18 * k + 6 * r + i];
+                let l = |r: usize| sh[o.gl + 18 * k + 6 * r + i];
+                let vv = g(0) + t[1] * g(1) + t[2] * g(2);
+                fr.amb[a][k][0][i] = vv - (td[1] * l(1) + td[2] * l(2));
+                fr.amb[a][k][1][i] = l(0) + t[1] * l(1) + t[2] * l(2);
+                fr.amb[a][k][2][i] = td[1] * g(1) + td[2] * g(2);
+                fr.amb[a][k][3][i] = vv;
+            }
+        }
     }
 }
 
@@ -244,7 +280,9 @@ pub fn rigid_inputs<T: Real>(lay: &Layout, sh: &[T], fr: &mut Frame<T>, eta: &[T
     }
 }
 
-/// Step 4, coupling: E_kl = W_kl(φ_k, φ_l) − δ_kl H_k and its rate Ė_kl.
+/// Step 4, coupling: E_kl = W_kl(φ_k, φ_l) − δ_kl H_k and its rate Ė_kl. Every block is summed:
+/// W_lk^{ba} is not (W_kl^{ab})ᵀ, G = K_L⁻¹ − Φ K_r⁻¹ Φᵀ holds the circulatory term ω K_C of
+/// material damping (skew), so G is not symmetric (mirroring it moved 1X by 3e-4).
 pub fn coupling<T: Real>(lay: &Layout, sh: &[T], fr: &mut Frame<T>) {
     let ncr = lay.ncr as usize;
     for k in 0..ncr {
@@ -336,15 +374,18 @@ pub fn rigid_section<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<
     zr
 }
 
-/// The right-hand side of the section forces: y = Σ_a t_a (z_a + Bᵀ P_a G_cA Δf) + the lag's.
-pub fn section_forces<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T>) -> [T; 12] {
+/// The right-hand side of the section forces: y = Σ_a t_a (z_a + Bᵀ P_a G_cA Δf) + the lag's;
+/// the rigid section forces kept in `Frame::zr`.
+pub fn section_forces<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &mut Frame<T>) -> [T; 12] {
     let mut y = [T::ZERO; 12];
     for k in 0..lay.ncr as usize {
         let ya = lay.crack(k).ya;
         for i in 0..6 {
             let mut acc = T::ZERO;
             for r in 0..3 {
-                acc += fr.t[k][r] * rigid_section(lay, sh, st, fr, ya, k, r, i);
+                let zr = rigid_section(lay, sh, st, fr, ya, k, r, i);
+                fr.zr[k][r][i] = zr;
+                acc += fr.t[k][r] * zr;
             }
             y[6 * k + i] = acc + fr.lagq[6 * k + i];
         }
@@ -353,7 +394,8 @@ pub fn section_forces<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame
 }
 
 /// The compatibility matrix I − E C of the current open parts into `am` (row stride 12); the
-/// open parts are kept as the ones used (`Frame::cused`, `oused`, `nused`).
+/// open parts are kept as the ones used (`Frame::cused`, `oused`, `nused`). Column j of C is
+/// non-zero in j's mode group only ([`FLEX_ENTRIES`]): three multiply-adds per entry.
 pub fn compatibility<T: Real>(lay: &Layout, st: &State<T>, si: &StateInts, fr: &mut Frame<T>, am: &mut [T; 144]) {
     let ncr = lay.ncr as usize;
     for k in 0..ncr {
@@ -365,9 +407,14 @@ pub fn compatibility<T: Real>(lay: &Layout, st: &State<T>, si: &StateInts, fr: &
             let cl = &st.cf[l];
             for i in 0..6 {
                 for jj in 0..6 {
-                    let mut acc = T::ZERO;
-                    for m in 0..6 {
-                        acc += blk[i * 6 + m] * cl[sym(m, jj)];
+                    // From the first product, not from zero (a compiler may fold 0 + x to x,
+                    // which differs for x = −0: the GPU twin would then differ in a zero's sign).
+                    let g = mode_group(jj);
+                    let m0 = group_member(g, 0);
+                    let mut acc = blk[i * 6 + m0] * cl[flex_entry(m0, jj)];
+                    for a in 1..3 {
+                        let m = group_member(g, a);
+                        acc += blk[i * 6 + m] * cl[flex_entry(m, jj)];
                     }
                     let diag = if k == l && i == jj { T::ONE } else { T::ZERO };
                     am[(6 * k + i) * 12 + 6 * l + jj] = diag - acc;
@@ -377,13 +424,17 @@ pub fn compatibility<T: Real>(lay: &Layout, st: &State<T>, si: &StateInts, fr: &
     }
 }
 
-/// The openings δ = C Q and the section forces Q of the solution `qv`.
+/// The openings δ = C Q (row i of C: i's mode group) and the section forces Q of the solution
+/// `qv`.
 pub fn openings<T: Real>(lay: &Layout, st: &mut State<T>, qv: &[T; 12]) {
     for k in 0..lay.ncr as usize {
         for i in 0..6 {
-            let mut acc = T::ZERO;
-            for m in 0..6 {
-                acc += st.cf[k][sym(i, m)] * qv[6 * k + m];
+            let g = mode_group(i);
+            let m0 = group_member(g, 0);
+            let mut acc = st.cf[k][flex_entry(i, m0)] * qv[6 * k + m0];
+            for a in 1..3 {
+                let m = group_member(g, a);
+                acc += st.cf[k][flex_entry(i, m)] * qv[6 * k + m];
             }
             st.delta[k][i] = acc;
             st.q[k][i] = qv[6 * k + i];
@@ -484,6 +535,8 @@ pub fn local_loop<T: Real>(
 
 /// C_eff of crack k: C of the open part used plus the motion of its closure-line ends,
 /// τ̇ = −3 (∂S/∂Q · Q̇)/(∂S/∂u): C_eff = C + Σ_ends ±(dC/dτ Q) ⊗ (−3 ∂S/∂Q / ∂S/∂u) (row-major).
+/// ∂S/∂Q is non-zero in the mode-I group only (S is K_I's sign function), so the ends' terms
+/// fill the mode-I columns ([`ceff_row`]).
 #[allow(clippy::too_many_arguments)]
 pub fn effective_flexibility<T: Real>(
     lay: &Layout,
@@ -501,7 +554,9 @@ pub fn effective_flexibility<T: Real>(
     let third = T::ONE / T::of(TABLE_PER_NODE as f64);
     for i in 0..6 {
         for jj in 0..6 {
-            ceff[i * 6 + jj] = fr.cused[k][sym(i, jj)];
+            if mode_group(i) == mode_group(jj) {
+                ceff[i * 6 + jj] = fr.cused[k][flex_entry(i, jj)];
+            }
         }
     }
     if lay.open_mode != 0 {
@@ -520,16 +575,39 @@ pub fn effective_flexibility<T: Real>(
         let sign = if end % 2 == 1 { T::ONE } else { -T::ONE };
         let scale = -T::of(TABLE_PER_NODE as f64) / su * sign;
         for i in 0..6 {
-            let mut cq = T::ZERO;
-            for m in 0..6 {
-                cq += slope[sym(i, m)] * st.q[k][m];
+            let g = mode_group(i);
+            let m0 = group_member(g, 0);
+            let mut cq = slope[flex_entry(i, m0)] * st.q[k][m0];
+            for a in 1..3 {
+                let m = group_member(g, a);
+                cq += slope[flex_entry(i, m)] * st.q[k][m];
             }
-            for jj in 0..6 {
+            for a in 0..3 {
+                let jj = group_member(0, a);
                 ceff[i * 6 + jj] += cq * scale * grad[jj];
             }
         }
     }
     ceff
+}
+
+/// How many rows of column j of C_eff ([`effective_flexibility`]) can be non-zero: all six in a
+/// mode-I column, the column's group (three) in the others.
+pub fn ceff_rows(j: usize) -> usize {
+    if mode_group(j) == 0 {
+        6
+    } else {
+        3
+    }
+}
+
+/// Row a (ascending) of those of column j of C_eff ([`ceff_rows`]).
+pub fn ceff_row(j: usize, a: usize) -> usize {
+    if mode_group(j) == 0 {
+        a
+    } else {
+        group_member(1, a)
+    }
 }
 
 /// Step 7, the opening rates: Q̇ = ẏ + Ė δ + E δ̇ and δ̇ = C Q̇ + Ċ Q = C_eff Q̇
@@ -554,11 +632,10 @@ pub fn opening_rates<T: Real>(
     }
     let mut rhs = [T::ZERO; 12];
     for k in 0..ncr {
-        let ya = lay.crack(k).ya;
         for i in 0..6 {
             let mut acc = T::ZERO;
             for r in 0..3 {
-                let zr = rigid_section(lay, sh, st, fr, ya, k, r, i);
+                let zr = fr.zr[k][r][i];
                 acc += fr.td[k][r] * zr + fr.t[k][r] * fr.zd[k][r][i];
             }
             for l in 0..ncr {
@@ -573,8 +650,10 @@ pub fn opening_rates<T: Real>(
             let blk = &fr.e[k * MAX_CRACKS + l];
             for i in 0..6 {
                 for jj in 0..6 {
-                    let mut acc = T::ZERO;
-                    for m in 0..6 {
+                    let m0 = ceff_row(jj, 0);
+                    let mut acc = blk[i * 6 + m0] * ceff[l][m0 * 6 + jj];
+                    for a in 1..ceff_rows(jj) {
+                        let m = ceff_row(jj, a);
                         acc += blk[i * 6 + m] * ceff[l][m * 6 + jj];
                     }
                     let diag = if k == l && i == jj { T::ONE } else { T::ZERO };
@@ -657,7 +736,7 @@ pub fn outputs<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &State<T>, fr:
     }
     for a in 0..nx {
         let x = axis_position(lay, sh, st, fr, a);
-        let v = fr.va[a] + axis_residual_velocity(lay, sh, fr, a);
+        let v = fr.va[a] + axis_residual_velocity(lay, st, fr, a);
         out.values[nout + a] = amb_axis(&tp.axis[a], x, v).1;
         out.journal[a] = tp.axis[a].xs + x;
     }
@@ -672,6 +751,7 @@ pub fn angle_frame<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &State<T>,
     *fr = Frame::zero();
     unbalance(lay, sh, tp, j, fr);
     rotations(lay, sh, tp, j, fr);
+    amb_rows(lay, sh, fr);
     coupling(lay, sh, fr);
     damping_lag(lay, sh, tp, st, fr, dt_ref);
 }
@@ -704,6 +784,7 @@ pub fn stage<T: Real>(
     if lay.ncr > 0 {
         amb_corrections(lay, sh, tp, st, fr);
     }
+    rotated_rates(lay, st, fr);
     let acc = modal_acceleration(lay, sh, st, fr, eta, v);
     if let Some(out) = sample {
         outputs(lay, sh, tp, st, fr, eta, out);

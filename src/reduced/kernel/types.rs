@@ -16,10 +16,28 @@ pub fn clamp_to<T: Real>(x: T, lo: T, hi: T) -> T {
     }
 }
 
-/// Index of entry (i, j) of a symmetric 6×6 in its 21-entry upper-triangle storage.
-pub fn sym(i: usize, j: usize) -> usize {
-    let (i, j) = if i <= j { (i, j) } else { (j, i) };
-    i * (13 - i) / 2 + (j - i)
+/// The mode group of Q index i ([`FLEX_ENTRIES`]): 0 for {F_z, M_ξ, M_η} (2, 3, 4), 1 for
+/// {F_ξ, F_η, M_z} (0, 1, 5).
+pub fn mode_group(i: usize) -> usize {
+    (i < 2 || i == 5) as usize
+}
+
+/// Q index of member a (0…2, ascending) of mode group g.
+pub fn group_member(g: usize, a: usize) -> usize {
+    if g == 0 {
+        2 + a
+    } else {
+        a + 3 * (a / 2)
+    }
+}
+
+/// Index of entry (i, j) of C_crack in its kept storage ([`FLEX_ENTRIES`]; i and j of one mode
+/// group): 6 g + the upper-triangle index of their places in the group.
+pub fn flex_entry(i: usize, j: usize) -> usize {
+    let g = mode_group(i);
+    let place = |x: usize| if g == 0 { x - 2 } else { x.min(2) };
+    let (a, b) = if place(i) <= place(j) { (place(i), place(j)) } else { (place(j), place(i)) };
+    6 * g + a * (7 - a) / 2 + (b - a)
 }
 
 /// Sizes and offsets into the shared buffer (all `u32`; binding 0, read-only storage, on the GPU).
@@ -396,8 +414,8 @@ pub struct State<T> {
     pub ddelta: [[T; 6]; MAX_CRACKS],
     /// Section forces Q (crack frame) of the last stage.
     pub q: [[T; 6]; MAX_CRACKS],
-    /// C_crack of the current open part, SI, symmetric storage.
-    pub cf: [[T; SYM]; MAX_CRACKS],
+    /// C_crack of the current open part, SI, kept entries ([`flex_entry`]).
+    pub cf: [[T; FLEX_ENTRIES]; MAX_CRACKS],
     /// Open intervals in table coordinates τ ∈ [0, 180] (two at most).
     pub open: [[T; 4]; MAX_CRACKS],
     /// Revolution-to-revolution change at the last check per displacement channel.
@@ -490,7 +508,7 @@ impl<T: Real> State<T> {
             delta: [[T::ZERO; 6]; MAX_CRACKS],
             ddelta: [[T::ZERO; 6]; MAX_CRACKS],
             q: [[T::ZERO; 6]; MAX_CRACKS],
-            cf: [[T::ZERO; SYM]; MAX_CRACKS],
+            cf: [[T::ZERO; FLEX_ENTRIES]; MAX_CRACKS],
             open: [[T::ZERO; 4]; MAX_CRACKS],
             chg: [T::ZERO; MAX_OUT],
             cur: [[T::ZERO; 2 * HARMONICS]; MAX_CHANNELS],
