@@ -129,6 +129,7 @@ pub fn add_openings<T: Real>(lay: &Layout, sh: &[T], st: &State<T>, fr: &Frame<T
 }
 
 /// Σ_i row_i x_i over a crack's six openings (or rates).
+#[inline(always)]
 pub fn dot6<T: Real>(row: &[T; 6], x: &[T; 6]) -> T {
     let mut d = row[0] * x[0];
     for i in 1..6 {
@@ -593,6 +594,7 @@ pub fn effective_flexibility<T: Real>(
 
 /// How many rows of column j of C_eff ([`effective_flexibility`]) can be non-zero: all six in a
 /// mode-I column, the column's group (three) in the others.
+#[inline(always)]
 pub fn ceff_rows(j: usize) -> usize {
     if mode_group(j) == 0 {
         6
@@ -602,6 +604,7 @@ pub fn ceff_rows(j: usize) -> usize {
 }
 
 /// Row a (ascending) of those of column j of C_eff ([`ceff_rows`]).
+#[inline(always)]
 pub fn ceff_row(j: usize, a: usize) -> usize {
     if mode_group(j) == 0 {
         a

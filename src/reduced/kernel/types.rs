@@ -18,12 +18,14 @@ pub fn clamp_to<T: Real>(x: T, lo: T, hi: T) -> T {
 
 /// The mode group of Q index i ([`FLEX_ENTRIES`]): 0 for {F_z, M_ξ, M_η} (2, 3, 4), 1 for
 /// {F_ξ, F_η, M_z} (0, 1, 5).
-pub fn mode_group(i: usize) -> usize {
+#[inline(always)]
+pub const fn mode_group(i: usize) -> usize {
     (i < 2 || i == 5) as usize
 }
 
 /// Q index of member a (0…2, ascending) of mode group g.
-pub fn group_member(g: usize, a: usize) -> usize {
+#[inline(always)]
+pub const fn group_member(g: usize, a: usize) -> usize {
     if g == 0 {
         2 + a
     } else {
@@ -31,13 +33,32 @@ pub fn group_member(g: usize, a: usize) -> usize {
     }
 }
 
+/// [`flex_entry`] of every pair of Q indices in one mode group (the others' unused), formed at
+/// compile time: the hot loops look the index up instead of computing it.
+const FLEX_INDEX: [[u8; 6]; 6] = {
+    let mut t = [[0u8; 6]; 6];
+    let mut i = 0;
+    while i < 6 {
+        let mut j = 0;
+        while j < 6 {
+            if mode_group(i) == mode_group(j) {
+                let g = mode_group(i);
+                let (pi, pj) = if g == 0 { (i - 2, j - 2) } else { (if i < 2 { i } else { 2 }, if j < 2 { j } else { 2 }) };
+                let (a, b) = if pi <= pj { (pi, pj) } else { (pj, pi) };
+                t[i][j] = (6 * g + a * (7 - a) / 2 + (b - a)) as u8;
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    t
+};
+
 /// Index of entry (i, j) of C_crack in its kept storage ([`FLEX_ENTRIES`]; i and j of one mode
 /// group): 6 g + the upper-triangle index of their places in the group.
+#[inline(always)]
 pub fn flex_entry(i: usize, j: usize) -> usize {
-    let g = mode_group(i);
-    let place = |x: usize| if g == 0 { x - 2 } else { x.min(2) };
-    let (a, b) = if place(i) <= place(j) { (place(i), place(j)) } else { (place(j), place(i)) };
-    6 * g + a * (7 - a) / 2 + (b - a)
+    FLEX_INDEX[i][j] as usize
 }
 
 /// Sizes and offsets into the shared buffer (all `u32`; binding 0, read-only storage, on the GPU).
