@@ -91,10 +91,11 @@ fn shaders_validate_with_naga() {
     }
 }
 
-/// Top-level function names of a WGSL or Rust source, in order (lines `fn name` or `pub fn name`).
+/// Top-level function names of a WGSL or Rust source, in order (lines `fn name`, `pub fn name` or
+/// `pub const fn name`).
 fn fn_names(src: &str) -> Vec<String> {
     src.lines()
-        .filter_map(|l| l.strip_prefix("pub fn ").or_else(|| l.strip_prefix("fn ")))
+        .filter_map(|l| l.strip_prefix("pub fn ").or_else(|| l.strip_prefix("pub const fn ")).or_else(|| l.strip_prefix("fn ")))
         .map(|l| l.split(['(', '<']).next().unwrap_or_default().to_string())
         .collect()
 }

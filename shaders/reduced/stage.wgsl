@@ -218,22 +218,47 @@ fn coupling(fr: ptr<function, Frame>) {
     for (var k = 0u; k < ncr; k++) {
         for (var l = 0u; l < ncr; l++) {
             let blk = k * MAX_CRACKS + l;
-            for (var a = 0u; a < 3u; a++) {
-                for (var b = 0u; b < 3u; b++) {
-                    let coef = (*fr).t[k][a] * (*fr).t[l][b];
-                    let cd = (*fr).td[k][a] * (*fr).t[l][b] + (*fr).t[k][a] * (*fr).td[l][b];
-                    let o = w_at(k, l, a, b);
-                    for (var x = 0u; x < 36u; x++) {
-                        (*fr).e[blk][x] += coef * sh[o + x];
-                        (*fr).ed[blk][x] += cd * sh[o + x];
+            if (k != l) {
+                for (var a = 0u; a < 3u; a++) {
+                    for (var b = 0u; b < 3u; b++) {
+                        let coef = (*fr).t[k][a] * (*fr).t[l][b];
+                        let cd = (*fr).td[k][a] * (*fr).t[l][b] + (*fr).t[k][a] * (*fr).td[l][b];
+                        let o = w_at(k, l, a, b);
+                        for (var x = 0u; x < 36u; x++) {
+                            (*fr).e[blk][x] += coef * sh[o + x];
+                            (*fr).ed[blk][x] += cd * sh[o + x];
+                        }
                     }
                 }
-            }
-            if (k == l) {
+            } else {
+                coupling_diagonal(fr, k);
                 let h = crack_h(k);
                 for (var x = 0u; x < 36u; x++) {
                     (*fr).e[blk][x] -= sh[h + x];
                 }
+            }
+        }
+    }
+}
+
+// E_kk and Ė_kk from the host's five blocks D0…D4 (see the twin).
+fn coupling_diagonal(fr: ptr<function, Frame>, k: u32) {
+    let blk = k * MAX_CRACKS + k;
+    let c = (*fr).t[k][1];
+    let s = (*fr).t[k][2];
+    let dc = (*fr).td[k][1];
+    let ds = (*fr).td[k][2];
+    let two = R(2.0);
+    var coef = array<R, 5>(R(1.0), c, s, c * c - s * s, two * c * s);
+    var rate = array<R, 5>(R(0.0), dc, ds, two * (c * dc - s * ds), two * (dc * s + c * ds));
+    for (var n = 0u; n < 5u; n++) {
+        let o = w_at(k, k, n / 3u, n % 3u);
+        for (var x = 0u; x < 36u; x++) {
+            (*fr).e[blk][x] += coef[n] * sh[o + x];
+        }
+        if (n > 0u) {
+            for (var x = 0u; x < 36u; x++) {
+                (*fr).ed[blk][x] += rate[n] * sh[o + x];
             }
         }
     }

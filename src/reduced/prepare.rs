@@ -381,16 +381,38 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         out
     };
     // B_kᵀ P_a X_kl P_bᵀ B_l for every crack pair and pair of rotation parts, X_kl the 12×12
-    // block `x(k, l, i, j)` at the two elements' DOFs (W from G, V from G C_L G).
-    let pair_blocks = |sh: &mut Vec<f64>, x: &dyn Fn(usize, usize, usize, usize) -> f64| {
+    // block `x(k, l, i, j)` at the two elements' DOFs (W from G, V from G C_L G). With `fold`, a
+    // diagonal pair's nine blocks are stored as the five that `kernel::coupling` weighs by 1,
+    // cos φ, sin φ, cos 2φ, sin 2φ (t_a t_b with t = (1, cos φ, sin φ)): D0 = W00 + (W11 +
+    // W22)/2, D1 = W01 + W10, D2 = W02 + W20, D3 = (W11 − W22)/2, D4 = (W12 + W21)/2 in the
+    // slots (0, 0), (0, 1), (0, 2), (1, 0), (1, 1), the other four zero.
+    let pair_blocks = |sh: &mut Vec<f64>, fold: bool, x: &dyn Fn(usize, usize, usize, usize) -> f64| {
         for k in 0..ncr {
             for l in 0..ncr {
                 let xkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| x(k, l, i, j));
+                let mut blocks = Vec::with_capacity(9);
                 for pa in &parts {
                     for pb in &parts {
-                        let w = ops[k].0.transpose() * pa * xkl * pb.transpose() * ops[l].0;
-                        sh.extend((0..36).map(|x| w[(x / 6, x % 6)]));
+                        blocks.push(ops[k].0.transpose() * pa * xkl * pb.transpose() * ops[l].0);
                     }
+                }
+                if fold && k == l {
+                    let w = |a: usize, b: usize| blocks[3 * a + b];
+                    let z = SMatrix::<f64, 6, 6>::zeros();
+                    blocks = vec![
+                        w(0, 0) + (w(1, 1) + w(2, 2)) * 0.5,
+                        w(0, 1) + w(1, 0),
+                        w(0, 2) + w(2, 0),
+                        (w(1, 1) - w(2, 2)) * 0.5,
+                        (w(1, 2) + w(2, 1)) * 0.5,
+                        z,
+                        z,
+                        z,
+                        z,
+                    ];
+                }
+                for w in &blocks {
+                    sh.extend((0..36).map(|x| w[(x / 6, x % 6)]));
                 }
             }
         }
@@ -434,9 +456,9 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         debug_assert_eq!(sh.len() - lay.o_crack[k] as usize, lay.crack_stride());
     }
     lay.o_w = mark(&sh);
-    pair_blocks(&mut sh, &|k, l, i, j| g[(crack_dofs[k][i], crack_dofs[l][j])]);
+    pair_blocks(&mut sh, true, &|k, l, i, j| g[(crack_dofs[k][i], crack_dofs[l][j])]);
     lay.o_v = mark(&sh);
-    pair_blocks(&mut sh, &|k, l, i, j| gcg[(crack_dofs[k][i], 12 * l + j)]);
+    pair_blocks(&mut sh, false, &|k, l, i, j| gcg[(crack_dofs[k][i], 12 * l + j)]);
     lay.o_axis = mark(&sh);
     for &da in &axis_dofs {
         sh.extend((0..nm).map(|m| basis.phi[(da, m)]));

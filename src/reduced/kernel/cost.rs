@@ -58,12 +58,15 @@ pub fn step_cost(lay: &Layout, br: &Branches) -> Vec<(&'static str, u64)> {
     let amb = nx * (2.0 * nx + 48.0 * ncr + 43.0);
     let rotated = ncr * 36.0;
     // Unbalance, rotations, the AMB rows (15 per axis, crack and entry), W (E, Ė: 2
-    // multiply-adds per entry and part), V (4 per entry and part), the lag's right-hand sides.
+    // multiply-adds per entry and part; a diagonal pair 5 + 4 folded blocks and 10 for their
+    // weights), V (4 per entry and part), the lag's right-hand sides.
     let angle = nd * 14.0
         + ncr * 9.0
         + ncr * 36.0
         + nx * ncr * 6.0 * 15.0
-        + ncr * ncr * (9.0 * (4.0 + 36.0 * 4.0) + 9.0 * (12.0 + 36.0 * 8.0) + 168.0);
+        + ncr * (10.0 + 9.0 * 36.0 * 2.0)
+        + (ncr * ncr - ncr) * 9.0 * (4.0 + 36.0 * 4.0)
+        + ncr * ncr * (9.0 * (12.0 + 36.0 * 8.0) + 168.0);
     let rigid = ncr * 18.0 * (nm + nu) * 4.0 + nx * (nm + nu) * 4.0;
     // Per iteration: AMB, the section forces, one solve, δ = C Q (3 products per entry); per
     // refactoring I − E C (3 products per entry: C's columns are their mode group's) and the LU.

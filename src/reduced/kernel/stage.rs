@@ -281,30 +281,55 @@ pub fn rigid_inputs<T: Real>(lay: &Layout, sh: &[T], fr: &mut Frame<T>, eta: &[T
     }
 }
 
-/// Step 4, coupling: E_kl = W_kl(φ_k, φ_l) − δ_kl H_k and its rate Ė_kl. Every block is summed:
-/// W_lk^{ba} is not (W_kl^{ab})ᵀ, G = K_L⁻¹ − Φ K_r⁻¹ Φᵀ holds the circulatory term ω K_C of
-/// material damping (skew), so G is not symmetric (mirroring it moved 1X by 3e-4).
+/// Step 4, coupling: E_kl = W_kl(φ_k, φ_l) − δ_kl H_k and its rate Ė_kl. A diagonal pair
+/// (φ_k = φ_l = φ) is the five blocks the host folded its nine into ([`coupling_diagonal`]); the
+/// others sum all nine. (W_lk^{ba} is not (W_kl^{ab})ᵀ: G = K_L⁻¹ − Φ K_r⁻¹ Φᵀ holds the
+/// circulatory term ω K_C of material damping, so G is not symmetric; mirroring it moved 1X by
+/// 3e-4.)
 pub fn coupling<T: Real>(lay: &Layout, sh: &[T], fr: &mut Frame<T>) {
     let ncr = lay.ncr as usize;
     for k in 0..ncr {
         for l in 0..ncr {
             let blk = k * MAX_CRACKS + l;
-            for a in 0..3 {
-                for b in 0..3 {
-                    let coef = fr.t[k][a] * fr.t[l][b];
-                    let cd = fr.td[k][a] * fr.t[l][b] + fr.t[k][a] * fr.td[l][b];
-                    let o = lay.w(k, l, a, b);
-                    for x in 0..36 {
-                        fr.e[blk][x] += coef * sh[o + x];
-                        fr.ed[blk][x] += cd * sh[o + x];
+            if k != l {
+                for a in 0..3 {
+                    for b in 0..3 {
+                        let coef = fr.t[k][a] * fr.t[l][b];
+                        let cd = fr.td[k][a] * fr.t[l][b] + fr.t[k][a] * fr.td[l][b];
+                        let o = lay.w(k, l, a, b);
+                        for x in 0..36 {
+                            fr.e[blk][x] += coef * sh[o + x];
+                            fr.ed[blk][x] += cd * sh[o + x];
+                        }
                     }
                 }
-            }
-            if k == l {
+            } else {
+                coupling_diagonal(lay, sh, fr, k);
                 let h = lay.crack(k).h;
                 for x in 0..36 {
                     fr.e[blk][x] -= sh[h + x];
                 }
+            }
+        }
+    }
+}
+
+/// E_kk and Ė_kk from the host's five blocks D0…D4 (`prepare`: t_a t_b W^{ab} with t = (1, c, s)
+/// is D0 + c D1 + s D2 + (c² − s²) D3 + 2cs D4): 5 + 4 block terms instead of 9 + 9.
+pub fn coupling_diagonal<T: Real>(lay: &Layout, sh: &[T], fr: &mut Frame<T>, k: usize) {
+    let blk = k * MAX_CRACKS + k;
+    let (c, s, dc, ds) = (fr.t[k][1], fr.t[k][2], fr.td[k][1], fr.td[k][2]);
+    let two = T::of(2.0);
+    let coef = [T::ONE, c, s, c * c - s * s, two * c * s];
+    let rate = [T::ZERO, dc, ds, two * (c * dc - s * ds), two * (dc * s + c * ds)];
+    for n in 0..5 {
+        let o = lay.w(k, k, n / 3, n % 3);
+        for x in 0..36 {
+            fr.e[blk][x] += coef[n] * sh[o + x];
+        }
+        if n > 0 {
+            for x in 0..36 {
+                fr.ed[blk][x] += rate[n] * sh[o + x];
             }
         }
     }
