@@ -634,7 +634,7 @@ fn outputs(t: u32, fr: ptr<function, Frame>, eta: ptr<function, array<R, MM>>, s
     }
 }
 
-// The angle part of a stage's frame (steps 1, 2, 4, 5): shared by stages at the same shaft angle,
+// The angle part of a stage's frame (steps 1, 2, 2b, 4, 5): shared by stages at the same shaft angle,
 // dt_ref and references (see the twin).
 fn angle_frame(t: u32, j: u32, dt_ref: R, fr: ptr<function, Frame>) {
     *fr = Frame();

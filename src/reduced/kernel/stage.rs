@@ -1,11 +1,12 @@
 //! One RK4 stage of the reduced model, in named steps: twin of `shaders/reduced/stage.wgsl`,
 //! function for function (derivation: `docs/REDUCED.md`).
 //!
-//! [`angle_frame`] runs [`unbalance`], [`rotations`], [`coupling`] and [`damping_lag`] (the part
-//! of a stage's [`Frame`] that stages at the same shaft angle share); [`stage`] then runs
+//! [`angle_frame`] runs [`unbalance`], [`rotations`], [`amb_rows`], [`coupling`] (with
+//! [`coupling_diagonal`]) and [`damping_lag`] (the part of a stage's [`Frame`] that stages at the
+//! same shaft angle share); [`stage`] then runs
 //! [`rigid_inputs`], [`local_loop`] (AMB corrections,
 //! section forces, the compatibility system, openings, closure lines), [`opening_rates`], the AMB
-//! corrections with the fresh rates, [`modal_acceleration`] and, at a step's first stage,
+//! corrections with the fresh rates, [`rotated_rates`], [`modal_acceleration`] and, at a step's first stage,
 //! [`outputs`].
 
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
@@ -771,7 +772,7 @@ pub fn outputs<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &State<T>, fr:
 }
 
 /// The part of a stage's [`Frame`] that depends on the shaft-angle index `j`, `dt_ref` and the
-/// references `State::delta_ref`, `rate_ref` only (steps 1, 2, 4, 5): stages with the same
+/// references `State::delta_ref`, `rate_ref` only (steps 1, 2, 2b, 4, 5): stages with the same
 /// three share it (the RK4 step's stages 2 and 3 at j + 1, and its stage 4 with the next step's
 /// stage 1 at j + 2: the references change only after a step's first stage), so [`advance`]
 /// computes it twice per step instead of four times; the values are the same either way.
