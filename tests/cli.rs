@@ -297,7 +297,7 @@ fn compare_refuses_bad_reduced_options_before_the_full_order_and_never_passes_a_
         (vec!["--modes", "0"], "--modes"),
         (vec!["--crack-iterations", "0"], "--crack-iterations"),
         (vec!["--cutoff-hz", "-1"], "--cutoff-hz"),
-        (vec!["--periodic-starts", "17"], "--periodic-starts"),
+        (vec!["--periodic-starts", "65"], "--periodic-starts"),
         (vec!["--cutoff-hz", "0.1"], "--cutoff-hz"),
     ] {
         let t0 = std::time::Instant::now();

@@ -254,17 +254,17 @@ fn layouts<T: Real>(p: Precision) {
         (
             "Layout",
             rust_struct!(Layout; nm, ncr, na, nd, nout, steps_per_rev, iterations, open_mode, min_revs, max_revs, record_revs,
-            o_kd, o_cd, o_cos, o_sin, o_csin, o_crack, o_w, o_axis, o_disc, o_du, o_out, o_tab, orbit_every, n_slow, slow_revs, slow, o_slow, o_v, _pad),
+            o_kd, o_cd, o_cos, o_sin, o_csin, o_crack, o_w, o_axis, o_disc, o_du, o_out, o_tab, orbit_every, n_slow, slow_revs, slow, o_v, _pad),
         ),
         ("TrajCrack", rust_struct!(TrajCrack<T>; ca, sa, w, si_factors, b, r2q, rho)),
         ("Control", rust_struct!(Control; first, count, n_steps, row)),
         ("TrajDisc", rust_struct!(TrajDisc<T>; u, cb, sb)),
         ("TrajAxis", rust_struct!(TrajAxis<T>; xs, dpx, p, d, up, um, s0, km, imax, keff, ceff, ics)),
-        ("Traj", rust_struct!(Traj<T>; h, omega, tol, crack, disc, axis, clearance)),
+        ("Traj", rust_struct!(Traj<T>; h, omega, tol, crack, disc, axis, clearance, restart)),
         ("TrajInts", rust_struct!(TrajInts; slots)),
         (
             "State",
-            rust_struct!(State<T>; eta, v, df, delta, ddelta, q, cf, open, chg, cur, prev, rec, mn, mx, orbit, slow_start, rate_ref, delta_ref),
+            rust_struct!(State<T>; eta, v, df, delta, ddelta, q, cf, open, chg, cur, prev, rec, mn, mx, orbit, slow_start, rate_ref, delta_ref, restart_jump),
         ),
         (
             "StateInts",

@@ -489,6 +489,61 @@ fn periodic_restarts_reach_the_same_steady_state_in_a_few_revolutions() {
     }
 }
 
+#[test]
+fn periodic_restarts_with_the_trajectorys_gains_above_the_rigid_body_modes() {
+    // At 100 rad/s a revolution is short against the decay of the lateral rigid-body modes on the
+    // AMBs (ζω ≈ 13/s: e^−0.8 per revolution), so they are slow too and are restarted with the
+    // torsion and axial modes as one coupled block, its matrices from this trajectory's gains
+    // (P × 1.3, D × 0.7 here, against the basis's nominal ones: docs/REDUCED.md §4). The
+    // restarted run reaches the plain run's steady state (tolerance 1e-8) to 2e-5 of each
+    // channel's 1X (as at 18.1 rad/s above) in ≤ 12 revolutions, against ≥ 100 plain
+    // (measured: 9 and 255 revolutions, 2.3e-6 of the 1X at most).
+    let rotor = rig_with(|s| s.speed = 100.0);
+    let basis = build(&rotor, 512, Truncation::StepLimit).unwrap();
+    let run = |starts: usize, tol: f64| {
+        let c = CaseOptions { periodic_starts: starts, ..case(1.3, 0.7, tol) };
+        let opt = ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision: Precision::F64, case: c, chunk: 4096 };
+        let r = run_on(&rotor, &basis, &opt, std::time::Instant::now()).unwrap();
+        assert_eq!(r.status(), RunStatus::Ok);
+        let h: Vec<Vec<f64>> = r.displacement.iter().chain(&r.current).map(|c| c.harmonics.iter().map(|h| h.amplitude).collect()).collect();
+        (r.revs_to_steady, h)
+    };
+    let (plain_revs, plain) = run(0, 1e-8);
+    let (revs, restarted) = run(rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS, 1e-6);
+    assert!(plain_revs >= 100 && revs <= 12, "revolutions to steady state: {plain_revs} plain, {revs} restarted");
+    for (a, b) in plain.iter().zip(&restarted) {
+        for k in 0..9 {
+            assert!((a[k] - b[k]).abs() <= 2e-5 * a[1].abs(), "{k}X: plain {:e}, restarted {:e} (1X {:e})", a[k], b[k], a[1]);
+        }
+    }
+}
+
+#[test]
+fn restarts_that_do_not_contract_are_stopped() {
+    // The guard of the periodic restarts (kernel::end_revolution): with restart matrices that
+    // double the slow state every time (M1 = 2 I, M2 = 0: a fixed-point iteration that diverges)
+    // the jump grows from the third restart on (the first one's holds the start transient, so the
+    // second's is smaller), so the fourth, its second growth in a row, is the last; the run then
+    // goes on as a plain one, not diverged.
+    let rotor = rig_with(|s| s.speed = 100.0);
+    let basis = build(&rotor, 512, Truncation::StepLimit).unwrap();
+    let mut p = prepare::<f64>(&basis, &rotor, &CaseOptions { max_revs: 8, ..case(1.0, 1.0, 1e-12) }).unwrap();
+    let n = 2 * p.layout.n_slow as usize;
+    assert!(n >= 4, "slow modes at 100 rad/s: {}", p.layout.n_slow);
+    p.traj.restart = [0.0; kernel::RESTART_FLOATS];
+    for i in 0..n {
+        p.traj.restart[i * n + i] = 2.0;
+    }
+    let n_rev = p.layout.steps_per_rev;
+    let mut offs = Vec::new();
+    for _ in 0..6 {
+        rotorsweep::reduced::run::integrate(&mut p, n_rev, n_rev as u64);
+        offs.push(p.state_ints.flags & kernel::FLAG_RESTARTS_OFF != 0);
+    }
+    assert_eq!(offs, [false, false, false, true, true, true], "restarts stopped after revolutions");
+    assert_eq!(p.state_ints.flags & kernel::FLAG_DIVERGED, 0);
+}
+
 /// The default rig without gravity (a vertical rotor's case), ψ = 90°.
 fn gravity_free_psi90() -> Rotor {
     rig_with(|s| {

@@ -69,7 +69,7 @@ fn bad_sweep_files_are_refused_with_the_field_named() {
         ("record revs", serde_json::json!({"run": {"record_revs": 3}}), "run.record_revs"),
         ("orbit points", serde_json::json!({"run": {"orbit_points": 12}}), "run.orbit_points"),
         ("orbit points too many", serde_json::json!({"run": {"orbit_points": 128}}), "run.orbit_points"),
-        ("periodic starts", serde_json::json!({"run": {"periodic_starts": 17}}), "run.periodic_starts"),
+        ("periodic starts", serde_json::json!({"run": {"periodic_starts": 65}}), "run.periodic_starts"),
         ("model override", serde_json::json!({"overrides": {"speed": -1.0}}), "speed"),
         ("missing model", serde_json::json!({"model": "nowhere.json"}), "model"),
     ];

@@ -38,21 +38,45 @@ fn record_orbit(t: u32, s: u32, values: ptr<function, array<R, MAX_CHANNELS>>) {
     }
 }
 
-fn periodic_start(t: u32) {
+fn periodic_start(t: u32) -> R {
+    let n = 2u * lay.n_slow;
+    var x1: array<R, SLOW_STATES>;
     for (var i = 0u; i < lay.n_slow; i++) {
         let m = lay.slow[i];
-        let o = lay.o_slow + 8u * i;
-        let e1 = st[t].eta[m];
-        let v1 = st[t].v[m];
-        let e0 = st[t].slow_start[i][0];
-        let v0 = st[t].slow_start[i][1];
-        st[t].eta[m] = sh[o] * e1 + sh[o + 1u] * v1 - (sh[o + 4u] * e0 + sh[o + 5u] * v0);
-        st[t].v[m] = sh[o + 2u] * e1 + sh[o + 3u] * v1 - (sh[o + 6u] * e0 + sh[o + 7u] * v0);
+        x1[2u * i] = st[t].eta[m];
+        x1[2u * i + 1u] = st[t].v[m];
     }
+    let m2 = n * n;
+    var jump = R(0.0);
+    for (var i = 0u; i < lay.n_slow; i++) {
+        let m = lay.slow[i];
+        for (var r = 0u; r < 2u; r++) {
+            let row = (2u * i + r) * n;
+            var a = traj[t].restart[row] * x1[0];
+            var b = traj[t].restart[m2 + row] * st[t].slow_start[0][0];
+            for (var c = 1u; c < n; c++) {
+                a += traj[t].restart[row + c] * x1[c];
+                b += traj[t].restart[m2 + row + c] * st[t].slow_start[c / 2u][c % 2u];
+            }
+            let x = a - b;
+            if (r == 0u) {
+                st[t].eta[m] = x;
+                jump += abs(x - x1[2u * i]);
+            } else {
+                st[t].v[m] = x;
+                jump += abs(x - x1[2u * i + 1u]) / traj[t].omega;
+            }
+        }
+    }
+    return jump;
+}
+
+fn restarting(t: u32) -> bool {
+    return lay.n_slow > 0u && si[t].revs <= lay.slow_revs && (si[t].flags & FLAG_RESTARTS_OFF) == 0u;
 }
 
 fn keep_slow_start(t: u32) {
-    if (si[t].phase != PHASE_TRANSIENT || si[t].revs >= lay.slow_revs) {
+    if (si[t].phase != PHASE_TRANSIENT || si[t].revs >= lay.slow_revs || (si[t].flags & FLAG_RESTARTS_OFF) != 0u) {
         return;
     }
     for (var i = 0u; i < lay.n_slow; i++) {
@@ -67,11 +91,7 @@ fn end_revolution(t: u32) {
     let n = R(lay.steps_per_rev);
     if (si[t].phase == PHASE_TRANSIENT) {
         si[t].revs += 1u;
-        let restart = si[t].revs <= lay.slow_revs && lay.n_slow > 0u;
-        if (restart) {
-            periodic_start(t);
-        }
-        if (si[t].revs >= 2u && !restart) {
+        if (si[t].revs >= 2u) {
             var all = true;
             // The largest displacement channel's peak-to-peak; a channel below MOTION_FLOOR of it
             // is judged against it (src/reduced/kernel/mod.rs, Real::MOTION_FLOOR).
@@ -108,6 +128,19 @@ fn end_revolution(t: u32) {
                 si[t].steady = 1u;
                 si[t].phase = PHASE_RECORD;
             }
+        }
+        if (si[t].phase == PHASE_TRANSIENT && restarting(t)) {
+            let jump = periodic_start(t);
+            if (si[t].revs >= 2u && !(jump <= st[t].restart_jump)) {
+                if ((si[t].flags & FLAG_RESTART_GREW) != 0u) {
+                    si[t].flags |= FLAG_RESTARTS_OFF;
+                } else {
+                    si[t].flags |= FLAG_RESTART_GREW;
+                }
+            } else {
+                si[t].flags &= ~FLAG_RESTART_GREW;
+            }
+            st[t].restart_jump = jump;
         }
         if (si[t].phase == PHASE_TRANSIENT && si[t].revs >= lay.max_revs) {
             si[t].phase = PHASE_RECORD;

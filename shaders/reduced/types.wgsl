@@ -10,7 +10,7 @@ struct Layout {
     open_mode: u32, min_revs: u32, max_revs: u32, record_revs: u32,
     o_kd: u32, o_cd: u32, o_cos: u32, o_sin: u32, o_csin: u32, o_crack: array<u32, MAX_CRACKS>,
     o_w: u32, o_axis: u32, o_disc: u32, o_du: u32, o_out: u32, o_tab: u32, orbit_every: u32,
-    n_slow: u32, slow_revs: u32, slow: array<u32, MAX_SLOW>, o_slow: u32, o_v: u32, pad: array<u32, 2>,
+    n_slow: u32, slow_revs: u32, slow: array<u32, MAX_SLOW>, o_v: u32, pad: array<u32, 4>,
 }
 
 struct TrajCrack { ca: R, sa: R, w: array<R, 4>, si_factors: array<R, 3>, b: R, r2q: R, rho: array<R, CLOSURE_NODES> }
@@ -25,6 +25,7 @@ struct Traj {
     disc: array<TrajDisc, MAX_DISCS>,
     axis: array<TrajAxis, MAX_AXES>,
     clearance: array<R, MAX_AMBS>,
+    restart: array<R, RESTART_FLOATS>,
 }
 
 struct TrajInts { slots: array<array<u32, 4>, MAX_CRACKS> }
@@ -48,6 +49,7 @@ struct State {
     slow_start: array<array<R, 2>, MAX_SLOW>,
     rate_ref: array<array<R, 6>, MAX_CRACKS>,
     delta_ref: array<array<R, 6>, MAX_CRACKS>,
+    restart_jump: R,
 }
 
 struct StateInts {

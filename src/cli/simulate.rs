@@ -185,8 +185,8 @@ pub struct ReducedArgs {
     /// Local-force iterations per RK4 stage (1…64; default 2, enough: docs/REDUCED.md).
     #[arg(long)]
     pub crack_iterations: Option<usize>,
-    /// Transient revolutions ending with a restart of the slow modes on their periodic response
-    /// (0…16; default 2; 0: off, the plain transient: docs/REDUCED.md §4).
+    /// Transient revolutions that may end with a restart of the slow modes on their periodic
+    /// response (0…64; default 16; 0: off, the plain transient: docs/REDUCED.md §4).
     #[arg(long)]
     pub periodic_starts: Option<usize>,
 }

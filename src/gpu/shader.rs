@@ -45,7 +45,7 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         Precision::F32 => s.push_str("alias R = f32;\n"),
         Precision::F64 => s.push_str("alias R = f64;\n"),
     }
-    let ints: [(&str, usize); 29] = [
+    let ints: [(&str, usize); 33] = [
         ("MM", MM),
         ("MAX_CRACKS", MAX_CRACKS),
         ("MAX_PAIRS", MAX_PAIRS),
@@ -58,6 +58,8 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         ("HARMONICS", HARMONICS),
         ("ORBIT_POINTS", ORBIT_POINTS),
         ("MAX_SLOW", MAX_SLOW),
+        ("SLOW_STATES", SLOW_STATES),
+        ("RESTART_FLOATS", RESTART_FLOATS),
         ("H2", 2 * HARMONICS),
         ("CLOSURE_NODES", CLOSURE_NODES),
         ("TABLE_PER_NODE", TABLE_PER_NODE),
@@ -71,6 +73,8 @@ pub fn prelude(precision: Precision, workgroup: u32) -> String {
         ("PHASE_DONE", PHASE_DONE as usize),
         ("FLAG_DIVERGED", FLAG_DIVERGED as usize),
         ("FLAG_TOUCHDOWN", FLAG_TOUCHDOWN as usize),
+        ("FLAG_RESTARTS_OFF", FLAG_RESTARTS_OFF as usize),
+        ("FLAG_RESTART_GREW", FLAG_RESTART_GREW as usize),
         ("FAIL_NONFINITE", FAIL_NONFINITE as usize),
         ("FAIL_GAP", FAIL_GAP as usize),
         ("FAIL_SINGULAR", FAIL_SINGULAR as usize),

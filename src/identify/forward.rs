@@ -113,7 +113,7 @@ impl<'a> Forward<'a> {
             p_scale: prior.p_scale,
             d_scale: prior.d_scale,
             node: rotor.response_point().1,
-            periodic_starts: 2,
+            periodic_starts: crate::reduced::prepare::DEFAULT_PERIODIC_STARTS,
         };
         Ok(Forward { rotor, prior, speeds, bases, columns, case, engine, precision, runs: AtomicU64::new(0), steps: AtomicU64::new(0) })
     }

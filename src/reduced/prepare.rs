@@ -7,7 +7,7 @@
 use super::basis::Basis;
 use super::kernel::{
     self, Layout, Real, State, StateInts, Traj, TrajAxis, TrajCrack, TrajDisc, TrajInts, CLOSURE_NODES, MAX_AMBS, MAX_CRACKS, MAX_DISCS,
-    ORBIT_POINTS,
+    ORBIT_POINTS, RESTART_FLOATS,
 };
 use crate::crack::element::{cantilever_flexibility, equilibrium_matrix, frame_index, section_map};
 use crate::crack::table::{depth_scale, grid_weights, CrackTable, POSITIONS};
@@ -29,22 +29,27 @@ pub const DEPTH_STEP: f64 = 0.0125;
 /// 1X–4X to 1e-5 of the converged loop on the paper's cases (`docs/REDUCED.md`, measured).
 pub const DEFAULT_ITERATIONS: usize = 2;
 
-/// Transient revolutions that end with a periodic restart of the slow modes
-/// (`kernel::periodic_start`), the first ones in a row: the restarts are a fixed-point iteration
-/// (each one's forcing was sampled along the trajectory the previous one started, and the first
-/// also carries the fast modes' start transient). Measured on the default rig (tolerance 1e-6,
-/// revolutions to steady state and the worst 0X–8X deviation from a plain run at 1e-9, over the
-/// channel's 1X): 0 restarts: 51, 1.7e-6; 1: 14; 2: 10; 3: 5, 1.5e-8; 4: 5, 1.4e-8
-/// (`docs/REDUCED.md` §4).
-pub const DEFAULT_PERIODIC_STARTS: usize = 4;
+/// Transient revolutions that may end with a periodic restart of the slow modes
+/// (`kernel::periodic_start`), the first ones in a row, each only when the revolution is not
+/// steady: the restarts are a fixed-point iteration (each one's forcing was sampled along the
+/// trajectory the previous one started, and the first also carries the fast modes' start
+/// transient), so a converged run stops restarting by itself. Measured on the default rig
+/// (tolerance 1e-6, revolutions to steady state): 6 at 18.1 and 100 rad/s, 11 at 500, 18 at
+/// 1000, where the iteration contracts slowest (`docs/REDUCED.md` §4): 16 leaves a margin.
+pub const DEFAULT_PERIODIC_STARTS: usize = 16;
 
-/// Most periodic restarts a run may ask for (each is a transient revolution without the
-/// steady-state check).
-pub const MAX_PERIODIC_STARTS: usize = 16;
+/// Most periodic restarts a run may ask for.
+pub const MAX_PERIODIC_STARTS: usize = 64;
 
 /// A mode is slow when it decays by less than e^−3 per revolution (ζ ω_n T_rev < 3): it would
 /// carry the start's error for more than a few revolutions.
 pub const SLOW_DECAY_PER_REV: f64 = 3.0;
+
+/// Smallest distance |1 − λ| of a slow mode's one-revolution eigenvalues λ from 1: the periodic
+/// orbit (I − Φ)⁻¹ p amplifies the forcing's error by 1/|1 − λ| (a mode that neither decays nor
+/// turns in a revolution has no well-determined orbit). The rig's torsion mode at 1000 rad/s has
+/// |1 − λ| ≈ ω_n T_rev = 0.0087.
+pub const MIN_RESTART_GAP: f64 = 1e-3;
 
 /// Iterations of the initial settle at t = 0 (cold start from a fully open crack).
 pub const SETTLE_ITERATIONS: usize = 30;
@@ -254,41 +259,82 @@ fn check_options(rotor: &Rotor, opt: &CaseOptions) -> Result<usize> {
     Ok(ncr)
 }
 
-/// The slow modes of `basis` and their restart matrices (`kernel::periodic_start`): modes that
-/// decay by less than e^−[`SLOW_DECAY_PER_REV`] per revolution and that no AMB axis (`axes`, global
-/// DOFs) moves in (exactly zero: the uncracked basis's axial and torsional modes), so that their
-/// forcing does not depend on a trajectory's gains; at most `kernel::MAX_SLOW`. Per mode
-/// [M1 (2×2), M2 (2×2)] row-major with M1 = (I − Φ)⁻¹, M2 = M1 Φ, Φ = R(hA)^N the RK4 map of
-/// η̈ + Cd_mm η̇ + Kd_mm η = 0 over one revolution (A = [[0, 1], [−Kd_mm, −Cd_mm]],
-/// R(z) = 1 + z + z²/2 + z³/6 + z⁴/24). A mode whose I − Φ is near singular (det < 1e-3: it
-/// neither decays nor turns in a revolution) is left alone.
-pub fn slow_modes(basis: &Basis, axes: &[usize]) -> Vec<(usize, [f64; 8])> {
-    let nm = basis.n_modes();
+/// The slow modes of `basis` (`kernel::periodic_start`): modes that decay by less than
+/// e^−[`SLOW_DECAY_PER_REV`] per revolution on their own (ζ ω_n T_rev = Cd_mm T_rev / 2), the
+/// slowest `kernel::MAX_SLOW` of them, in mode order. A mode whose own RK4 map over a revolution
+/// Φ_m (of η̈ + Cd_mm η̇ + Kd_mm η = 0) leaves I − Φ_m near singular (det < 1e-3: it neither
+/// decays nor turns in a revolution) is left out: its periodic orbit is ill-determined.
+pub fn slow_modes(basis: &Basis) -> Vec<usize> {
     let t_rev = TAU / basis.omega;
-    let mut out = vec![];
-    for m in 0..nm {
-        let (kk, cc) = (basis.kd[(m, m)], basis.cd[(m, m)]);
-        let off_bearings = axes.iter().all(|&d| basis.phi[(d, m)] == 0.0);
-        if !(kk > 0.0 && 0.5 * cc * t_rev < SLOW_DECAY_PER_REV && off_bearings) || out.len() == kernel::MAX_SLOW {
-            continue;
+    let mut slow: Vec<(f64, usize)> = (0..basis.n_modes())
+        .filter_map(|m| {
+            let (kk, cc) = (basis.kd[(m, m)], basis.cd[(m, m)]);
+            let decay = 0.5 * cc * t_rev;
+            let own = rk4_revolution(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -kk, -cc]), basis.h, basis.steps_per_rev);
+            // The eigenvalues λ of the 2 × 2 map: (I − Φ_m)⁻¹ amplifies by 1/|1 − λ|.
+            let (tr, det) = (own[(0, 0)] + own[(1, 1)], own.determinant());
+            let root = Complex64::new(tr * tr - 4.0 * det, 0.0).sqrt();
+            let gap = [(tr + root) / 2.0, (tr - root) / 2.0].iter().map(|l| (1.0 - l).norm()).fold(f64::INFINITY, f64::min);
+            (kk > 0.0 && decay < SLOW_DECAY_PER_REV && gap >= MIN_RESTART_GAP).then_some((decay, m))
+        })
+        .collect();
+    slow.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut modes: Vec<usize> = slow.into_iter().take(kernel::MAX_SLOW).map(|(_, m)| m).collect();
+    modes.sort_unstable();
+    modes
+}
+
+/// Φ = R(hA)^N, the RK4 map over one revolution of ẋ = A x (N = `steps` a power of two, as the
+/// kernel's steps per revolution are; R(z) = 1 + z + z²/2 + z³/6 + z⁴/24).
+fn rk4_revolution(a: &DMatrix<f64>, h: f64, steps: usize) -> DMatrix<f64> {
+    let z = a * h;
+    let z2 = &z * &z;
+    let mut phi = DMatrix::identity(a.nrows(), a.ncols()) + &z + &z2 / 2.0 + &z2 * &z / 6.0 + &z2 * &z2 / 24.0;
+    let mut n = 1;
+    while n < steps {
+        phi = &phi * &phi;
+        n *= 2;
+    }
+    phi
+}
+
+/// The restart matrices of the slow modes `slow` for one trajectory (`kernel::Traj::restart`):
+/// M1 = (I − Φ)⁻¹ and M2 = M1 Φ, row-major, over x = (η_0, η̇_0, η_1, η̇_1, …), with Φ the RK4 map
+/// over a revolution of the slow modes' coupled equations η̈_S + Cd' η̇_S + Kd' η_S = 0. Kd', Cd'
+/// are the basis's Kd, Cd on the slow modes plus the trajectory's AMB gain change: the basis holds
+/// the AMBs linearized with the nominal gains, and an axis whose gains are scaled adds the
+/// stiffness ΔK = k_i ΔP and the damping ΔC = k_i ΔD at its journal (`gains`: per axis its global
+/// DOF, ΔK [N/m], ΔC [N·s/m]), in the modes Ψ_aᵀ ΔK Φ_a. The residual flexibility's share of the
+/// journal motion is left out (first order in the fixed-point iteration, as the cracks are). When
+/// I − Φ has no usable inverse the restart is the identity (M1 = I, M2 = 0: no change).
+pub fn restart_matrices(basis: &Basis, slow: &[usize], gains: &[(usize, f64, f64)]) -> Vec<f64> {
+    let ns = slow.len();
+    let n = 2 * ns;
+    let mut a = DMatrix::zeros(n, n);
+    for (i, &mi) in slow.iter().enumerate() {
+        a[(2 * i, 2 * i + 1)] = 1.0;
+        for (j, &mj) in slow.iter().enumerate() {
+            let (mut k, mut c) = (basis.kd[(mi, mj)], basis.cd[(mi, mj)]);
+            for &(dof, dk, dc) in gains {
+                let coupling = basis.psi_basis[(dof, mi)] * basis.phi[(dof, mj)];
+                k += dk * coupling;
+                c += dc * coupling;
+            }
+            a[(2 * i + 1, 2 * j)] = -k;
+            a[(2 * i + 1, 2 * j + 1)] = -c;
         }
-        let h = basis.h;
-        let a = nalgebra::Matrix2::new(0.0, 1.0, -kk, -cc) * h;
-        let a2 = a * a;
-        let step = nalgebra::Matrix2::identity() + a + a2 / 2.0 + a2 * a / 6.0 + a2 * a2 / 24.0;
-        let mut phi = step;
-        let mut n = 1;
-        while n < basis.steps_per_rev {
-            phi *= phi;
-            n *= 2;
+    }
+    let phi = rk4_revolution(&a, basis.h, basis.steps_per_rev);
+    let (m1, m2) = match (DMatrix::identity(n, n) - &phi).try_inverse() {
+        Some(m1) if m1.iter().all(|x| x.is_finite()) => {
+            let m2 = &m1 * &phi;
+            (m1, m2)
         }
-        let i_phi = nalgebra::Matrix2::identity() - phi;
-        if i_phi.determinant().abs() < 1e-3 {
-            continue;
-        }
-        let m1 = i_phi.try_inverse().expect("checked determinant");
-        let m2 = m1 * phi;
-        out.push((m, [m1[(0, 0)], m1[(0, 1)], m1[(1, 0)], m1[(1, 1)], m2[(0, 0)], m2[(0, 1)], m2[(1, 0)], m2[(1, 1)]]));
+        _ => (DMatrix::identity(n, n), DMatrix::zeros(n, n)),
+    };
+    let mut out = Vec::with_capacity(2 * n * n);
+    for m in [&m1, &m2] {
+        out.extend((0..n * n).map(|x| m[(x / n, x % n)]));
     }
     out
 }
@@ -348,8 +394,8 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
     };
     let mut sh: Vec<f64> = Vec::new();
     let mark = |sh: &Vec<f64>| sh.len() as u32;
-    let slow = slow_modes(basis, &axis_dofs);
-    for (i, (m, _)) in slow.iter().enumerate() {
+    let slow = slow_modes(basis);
+    for (i, m) in slow.iter().enumerate() {
         lay.slow[i] = *m as u32;
     }
     lay.n_slow = slow.len() as u32;
@@ -358,10 +404,6 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
     sh.extend((0..nm * nm).map(|x| basis.kd[(x / nm, x % nm)]));
     lay.o_cd = mark(&sh);
     sh.extend((0..nm * nm).map(|x| basis.cd[(x / nm, x % nm)]));
-    lay.o_slow = mark(&sh);
-    for (_, mats) in &slow {
-        sh.extend_from_slice(mats);
-    }
     lay.o_cos = mark(&sh);
     sh.extend((0..2 * n).map(|j| (TAU * j as f64 / (2 * n) as f64).cos()));
     lay.o_sin = mark(&sh);
@@ -567,6 +609,7 @@ pub fn point<T: Real>(
             ics: T::ZERO,
         }; 2 * MAX_AMBS],
         clearance: [T::ZERO; MAX_AMBS],
+        restart: [T::ZERO; RESTART_FLOATS],
     };
     for k in 0..ncr {
         let c = &spec.cracks[k];
@@ -629,6 +672,16 @@ pub fn point<T: Real>(
             };
         }
         traj.clearance[i] = T::of(a.backup_clearance);
+    }
+    let gains: Vec<(usize, f64, f64)> = (0..2 * na)
+        .map(|x| {
+            let (law, lin) = (&basis.laws[x / 2], if x % 2 == 0 { st.ambs[x / 2].0 } else { st.ambs[x / 2].1 });
+            (axis_dofs[x], lin.k_i * law.p * (opt.p_scale - 1.0), lin.k_i * law.d * (opt.d_scale - 1.0))
+        })
+        .collect();
+    let slow: Vec<usize> = lay.slow[..lay.n_slow as usize].iter().map(|&m| m as usize).collect();
+    for (r, x) in traj.restart.iter_mut().zip(restart_matrices(basis, &slow, &gains)) {
+        *r = T::of(x);
     }
 
     // Initial state: linear steady unbalance response of the uncracked reduced model,

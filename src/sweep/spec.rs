@@ -80,8 +80,8 @@ pub struct RunSpec {
     /// last recorded revolution [m].
     #[serde(skip_serializing_if = "is_zero")]
     pub orbit_points: usize,
-    /// Transient revolutions that end with a periodic restart of the slow support modes (0…16;
-    /// 0: none; `docs/REDUCED.md` §4). Left out of the serialized spec at its default, so the
+    /// Transient revolutions that may end with a periodic restart of the slow modes (0…64,
+    /// default 16; 0: none; `docs/REDUCED.md` §4). Left out of the serialized spec at its default, so the
     /// sweep hashes of files without it stay as they were.
     #[serde(skip_serializing_if = "is_default_periodic_starts")]
     pub periodic_starts: usize,

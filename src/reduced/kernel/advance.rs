@@ -43,29 +43,61 @@ pub fn record_orbit<T: Real>(lay: &Layout, st: &mut State<T>, si: &StateInts, s:
     }
 }
 
-/// Restart each slow mode on its periodic orbit (`docs/REDUCED.md` §4): a weakly damped mode
-/// that the bearings do not act on (the rig's 0.22 Hz torsion and 5.4 Hz axial support modes)
-/// carries the start's error for tens of revolutions, while the fast modes settle in one or two.
-/// Over a revolution the slow mode's state x = (η_m, η̇_m) evolves by the RK4 map of its own
-/// η̈ + Cd_mm η̇ + Kd_mm η = g, x(T) = Φ x(0) + p, with g (everything else: cracks, unbalance,
-/// the other modes) independent of x to first order; the periodic orbit is then
-/// x* = (I − Φ)⁻¹ p = M1 x(T) − M2 x(0), M1 = (I − Φ)⁻¹, M2 = M1 Φ (2 × 2 each, from the host in
-/// f64: Φ is the N-th power of the RK4 step matrix, so x* is the discrete map's own orbit, every
-/// harmonic of g included). x(0) is the state kept at the revolution's start.
-pub fn periodic_start<T: Real>(lay: &Layout, sh: &[T], st: &mut State<T>) {
+/// Restart the slow modes on their periodic orbit (`docs/REDUCED.md` §4): a mode that decays by
+/// less than e^−3 per revolution carries the start's error for many revolutions (the rig's 0.22 Hz
+/// torsion and 5.4 Hz axial support modes at any speed; its lateral rigid-body modes on the AMBs,
+/// ζω ≈ 13/s, above about 100 rad/s). Over a revolution the slow modes' state
+/// x = (η_0, η̇_0, η_1, η̇_1, …) evolves by the RK4 map of their coupled linear equations with this
+/// trajectory's AMB gains, x(T) = Φ x(0) + p, with p (the cracks, unbalance, the AMB law's
+/// nonlinearity, the other modes) independent of x to first order; the periodic orbit is
+/// x* = (I − Φ)⁻¹ p = M1 x(T) − M2 x(0), M1 = (I − Φ)⁻¹, M2 = M1 Φ (from the host in f64,
+/// [`Traj::restart`]: Φ is the N-th power of the RK4 step matrix, so x* is the discrete map's own
+/// orbit, every harmonic of p included). x(0) is the state kept at the revolution's start.
+/// Returns the size of the jump, Σ |Δη| + |Δη̇|/ω over the slow modes (the restarts' guard in
+/// [`end_revolution`]).
+pub fn periodic_start<T: Real>(lay: &Layout, tp: &Traj<T>, st: &mut State<T>) -> T {
+    let n = 2 * lay.n_slow as usize;
+    let mut x1 = [T::ZERO; SLOW_STATES];
     for i in 0..lay.n_slow as usize {
         let m = lay.slow[i] as usize;
-        let o = lay.o_slow as usize + 8 * i;
-        let (e1, v1) = (st.eta[m], st.v[m]);
-        let (e0, v0) = (st.slow_start[i][0], st.slow_start[i][1]);
-        st.eta[m] = sh[o] * e1 + sh[o + 1] * v1 - (sh[o + 4] * e0 + sh[o + 5] * v0);
-        st.v[m] = sh[o + 2] * e1 + sh[o + 3] * v1 - (sh[o + 6] * e0 + sh[o + 7] * v0);
+        x1[2 * i] = st.eta[m];
+        x1[2 * i + 1] = st.v[m];
     }
+    let m2 = n * n;
+    let mut jump = T::ZERO;
+    for i in 0..lay.n_slow as usize {
+        let m = lay.slow[i] as usize;
+        for r in 0..2 {
+            let row = (2 * i + r) * n;
+            let mut a = tp.restart[row] * x1[0];
+            let mut b = tp.restart[m2 + row] * st.slow_start[0][0];
+            for c in 1..n {
+                a += tp.restart[row + c] * x1[c];
+                b += tp.restart[m2 + row + c] * st.slow_start[c / 2][c % 2];
+            }
+            let x = a - b;
+            if r == 0 {
+                st.eta[m] = x;
+                jump += (x - x1[2 * i]).abs();
+            } else {
+                st.v[m] = x;
+                jump += (x - x1[2 * i + 1]).abs() / tp.omega;
+            }
+        }
+    }
+    jump
+}
+
+/// True when the transient revolution that ends now (`si.revs` of them so far) may end with a
+/// [`periodic_start`].
+#[inline]
+pub fn restarting(lay: &Layout, si: &StateInts) -> bool {
+    lay.n_slow > 0 && si.revs <= lay.slow_revs && si.flags & FLAG_RESTARTS_OFF == 0
 }
 
 /// Keep each slow mode's state at the start of a revolution that ends with a [`periodic_start`].
 pub fn keep_slow_start<T: Real>(lay: &Layout, st: &mut State<T>, si: &StateInts) {
-    if si.phase != PHASE_TRANSIENT || si.revs >= lay.slow_revs {
+    if si.phase != PHASE_TRANSIENT || si.revs >= lay.slow_revs || si.flags & FLAG_RESTARTS_OFF != 0 {
         return;
     }
     for i in 0..lay.n_slow as usize {
@@ -75,18 +107,18 @@ pub fn keep_slow_start<T: Real>(lay: &Layout, st: &mut State<T>, si: &StateInts)
 }
 
 /// End of a revolution: steady-state check (transient) or recording; then the sums restart.
-/// The first `slow_revs` transient revolutions end with a [`periodic_start`] and no check.
-pub fn end_revolution<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &mut State<T>, si: &mut StateInts) {
+/// A transient revolution that is not steady ends with a [`periodic_start`] while it is one of
+/// the first `slow_revs` and the restarts have not been stopped: they stop for good when the
+/// restart's jump has grown in two restarts in a row (the fixed-point iteration of the restarts
+/// does not contract for this trajectory; one growth alone is allowed, since an iteration over
+/// modes of different periods may converge without shrinking every time).
+pub fn end_revolution<T: Real>(lay: &Layout, tp: &Traj<T>, st: &mut State<T>, si: &mut StateInts) {
     let nch = lay.nout as usize + 2 * lay.na as usize;
     let nout = lay.nout as usize;
     let n = T::of(lay.steps_per_rev as f64);
     if si.phase == PHASE_TRANSIENT {
         si.revs += 1;
-        let restart = si.revs <= lay.slow_revs && lay.n_slow > 0;
-        if restart {
-            periodic_start(lay, sh, st);
-        }
-        if si.revs >= 2 && !restart {
+        if si.revs >= 2 {
             let mut all = true;
             // The scale of the rotor's motion: the largest displacement channel's peak-to-peak.
             // A channel that moves less than MOTION_FLOOR of it is judged against it (its own
@@ -125,6 +157,15 @@ pub fn end_revolution<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, st: &mut St
                 si.steady = 1;
                 si.phase = PHASE_RECORD;
             }
+        }
+        if si.phase == PHASE_TRANSIENT && restarting(lay, si) {
+            let jump = periodic_start(lay, tp, st);
+            if si.revs >= 2 && !(jump <= st.restart_jump) {
+                si.flags |= if si.flags & FLAG_RESTART_GREW != 0 { FLAG_RESTARTS_OFF } else { FLAG_RESTART_GREW };
+            } else {
+                si.flags &= !FLAG_RESTART_GREW;
+            }
+            st.restart_jump = jump;
         }
         if si.phase == PHASE_TRANSIENT && si.revs >= lay.max_revs {
             si.phase = PHASE_RECORD;
@@ -289,7 +330,7 @@ pub fn advance<T: Real>(lay: &Layout, sh: &[T], tp: &Traj<T>, ti: &TrajInts, st:
         si.s += 1;
         if si.s as usize == n {
             si.s = 0;
-            end_revolution(lay, sh, tp, st, si);
+            end_revolution(lay, tp, st, si);
         }
     }
     if !loops_complete(nm) {

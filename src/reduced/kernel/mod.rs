@@ -85,8 +85,15 @@ pub const HARMONICS: usize = 9;
 /// 31X (every harmonic the runs record is ≤ 8X) at 2 kB per trajectory in f32; steps per
 /// revolution are ≥ 64 and powers of two, so the samples fall on steps.
 pub const ORBIT_POINTS: usize = 64;
-/// Most slow modes restarted on their periodic response ([`periodic_start`]).
-pub const MAX_SLOW: usize = 4;
+/// Most slow modes restarted on their periodic response ([`periodic_start`]): every mode of the
+/// default rig's basis (8) can be slow at a few hundred rad/s, where a revolution is short against
+/// the lateral rigid-body modes' decay on the AMBs.
+pub const MAX_SLOW: usize = 8;
+/// Floats of a trajectory's restart matrices M1 and M2 ([`periodic_start`]): two square blocks of
+/// the slow modes' states (η, η̇), at most [`SLOW_STATES`] on a side.
+pub const RESTART_FLOATS: usize = 2 * SLOW_STATES * SLOW_STATES;
+/// Most states (η, η̇) of the slow modes.
+pub const SLOW_STATES: usize = 2 * MAX_SLOW;
 /// Closure-line nodes (bracketing grid, 3° in θ, as the full order's 61 samples).
 pub const CLOSURE_NODES: usize = 61;
 /// Table nodes per closure-line node interval (181 table positions = 60 × 3 + 1).
@@ -122,6 +129,11 @@ pub const PHASE_DONE: u32 = 2;
 pub const FLAG_DIVERGED: u32 = 1;
 /// Flag bit of AMB `a`'s touchdown: `FLAG_TOUCHDOWN << a`.
 pub const FLAG_TOUCHDOWN: u32 = 2;
+/// Flag bit set when the periodic restarts stopped for a trajectory (`end_revolution`: two
+/// restarts in a row jumped farther than the one before each); not a failure.
+pub const FLAG_RESTARTS_OFF: u32 = 1 << 16;
+/// Flag bit of a periodic restart that jumped farther than the one before it (`end_revolution`).
+pub const FLAG_RESTART_GREW: u32 = 1 << 17;
 
 /// Failure code: non-finite state.
 pub const FAIL_NONFINITE: u32 = 1;

@@ -117,15 +117,13 @@ pub struct Layout {
     pub n_slow: u32,
     /// Revolutions at whose end they are restarted (the first `slow_revs`; 0: never).
     pub slow_revs: u32,
-    /// Their mode indices.
+    /// Their mode indices (their restart matrices are per trajectory: [`Traj::restart`]).
     pub slow: [u32; MAX_SLOW],
-    /// Their restart matrices M1, M2 (8 per slow mode, row-major: M1 then M2).
-    pub o_slow: u32,
     /// V^{ab}_{cd} = B_cᵀ P_a (G C_L G)_{cd} P_bᵀ B_d, laid out as W: the damping lag of the
     /// residual motion in the section forces (`docs/REDUCED.md` §3).
     pub o_v: u32,
     /// Padding to a multiple of 16 bytes.
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 4],
 }
 
 /// Offsets inside one crack's block. Every crack coupling is precomputed in f64 through the
@@ -409,6 +407,10 @@ pub struct Traj<T> {
     pub axis: [TrajAxis<T>; MAX_AXES],
     /// Backup clearance of each AMB [m].
     pub clearance: [T; MAX_AMBS],
+    /// The slow modes' restart matrices with this trajectory's gains ([`periodic_start`]): M1
+    /// then M2, each 2 n_slow × 2 n_slow row-major over the states (η_0, η̇_0, η_1, η̇_1, …) of
+    /// [`Layout::slow`]'s modes.
+    pub restart: [T; RESTART_FLOATS],
 }
 
 /// Integer per-trajectory parameters.
@@ -461,6 +463,8 @@ pub struct State<T> {
     pub rate_ref: [[T; 6]; MAX_CRACKS],
     /// Openings δ at the same stage [m, rad]: the reference of δ̇ in the damping lag.
     pub delta_ref: [[T; 6]; MAX_CRACKS],
+    /// The last periodic restart's jump (`end_revolution`'s guard).
+    pub restart_jump: T,
 }
 
 /// Integer per-trajectory state.
@@ -541,6 +545,7 @@ impl<T: Real> State<T> {
             slow_start: [[T::ZERO; 2]; MAX_SLOW],
             rate_ref: [[T::ZERO; 6]; MAX_CRACKS],
             delta_ref: [[T::ZERO; 6]; MAX_CRACKS],
+            restart_jump: T::ZERO,
         }
     }
 }
