@@ -6,7 +6,7 @@ channels alone; the true configuration is refined too (`--hypotheses`), so a wro
 apart as a search failure (the truth fits better) or an ambiguity of the data (it does not).
 
 Usage: scripts/identify_study.py [--bin target/release/rotorsweep] [--speed 18.1]
-       [--noise fraction:0.01] [--budget 384] [--out DIR] [--cases 0,3,...]
+       [--noise fraction:0.01] [--record-revs 4] [--budget 384] [--out DIR] [--cases 0,3,...]
        scripts/identify_study.py --coverage N [--case I] ...
 Writes DIR/study.md (the table) and DIR/NN-*.json (every identify report). With --coverage, case I
 (default 6) is measured once and identified with N noise draws, its elements given (the truth
@@ -66,7 +66,8 @@ def measure(a, i):
     mpath = os.path.join(a.out, f"{i:02d}-model.json")
     json.dump(rig, open(mpath, "w"), indent=1)
     full = os.path.join(a.out, f"{i:02d}-full.json")
-    sim = subprocess.run([a.bin, "simulate", "--model", mpath, "--json"], capture_output=True, text=True)
+    sim = subprocess.run([a.bin, "simulate", "--model", mpath, "--record-revs", str(a.record_revs), "--json"],
+                         capture_output=True, text=True)
     if sim.returncode != 0:
         sys.exit(f"case {i}: simulate failed: {sim.stderr}")
     open(full, "w").write(sim.stdout)
@@ -115,6 +116,8 @@ def main():
     ap.add_argument("--bin", default=os.path.join(HERE, "..", "target", "release", "rotorsweep"))
     ap.add_argument("--speed", type=float, default=18.1)
     ap.add_argument("--noise", default="fraction:0.01")
+    ap.add_argument("--record-revs", type=int, default=4,
+                    help="recorded revolutions of the measurement (N = 512 x this for --noise sensors)")
     ap.add_argument("--budget", type=int, default=384)
     ap.add_argument("--out", default="identify-study")
     ap.add_argument("--cases", default="", help="comma-separated case indices (default all)")
@@ -158,7 +161,8 @@ def main():
         })
         print(json.dumps(rows[-1]), flush=True)
     with open(os.path.join(a.out, "study.md"), "w") as f:
-        f.write(f"Speed {a.speed} rad/s, noise {a.noise}, budget {a.budget}, AMB channels; full-order measurements.\n\n")
+        f.write(f"Speed {a.speed} rad/s, noise {a.noise}, {a.record_revs} recorded revolutions, budget {a.budget}, "
+                "AMB channels; full-order measurements.\n\n")
         f.write("| # | case | truth (element, a/D, angle°) | found | count | element error | a/D error | χ²/dof found | χ²/dof truth | ΔBIC truth | identify s |\n")
         f.write("|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:

@@ -1,8 +1,9 @@
 //! `rotorsweep identify`, tested on measurements from the full-order model (never the reduced
 //! model it fits: no inverse crime): a deep crack found at its element and depth, a healthy rotor
 //! reported healthy, the unbalance profiling's premise (a healthy rotor's 1X is linear in the
-//! complex eccentricity), the χ² quantiles against their table, and bad input refused before any
-//! run with nothing written.
+//! complex eccentricity), the 95 % intervals covering the truth over seeded noise draws, the
+//! sensors' gain errors fitted, the χ² quantiles against their table, and bad input refused
+//! before any run with nothing written.
 
 use num_complex::Complex64;
 use rotorsweep::identify::fit::chi2_quantile;
@@ -77,7 +78,12 @@ fn healthy_one_x_is_linear_in_the_complex_unbalance() {
     let prior = Prior::new(&PriorSpec::default(), &rotor).unwrap();
     let channels = ["amb0_y", "amb0_z", "amb1_current_y", "amb1_current_z"]
         .iter()
-        .map(|c| Channel { column: c.to_string(), harmonics: vec![Complex64::new(0.0, 0.0); ORDERS], sigma: vec![1.0; ORDERS] })
+        .map(|c| Channel {
+            column: c.to_string(),
+            harmonics: vec![Complex64::new(0.0, 0.0); ORDERS],
+            sigma: vec![1.0; ORDERS],
+            gain_std: 0.0,
+        })
         .collect();
     let m = Measured { speeds: vec![Speed { speed_rad_s: 18.1, channels }], source: "test".into(), noise_added: false };
     let fw = Forward::new(&rotor, &prior, &m, &Engine::Cpu, Precision::F64).unwrap();
@@ -136,22 +142,83 @@ fn identify_finds_a_deep_crack_from_full_order_amb_signals() {
 }
 
 #[test]
+fn identify_intervals_cover_the_truth_over_noise_draws() {
+    // The issue's coverage check: one full-order measurement (one crack of a/D 0.3 at element 24,
+    // 40° from the mark), 20 seeded draws of 1 % noise, each refined with its element given (the
+    // truth as a hypothesis; the element is discrete and has no σ). The 95 % intervals
+    // (±1.96 σ of the Gauss–Newton covariance) must hold the true a/D and angle in 17…20 of the
+    // 20 draws (the issue's 85–100 %): too many misses, the σ are too small; the fit's σ
+    // against the draws' spread checks they are not too large either.
+    let dir = scratch("coverage");
+    let model = rig_with(&dir, &[(24, 0.3, 40f64.to_radians())]);
+    let full = full_order(&dir, &model, &[]);
+    let prior = dir.join("prior.json");
+    std::fs::write(&prior, r#"{"cracks": [0]}"#).unwrap();
+    let hyp = dir.join("truth.json");
+    std::fs::write(&hyp, r#"[{"cracks": [{"element": 24, "a_over_d": 0.3, "angle_deg": 40}]}]"#).unwrap();
+    let (p, h) = (prior.to_str().unwrap(), hyp.to_str().unwrap());
+    let draws = 20;
+    let (mut hit_a, mut hit_g) = (0, 0);
+    let (mut est, mut sig) = (Vec::new(), Vec::new());
+    for seed in 0..draws {
+        let s = (1000 + seed).to_string();
+        let r = identify(&full, &["--noise", "fraction:0.01", "--add-noise", &s, "--prior", p, "--budget", "8", "--hypotheses", h]);
+        let c = &r["hypotheses"][0]["cracks"][0];
+        let (a, sa) = (c["a_over_d"].as_f64().unwrap(), c["a_over_d_sigma"].as_f64().expect("a σ at the optimum"));
+        let (g, sg) = (c["angle_deg"].as_f64().unwrap(), c["angle_sigma_deg"].as_f64().expect("a σ at the optimum"));
+        hit_a += usize::from((a - 0.3).abs() <= 1.96 * sa);
+        hit_g += usize::from(((g - 40.0 + 180.0).rem_euclid(360.0) - 180.0).abs() <= 1.96 * sg);
+        est.push(a);
+        sig.push(sa);
+    }
+    assert!((17..=20).contains(&hit_a), "a/D: {hit_a} of {draws} intervals hold the truth");
+    assert!((17..=20).contains(&hit_g), "angle: {hit_g} of {draws} intervals hold the truth");
+    // The σ against the spread of the estimates: with 20 draws the sample standard deviation is
+    // within 0.68…1.32 of the true one at 95 % (χ² with 19 dof); a ratio outside 0.6…1.6 means
+    // the σ do not describe the scatter.
+    let mean = est.iter().sum::<f64>() / draws as f64;
+    let spread = (est.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (draws - 1) as f64).sqrt();
+    let typical = sig.iter().sum::<f64>() / draws as f64;
+    println!("coverage of 95 % intervals: a/D {hit_a}/{draws}, angle {hit_g}/{draws}; σ(a/D) {typical:.2e}, spread {spread:.2e}");
+    assert!((0.6..=1.6).contains(&(typical / spread)), "σ(a/D) {typical:.2e} against a spread of {spread:.2e}");
+}
+
+#[test]
 fn identify_reports_a_healthy_rotor_healthy() {
-    // The full order with its cracks closed (an intact shaft), 1 % noise: BIC must prefer no
-    // crack over the one- and two-crack fits of the noise.
+    // The full order with its crack closed (an intact shaft) at 100 rad/s, measured through the
+    // datasets' default sensors (`--noise sensors`: white noise of 3.1e-9 m and 6.3e-5 A per
+    // harmonic component, and each channel's gain error, 2 % for a probe and 0.5 % for a current
+    // sensor, drawn in): BIC must prefer no crack over the one-crack fits of the noise, and the
+    // healthy fit must explain the data to the noise (χ²/dof below its 99.9 % quantile, 1.4 for
+    // 124 degrees of freedom; its median is 1.0).
     let dir = scratch("healthy");
-    let model = rig_with(&dir, &[(24, 0.2, 0.0)]);
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(rig_with(&dir, &[(24, 0.2, 0.0)])).unwrap()).unwrap();
+    v["speed"] = json!(100.0);
+    let model = dir.join("rig100.json");
+    std::fs::write(&model, v.to_string()).unwrap();
     let full = full_order(&dir, &model, &["--crack-mode", "closed"]);
     let prior = dir.join("prior.json");
-    std::fs::write(&prior, r#"{"elements": [10, 32]}"#).unwrap();
+    std::fs::write(&prior, r#"{"elements": [10, 32], "cracks": [0, 1]}"#).unwrap();
     let p = prior.to_str().unwrap();
-    let r = identify(
-        &full,
-        &["--noise", "fraction:0.01", "--add-noise", "3", "--budget", "48", "--starts", "1", "--max-iter", "6", "--prior", p],
-    );
+    let noise = ["--noise", "sensors", "--add-noise", "3"];
+    let search = [noise.as_slice(), &["--budget", "32", "--starts", "1", "--max-iter", "6", "--prior", p]].concat();
+    let r = identify(&full, &search);
     assert_eq!(r["healthy"], true, "{}", serde_json::to_string_pretty(&r["candidates"]).unwrap());
-    let best = &r["candidates"][0];
-    assert!(best["chi2_per_dof"].as_f64().unwrap() < 2.0, "{}", best["chi2_per_dof"]);
+    let healthy = r["candidates"].as_array().unwrap().iter().find(|c| c["n_cracks"] == 0).unwrap();
+    let x2 = healthy["chi2_per_dof"].as_f64().unwrap();
+    assert!(x2 < 1.4, "healthy χ²/dof {x2}");
+    // The same data fitted as if the gains were exact: the gain errors the sensors drew are then
+    // misfit as rotor response (measured: χ²/dof 1.5 against 1.0). Each fitted gain stays
+    // within 3.5 of its prior σ (a 1 in 2000 draw).
+    let none = dir.join("none.json");
+    std::fs::write(&none, r#"{"cracks": [0]}"#).unwrap();
+    let fixed = identify(&full, &[noise.as_slice(), &["--gain-std", "0", "--prior", none.to_str().unwrap(), "--budget", "8"]].concat());
+    let x2_fixed = fixed["candidates"][0]["chi2_per_dof"].as_f64().unwrap();
+    assert!(x2_fixed > x2 + 0.2, "gains fixed: χ²/dof {x2_fixed} against {x2} with them fitted");
+    for f in r["fit"].as_array().unwrap() {
+        let (g, s) = (f["gain"].as_f64().unwrap(), f["gain_std"].as_f64().unwrap());
+        assert!(s > 0.0 && (g - 1.0).abs() <= 3.5 * s, "{}: gain {g} with prior σ {s}", f["column"]);
+    }
 }
 
 #[test]

@@ -468,23 +468,29 @@ fn periodic_restarts_reach_the_same_steady_state_in_a_few_revolutions() {
     // state drop from ≈ 50 to ≤ 8 (measured: 51 → 5 at ψ = 0, 53 → 5 at ψ = 150°).
     let basis = build(&Rotor::default_rig(), 512, Truncation::StepLimit).unwrap();
     for rotor in [psi(0.0), psi(150.0)] {
-        let run = |starts: usize| {
-            let c = CaseOptions { periodic_starts: starts, ..case(1.0, 1.0, 1e-6) };
-            let opt =
-                ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision: Precision::F64, case: c, chunk: 4096 };
-            let r = run_on(&rotor, &basis, &opt, std::time::Instant::now()).unwrap();
-            assert_eq!(r.status(), RunStatus::Ok);
-            let h: Vec<Vec<f64>> =
-                r.displacement.iter().chain(&r.current).map(|c| c.harmonics.iter().map(|h| h.amplitude).collect()).collect();
-            (r.revs_to_steady, h)
-        };
-        let (plain_revs, plain) = run(0);
-        let (revs, restarted) = run(rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS);
+        let (plain_revs, plain) = restart_run(&rotor, &basis, CaseOptions { periodic_starts: 0, ..case(1.0, 1.0, 1e-6) });
+        let starts = rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS;
+        let (revs, restarted) = restart_run(&rotor, &basis, CaseOptions { periodic_starts: starts, ..case(1.0, 1.0, 1e-6) });
         assert!(plain_revs >= 40 && revs <= 8, "revolutions to steady state: {plain_revs} plain, {revs} restarted");
-        for (a, b) in plain.iter().zip(&restarted) {
-            for k in 0..9 {
-                assert!((a[k] - b[k]).abs() <= 2e-5 * a[1].abs(), "{k}X: plain {:e}, restarted {:e} (1X {:e})", a[k], b[k], a[1]);
-            }
+        assert_same_steady_state(&plain, &restarted);
+    }
+}
+
+/// Revolutions to its steady state and every channel's 0X–8X amplitudes of an f64 reduced run
+/// (asserted `ok`).
+fn restart_run(rotor: &Rotor, basis: &Basis, c: CaseOptions) -> (usize, Vec<Vec<f64>>) {
+    let opt = ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision: Precision::F64, case: c, chunk: 4096 };
+    let r = run_on(rotor, basis, &opt, std::time::Instant::now()).unwrap();
+    assert_eq!(r.status(), RunStatus::Ok);
+    let h = r.displacement.iter().chain(&r.current).map(|c| c.harmonics.iter().map(|h| h.amplitude).collect()).collect();
+    (r.revs_to_steady, h)
+}
+
+/// A restarted run's 0X–8X against a plain run's: within 2e-5 of each channel's 1X.
+fn assert_same_steady_state(plain: &[Vec<f64>], restarted: &[Vec<f64>]) {
+    for (a, b) in plain.iter().zip(restarted) {
+        for k in 0..9 {
+            assert!((a[k] - b[k]).abs() <= 2e-5 * a[1].abs(), "{k}X: plain {:e}, restarted {:e} (1X {:e})", a[k], b[k], a[1]);
         }
     }
 }
@@ -500,22 +506,11 @@ fn periodic_restarts_with_the_trajectorys_gains_above_the_rigid_body_modes() {
     // (measured: 9 and 255 revolutions, 2.3e-6 of the 1X at most).
     let rotor = rig_with(|s| s.speed = 100.0);
     let basis = build(&rotor, 512, Truncation::StepLimit).unwrap();
-    let run = |starts: usize, tol: f64| {
-        let c = CaseOptions { periodic_starts: starts, ..case(1.3, 0.7, tol) };
-        let opt = ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision: Precision::F64, case: c, chunk: 4096 };
-        let r = run_on(&rotor, &basis, &opt, std::time::Instant::now()).unwrap();
-        assert_eq!(r.status(), RunStatus::Ok);
-        let h: Vec<Vec<f64>> = r.displacement.iter().chain(&r.current).map(|c| c.harmonics.iter().map(|h| h.amplitude).collect()).collect();
-        (r.revs_to_steady, h)
-    };
-    let (plain_revs, plain) = run(0, 1e-8);
-    let (revs, restarted) = run(rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS, 1e-6);
+    let (plain_revs, plain) = restart_run(&rotor, &basis, CaseOptions { periodic_starts: 0, ..case(1.3, 0.7, 1e-8) });
+    let starts = rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS;
+    let (revs, restarted) = restart_run(&rotor, &basis, CaseOptions { periodic_starts: starts, ..case(1.3, 0.7, 1e-6) });
     assert!(plain_revs >= 100 && revs <= 12, "revolutions to steady state: {plain_revs} plain, {revs} restarted");
-    for (a, b) in plain.iter().zip(&restarted) {
-        for k in 0..9 {
-            assert!((a[k] - b[k]).abs() <= 2e-5 * a[1].abs(), "{k}X: plain {:e}, restarted {:e} (1X {:e})", a[k], b[k], a[1]);
-        }
-    }
+    assert_same_steady_state(&plain, &restarted);
 }
 
 #[test]

@@ -63,6 +63,12 @@ pub struct IdentifyArgs {
     /// recorded revolutions of the sweep; 16…2^24).
     #[arg(long, default_value_t = 2048)]
     pub record_samples: i64,
+    /// Standard deviation of every fitted channel's sensor gain error, as the fit assumes it
+    /// (0…0.5; each channel's gain is fitted against it, 0: gains known); default: the default
+    /// sensors' (0.02 for a probe, 0.005 for a current sensor) with `--noise sensors`, a measured
+    /// file's `gain_std`, else 0. `--add-noise` draws the gain errors of `--noise`'s sensors.
+    #[arg(long)]
+    pub gain_std: Option<f64>,
     /// Configurations to test besides the search (JSON list of `{"cracks": [{"element": E,
     /// "a_over_d": A, "angle_deg": G}, ...]}`): each refined in depth, angle and unbalance with its
     /// elements kept, and reported with its χ² and BIC.
@@ -174,6 +180,11 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     let starts = range("--starts", a.starts, 1, 16)?;
     let max_iter = range("--max-iter", a.max_iter, 1, 100)?;
     let samples = range("--record-samples", a.record_samples, 16, 1 << 24)?;
+    if let Some(g) = a.gain_std {
+        if !(g.is_finite() && (0.0..=measured::MAX_GAIN_STD).contains(&g)) {
+            return Err(Error::invalid("--gain-std", g, "must be in 0..=0.5 (the std of a sensor's relative gain error)"));
+        }
+    }
     let rotor = super::load_model(&a.model)?;
     let prior_spec: PriorSpec = match &a.prior {
         Some(p) => crate::model::parse_json(&crate::model::read_bounded(p)?, &p.display().to_string())?,
@@ -215,6 +226,10 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     }
     if let Some(seed) = a.add_noise {
         m.add_noise(seed);
+    }
+    // What the fit assumes of the gains; `--add-noise` drew those of `--noise`'s sensors.
+    if let Some(g) = a.gain_std {
+        m.set_gain_std(g);
     }
     let precision = match a.precision {
         PrecisionArg::F32 => Precision::F32,

@@ -3,29 +3,61 @@
 //! unbalance) with finite-difference Jacobians run as one batch of trajectories, and the
 //! Gauss–Newton covariance at the optimum.
 //!
-//! Misfit (`docs/IDENTIFY.md` § "Misfit"): r = (Re, Im)(X_model − X_measured)/σ for every
-//! channel, order 1…8 and speed; χ² = Σ r². With independent Gaussian noise of the stated σ, χ²
-//! at the truth is χ²-distributed with as many degrees of freedom as data.
+//! Misfit (`docs/IDENTIFY.md` § "Misfit"): r = (Re, Im)(g X_model − X_measured)/σ for every
+//! channel, order 1…8 and speed, with g the channel's sensor gain (profiled out in closed form
+//! against its prior N(1, s²), whose term (g − 1)/s joins r; g = 1 when s = 0); χ² = Σ r². With
+//! independent Gaussian noise of the stated σ, χ² at the truth is χ²-distributed with as many
+//! degrees of freedom as data.
 
 use super::forward::{Candidate, Forward, Prediction};
-use super::measured::{Measured, ORDERS};
+use super::measured::{Channel, Measured, ORDERS};
 use super::prior::Prior;
 use crate::error::Result;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
-/// The weighted residuals of a prediction.
+/// The gain g of one channel that best explains its measured harmonics by g × the model's, with
+/// its prior N(1, s²) (s = `gain_std`, the sensor's calibration error): it minimizes
+/// Σ_k |g P_k − X_k|²/σ_k² + (g − 1)²/s² over the fitted orders, in closed form. 1 when the
+/// gain is known (s = 0).
+pub fn channel_gain(c: &Channel, p: &[Complex64; ORDERS]) -> f64 {
+    if c.gain_std <= 0.0 {
+        return 1.0;
+    }
+    let w = 1.0 / (c.gain_std * c.gain_std);
+    let (mut num, mut den) = (w, w);
+    for ((p, x), s) in p.iter().zip(&c.harmonics).zip(&c.sigma).take(ORDERS).skip(1) {
+        num += (p.conj() * x).re / (s * s);
+        den += p.norm_sqr() / (s * s);
+    }
+    num / den
+}
+
+/// The profiled gain of every channel, per speed ([`channel_gain`]).
+pub fn gains(m: &Measured, p: &Prediction) -> Vec<Vec<f64>> {
+    m.speeds.iter().zip(p).map(|(s, ps)| s.channels.iter().zip(ps).map(|(c, pc)| channel_gain(c, pc)).collect()).collect()
+}
+
+/// The weighted residuals of a prediction, the channels' gains profiled out: first
+/// (Re, Im)(g P_k − X_k)/σ_k per speed, channel and order 1…8 ([`Measured::data_count`] of
+/// them), then (g − 1)/s per channel whose gain is fitted (its prior).
 pub fn residuals(m: &Measured, p: &Prediction) -> Vec<f64> {
-    let mut r = Vec::with_capacity(m.data_count());
+    let mut r = Vec::with_capacity(m.residual_count());
+    let mut priors = Vec::new();
     for (s, ps) in m.speeds.iter().zip(p) {
         for (c, pc) in s.channels.iter().zip(ps) {
+            let g = channel_gain(c, pc);
             for ((p, x), s) in pc.iter().zip(&c.harmonics).zip(&c.sigma).take(ORDERS).skip(1) {
-                let d = p - x;
+                let d = p * g - x;
                 r.push(d.re / s);
                 r.push(d.im / s);
             }
+            if c.gain_std > 0.0 {
+                priors.push((g - 1.0) / c.gain_std);
+            }
         }
     }
+    r.extend(priors);
     r
 }
 
@@ -171,9 +203,10 @@ fn jacobian(
 /// (Δx/σ)² when a parameter moves by Δx (so a parameter is within 0.3 σ of the optimum).
 pub const CONVERGED_CHI2: f64 = 0.1;
 
-/// Covariance of the scaled parameters from the weighted Jacobian `j` at χ² `chi2`.
-pub fn covariance(j: &DMatrix<f64>, chi2: f64) -> Option<DMatrix<f64>> {
-    let dof = j.nrows().saturating_sub(j.ncols()).max(1) as f64;
+/// Covariance of the scaled parameters from the weighted Jacobian `j` at χ² `chi2`, with `data`
+/// measured values (the gains' prior rows of `j` are not data: each pays for its gain).
+pub fn covariance(j: &DMatrix<f64>, chi2: f64, data: usize) -> Option<DMatrix<f64>> {
+    let dof = data.saturating_sub(j.ncols()).max(1) as f64;
     let a = j.transpose() * j;
     a.try_inverse().map(|c| c * (chi2 / dof).max(1.0))
 }
@@ -247,7 +280,7 @@ pub fn refine(fw: &Forward, m: &Measured, prior: &Prior, start: &Candidate, max_
         Some(j) => Some(j),
         None => jacobian(fw, m, prior, &pk, &cand, &x, &r)?,
     };
-    let covariance = j.as_ref().and_then(|j| covariance(j, best));
+    let covariance = j.as_ref().and_then(|j| covariance(j, best, m.data_count()));
     Ok(Some(Fit { candidate: cand, prediction: pred, chi2: best, covariance, iterations }))
 }
 

@@ -35,6 +35,10 @@ pub struct Channel {
     pub harmonics: Vec<Complex64>,
     /// σ_k of the real and of the imaginary part of kX (index k; 0X unused) [channel units].
     pub sigma: Vec<f64>,
+    /// Standard deviation of the sensor's gain error [-]: the channel reads (1 + g) × the true
+    /// value with g ~ N(0, gain_std²), one g per record (speed) and channel; the fit profiles g
+    /// out against that prior. 0: the gain is known (clean simulator values).
+    pub gain_std: f64,
 }
 
 /// Everything measured at one speed.
@@ -90,6 +94,8 @@ struct FileChannel {
     amplitude: Vec<f64>,
     phase_rad: Vec<f64>,
     noise_std: NoiseStd,
+    #[serde(default)]
+    gain_std: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -132,6 +138,18 @@ fn sigma_of(column: &str, h: &[Complex64], noise: Noise, samples: usize) -> Vec<
     }
 }
 
+/// The gain error of a channel without one, from `noise`: the default sensor's `gain_std` for
+/// `sensors` (2 % for a probe, 0.5 % for a current sensor), none for a fraction (clean values).
+fn gain_std_of(column: &str, noise: Noise) -> f64 {
+    match noise {
+        Noise::Sensors => Sensors::new(&SensorsSpec::default(), 0).expect("the default sensors are valid").of(column).gain_std,
+        Noise::Fraction(_) => 0.0,
+    }
+}
+
+/// The largest gain error a channel may be given (the sensor model's bound).
+pub const MAX_GAIN_STD: f64 = 0.5;
+
 fn bad(field: impl Into<String>, value: impl ToString, why: &str) -> Error {
     Error::invalid(field, value, why.to_string())
 }
@@ -172,7 +190,15 @@ fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
                     "must be > 0 (the std of the real and imaginary parts of each harmonic, channel units)",
                 ));
             }
-            channels.push(Channel { column: name.clone(), harmonics: harmonics_of(&c.amplitude, &c.phase_rad), sigma });
+            if !(c.gain_std.is_finite() && (0.0..=MAX_GAIN_STD).contains(&c.gain_std)) {
+                return Err(bad(format!("{at}.gain_std"), c.gain_std, "must be in [0, 0.5] (the std of the sensor's relative gain error)"));
+            }
+            channels.push(Channel {
+                column: name.clone(),
+                harmonics: harmonics_of(&c.amplitude, &c.phase_rad),
+                sigma,
+                gain_std: c.gain_std,
+            });
         }
         speeds.push(Speed { speed_rad_s: s.speed_rad_s, channels });
     }
@@ -205,7 +231,8 @@ fn parse_simulate(v: &Value, noise: Noise) -> Result<Vec<Speed>> {
     let mut channels = Vec::new();
     let mut push = |column: String, h: Vec<Complex64>| {
         let sigma = sigma_of(&column, &h, noise, samples);
-        channels.push(Channel { column, harmonics: h, sigma });
+        let gain_std = gain_std_of(&column, noise);
+        channels.push(Channel { column, harmonics: h, sigma, gain_std });
     };
     for (i, p) in pos.iter().enumerate() {
         let at = format!("positions[{i}]");
@@ -250,7 +277,8 @@ fn parse_record(v: &Value, line: usize, noise: Noise, samples: usize) -> Result<
         let (Some(a), Some(p)) = (nums(format!("{name}_amp"))?, nums(format!("{name}_phase"))?) else { continue };
         let h = harmonics_of(&a, &p);
         let sigma = sigma_of(&name, &h, noise, samples);
-        channels.push(Channel { column: name, harmonics: h, sigma });
+        let gain_std = gain_std_of(&name, noise);
+        channels.push(Channel { column: name, harmonics: h, sigma, gain_std });
     }
     if channels.is_empty() {
         return Err(bad(at, "", "holds no channel (`{column}_amp` and `{column}_phase` lists)"));
@@ -340,13 +368,25 @@ impl Measured {
         Ok(())
     }
 
-    /// Draw the noise into the values (seeded; for synthetic measurements from clean simulator
-    /// output): each of Re and Im of kX (k ≥ 1) gets an independent N(0, σ_k²).
+    /// Set every channel's gain error (`--gain-std`).
+    pub fn set_gain_std(&mut self, gain_std: f64) {
+        for c in self.speeds.iter_mut().flat_map(|s| s.channels.iter_mut()) {
+            c.gain_std = gain_std;
+        }
+    }
+
+    /// Draw the sensors into the values (seeded; for synthetic measurements from clean simulator
+    /// output), as the datasets' sensor model does: each channel's harmonics kX (k ≥ 1) are
+    /// scaled by 1 + g with g ~ N(0, gain_std²), then each of Re and Im gets an independent
+    /// N(0, σ_k²).
     pub fn add_noise(&mut self, seed: u64) {
         for (i, s) in self.speeds.iter_mut().enumerate() {
             for (c, ch) in s.channels.iter_mut().enumerate() {
                 let ch_id = (i * 64 + c) as u64;
+                // Slot 0 (no harmonic uses it: kX takes 2k and 2k + 1).
+                let gain = 1.0 + ch.gain_std * crate::sweep::sensor::normal(seed, 0x1de_0000, ch_id, 0);
                 for k in 1..ORDERS {
+                    ch.harmonics[k] *= gain;
                     let slot = 2 * k as u64;
                     let re = ch.sigma[k] * crate::sweep::sensor::normal(seed, 0x1de_0000, ch_id, slot);
                     let im = ch.sigma[k] * crate::sweep::sensor::normal(seed, 0x1de_0000, ch_id, slot + 1);
@@ -368,5 +408,11 @@ impl Measured {
     /// Number of fitted real data: 2 per channel and order 1…8, every speed.
     pub fn data_count(&self) -> usize {
         self.speeds.iter().map(|s| s.channels.len() * 2 * (ORDERS - 1)).sum()
+    }
+
+    /// Number of weighted residuals (`fit::residuals`): the data and one prior term per channel
+    /// whose gain is fitted.
+    pub fn residual_count(&self) -> usize {
+        self.data_count() + self.speeds.iter().flat_map(|s| &s.channels).filter(|c| c.gain_std > 0.0).count()
     }
 }

@@ -106,7 +106,7 @@ pub struct ChannelFit {
     pub column: String,
     /// Measured amplitudes 1X…8X [channel units].
     pub measured_amp: Vec<f64>,
-    /// Fitted amplitudes 1X…8X.
+    /// Fitted amplitudes 1X…8X: the model's × the fitted `gain`.
     pub fitted_amp: Vec<f64>,
     /// Measured phases 1X…8X [rad, keyphasor].
     pub measured_phase: Vec<f64>,
@@ -114,6 +114,10 @@ pub struct ChannelFit {
     pub fitted_phase: Vec<f64>,
     /// σ of Re and Im of 1X…8X.
     pub sigma: Vec<f64>,
+    /// The sensor gain fitted to this channel (1 + its gain error) [-]; 1 when the gain is known.
+    pub gain: f64,
+    /// The gain error's prior standard deviation (`gain_std`) [-]; 0: known.
+    pub gain_std: f64,
 }
 
 /// The whole answer.
@@ -251,14 +255,17 @@ pub fn report(
         let mut out = Vec::new();
         for (sp, ps) in m.speeds.iter().zip(&f.prediction) {
             for (ch, pc) in sp.channels.iter().zip(ps) {
+                let g = super::fit::channel_gain(ch, pc);
                 out.push(ChannelFit {
                     speed_rad_s: sp.speed_rad_s,
                     column: ch.column.clone(),
                     measured_amp: (1..ORDERS).map(|k| ch.harmonics[k].norm()).collect(),
-                    fitted_amp: (1..ORDERS).map(|k| pc[k].norm()).collect(),
+                    fitted_amp: (1..ORDERS).map(|k| g * pc[k].norm()).collect(),
                     measured_phase: (1..ORDERS).map(|k| ch.harmonics[k].arg()).collect(),
                     fitted_phase: (1..ORDERS).map(|k| pc[k].arg()).collect(),
                     sigma: ch.sigma[1..].to_vec(),
+                    gain: g,
+                    gain_std: ch.gain_std,
                 });
             }
         }
@@ -375,6 +382,11 @@ pub fn render(r: &Report) -> String {
             psi,
             ub.join(", ")
         ));
+    }
+    let fitted: Vec<String> =
+        r.fit.iter().filter(|f| f.gain_std > 0.0).map(|f| format!("{} {:+.2} %", f.column, (f.gain - 1.0) * 100.0)).collect();
+    if !fitted.is_empty() {
+        s.push_str(&format!("sensor gain errors fitted (best candidate): {}\n", fitted.join(", ")));
     }
     for (i, h) in r.hypotheses.iter().enumerate() {
         match h {

@@ -9,7 +9,7 @@
 //! disc d. A candidate is run once; the Δu that best fits the 1X residual is then solved in
 //! closed form and its χ² is the candidate's score. The local stage fits u with the rest.
 
-use super::fit::{chi2, refine, residuals, Fit};
+use super::fit::{chi2, gains, refine, residuals, Fit};
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::Measured;
 use super::prior::Prior;
@@ -40,46 +40,65 @@ pub struct Options {
 /// keeps the journals far from their clearance).
 const U_REF: f64 = 1e-5;
 
-/// The linearized unbalance sensitivity: the weighted residual change per unit Re and Im of each
-/// disc's u (columns), every datum (rows).
+/// The linearized unbalance sensitivity: each disc's 1X response per unit complex u, every
+/// speed and channel.
 pub struct Sensitivity {
-    b: DMatrix<f64>,
+    /// H[s][c][d]: the 1X at speed s, channel c per unit u at disc d [channel unit / m].
+    h: Vec<Vec<Vec<Complex64>>>,
 }
+
+/// Rounds of the unbalance profiling: each a linear solve for Δu at the channels' current
+/// gains, then the gains profiled anew on the moved 1X (one round is exact when no gain is
+/// fitted; the gains move by a few percent, so three leave Δu converged to well below its σ).
+const PROFILE_ROUNDS: usize = 3;
 
 impl Sensitivity {
     /// From the healthy runs: `p0` with no unbalance, `pd[d]` with u_d = [`U_REF`].
-    fn new(m: &Measured, p0: &Prediction, pd: &[Prediction]) -> Self {
-        let n = m.data_count();
-        let mut b = DMatrix::zeros(n, 2 * pd.len());
-        for (d, p) in pd.iter().enumerate() {
+    fn new(p0: &Prediction, pd: &[Prediction]) -> Self {
+        let h = (0..p0.len())
+            .map(|s| (0..p0[s].len()).map(|c| pd.iter().map(|p| (p[s][c][1] - p0[s][c][1]) / U_REF).collect()).collect())
+            .collect();
+        Sensitivity { h }
+    }
+
+    /// The Δu (per disc) that best fits `m` when the 1X of prediction `p` moves by Σ_d H_d Δu_d,
+    /// the channels' gains profiled out ([`PROFILE_ROUNDS`]), and the χ² left.
+    pub fn profile(&self, m: &Measured, p: &Prediction) -> (Vec<Complex64>, f64) {
+        let nd = self.h.first().and_then(|s| s.first()).map_or(0, Vec::len);
+        let mut du = vec![Complex64::new(0.0, 0.0); nd];
+        let mut q = p.clone();
+        for _ in 0..PROFILE_ROUNDS {
+            let r = residuals(m, &q);
+            let g = gains(m, &q);
+            // r + B δ over the 1X rows, B = g H / σ: Re δ multiplies it, Im δ multiplies i g H / σ.
+            let mut b = DMatrix::zeros(r.len(), 2 * nd);
             let mut row = 0;
             for (s, sp) in m.speeds.iter().enumerate() {
                 for (c, ch) in sp.channels.iter().enumerate() {
-                    for k in 1..super::measured::ORDERS {
-                        if k == 1 {
-                            let h = (p[s][c][k] - p0[s][c][k]) / U_REF / ch.sigma[k];
-                            // Re Δu multiplies h, Im Δu multiplies i h.
-                            b[(row, 2 * d)] = h.re;
-                            b[(row + 1, 2 * d)] = h.im;
-                            b[(row, 2 * d + 1)] = -h.im;
-                            b[(row + 1, 2 * d + 1)] = h.re;
-                        }
-                        row += 2;
+                    for (d, h) in self.h[s][c].iter().enumerate() {
+                        let w = h * g[s][c] / ch.sigma[1];
+                        b[(row, 2 * d)] = w.re;
+                        b[(row + 1, 2 * d)] = w.im;
+                        b[(row, 2 * d + 1)] = -w.im;
+                        b[(row + 1, 2 * d + 1)] = w.re;
+                    }
+                    row += 2 * (super::measured::ORDERS - 1);
+                }
+            }
+            let a = b.transpose() * &b;
+            let rhs = -(b.transpose() * DVector::from_column_slice(&r));
+            let Some(step) = a.cholesky().map(|c| c.solve(&rhs)) else { break };
+            for (d, u) in du.iter_mut().enumerate() {
+                let dd = Complex64::new(step[2 * d], step[2 * d + 1]);
+                *u += dd;
+                for (s, qs) in q.iter_mut().enumerate() {
+                    for (c, qc) in qs.iter_mut().enumerate() {
+                        qc[1] += self.h[s][c][d] * dd;
                     }
                 }
             }
         }
-        Sensitivity { b }
-    }
-
-    /// The Δu (per disc) that minimizes |r + B Δu|², and the χ² left.
-    pub fn profile(&self, r: &[f64]) -> (Vec<Complex64>, f64) {
-        let rv = DVector::from_column_slice(r);
-        let a = self.b.transpose() * &self.b;
-        let g = self.b.transpose() * &rv;
-        let Some(du) = a.cholesky().map(|c| c.solve(&(-g))) else { return (vec![Complex64::new(0.0, 0.0); self.b.ncols() / 2], chi2(r)) };
-        let left = rv + &self.b * &du;
-        ((0..du.len() / 2).map(|d| Complex64::new(du[2 * d], du[2 * d + 1])).collect(), left.norm_squared())
+        (du, chi2(&residuals(m, &q)))
     }
 }
 
@@ -169,7 +188,7 @@ fn score(fw: &Forward, m: &Measured, sens: &Sensitivity, prior: &Prior, cands: V
     for (c, p) in cands.into_iter().zip(preds) {
         match p {
             Some(p) => {
-                let (du, x2) = sens.profile(&residuals(m, &p));
+                let (du, x2) = sens.profile(m, &p);
                 let u = c.unbalance.clone();
                 out.push(Scored { candidate: with_unbalance(c, &u, &du, prior), chi2: x2 });
             }
@@ -294,8 +313,8 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
     let preds: Vec<Prediction> = preds.into_iter().collect::<Option<Vec<_>>>().ok_or_else(|| {
         Error::Numerical("the healthy model diverged at the measured speed: nothing to compare the measurement with".into())
     })?;
-    let sens = Sensitivity::new(m, &preds[0], &preds[1..]);
-    let (u_hat, _) = sens.profile(&residuals(m, &preds[0]));
+    let sens = Sensitivity::new(&preds[0], &preds[1..]);
+    let (u_hat, _) = sens.profile(m, &preds[0]);
     let zero = vec![Complex64::new(0.0, 0.0); nd];
     let healthy = with_unbalance(runs[0].clone(), &zero, &u_hat, prior);
     let mut classes = Vec::new();
