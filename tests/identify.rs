@@ -235,6 +235,10 @@ fn identify_refuses_bad_input_before_running() {
     bad_speed["speeds"][0]["speed_rad_s"] = json!(-1.0);
     let bad_file = dir.join("bad.json");
     std::fs::write(&bad_file, serde_json::to_string(&bad_speed).unwrap()).unwrap();
+    let mut negative_gain = doc.clone();
+    negative_gain["speeds"][0]["channels"]["amb0_y"]["gain_std"] = json!(-0.01);
+    let bad_gain = dir.join("bad_gain.json");
+    std::fs::write(&bad_gain, serde_json::to_string(&negative_gain).unwrap()).unwrap();
     let m = measured.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["--measured", m, "--budget", "2"], "--budget"),
@@ -243,6 +247,8 @@ fn identify_refuses_bad_input_before_running() {
         (vec!["--measured", m, "--channels", "amb9_y"], "--channels"),
         (vec!["--measured", m, "--out", m], "--out"),
         (vec!["--measured", m, "--noise", "fraction:2"], "--noise"),
+        (vec!["--measured", m, "--gain-std", "0.7"], "--gain-std"),
+        (vec!["--measured", bad_gain.to_str().unwrap()], "speeds[0].channels.amb0_y.gain_std"),
     ];
     for (args, field) in cases {
         let out = bin().arg("identify").args(&args).output().unwrap();
