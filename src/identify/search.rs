@@ -47,6 +47,9 @@ pub struct Sensitivity {
     h: Vec<Vec<Vec<Complex64>>>,
 }
 
+/// One-crack fits that seed the two-crack starts (`second_crack`), best first.
+const ONE_CRACK_SEEDS: usize = 2;
+
 /// Rounds of the unbalance profiling: each a linear solve for Δu at the channels' current
 /// gains, then the gains profiled anew on the moved 1X (one round is exact when no gain is
 /// fitted; the gains move by a few percent, so three leave Δu converged to well below its σ).
@@ -334,18 +337,23 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
     }
     let global_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
-    let mut one_crack: Option<Candidate> = None;
+    let mut one_crack: Vec<Candidate> = Vec::new();
     for (n, count, failed, s) in scored {
         let mut starts = distinct(&s, o.starts);
-        if let (2, Some(c1)) = (n, &one_crack) {
-            // A second crack added to the best one-crack fit, anywhere: cracks that are small
-            // against the shaft add their harmonics nearly linearly, so the best single crack is
-            // often one of the two (or between them); twice as many of these starts are refined
-            // as from the global design.
-            let (added, _) = score(fw, m, &sens, prior, second_crack(c1, prior))?;
-            for c in distinct(&added, 2 * o.starts) {
-                if !starts.iter().any(|x| same_elements(x, &c)) {
-                    starts.push(c);
+        if n == 2 {
+            // A second crack added to each of the best [`ONE_CRACK_SEEDS`] one-crack fits (in
+            // distinct elements), anywhere: cracks that are small against the shaft add their
+            // harmonics nearly linearly, so a good single crack is often one of the two; but the
+            // best single crack may stand in for both from beside them (two cracks four elements
+            // apart fitted best by one crack five elements beyond the deeper, with the next best
+            // between them). Twice as many of these starts are refined per seed as from the
+            // global design.
+            for c1 in &one_crack {
+                let (added, _) = score(fw, m, &sens, prior, second_crack(c1, prior))?;
+                for c in distinct(&added, 2 * o.starts) {
+                    if !starts.iter().any(|x| same_elements(x, &c)) {
+                        starts.push(c);
+                    }
                 }
             }
         }
@@ -355,7 +363,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
         }
         improve_elements(fw, m, &sens, prior, &mut fits, o, 3)?;
         if n == 1 {
-            one_crack = fits.first().map(|f| f.candidate.clone());
+            one_crack = fits.iter().take(ONE_CRACK_SEEDS).map(|f| f.candidate.clone()).collect();
         }
         let global_best_chi2 = s.first().map_or(f64::INFINITY, |x| x.chi2);
         classes.push(Class { cracks: n, global: count, failed, global_best_chi2, fits });
