@@ -33,18 +33,20 @@ pub fn channel_gain(c: &Channel, p: &[Complex64; ORDERS]) -> f64 {
     num / den
 }
 
-/// The profiled gain of every channel, per speed ([`channel_gain`]).
-pub fn gains(m: &Measured, p: &Prediction) -> Vec<Vec<f64>> {
-    m.speeds.iter().zip(p).map(|(s, ps)| s.channels.iter().zip(ps).map(|(c, pc)| channel_gain(c, pc)).collect()).collect()
-}
-
 /// The weighted residuals of a prediction, the channels' gains profiled out: first
 /// (Re, Im)(g P_k − X_k)/σ_k per speed, channel and order 1…8 ([`Measured::data_count`] of
 /// them), then (g − 1)/s per channel whose gain is fitted (its prior).
 pub fn residuals(m: &Measured, p: &Prediction) -> Vec<f64> {
+    residuals_and_gains(m, p).0
+}
+
+/// [`residuals`], and the profiled gain of every channel per speed ([`channel_gain`]).
+pub fn residuals_and_gains(m: &Measured, p: &Prediction) -> (Vec<f64>, Vec<Vec<f64>>) {
     let mut r = Vec::with_capacity(m.residual_count());
     let mut priors = Vec::new();
+    let mut gains = Vec::with_capacity(m.speeds.len());
     for (s, ps) in m.speeds.iter().zip(p) {
+        let mut gs = Vec::with_capacity(s.channels.len());
         for (c, pc) in s.channels.iter().zip(ps) {
             let g = channel_gain(c, pc);
             for ((p, x), s) in pc.iter().zip(&c.harmonics).zip(&c.sigma).take(ORDERS).skip(1) {
@@ -55,10 +57,12 @@ pub fn residuals(m: &Measured, p: &Prediction) -> Vec<f64> {
             if c.gain_std > 0.0 {
                 priors.push((g - 1.0) / c.gain_std);
             }
+            gs.push(g);
         }
+        gains.push(gs);
     }
     r.extend(priors);
-    r
+    (r, gains)
 }
 
 /// χ² of residuals.

@@ -126,14 +126,15 @@ fn harmonics_of(amp: &[f64], phase: &[f64]) -> Vec<Complex64> {
     amp.iter().zip(phase).map(|(&a, &p)| Complex64::from_polar(a, p)).collect()
 }
 
+/// The datasets' default sensor of a channel.
+fn default_sensor(column: &str) -> crate::sweep::sensor::SensorSpec {
+    *Sensors::new(&SensorsSpec::default(), 0).expect("the default sensors are valid").of(column)
+}
+
 /// The noise σ_k of a channel without one, from `noise` (`samples`: N of the record).
 fn sigma_of(column: &str, h: &[Complex64], noise: Noise, samples: usize) -> Vec<f64> {
     match noise {
-        Noise::Sensors => {
-            let sensors = Sensors::new(&SensorsSpec::default(), 0).expect("the default sensors are valid");
-            let s = effective_rms(sensors.of(column)) * (2.0 / samples as f64).sqrt();
-            vec![s; ORDERS]
-        }
+        Noise::Sensors => vec![effective_rms(&default_sensor(column)) * (2.0 / samples as f64).sqrt(); ORDERS],
         Noise::Fraction(f) => vec![f * h[1].norm(); ORDERS],
     }
 }
@@ -142,7 +143,7 @@ fn sigma_of(column: &str, h: &[Complex64], noise: Noise, samples: usize) -> Vec<
 /// `sensors` (2 % for a probe, 0.5 % for a current sensor), none for a fraction (clean values).
 fn gain_std_of(column: &str, noise: Noise) -> f64 {
     match noise {
-        Noise::Sensors => Sensors::new(&SensorsSpec::default(), 0).expect("the default sensors are valid").of(column).gain_std,
+        Noise::Sensors => default_sensor(column).gain_std,
         Noise::Fraction(_) => 0.0,
     }
 }

@@ -9,7 +9,7 @@
 //! disc d. A candidate is run once; the Δu that best fits the 1X residual is then solved in
 //! closed form and its χ² is the candidate's score. The local stage fits u with the rest.
 
-use super::fit::{chi2, gains, refine, residuals, Fit};
+use super::fit::{chi2, refine, residuals, residuals_and_gains, Fit};
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::Measured;
 use super::prior::Prior;
@@ -71,8 +71,7 @@ impl Sensitivity {
         let mut du = vec![Complex64::new(0.0, 0.0); nd];
         let mut q = p.clone();
         for _ in 0..PROFILE_ROUNDS {
-            let r = residuals(m, &q);
-            let g = gains(m, &q);
+            let (r, g) = residuals_and_gains(m, &q);
             // r + B δ over the 1X rows, B = g H / σ: Re δ multiplies it, Im δ multiplies i g H / σ.
             let mut b = DMatrix::zeros(r.len(), 2 * nd);
             let mut row = 0;
