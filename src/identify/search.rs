@@ -1,21 +1,18 @@
 //! The search of `identify`: the healthy fit, a global stage per crack count (Owen-scrambled
 //! Sobol' candidates over the prior, each scored with the disc unbalance profiled out), a local
 //! stage (Levenberg–Marquardt from the best distinct element sets, then a scan of every
-//! crack over the other elements, refined where it fits better), and the choice between 0, 1 and 2 cracks by the Bayesian information criterion.
-//!
-//! Unbalance profiling: a healthy rotor's 1X is linear in each disc's complex eccentricity
-//! u = e e^{iβ} (a time shift of the unbalance force turns the response's phase by β), so
-//! X_1X(u + Δu) ≈ X_1X(u) + Σ_d H_d Δu_d with H_d the healthy model's response to a unit u at
-//! disc d. A candidate is run once; the Δu that best fits the 1X residual is then solved in
-//! closed form and its χ² is the candidate's score. The local stage fits u with the rest.
+//! crack over the other elements, refined where it fits better: [`super::scan`]), and the choice
+//! between 0, 1 and 2 cracks by the Bayesian information criterion. Every global and scan
+//! candidate is scored with the disc unbalance profiled out ([`super::profile`]).
 
-use super::fit::{chi2, refine, residuals, residuals_and_gains, Fit};
+use super::fit::{refine, Fit};
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::Measured;
 use super::prior::Prior;
+use super::profile::{score, with_unbalance, Scored, Sensitivity, U_REF};
+use super::scan::{run_families, scan, second_crack};
 use crate::error::{Error, Result};
 use crate::sweep::sample::{Design, Method};
-use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use std::f64::consts::TAU;
 use std::time::Instant;
@@ -34,81 +31,6 @@ pub struct Options {
     /// Configurations to test besides the search (`--hypotheses`): each refined in its
     /// continuous parameters from where it is given, its elements kept.
     pub hypotheses: Vec<Candidate>,
-}
-
-/// Unbalance of the sensitivity runs [m] (the response is linear in it: any size works that
-/// keeps the journals far from their clearance).
-const U_REF: f64 = 1e-5;
-
-/// The linearized unbalance sensitivity: each disc's 1X response per unit complex u, every
-/// speed and channel.
-pub struct Sensitivity {
-    /// H[s][c][d]: the 1X at speed s, channel c per unit u at disc d [channel unit / m].
-    h: Vec<Vec<Vec<Complex64>>>,
-}
-
-/// One-crack fits that seed the two-crack starts (`second_crack`), best first.
-const ONE_CRACK_SEEDS: usize = 2;
-
-/// Rounds of the unbalance profiling: each a linear solve for Δu at the channels' current
-/// gains, then the gains profiled anew on the moved 1X (one round is exact when no gain is
-/// fitted; the gains move by a few percent, so three leave Δu converged to well below its σ).
-const PROFILE_ROUNDS: usize = 3;
-
-impl Sensitivity {
-    /// From the healthy runs: `p0` with no unbalance, `pd[d]` with u_d = [`U_REF`].
-    fn new(p0: &Prediction, pd: &[Prediction]) -> Self {
-        let h = (0..p0.len())
-            .map(|s| (0..p0[s].len()).map(|c| pd.iter().map(|p| (p[s][c][1] - p0[s][c][1]) / U_REF).collect()).collect())
-            .collect();
-        Sensitivity { h }
-    }
-
-    /// The Δu (per disc) that best fits `m` when the 1X of prediction `p` moves by Σ_d H_d Δu_d,
-    /// the channels' gains profiled out ([`PROFILE_ROUNDS`]), and the χ² left.
-    pub fn profile(&self, m: &Measured, p: &Prediction) -> (Vec<Complex64>, f64) {
-        let nd = self.h.first().and_then(|s| s.first()).map_or(0, Vec::len);
-        let mut du = vec![Complex64::new(0.0, 0.0); nd];
-        let mut q = p.clone();
-        for _ in 0..PROFILE_ROUNDS {
-            let (r, g) = residuals_and_gains(m, &q);
-            // r + B δ over the 1X rows, B = g H / σ: Re δ multiplies it, Im δ multiplies i g H / σ.
-            let mut b = DMatrix::zeros(r.len(), 2 * nd);
-            let mut row = 0;
-            for (s, sp) in m.speeds.iter().enumerate() {
-                for (c, ch) in sp.channels.iter().enumerate() {
-                    for (d, h) in self.h[s][c].iter().enumerate() {
-                        let w = h * g[s][c] / ch.sigma[1];
-                        b[(row, 2 * d)] = w.re;
-                        b[(row + 1, 2 * d)] = w.im;
-                        b[(row, 2 * d + 1)] = -w.im;
-                        b[(row + 1, 2 * d + 1)] = w.re;
-                    }
-                    row += 2 * (super::measured::ORDERS - 1);
-                }
-            }
-            let a = b.transpose() * &b;
-            let rhs = -(b.transpose() * DVector::from_column_slice(&r));
-            let Some(step) = a.cholesky().map(|c| c.solve(&rhs)) else { break };
-            for (d, u) in du.iter_mut().enumerate() {
-                let dd = Complex64::new(step[2 * d], step[2 * d + 1]);
-                *u += dd;
-                for (s, qs) in q.iter_mut().enumerate() {
-                    for (c, qc) in qs.iter_mut().enumerate() {
-                        qc[1] += self.h[s][c][d] * dd;
-                    }
-                }
-            }
-        }
-        (du, chi2(&residuals(m, &q)))
-    }
-}
-
-/// A scored global candidate.
-#[derive(Debug, Clone)]
-struct Scored {
-    candidate: Candidate,
-    chi2: f64,
 }
 
 /// What one crack count gave.
@@ -139,11 +61,6 @@ pub struct Search {
     pub global_s: f64,
     /// Wall time of the local stage [s].
     pub local_s: f64,
-}
-
-fn with_unbalance(mut c: Candidate, u: &[Complex64], du: &[Complex64], prior: &Prior) -> Candidate {
-    c.unbalance = u.iter().zip(du).map(|(a, b)| prior.clamp_eccentricity(a + b)).collect();
-    c
 }
 
 /// The Sobol' candidates of one crack count (`count` of them), unbalance `u`.
@@ -182,25 +99,6 @@ fn design(prior: &Prior, cracks: usize, count: usize, seed: u64, u: &[Complex64]
         .collect()
 }
 
-/// Score candidates: run them, profile the unbalance; sorted best first.
-fn score(fw: &Forward, m: &Measured, sens: &Sensitivity, prior: &Prior, cands: Vec<Candidate>) -> Result<(Vec<Scored>, usize)> {
-    let preds = fw.evaluate(&cands)?;
-    let mut failed = 0;
-    let mut out = Vec::new();
-    for (c, p) in cands.into_iter().zip(preds) {
-        match p {
-            Some(p) => {
-                let (du, x2) = sens.profile(m, &p);
-                let u = c.unbalance.clone();
-                out.push(Scored { candidate: with_unbalance(c, &u, &du, prior), chi2: x2 });
-            }
-            None => failed += 1,
-        }
-    }
-    out.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
-    Ok((out, failed))
-}
-
 /// The best candidate per distinct element set, at most `n`.
 fn distinct(scored: &[Scored], n: usize) -> Vec<Candidate> {
     let mut seen: Vec<Vec<usize>> = Vec::new();
@@ -218,32 +116,11 @@ fn distinct(scored: &[Scored], n: usize) -> Vec<Candidate> {
     out
 }
 
-/// The element scan around a refined candidate: each crack in turn moved to every other free
-/// element of the prior, at its depth scaled by 0.6, 1 and 1.6 (a crack farther from the
-/// bending moment's peak needs more depth for the same harmonics), the other cracks kept.
-fn scan(c: &Candidate, prior: &Prior) -> Vec<Candidate> {
-    let mut out = Vec::new();
-    for i in 0..c.cracks.len() {
-        for e in prior.elements[0]..=prior.elements[1] {
-            if c.cracks.iter().any(|g| g.element == e) {
-                continue;
-            }
-            for f in [0.6, 1.0, 1.6] {
-                let mut v = c.clone();
-                v.cracks[i].element = e;
-                v.cracks[i].a_over_d = (c.cracks[i].a_over_d * f).clamp(prior.a_over_d[0], prior.a_over_d[1]);
-                v.cracks.sort_by_key(|g| g.element);
-                out.push(v);
-            }
-        }
-    }
-    out
-}
-
-/// Refine the best fit's neighbourhood in the elements: scan ([`scan`]), refine the best
-/// `o.starts` element sets of the scan not refined yet (the scan's depth grid is coarse, so a
-/// set that scores worse than the best may still refine better), and repeat while that improves
-/// the best (at most `rounds` times).
+/// Refine the best fit's neighbourhood: first its cracks' angles turned half a turn
+/// ([`turn_angles`]), then its elements: scan ([`scan`]), refine the best `o.starts` element sets
+/// of the scan not refined yet (a scan run is not refined in its angle or unbalance, so a set
+/// that scores worse than the best may still refine better), and repeat while that improves the
+/// best (at most `rounds` times).
 fn improve_elements(
     fw: &Forward,
     m: &Measured,
@@ -255,10 +132,17 @@ fn improve_elements(
 ) -> Result<()> {
     for _ in 0..rounds {
         fits.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
-        let Some(best) = fits.first().cloned() else { return Ok(()) };
-        let (near, _) = score(fw, m, sens, prior, scan(&best.candidate, prior))?;
-        let fresh: Vec<Scored> = near.into_iter().filter(|c| !fits.iter().any(|f| same_elements(&f.candidate, &c.candidate))).collect();
+        let Some(mut best) = fits.first().cloned() else { return Ok(()) };
         let mut improved = false;
+        if let Some(f) = turn_angles(fw, m, sens, prior, fits, &best.candidate, o)? {
+            if f.chi2 < best.chi2 {
+                improved = true;
+                best = f.clone();
+            }
+            fits.push(f);
+        }
+        let near = run_families(fw, m, sens, prior, &scan(&best.candidate, prior), 2 * o.starts)?;
+        let fresh: Vec<Scored> = near.into_iter().filter(|c| !fits.iter().any(|f| same_elements(&f.candidate, &c.candidate))).collect();
         for start in distinct(&fresh, o.starts) {
             if let Some(f) = refine(fw, m, prior, &start, o.max_iter)? {
                 improved |= f.chi2 < best.chi2;
@@ -273,33 +157,60 @@ fn improve_elements(
     Ok(())
 }
 
+/// Two fits' angles closer than this are the same start [rad].
+const SAME_ANGLE: f64 = 0.5;
+
+/// The fit `c` with some of its cracks' angles turned by π, the variant that scores best and has
+/// not been refined yet, refined. Why: turning a crack half a turn shifts its breathing by half a
+/// revolution, which leaves its even harmonics (2X, the strongest) as they are and flips the sign
+/// of its odd ones, and the unbalance takes up much of the flipped 1X; so a fit can settle half a
+/// turn from the truth, a local minimum that the angle's steps do not leave (the study's overhang
+/// crack: χ² 4 992 at 120°, 216 turned to −60° at the same element, 154 at the truth).
+fn turn_angles(
+    fw: &Forward,
+    m: &Measured,
+    sens: &Sensitivity,
+    prior: &Prior,
+    fits: &[Fit],
+    c: &Candidate,
+    o: &Options,
+) -> Result<Option<Fit>> {
+    let n = c.cracks.len();
+    let variants: Vec<Candidate> = (1..1usize << n)
+        .map(|mask| {
+            let mut v = c.clone();
+            for (i, g) in v.cracks.iter_mut().enumerate() {
+                if mask & (1 << i) != 0 {
+                    g.angle = super::fit::wrap(g.angle + std::f64::consts::PI);
+                }
+            }
+            v
+        })
+        .filter(|v| !fits.iter().any(|f| same_start(&f.candidate, v)))
+        .collect();
+    if variants.is_empty() {
+        return Ok(None);
+    }
+    let (scored, _) = score(fw, m, sens, prior, variants)?;
+    match scored.first() {
+        Some(s) => refine(fw, m, prior, &s.candidate, o.max_iter),
+        None => Ok(None),
+    }
+}
+
+/// True when two candidates have their cracks in the same elements at angles within
+/// [`SAME_ANGLE`].
+fn same_start(a: &Candidate, b: &Candidate) -> bool {
+    same_elements(a, b) && a.cracks.iter().zip(&b.cracks).all(|(x, y)| super::fit::wrap(x.angle - y.angle).abs() < SAME_ANGLE)
+}
+
 /// True when two candidates have their cracks in the same elements.
 fn same_elements(a: &Candidate, b: &Candidate) -> bool {
     a.cracks.iter().map(|g| g.element).eq(b.cracks.iter().map(|g| g.element))
 }
 
-/// Two-crack starts from a one-crack fit `c1`: a second crack in every other element of the
-/// prior, at a/D 0.1, 0.2 and 0.3 (clamped to the prior), its angle the first's plus 0°, 90°,
-/// 180° and 270°.
-fn second_crack(c1: &Candidate, prior: &Prior) -> Vec<Candidate> {
-    let mut out = Vec::new();
-    let g0 = &c1.cracks[0];
-    for e in prior.elements[0]..=prior.elements[1] {
-        if e == g0.element {
-            continue;
-        }
-        for a in [0.1, 0.2, 0.3] {
-            for da in [0.0, 0.5, 1.0, 1.5].map(|f| f * std::f64::consts::PI) {
-                let mut v = c1.clone();
-                let a_over_d = f64::clamp(a, prior.a_over_d[0], prior.a_over_d[1]);
-                v.cracks.push(CrackGuess { element: e, a_over_d, angle: super::fit::wrap(g0.angle + da) });
-                v.cracks.sort_by_key(|g| g.element);
-                out.push(v);
-            }
-        }
-    }
-    out
-}
+/// One-crack fits that seed the two-crack starts ([`second_crack`]), best first.
+const ONE_CRACK_SEEDS: usize = 2;
 
 /// Run the search on `measured` within `prior`.
 pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options) -> Result<Search> {
@@ -348,7 +259,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
             // between them). Twice as many of these starts are refined per seed as from the
             // global design.
             for c1 in &one_crack {
-                let (added, _) = score(fw, m, &sens, prior, second_crack(c1, prior))?;
+                let added = run_families(fw, m, &sens, prior, &second_crack(c1, prior), 2 * o.starts)?;
                 for c in distinct(&added, 2 * o.starts) {
                     if !starts.iter().any(|x| same_elements(x, &c)) {
                         starts.push(c);

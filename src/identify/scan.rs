@@ -1,0 +1,218 @@
+//! Depth families of `identify`'s search: candidates that differ in one crack's depth only, run
+//! at three depths, with the depth between fitted by interpolating the harmonics. The element
+//! scan of the local stage ([`scan`]) and the two-crack starts ([`second_crack`]) are built of
+//! them.
+//!
+//! Why: a crack's harmonics grow steeply with its depth (the crack's flexibility grows about as
+//! (a/D)² for a shallow crack and faster beyond: crack-mechanics §3), so χ² along the depth is a
+//! narrow valley, narrower the farther the crack is from the bending moment's peak. On the
+//! study's overhang case (e44, a/D 0.30, 100 rad/s) the element scored χ² 2 646 at a/D 0.35 and
+//! 6 887 at 0.21, while at the true depth it refines to 154: a depth grid affordable per element
+//! steps over the valley and the element is never refined. The harmonics themselves are smooth
+//! in ln(a/D), so a quadratic through three runs predicts them between; the unbalance is profiled
+//! at each interpolated depth ([`Sensitivity::profile`]) and the families best by the predicted
+//! χ² are run once more at their predicted depth, so every score that ranks a start is a run's.
+
+use super::forward::{Candidate, CrackGuess, Forward, Prediction};
+use super::measured::{Measured, ORDERS};
+use super::prior::Prior;
+use super::profile::{score_runs, Scored, Sensitivity};
+use crate::error::Result;
+use num_complex::Complex64;
+use std::f64::consts::PI;
+
+/// Candidates equal but for one crack's depth.
+#[derive(Debug, Clone)]
+pub struct Family {
+    /// The candidate; its crack `crack` takes each depth in turn.
+    base: Candidate,
+    /// Index of the varied crack in `base.cracks`.
+    crack: usize,
+    /// The run depths a/D, ascending (one, or three for interpolation).
+    depths: Vec<f64>,
+}
+
+/// Points of the interpolated depth line per family (in ln a/D across the interpolation range).
+const LINE_POINTS: usize = 41;
+
+/// How far beyond its outer run depths a family's quadratic is trusted, as a factor on a/D.
+const REACH: f64 = 1.5;
+
+impl Family {
+    /// `base` with its crack in `element` varied around depth `a` (see [`depths`]).
+    fn new(mut base: Candidate, element: usize, a: f64, prior: &Prior) -> Family {
+        base.cracks.sort_by_key(|g| g.element);
+        let crack = base.cracks.iter().position(|g| g.element == element).expect("the varied crack is in the candidate");
+        Family { base, crack, depths: depths(a, prior.a_over_d[0], prior.a_over_d[1]) }
+    }
+
+    fn member(&self, a: f64) -> Candidate {
+        let mut c = self.base.clone();
+        c.cracks[self.crack].a_over_d = a;
+        c
+    }
+}
+
+/// Three run depths around `a`: a × 0.6, 1 and 1.6, the centre moved so that all three lie in
+/// the prior [lo, hi] where it is that wide, else lo, √(lo hi) and hi; one depth where lo = hi.
+fn depths(a: f64, lo: f64, hi: f64) -> Vec<f64> {
+    if hi <= lo * (1.0 + 1e-9) {
+        return vec![lo];
+    }
+    if hi / lo >= 1.6 / 0.6 {
+        let c = a.clamp(lo / 0.6, hi / 1.6);
+        vec![0.6 * c, c, 1.6 * c]
+    } else {
+        vec![lo, (lo * hi).sqrt(), hi]
+    }
+}
+
+/// The Lagrange weights at `t` of the quadratic through nodes `x`.
+fn lagrange(x: [f64; 3], t: f64) -> [f64; 3] {
+    let w = |i: usize, j: usize, k: usize| (t - x[j]) * (t - x[k]) / ((x[i] - x[j]) * (x[i] - x[k]));
+    [w(0, 1, 2), w(1, 0, 2), w(2, 0, 1)]
+}
+
+/// Σ_j w_j p_j, harmonic by harmonic.
+fn blend(p: [&Prediction; 3], w: [f64; 3]) -> Prediction {
+    (0..p[0].len())
+        .map(|s| {
+            (0..p[0][s].len())
+                .map(|c| {
+                    let mut h = [Complex64::new(0.0, 0.0); ORDERS];
+                    for (k, hk) in h.iter_mut().enumerate() {
+                        *hk = p[0][s][c][k] * w[0] + p[1][s][c][k] * w[1] + p[2][s][c][k] * w[2];
+                    }
+                    h
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The depth of least profiled χ² on the quadratic through a family's three runs, within the
+/// prior and [`REACH`] of the run depths, and that χ².
+fn line_minimum(m: &Measured, sens: &Sensitivity, prior: &Prior, a: &[f64], p: [&Prediction; 3]) -> (f64, f64) {
+    let x = [a[0].ln(), a[1].ln(), a[2].ln()];
+    let lo = (a[0] / REACH).max(prior.a_over_d[0]).ln();
+    let hi = (a[2] * REACH).min(prior.a_over_d[1]).ln();
+    let mut best = (a[1], f64::INFINITY);
+    for i in 0..LINE_POINTS {
+        let t = lo + (hi - lo) * i as f64 / (LINE_POINTS - 1) as f64;
+        let (_, x2) = sens.profile(m, &blend(p, lagrange(x, t)));
+        if x2 < best.1 {
+            best = (t.exp(), x2);
+        }
+    }
+    best
+}
+
+/// Run `families` and score every member; then for each family of three runs find the depth of
+/// least predicted χ² ([`line_minimum`]), and run and score the `verify` families best by it at
+/// that depth. Every scored candidate, best first.
+pub fn run_families(
+    fw: &Forward,
+    m: &Measured,
+    sens: &Sensitivity,
+    prior: &Prior,
+    families: &[Family],
+    verify: usize,
+) -> Result<Vec<Scored>> {
+    let members: Vec<Candidate> = families.iter().flat_map(|f| f.depths.iter().map(|&a| f.member(a))).collect();
+    let preds = fw.evaluate(&members)?;
+    let mut lines = Vec::new();
+    let mut at = 0;
+    for (i, f) in families.iter().enumerate() {
+        let p = &preds[at..at + f.depths.len()];
+        at += f.depths.len();
+        if let [Some(p0), Some(p1), Some(p2)] = p {
+            let (a, x2) = line_minimum(m, sens, prior, &f.depths, [p0, p1, p2]);
+            // A minimum at a run depth has been run already.
+            if f.depths.iter().all(|&d| (a / d).ln().abs() > 0.02) {
+                lines.push((i, a, x2));
+            }
+        }
+    }
+    let mut scored = score_runs(m, sens, prior, members, preds).0;
+    lines.sort_by(|x, y| x.2.total_cmp(&y.2));
+    let picked: Vec<Candidate> = lines.iter().take(verify).map(|&(i, a, _)| families[i].member(a)).collect();
+    let preds = fw.evaluate(&picked)?;
+    scored.extend(score_runs(m, sens, prior, picked, preds).0);
+    scored.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
+    Ok(scored)
+}
+
+/// The element scan around a refined candidate: each crack in turn moved to every other free
+/// element of the prior, its depth varied around its own (a crack farther from the bending
+/// moment's peak needs more depth for the same harmonics), the other cracks kept.
+pub fn scan(c: &Candidate, prior: &Prior) -> Vec<Family> {
+    let mut out = Vec::new();
+    for i in 0..c.cracks.len() {
+        for e in prior.elements[0]..=prior.elements[1] {
+            if c.cracks.iter().any(|g| g.element == e) {
+                continue;
+            }
+            let mut v = c.clone();
+            v.cracks[i].element = e;
+            out.push(Family::new(v, e, c.cracks[i].a_over_d, prior));
+        }
+    }
+    out
+}
+
+/// Depth around which a second crack is tried ([`second_crack`]): its families run at about
+/// a/D 0.12, 0.2 and 0.32, the depths of a crack that shows in the harmonics without dominating
+/// them.
+const SECOND_CRACK_DEPTH: f64 = 0.2;
+
+/// Two-crack starts from a one-crack fit `c1`: a second crack in every other element of the
+/// prior, its depth varied around [`SECOND_CRACK_DEPTH`], its angle the first's plus 0°, 90°,
+/// 180° and 270°.
+pub fn second_crack(c1: &Candidate, prior: &Prior) -> Vec<Family> {
+    let mut out = Vec::new();
+    let g0 = &c1.cracks[0];
+    for e in prior.elements[0]..=prior.elements[1] {
+        if e == g0.element {
+            continue;
+        }
+        for da in [0.0, 0.5, 1.0, 1.5].map(|f| f * PI) {
+            let mut v = c1.clone();
+            v.cracks.push(CrackGuess { element: e, a_over_d: SECOND_CRACK_DEPTH, angle: super::fit::wrap(g0.angle + da) });
+            out.push(Family::new(v, e, SECOND_CRACK_DEPTH, prior));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The weights reproduce a quadratic exactly (Lagrange interpolation is exact for the
+    /// polynomials of its degree) and sum to one.
+    #[test]
+    fn lagrange_weights_reproduce_a_quadratic() {
+        let x = [0.3_f64.ln(), 0.5_f64.ln(), 0.8_f64.ln()];
+        let q = |t: f64| 2.0 - 3.0 * t + 0.7 * t * t;
+        for t in [-2.0, -0.9, -0.5, 0.1] {
+            let w = lagrange(x, t);
+            let v: f64 = w.iter().zip(x).map(|(w, x)| w * q(x)).sum();
+            assert!((v - q(t)).abs() < 1e-12, "{v} vs {}", q(t));
+            assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        }
+    }
+
+    /// The run depths lie in the prior, ascending, and keep the 0.6 : 1 : 1.6 spacing where the
+    /// prior is wide enough.
+    #[test]
+    fn depths_stay_in_the_prior() {
+        for (a, lo, hi) in [(0.35, 0.05, 0.4), (0.02, 0.05, 0.4), (0.2, 0.05, 0.4), (0.2, 0.15, 0.25)] {
+            let d = depths(a, lo, hi);
+            assert_eq!(d.len(), 3);
+            assert!(d[0] >= lo * (1.0 - 1e-12) && d[2] <= hi * (1.0 + 1e-12), "{d:?} outside [{lo}, {hi}]");
+            assert!(d[0] < d[1] && d[1] < d[2]);
+        }
+        assert_eq!(depths(0.2, 0.05, 0.4), vec![0.6 * 0.2, 0.2, 1.6 * 0.2]);
+        assert_eq!(depths(0.3, 0.3, 0.3), vec![0.3]);
+    }
+}
