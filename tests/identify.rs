@@ -1,9 +1,9 @@
 //! `rotorsweep identify`, tested on measurements from the full-order model (never the reduced
-//! model it fits: no inverse crime): a deep crack found at its element and depth, a healthy rotor
-//! reported healthy, the unbalance profiling's premise (a healthy rotor's 1X is linear in the
-//! complex eccentricity), the 95 % intervals covering the truth over seeded noise draws, the
-//! sensors' gain errors fitted, the χ² quantiles against their table, and bad input refused
-//! before any run with nothing written.
+//! model it fits: no inverse crime): a deep crack found at its element and depth, a deep overhang
+//! crack found from fits half a turn away, a healthy rotor reported healthy, the unbalance
+//! profiling's premise (a healthy rotor's 1X is linear in the complex eccentricity), the 95 %
+//! intervals covering the truth over seeded noise draws, the sensors' gain errors fitted, the χ²
+//! quantiles against their table, and bad input refused before any run with nothing written.
 
 use num_complex::Complex64;
 use rotorsweep::identify::fit::chi2_quantile;
@@ -142,6 +142,40 @@ fn identify_finds_a_deep_crack_from_full_order_amb_signals() {
 }
 
 #[test]
+fn identify_finds_a_deep_overhang_crack_from_half_a_turn_away() {
+    // The study's case 5 (docs/IDENTIFY.md): a/D 0.3 at element 44 on the overhang, 300° from the
+    // keyphasor mark, at 100 rad/s through the default sensors. In this draw the refined starts
+    // settle half a turn from the truth (e42 at 120°, χ²/dof 10.5: the even harmonics are
+    // unchanged by a half turn, the odd ones flipped and the 1X taken up by the unbalance), which
+    // the angle's steps cannot leave, so the search must turn the angles; and the harmonics are
+    // steep in depth, so the scan must fit its depths between its runs (in the study's draw e44
+    // scored χ² 2 646 and 6 887 at a/D 0.35 and 0.21, against 154 at 0.30). The search before
+    // both ended at e42, 120°. The prior is narrowed to the overhang (elements 36–54) to keep
+    // the test to half a minute.
+    let dir = scratch("overhang");
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(rig_with(&dir, &[(44, 0.3, 300f64.to_radians())])).unwrap()).unwrap();
+    v["speed"] = json!(100.0);
+    let model = dir.join("rig100.json");
+    std::fs::write(&model, v.to_string()).unwrap();
+    let full = full_order(&dir, &model, &[]);
+    let prior = dir.join("prior.json");
+    std::fs::write(&prior, r#"{"elements": [36, 54], "cracks": [1]}"#).unwrap();
+    let p = prior.to_str().unwrap();
+    let r =
+        identify(&full, &["--noise", "sensors", "--add-noise", "5", "--budget", "32", "--starts", "2", "--max-iter", "8", "--prior", p]);
+    let best = &r["candidates"][0];
+    let g = &best["cracks"][0];
+    let e = g["element"].as_i64().unwrap();
+    assert!((e - 44).abs() <= 1, "element {e}: {}", serde_json::to_string_pretty(&r["candidates"]).unwrap());
+    let depth = g["a_over_d"].as_f64().unwrap();
+    assert!((depth - 0.3).abs() / 0.3 < 0.15, "a/D {depth}");
+    let angle = g["angle_deg"].as_f64().unwrap();
+    assert!((angle + 60.0).abs() < 10.0, "angle {angle} against -60");
+    // χ²/dof within its 99.9 % quantile for 121 degrees of freedom (measured: 0.98).
+    assert!(best["chi2_per_dof"].as_f64().unwrap() < 1.4, "{}", best["chi2_per_dof"]);
+}
+
+#[test]
 fn identify_intervals_cover_the_truth_over_noise_draws() {
     // The issue's coverage check: one full-order measurement (one crack of a/D 0.3 at element 24,
     // 40° from the mark), 20 seeded draws of 1 % noise, each refined with its element given (the
@@ -160,9 +194,13 @@ fn identify_intervals_cover_the_truth_over_noise_draws() {
     let draws = 20;
     let (mut hit_a, mut hit_g) = (0, 0);
     let (mut est, mut sig) = (Vec::new(), Vec::new());
+    let mut first = Value::Null;
     for seed in 0..draws {
         let s = (1000 + seed).to_string();
         let r = identify(&full, &["--noise", "fraction:0.01", "--add-noise", &s, "--prior", p, "--budget", "8", "--hypotheses", h]);
+        if seed == 0 {
+            first = r.clone();
+        }
         let c = &r["hypotheses"][0]["cracks"][0];
         let (a, sa) = (c["a_over_d"].as_f64().unwrap(), c["a_over_d_sigma"].as_f64().expect("a σ at the optimum"));
         let (g, sg) = (c["angle_deg"].as_f64().unwrap(), c["angle_sigma_deg"].as_f64().expect("a σ at the optimum"));
@@ -181,6 +219,19 @@ fn identify_intervals_cover_the_truth_over_noise_draws() {
     let typical = sig.iter().sum::<f64>() / draws as f64;
     println!("coverage of 95 % intervals: a/D {hit_a}/{draws}, angle {hit_g}/{draws}; σ(a/D) {typical:.2e}, spread {spread:.2e}");
     assert!((0.6..=1.6).contains(&(typical / spread)), "σ(a/D) {typical:.2e} against a spread of {spread:.2e}");
+    // The f32 kernel on the same data (the first draw): its rounding and its looser steady-state
+    // floor (1e-4, docs/REDUCED.md §4) must move the fit by far less than the noise (1e-2 of the
+    // 1X) does. Allowed: 5 % of σ, so the precision moves no answer beyond a twentieth of its
+    // error bar (measured on the overhang case at 100 rad/s: 3e-4 σ in a/D, 2e-4 σ in angle).
+    let f32 = identify(
+        &full,
+        &["--noise", "fraction:0.01", "--add-noise", "1000", "--prior", p, "--budget", "8", "--hypotheses", h, "--precision", "f32"],
+    );
+    let (c32, c64) = (&f32["hypotheses"][0]["cracks"][0], &first["hypotheses"][0]["cracks"][0]);
+    for (key, sigma) in [("a_over_d", "a_over_d_sigma"), ("angle_deg", "angle_sigma_deg")] {
+        let (x32, x64, s) = (c32[key].as_f64().unwrap(), c64[key].as_f64().unwrap(), c64[sigma].as_f64().unwrap());
+        assert!((x32 - x64).abs() < 0.05 * s, "{key}: f32 {x32} against f64 {x64} (σ {s})");
+    }
 }
 
 #[test]

@@ -181,9 +181,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     let max_iter = range("--max-iter", a.max_iter, 1, 100)?;
     let samples = range("--record-samples", a.record_samples, 16, 1 << 24)?;
     if let Some(g) = a.gain_std {
-        if !(g.is_finite() && (0.0..=measured::MAX_GAIN_STD).contains(&g)) {
-            return Err(Error::invalid("--gain-std", g, "must be in 0..=0.5 (the std of a sensor's relative gain error)"));
-        }
+        measured::check_gain_std("--gain-std", g)?;
     }
     let rotor = super::load_model(&a.model)?;
     let prior_spec: PriorSpec = match &a.prior {

@@ -151,6 +151,15 @@ fn gain_std_of(column: &str, noise: Noise) -> f64 {
 /// The largest gain error a channel may be given (the sensor model's bound).
 pub const MAX_GAIN_STD: f64 = 0.5;
 
+/// Check a channel's gain error std `g` (`field`: the flag or JSON path that gave it).
+pub fn check_gain_std(field: &str, g: f64) -> Result<()> {
+    if g.is_finite() && (0.0..=MAX_GAIN_STD).contains(&g) {
+        Ok(())
+    } else {
+        Err(bad(field, g, &format!("must be in [0, {MAX_GAIN_STD}] (the std of the sensor's relative gain error)")))
+    }
+}
+
 fn bad(field: impl Into<String>, value: impl ToString, why: &str) -> Error {
     Error::invalid(field, value, why.to_string())
 }
@@ -191,9 +200,7 @@ fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
                     "must be > 0 (the std of the real and imaginary parts of each harmonic, channel units)",
                 ));
             }
-            if !(c.gain_std.is_finite() && (0.0..=MAX_GAIN_STD).contains(&c.gain_std)) {
-                return Err(bad(format!("{at}.gain_std"), c.gain_std, "must be in [0, 0.5] (the std of the sensor's relative gain error)"));
-            }
+            check_gain_std(&format!("{at}.gain_std"), c.gain_std)?;
             channels.push(Channel {
                 column: name.clone(),
                 harmonics: harmonics_of(&c.amplitude, &c.phase_rad),

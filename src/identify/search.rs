@@ -1,9 +1,10 @@
 //! The search of `identify`: the healthy fit, a global stage per crack count (Owen-scrambled
 //! Sobol' candidates over the prior, each scored with the disc unbalance profiled out), a local
-//! stage (Levenberg–Marquardt from the best distinct element sets, then a scan of every
-//! crack over the other elements, refined where it fits better: [`super::scan`]), and the choice
-//! between 0, 1 and 2 cracks by the Bayesian information criterion. Every global and scan
-//! candidate is scored with the disc unbalance profiled out ([`super::profile`]).
+//! stage (Levenberg–Marquardt from the best distinct element sets, then the best fit's crack
+//! angles turned half a turn and a scan of every crack over the other elements, each refined
+//! where it fits better: [`super::scan`]), and the choice between 0, 1 and 2 cracks by the
+//! Bayesian information criterion. Every global and scan candidate is scored with the disc
+//! unbalance profiled out ([`super::profile`]).
 
 use super::fit::{refine, Fit};
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
