@@ -144,13 +144,13 @@ fn identify_finds_a_deep_crack_from_full_order_amb_signals() {
 #[test]
 fn identify_finds_a_deep_overhang_crack_from_half_a_turn_away() {
     // The study's case 5 (docs/IDENTIFY.md): a/D 0.3 at element 44 on the overhang, 300° from the
-    // keyphasor mark, at 100 rad/s through the default sensors. In this draw the refined starts
-    // settle half a turn from the truth (e42 at 120°, χ²/dof 10.5: the even harmonics are
-    // unchanged by a half turn, the odd ones flipped and the 1X taken up by the unbalance), which
-    // the angle's steps cannot leave, so the search must turn the angles; and the harmonics are
-    // steep in depth, so the scan must fit its depths between its runs (in the study's draw e44
-    // scored χ² 2 646 and 6 887 at a/D 0.35 and 0.21, against 154 at 0.30). The search before
-    // both ended at e42, 120°. The prior is narrowed to the overhang (elements 36–54) to keep
+    // keyphasor mark, at 100 rad/s through the default sensors (4 recorded revolutions here, 16
+    // in the study). In this draw the refined starts settle half a turn from the truth (e42 at
+    // 120°, χ²/dof 10.5: the even harmonics are unchanged by a half turn, the odd ones flipped
+    // and the 1X taken up by the unbalance), which the angle's steps cannot leave, so the search
+    // must turn the angles; and the harmonics are steep in depth, so the scan must fit its
+    // depths between its runs (in the study's draw e44 scored χ² 2 646 and 6 887 at a/D 0.35 and
+    // 0.21, against 154 at 0.30). The prior is narrowed to the overhang (elements 36–54) to keep
     // the test to half a minute.
     let dir = scratch("overhang");
     let mut v: Value = serde_json::from_str(&std::fs::read_to_string(rig_with(&dir, &[(44, 0.3, 300f64.to_radians())])).unwrap()).unwrap();
@@ -171,7 +171,7 @@ fn identify_finds_a_deep_overhang_crack_from_half_a_turn_away() {
     assert!((depth - 0.3).abs() / 0.3 < 0.15, "a/D {depth}");
     let angle = g["angle_deg"].as_f64().unwrap();
     assert!((angle + 60.0).abs() < 10.0, "angle {angle} against -60");
-    // χ²/dof within its 99.9 % quantile for 121 degrees of freedom (measured: 0.98).
+    // χ²/dof within about its 99.75 % quantile for 121 degrees of freedom (measured: 0.98).
     assert!(best["chi2_per_dof"].as_f64().unwrap() < 1.4, "{}", best["chi2_per_dof"]);
 }
 
@@ -222,7 +222,8 @@ fn identify_intervals_cover_the_truth_over_noise_draws() {
     // The f32 kernel on the same data (the first draw): its rounding and its looser steady-state
     // floor (1e-4, docs/REDUCED.md §4) must move the fit by far less than the noise (1e-2 of the
     // 1X) does. Allowed: 5 % of σ, so the precision moves no answer beyond a twentieth of its
-    // error bar (measured on the overhang case at 100 rad/s: 3e-4 σ in a/D, 2e-4 σ in angle).
+    // error bar (the same comparison on the study's overhang case at 100 rad/s moved a/D by 3e-4
+    // σ and the angle by 2e-4 σ).
     let f32 = identify(
         &full,
         &["--noise", "fraction:0.01", "--add-noise", "1000", "--prior", p, "--budget", "8", "--hypotheses", h, "--precision", "f32"],
@@ -240,8 +241,8 @@ fn identify_reports_a_healthy_rotor_healthy() {
     // datasets' default sensors (`--noise sensors`: white noise of 3.1e-9 m and 6.3e-5 A per
     // harmonic component, and each channel's gain error, 2 % for a probe and 0.5 % for a current
     // sensor, drawn in): BIC must prefer no crack over the one-crack fits of the noise, and the
-    // healthy fit must explain the data to the noise (χ²/dof below its 99.9 % quantile, 1.4 for
-    // 124 degrees of freedom; its median is 1.0).
+    // healthy fit must explain the data to the noise (χ²/dof below about its 99.8 % quantile,
+    // 1.4 for 124 degrees of freedom; its median is 1.0).
     let dir = scratch("healthy");
     let mut v: Value = serde_json::from_str(&std::fs::read_to_string(rig_with(&dir, &[(24, 0.2, 0.0)])).unwrap()).unwrap();
     v["speed"] = json!(100.0);

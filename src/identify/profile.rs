@@ -87,6 +87,7 @@ pub struct Scored {
     pub chi2: f64,
 }
 
+/// `c` with its unbalance set to `u + du` per disc, each clamped to the prior's eccentricity bound.
 pub fn with_unbalance(mut c: Candidate, u: &[Complex64], du: &[Complex64], prior: &Prior) -> Candidate {
     c.unbalance = u.iter().zip(du).map(|(a, b)| prior.clamp_eccentricity(a + b)).collect();
     c

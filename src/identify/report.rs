@@ -89,6 +89,9 @@ pub struct ClassOut {
     pub global_candidates: usize,
     /// Global candidates that diverged or touched down.
     pub global_failed: usize,
+    /// Runs of the local stage's scans, half turns and two-crack starts that diverged or
+    /// touched down.
+    pub scan_failed: usize,
     /// Best profiled χ² of the global stage.
     pub global_best_chi2: Option<f64>,
     /// Best χ² after refinement.
@@ -280,6 +283,7 @@ pub fn report(
                 n_cracks: cl.cracks,
                 global_candidates: cl.global,
                 global_failed: cl.failed,
+                scan_failed: cl.scan_failed,
                 global_best_chi2: cl.global_best_chi2.is_finite().then_some(cl.global_best_chi2),
                 best_chi2: mine.iter().map(|c| c.chi2).min_by(f64::total_cmp),
                 best_bic: mine.iter().map(|c| c.bic).min_by(f64::total_cmp),
@@ -338,14 +342,15 @@ pub fn render(r: &Report) -> String {
         r.precision
     ));
     s.push_str(&format!("verdict: {verdict} (lowest BIC)\n\n"));
-    s.push_str("count  global  failed  best chi2   best BIC\n");
+    s.push_str("count  global  failed  scan failed  best chi2   best BIC\n");
     for c in &r.classes {
         let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.1}"));
         s.push_str(&format!(
-            "{:>5}  {:>6}  {:>6}  {:>9}  {:>9}\n",
+            "{:>5}  {:>6}  {:>6}  {:>11}  {:>9}  {:>9}\n",
             c.n_cracks,
             c.global_candidates,
             c.global_failed,
+            c.scan_failed,
             f(c.best_chi2),
             f(c.best_bic)
         ));

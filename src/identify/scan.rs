@@ -9,9 +9,10 @@
 //! study's overhang case (e44, a/D 0.30, 100 rad/s) the element scored χ² 2 646 at a/D 0.35 and
 //! 6 887 at 0.21, while at the true depth it refines to 154: a depth grid affordable per element
 //! steps over the valley and the element is never refined. The harmonics themselves are smooth
-//! in ln(a/D), so a quadratic through three runs predicts them between; the unbalance is profiled
-//! at each interpolated depth ([`Sensitivity::profile`]) and the families best by the predicted
-//! χ² are run once more at their predicted depth, so every score that ranks a start is a run's.
+//! in ln(a/D), so a quadratic through three runs predicts them between (and a little beyond:
+//! [`REACH`]); the unbalance is profiled at each interpolated depth ([`Sensitivity::profile`])
+//! and the families best by the predicted χ² are run once more at their predicted depth, so
+//! every score that ranks a start is a run's.
 
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::{Measured, ORDERS};
@@ -35,7 +36,10 @@ pub struct Family {
 /// Points of the interpolated depth line per family (in ln a/D across the interpolation range).
 const LINE_POINTS: usize = 41;
 
-/// How far beyond its outer run depths a family's quadratic is trusted, as a factor on a/D.
+/// How far beyond its outer run depths a family's quadratic is followed, as a factor on a/D: a
+/// valley just outside the runs (a crack much deeper or shallower than the one it moved from)
+/// is still found, and no farther, where a quadratic in ln(a/D) has nothing to stand on. Every
+/// predicted depth is run before it ranks anything.
 const REACH: f64 = 1.5;
 
 impl Family {
@@ -53,15 +57,20 @@ impl Family {
     }
 }
 
+/// Priors narrower than this ratio hi/lo are run at one depth, their middle: nodes closer than
+/// that would make the quadratic's weights amplify the runs' settling noise.
+const NARROWEST: f64 = 1.05;
+
 /// Three run depths around `a`: a × 0.6, 1 and 1.6, the centre moved so that all three lie in
-/// the prior [lo, hi] where it is that wide, else lo, √(lo hi) and hi; one depth where lo = hi.
+/// the prior [lo, hi] where it is that wide, else lo, √(lo hi) and hi; one depth, √(lo hi),
+/// where the prior is narrower than [`NARROWEST`].
 fn depths(a: f64, lo: f64, hi: f64) -> Vec<f64> {
-    if hi <= lo * (1.0 + 1e-9) {
-        return vec![lo];
+    if hi < lo * NARROWEST {
+        return vec![(lo * hi).sqrt()];
     }
-    if hi / lo >= 1.6 / 0.6 {
-        let c = a.clamp(lo / 0.6, hi / 1.6);
-        vec![0.6 * c, c, 1.6 * c]
+    if lo / 0.6 <= hi / 1.6 {
+        let c = a.max(lo / 0.6).min(hi / 1.6);
+        vec![(0.6 * c).max(lo), c, (1.6 * c).min(hi)]
     } else {
         vec![lo, (lo * hi).sqrt(), hi]
     }
@@ -92,8 +101,8 @@ fn blend(p: [&Prediction; 3], w: [f64; 3]) -> Prediction {
 
 /// The depth of least profiled χ² on the quadratic through a family's three runs, within the
 /// prior and [`REACH`] of the run depths, and that χ².
-fn line_minimum(m: &Measured, sens: &Sensitivity, prior: &Prior, a: &[f64], p: [&Prediction; 3]) -> (f64, f64) {
-    let x = [a[0].ln(), a[1].ln(), a[2].ln()];
+fn line_minimum(m: &Measured, sens: &Sensitivity, prior: &Prior, a: [f64; 3], p: [&Prediction; 3]) -> (f64, f64) {
+    let x = a.map(f64::ln);
     let lo = (a[0] / REACH).max(prior.a_over_d[0]).ln();
     let hi = (a[2] * REACH).min(prior.a_over_d[1]).ln();
     let mut best = (a[1], f64::INFINITY);
@@ -109,7 +118,8 @@ fn line_minimum(m: &Measured, sens: &Sensitivity, prior: &Prior, a: &[f64], p: [
 
 /// Run `families` and score every member; then for each family of three runs find the depth of
 /// least predicted χ² ([`line_minimum`]), and run and score the `verify` families best by it at
-/// that depth. Every scored candidate, best first.
+/// that depth, of those whose predicted χ² is below their runs' (else a run is as good). Every
+/// scored candidate, best first; and the count of runs that diverged or touched down.
 pub fn run_families(
     fw: &Forward,
     m: &Measured,
@@ -117,7 +127,7 @@ pub fn run_families(
     prior: &Prior,
     families: &[Family],
     verify: usize,
-) -> Result<Vec<Scored>> {
+) -> Result<(Vec<Scored>, usize)> {
     let members: Vec<Candidate> = families.iter().flat_map(|f| f.depths.iter().map(|&a| f.member(a))).collect();
     let preds = fw.evaluate(&members)?;
     let mut lines = Vec::new();
@@ -125,21 +135,23 @@ pub fn run_families(
     for (i, f) in families.iter().enumerate() {
         let p = &preds[at..at + f.depths.len()];
         at += f.depths.len();
-        if let [Some(p0), Some(p1), Some(p2)] = p {
-            let (a, x2) = line_minimum(m, sens, prior, &f.depths, [p0, p1, p2]);
-            // A minimum at a run depth has been run already.
-            if f.depths.iter().all(|&d| (a / d).ln().abs() > 0.02) {
+        if let (&[a0, a1, a2], [Some(p0), Some(p1), Some(p2)]) = (f.depths.as_slice(), p) {
+            let runs = [p0, p1, p2].map(|q| sens.profile(m, q).1);
+            let (a, x2) = line_minimum(m, sens, prior, [a0, a1, a2], [p0, p1, p2]);
+            if x2 < runs.into_iter().fold(f64::INFINITY, f64::min) {
                 lines.push((i, a, x2));
             }
         }
     }
-    let mut scored = score_runs(m, sens, prior, members, preds).0;
+    let (mut scored, mut failed) = score_runs(m, sens, prior, members, preds);
     lines.sort_by(|x, y| x.2.total_cmp(&y.2));
     let picked: Vec<Candidate> = lines.iter().take(verify).map(|&(i, a, _)| families[i].member(a)).collect();
     let preds = fw.evaluate(&picked)?;
-    scored.extend(score_runs(m, sens, prior, picked, preds).0);
+    let (more, f) = score_runs(m, sens, prior, picked, preds);
+    scored.extend(more);
+    failed += f;
     scored.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
-    Ok(scored)
+    Ok((scored, failed))
 }
 
 /// The element scan around a refined candidate: each crack in turn moved to every other free
@@ -160,9 +172,9 @@ pub fn scan(c: &Candidate, prior: &Prior) -> Vec<Family> {
     out
 }
 
-/// Depth around which a second crack is tried ([`second_crack`]): its families run at about
-/// a/D 0.12, 0.2 and 0.32, the depths of a crack that shows in the harmonics without dominating
-/// them.
+/// Depth around which a second crack is tried ([`second_crack`]): its families run at a/D 0.12,
+/// 0.2 and 0.32 where the prior holds them (moved into it where not), the depths of a crack that
+/// shows in the harmonics without dominating them.
 const SECOND_CRACK_DEPTH: f64 = 0.2;
 
 /// Two-crack starts from a one-crack fit `c1`: a second crack in every other element of the
@@ -203,16 +215,18 @@ mod tests {
     }
 
     /// The run depths lie in the prior, ascending, and keep the 0.6 : 1 : 1.6 spacing where the
-    /// prior is wide enough.
+    /// prior is wide enough; a prior too narrow for three is run at its middle.
     #[test]
     fn depths_stay_in_the_prior() {
-        for (a, lo, hi) in [(0.35, 0.05, 0.4), (0.02, 0.05, 0.4), (0.2, 0.05, 0.4), (0.2, 0.15, 0.25)] {
+        // (0.12, 0.32) and (0.06, 0.16): lo / 0.6 and hi / 1.6 equal but for rounding.
+        for (a, lo, hi) in [(0.35, 0.05, 0.4), (0.02, 0.05, 0.4), (0.2, 0.05, 0.4), (0.2, 0.15, 0.25), (0.2, 0.12, 0.32), (0.1, 0.06, 0.16)]
+        {
             let d = depths(a, lo, hi);
             assert_eq!(d.len(), 3);
             assert!(d[0] >= lo * (1.0 - 1e-12) && d[2] <= hi * (1.0 + 1e-12), "{d:?} outside [{lo}, {hi}]");
             assert!(d[0] < d[1] && d[1] < d[2]);
         }
         assert_eq!(depths(0.2, 0.05, 0.4), vec![0.6 * 0.2, 0.2, 1.6 * 0.2]);
-        assert_eq!(depths(0.3, 0.3, 0.3), vec![0.3]);
+        assert_eq!(depths(0.3, 0.3, 0.301), vec![(0.3_f64 * 0.301).sqrt()]);
     }
 }

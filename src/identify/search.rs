@@ -15,7 +15,7 @@ use super::scan::{run_families, scan, second_crack};
 use crate::error::{Error, Result};
 use crate::sweep::sample::{Design, Method};
 use num_complex::Complex64;
-use std::f64::consts::TAU;
+use std::f64::consts::{PI, TAU};
 use std::time::Instant;
 
 /// Search settings.
@@ -43,6 +43,9 @@ pub struct Class {
     pub global: usize,
     /// Global candidates that diverged or touched down (scored as no fit).
     pub failed: usize,
+    /// Runs of the local stage's scans, half turns and two-crack starts that diverged or
+    /// touched down (left out of the ranking; refinements count their own failures as no step).
+    pub scan_failed: usize,
     /// Best profiled χ² of the global stage.
     pub global_best_chi2: f64,
     /// The refined candidates, best first.
@@ -118,10 +121,11 @@ fn distinct(scored: &[Scored], n: usize) -> Vec<Candidate> {
 }
 
 /// Refine the best fit's neighbourhood: first its cracks' angles turned half a turn
-/// ([`turn_angles`]), then its elements: scan ([`scan`]), refine the best `o.starts` element sets
-/// of the scan not refined yet (a scan run is not refined in its angle or unbalance, so a set
-/// that scores worse than the best may still refine better), and repeat while that improves the
-/// best (at most `rounds` times).
+/// ([`turn_angles`]; the turned fit replaces the best where it is better), then its elements:
+/// scan ([`scan`]), refine the best `o.starts` element sets of the scan not refined yet (a scan
+/// run is not refined in its angle or unbalance, so a set that scores worse than the best may
+/// still refine better), and repeat while that improves the best (at most `rounds` times). The
+/// runs that failed.
 fn improve_elements(
     fw: &Forward,
     m: &Measured,
@@ -130,19 +134,22 @@ fn improve_elements(
     fits: &mut Vec<Fit>,
     o: &Options,
     rounds: usize,
-) -> Result<()> {
+) -> Result<usize> {
+    let mut turned: Vec<Candidate> = Vec::new();
+    let mut failed = 0;
     for _ in 0..rounds {
         fits.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
-        let Some(mut best) = fits.first().cloned() else { return Ok(()) };
+        let Some(mut best) = fits.first().cloned() else { return Ok(failed) };
         let mut improved = false;
-        if let Some(f) = turn_angles(fw, m, sens, prior, fits, &best.candidate, o)? {
-            if f.chi2 < best.chi2 {
-                improved = true;
-                best = f.clone();
-            }
-            fits.push(f);
+        let (turn, f) = turn_angles(fw, m, sens, prior, &mut turned, &best.candidate, o)?;
+        failed += f;
+        if let Some(t) = turn.filter(|t| t.chi2 < best.chi2) {
+            improved = true;
+            fits[0] = t.clone();
+            best = t;
         }
-        let near = run_families(fw, m, sens, prior, &scan(&best.candidate, prior), 2 * o.starts)?;
+        let (near, f) = run_families(fw, m, sens, prior, &scan(&best.candidate, prior), 2 * o.starts)?;
+        failed += f;
         let fresh: Vec<Scored> = near.into_iter().filter(|c| !fits.iter().any(|f| same_elements(&f.candidate, &c.candidate))).collect();
         for start in distinct(&fresh, o.starts) {
             if let Some(f) = refine(fw, m, prior, &start, o.max_iter)? {
@@ -155,48 +162,50 @@ fn improve_elements(
         }
     }
     fits.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
-    Ok(())
+    Ok(failed)
 }
 
-/// Two fits' angles closer than this are the same start [rad].
+/// Two starts' angles closer than this are the same start [rad]: a refinement from either ends
+/// in the same valley (the angle's σ at the study's noise is below 0.01 rad; its valleys are half
+/// a turn, π, apart).
 const SAME_ANGLE: f64 = 0.5;
 
-/// The fit `c` with some of its cracks' angles turned by π, the variant that scores best and has
-/// not been refined yet, refined. Why: turning a crack half a turn shifts its breathing by half a
-/// revolution, which leaves its even harmonics (2X, the strongest) as they are and flips the sign
-/// of its odd ones, and the unbalance takes up much of the flipped 1X; so a fit can settle half a
-/// turn from the truth, a local minimum that the angle's steps do not leave (the study's overhang
-/// crack: χ² 4 992 at 120°, 216 turned to −60° at the same element, 154 at the truth).
+/// The fit `c` with some of its cracks' angles turned by π: the variant that scores best of
+/// those not in `turned` (the turned starts already refined, which it joins), refined; and the
+/// runs that failed. Why: turning a crack half a turn shifts its breathing by half a revolution,
+/// which leaves its even harmonics (2X, the strongest) as they are and flips the sign of its odd
+/// ones, and the unbalance takes up much of the flipped 1X; so a fit can settle half a turn from
+/// the truth, a local minimum that the angle's steps do not leave (the study's overhang crack:
+/// χ² 4 992 at 120°, 216 turned to −60° at the same element, 154 at the truth).
 fn turn_angles(
     fw: &Forward,
     m: &Measured,
     sens: &Sensitivity,
     prior: &Prior,
-    fits: &[Fit],
+    turned: &mut Vec<Candidate>,
     c: &Candidate,
     o: &Options,
-) -> Result<Option<Fit>> {
+) -> Result<(Option<Fit>, usize)> {
     let n = c.cracks.len();
     let variants: Vec<Candidate> = (1..1usize << n)
         .map(|mask| {
             let mut v = c.clone();
             for (i, g) in v.cracks.iter_mut().enumerate() {
                 if mask & (1 << i) != 0 {
-                    g.angle = super::fit::wrap(g.angle + std::f64::consts::PI);
+                    g.angle = super::fit::wrap(g.angle + PI);
                 }
             }
             v
         })
-        .filter(|v| !fits.iter().any(|f| same_start(&f.candidate, v)))
+        .filter(|v| !turned.iter().any(|t| same_start(t, v)))
         .collect();
     if variants.is_empty() {
-        return Ok(None);
+        return Ok((None, 0));
     }
-    let (scored, _) = score(fw, m, sens, prior, variants)?;
-    match scored.first() {
-        Some(s) => refine(fw, m, prior, &s.candidate, o.max_iter),
-        None => Ok(None),
-    }
+    let (scored, failed) = score(fw, m, sens, prior, variants)?;
+    let Some(s) = scored.first() else { return Ok((None, failed)) };
+    turned.push(s.candidate.clone());
+    Ok((refine(fw, m, prior, &s.candidate, o.max_iter)?, failed))
 }
 
 /// True when two candidates have their cracks in the same elements at angles within
@@ -234,7 +243,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
     let mut classes = Vec::new();
     if prior.cracks.contains(&0) {
         let fits = refine(fw, m, prior, &healthy, o.max_iter)?.into_iter().collect();
-        classes.push(Class { cracks: 0, global: 0, failed: 0, global_best_chi2: f64::NAN, fits });
+        classes.push(Class { cracks: 0, global: 0, failed: 0, scan_failed: 0, global_best_chi2: f64::NAN, fits });
     }
     let healthy_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
@@ -251,6 +260,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
     let mut one_crack: Vec<Candidate> = Vec::new();
     for (n, count, failed, s) in scored {
         let mut starts = distinct(&s, o.starts);
+        let mut scan_failed = 0;
         if n == 2 {
             // A second crack added to each of the best [`ONE_CRACK_SEEDS`] one-crack fits (in
             // distinct elements), anywhere: cracks that are small against the shaft add their
@@ -260,7 +270,8 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
             // between them). Twice as many of these starts are refined per seed as from the
             // global design.
             for c1 in &one_crack {
-                let added = run_families(fw, m, &sens, prior, &second_crack(c1, prior), 2 * o.starts)?;
+                let (added, f) = run_families(fw, m, &sens, prior, &second_crack(c1, prior), 2 * o.starts)?;
+                scan_failed += f;
                 for c in distinct(&added, 2 * o.starts) {
                     if !starts.iter().any(|x| same_elements(x, &c)) {
                         starts.push(c);
@@ -272,12 +283,12 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
         for start in starts {
             fits.extend(refine(fw, m, prior, &start, o.max_iter)?);
         }
-        improve_elements(fw, m, &sens, prior, &mut fits, o, 3)?;
+        scan_failed += improve_elements(fw, m, &sens, prior, &mut fits, o, 3)?;
         if n == 1 {
             one_crack = fits.iter().take(ONE_CRACK_SEEDS).map(|f| f.candidate.clone()).collect();
         }
         let global_best_chi2 = s.first().map_or(f64::INFINITY, |x| x.chi2);
-        classes.push(Class { cracks: n, global: count, failed, global_best_chi2, fits });
+        classes.push(Class { cracks: n, global: count, failed, scan_failed, global_best_chi2, fits });
     }
     let mut hypotheses = Vec::new();
     for h in &o.hypotheses {
