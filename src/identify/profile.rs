@@ -97,31 +97,35 @@ pub fn with_unbalance(mut c: Candidate, u: &[Complex64], du: &[Complex64], prior
 /// diverged or touched down.
 pub fn score(fw: &Forward, m: &Measured, sens: &Sensitivity, prior: &Prior, cands: Vec<Candidate>) -> Result<(Vec<Scored>, usize)> {
     let preds = fw.evaluate(&cands)?;
-    let (mut out, failed) = score_runs(m, sens, prior, cands, preds);
-    out.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
-    Ok((out, failed))
+    Ok(ranked(score_runs(m, sens, prior, cands, &preds)))
 }
 
 /// Score candidates already run (`preds[i]` is `cands[i]`'s, `None` where it failed): each
-/// unbalance profiled, in the candidates' order; and the count that failed.
+/// unbalance profiled, in the candidates' order (`None` where the run failed).
 pub fn score_runs(
     m: &Measured,
     sens: &Sensitivity,
     prior: &Prior,
     cands: Vec<Candidate>,
-    preds: Vec<Option<Prediction>>,
-) -> (Vec<Scored>, usize) {
-    let mut failed = 0;
-    let mut out = Vec::new();
-    for (c, p) in cands.into_iter().zip(preds) {
-        match p {
-            Some(p) => {
-                let (du, x2) = sens.profile(m, &p);
+    preds: &[Option<Prediction>],
+) -> Vec<Option<Scored>> {
+    cands
+        .into_iter()
+        .zip(preds)
+        .map(|(c, p)| {
+            p.as_ref().map(|p| {
+                let (du, x2) = sens.profile(m, p);
                 let u = c.unbalance.clone();
-                out.push(Scored { candidate: with_unbalance(c, &u, &du, prior), chi2: x2 });
-            }
-            None => failed += 1,
-        }
-    }
+                Scored { candidate: with_unbalance(c, &u, &du, prior), chi2: x2 }
+            })
+        })
+        .collect()
+}
+
+/// The scored runs best first, and the count that failed.
+pub fn ranked(runs: Vec<Option<Scored>>) -> (Vec<Scored>, usize) {
+    let failed = runs.iter().filter(|r| r.is_none()).count();
+    let mut out: Vec<Scored> = runs.into_iter().flatten().collect();
+    out.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
     (out, failed)
 }

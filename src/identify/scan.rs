@@ -17,7 +17,7 @@
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::{Measured, ORDERS};
 use super::prior::Prior;
-use super::profile::{score_runs, Scored, Sensitivity};
+use super::profile::{ranked, score_runs, Scored, Sensitivity};
 use crate::error::Result;
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -130,28 +130,25 @@ pub fn run_families(
 ) -> Result<(Vec<Scored>, usize)> {
     let members: Vec<Candidate> = families.iter().flat_map(|f| f.depths.iter().map(|&a| f.member(a))).collect();
     let preds = fw.evaluate(&members)?;
+    let runs = score_runs(m, sens, prior, members, &preds);
     let mut lines = Vec::new();
     let mut at = 0;
     for (i, f) in families.iter().enumerate() {
-        let p = &preds[at..at + f.depths.len()];
+        let (p, r) = (&preds[at..at + f.depths.len()], &runs[at..at + f.depths.len()]);
         at += f.depths.len();
         if let (&[a0, a1, a2], [Some(p0), Some(p1), Some(p2)]) = (f.depths.as_slice(), p) {
-            let runs = [p0, p1, p2].map(|q| sens.profile(m, q).1);
             let (a, x2) = line_minimum(m, sens, prior, [a0, a1, a2], [p0, p1, p2]);
-            if x2 < runs.into_iter().fold(f64::INFINITY, f64::min) {
+            if x2 < r.iter().flatten().map(|s| s.chi2).fold(f64::INFINITY, f64::min) {
                 lines.push((i, a, x2));
             }
         }
     }
-    let (mut scored, mut failed) = score_runs(m, sens, prior, members, preds);
     lines.sort_by(|x, y| x.2.total_cmp(&y.2));
     let picked: Vec<Candidate> = lines.iter().take(verify).map(|&(i, a, _)| families[i].member(a)).collect();
     let preds = fw.evaluate(&picked)?;
-    let (more, f) = score_runs(m, sens, prior, picked, preds);
-    scored.extend(more);
-    failed += f;
-    scored.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
-    Ok((scored, failed))
+    let mut all = runs;
+    all.extend(score_runs(m, sens, prior, picked, &preds));
+    Ok(ranked(all))
 }
 
 /// The element scan around a refined candidate: each crack in turn moved to every other free
