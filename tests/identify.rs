@@ -271,6 +271,16 @@ fn identify_reports_a_healthy_rotor_healthy() {
         let (g, s) = (f["gain"].as_f64().unwrap(), f["gain_std"].as_f64().unwrap());
         assert!(s > 0.0 && (g - 1.0).abs() <= 3.5 * s, "{}: gain {g} with prior σ {s}", f["column"]);
     }
+    // `--channels all` under the sensor model: the disc probe's three channels join the eight
+    // AMB ones, and node_torsion, which no sensor models (so it has no noise level), is left out
+    // and named; asked for by name, it is refused, naming it.
+    let all = identify(&full, &[noise.as_slice(), &["--channels", "all", "--prior", none.to_str().unwrap(), "--budget", "8"]].concat());
+    assert_eq!(all["channels"].as_array().unwrap().len(), 11, "{}", all["channels"]);
+    assert_eq!(all["channels_left_out"], json!(["node_torsion"]));
+    assert_eq!(all["data"], 11 * 16);
+    let out = bin().arg("identify").arg("--measured").arg(&full).args(noise).args(["--channels", "amb0_y,node_torsion"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("channels.node_torsion"), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]

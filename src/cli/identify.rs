@@ -48,7 +48,8 @@ pub struct IdentifyArgs {
     #[arg(long, default_value_t = 12)]
     pub max_iter: i64,
     /// Channels fitted: `amb` (AMB probes and coil currents: what a machine has), `all` (with the
-    /// node channels), or a comma-separated list of columns (amb0_y, amb1_current_z, node_y, …).
+    /// node channels; those without noise levels left out and named, as `node_torsion` under
+    /// `--noise sensors`), or a comma-separated list of columns (amb0_y, amb1_current_z, node_y, …).
     #[arg(long, default_value = "amb")]
     pub channels: String,
     /// Noise of inputs that carry none: `sensors` (the datasets' default sensor model) or
@@ -203,6 +204,8 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
         }
     }
     let mut m = m.expect("clap requires --measured");
+    // `all`: every channel with noise levels; the others are named in the report.
+    let left_out = if a.channels == "all" { m.drop_noiseless() } else { Vec::new() };
     m.select(&*channel_filter(&a.channels, rotor.spec.ambs.len())?, "--channels")?;
     // Inputs never become outputs; targets checked before any run.
     let mut inputs = a.measured.clone();
@@ -237,7 +240,8 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     let fw = Forward::new(&rotor, &prior, &m, &eng, precision)?;
     let opts = Options { budget, seed: a.seed, starts, max_iter, hypotheses };
     let s = search(&fw, &m, &prior, rotor.spec.discs.len(), &opts)?;
-    let r = report(&fw, &m, &prior, &rotor, &s, &eng.describe(), precision.as_str(), t0.elapsed().as_secs_f64());
+    let mut r = report(&fw, &m, &prior, &rotor, &s, &eng.describe(), precision.as_str(), t0.elapsed().as_secs_f64());
+    r.channels_left_out = left_out;
     let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))? + "\n";
     match &target {
         Target::Stdout => {}

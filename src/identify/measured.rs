@@ -355,6 +355,23 @@ fn check(speeds: &[Speed], what: &str) -> Result<()> {
 }
 
 impl Measured {
+    /// Leave out the channels with a fitted harmonic without noise (σ = 0 or not finite: no
+    /// sensor model gives one, as for `node_torsion` under `--noise sensors`, or a fraction of a
+    /// 1X that is zero), and the columns left out, once each, in order.
+    pub fn drop_noiseless(&mut self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for s in &mut self.speeds {
+            s.channels.retain(|c| {
+                let weighted = c.sigma.iter().skip(1).all(|x| x.is_finite() && *x > 0.0);
+                if !weighted && !out.contains(&c.column) {
+                    out.push(c.column.clone());
+                }
+                weighted
+            });
+        }
+        out
+    }
+
     /// Keep only the channels `keep` says (by column name); an error when none is left, or when a
     /// kept channel has a harmonic without noise (σ = 0 gives it infinite weight).
     pub fn select(&mut self, keep: &dyn Fn(&str) -> bool, flag: &str) -> Result<()> {
@@ -368,7 +385,7 @@ impl Measured {
                     return Err(bad(
                         format!("speeds[{i}].channels.{}", c.column),
                         "noise 0",
-                        "every fitted harmonic needs a noise > 0 (a channel without 1X has no fraction noise: use --noise sensors, or leave it out with --channels)",
+                        "every fitted harmonic needs a noise > 0 (no sensor model gives node_torsion one, and a channel without 1X has no fraction noise): leave it out with --channels, where `all` leaves out such channels",
                     ));
                 }
             }

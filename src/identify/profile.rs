@@ -2,10 +2,10 @@
 //! complex eccentricity u = e e^{iβ} (a time shift of the unbalance force turns the response's
 //! phase by β), so X_1X(u + Δu) ≈ X_1X(u) + Σ_d H_d Δu_d with H_d the healthy model's response to
 //! a unit u at disc d. A candidate is run once; the Δu that best fits the 1X residual is then
-//! solved in closed form and its χ² is the candidate's score ([`score`]). The local stage fits u
-//! with the rest.
+//! solved in closed form and its χ² is the candidate's score ([`Problem::score`]). The local
+//! stage fits u with the rest.
 
-use super::fit::{chi2, residuals, residuals_and_gains};
+use super::fit::{chi2, refine, residuals, residuals_and_gains, Fit};
 use super::forward::{Candidate, Forward, Prediction};
 use super::measured::Measured;
 use super::prior::Prior;
@@ -93,33 +93,47 @@ pub fn with_unbalance(mut c: Candidate, u: &[Complex64], du: &[Complex64], prior
     c
 }
 
-/// Score candidates: run them, profile the unbalance; sorted best first, and the count that
-/// diverged or touched down.
-pub fn score(fw: &Forward, m: &Measured, sens: &Sensitivity, prior: &Prior, cands: Vec<Candidate>) -> Result<(Vec<Scored>, usize)> {
-    let preds = fw.evaluate(&cands)?;
-    Ok(ranked(score_runs(m, sens, prior, cands, &preds)))
+/// What every run of the search is scored against: the forward model, the measurement, the
+/// unbalance sensitivity and the prior.
+pub struct Problem<'a> {
+    /// The forward model (the ensemble engine).
+    pub fw: &'a Forward<'a>,
+    /// The measured harmonics.
+    pub m: &'a Measured,
+    /// The healthy model's unbalance sensitivity.
+    pub sens: &'a Sensitivity,
+    /// The prior searched.
+    pub prior: &'a Prior,
 }
 
-/// Score candidates already run (`preds[i]` is `cands[i]`'s, `None` where it failed): each
-/// unbalance profiled, in the candidates' order (`None` where the run failed).
-pub fn score_runs(
-    m: &Measured,
-    sens: &Sensitivity,
-    prior: &Prior,
-    cands: Vec<Candidate>,
-    preds: &[Option<Prediction>],
-) -> Vec<Option<Scored>> {
-    cands
-        .into_iter()
-        .zip(preds)
-        .map(|(c, p)| {
-            p.as_ref().map(|p| {
-                let (du, x2) = sens.profile(m, p);
-                let u = c.unbalance.clone();
-                Scored { candidate: with_unbalance(c, &u, &du, prior), chi2: x2 }
+impl Problem<'_> {
+    /// Score candidates: run them, profile the unbalance; sorted best first, and the count that
+    /// diverged or touched down.
+    pub fn score(&self, cands: Vec<Candidate>) -> Result<(Vec<Scored>, usize)> {
+        let preds = self.fw.evaluate(&cands)?;
+        Ok(ranked(self.score_runs(cands, &preds)))
+    }
+
+    /// Score candidates already run (`preds[i]` is `cands[i]`'s, `None` where it failed): each
+    /// unbalance profiled, in the candidates' order (`None` where the run failed).
+    pub fn score_runs(&self, cands: Vec<Candidate>, preds: &[Option<Prediction>]) -> Vec<Option<Scored>> {
+        cands
+            .into_iter()
+            .zip(preds)
+            .map(|(c, p)| {
+                p.as_ref().map(|p| {
+                    let (du, x2) = self.sens.profile(self.m, p);
+                    let u = c.unbalance.clone();
+                    Scored { candidate: with_unbalance(c, &u, &du, self.prior), chi2: x2 }
+                })
             })
-        })
-        .collect()
+            .collect()
+    }
+
+    /// Refine `start` in its continuous parameters, its elements kept ([`refine`]).
+    pub fn refine(&self, start: &Candidate, max_iter: usize) -> Result<Option<Fit>> {
+        refine(self.fw, self.m, self.prior, start, max_iter)
+    }
 }
 
 /// The scored runs best first, and the count that failed.

@@ -134,6 +134,10 @@ pub struct Report {
     pub speeds_rad_s: Vec<f64>,
     /// Channels fitted.
     pub channels: Vec<String>,
+    /// Channels `--channels all` left out because a fitted harmonic has no noise level (no
+    /// sensor model for it, as `node_torsion` under `--noise sensors`, or a zero 1X under
+    /// `--noise fraction:F`); empty otherwise.
+    pub channels_left_out: Vec<String>,
     /// Real data fitted.
     pub data: usize,
     /// The prior searched.
@@ -308,6 +312,7 @@ pub fn report(
         noise_added: m.noise_added,
         speeds_rad_s: m.speeds.iter().map(|s| s.speed_rad_s).collect(),
         channels: m.speeds[0].channels.iter().map(|c| c.column.clone()).collect(),
+        channels_left_out: Vec::new(),
         data: n,
         prior: prior.clone(),
         backend: backend.into(),
@@ -341,6 +346,9 @@ pub fn render(r: &Report) -> String {
         r.backend,
         r.precision
     ));
+    if !r.channels_left_out.is_empty() {
+        s.push_str(&format!("left out (no noise level): {}\n", r.channels_left_out.join(", ")));
+    }
     s.push_str(&format!("verdict: {verdict} (lowest BIC)\n\n"));
     s.push_str("count  global  failed  scan failed  best chi2   best BIC\n");
     for c in &r.classes {

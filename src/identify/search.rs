@@ -2,16 +2,17 @@
 //! Sobol' candidates over the prior, each scored with the disc unbalance profiled out), a local
 //! stage (Levenberg–Marquardt from the best distinct element sets, then the best fit's crack
 //! angles turned half a turn and a scan of every crack over the other elements, each refined
-//! where it fits better: [`super::scan`]), and the choice between 0, 1 and 2 cracks by the
+//! where it fits better: [`super::scan`], [`super::family`]), and the choice between 0, 1 and 2 cracks by the
 //! Bayesian information criterion. Every global and scan candidate is scored with the disc
 //! unbalance profiled out ([`super::profile`]).
 
-use super::fit::{refine, Fit};
+use super::family::run_families;
+use super::fit::Fit;
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::Measured;
 use super::prior::Prior;
-use super::profile::{score, with_unbalance, Scored, Sensitivity, U_REF};
-use super::scan::{run_families, scan, second_crack};
+use super::profile::{with_unbalance, Problem, Scored, Sensitivity, U_REF};
+use super::scan::{scan, second_crack};
 use crate::error::{Error, Result};
 use crate::sweep::sample::{Design, Method};
 use num_complex::Complex64;
@@ -126,33 +127,25 @@ fn distinct(scored: &[Scored], n: usize) -> Vec<Candidate> {
 /// run is not refined in its angle or unbalance, so a set that scores worse than the best may
 /// still refine better), and repeat while that improves the best (at most `rounds` times). The
 /// runs that failed.
-fn improve_elements(
-    fw: &Forward,
-    m: &Measured,
-    sens: &Sensitivity,
-    prior: &Prior,
-    fits: &mut Vec<Fit>,
-    o: &Options,
-    rounds: usize,
-) -> Result<usize> {
+fn improve_elements(pb: &Problem, fits: &mut Vec<Fit>, o: &Options, rounds: usize) -> Result<usize> {
     let mut turned: Vec<Candidate> = Vec::new();
     let mut failed = 0;
     for _ in 0..rounds {
         fits.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
         let Some(mut best) = fits.first().cloned() else { return Ok(failed) };
         let mut improved = false;
-        let (turn, f) = turn_angles(fw, m, sens, prior, &mut turned, &best.candidate, o)?;
+        let (turn, f) = turn_angles(pb, &mut turned, &best.candidate, o)?;
         failed += f;
         if let Some(t) = turn.filter(|t| t.chi2 < best.chi2) {
             improved = true;
             fits[0] = t.clone();
             best = t;
         }
-        let (near, f) = run_families(fw, m, sens, prior, &scan(&best.candidate, prior), 2 * o.starts)?;
+        let (near, f) = run_families(pb, &scan(&best.candidate, pb.prior), 2 * o.starts)?;
         failed += f;
         let fresh: Vec<Scored> = near.into_iter().filter(|c| !fits.iter().any(|f| same_elements(&f.candidate, &c.candidate))).collect();
         for start in distinct(&fresh, o.starts) {
-            if let Some(f) = refine(fw, m, prior, &start, o.max_iter)? {
+            if let Some(f) = pb.refine(&start, o.max_iter)? {
                 improved |= f.chi2 < best.chi2;
                 fits.push(f);
             }
@@ -177,15 +170,7 @@ const SAME_ANGLE: f64 = 0.5;
 /// ones, and the unbalance takes up much of the flipped 1X; so a fit can settle half a turn from
 /// the truth, a local minimum that the angle's steps do not leave (the study's overhang crack:
 /// χ² 4 992 at 120°, 216 turned to −60° at the same element, 154 at the truth).
-fn turn_angles(
-    fw: &Forward,
-    m: &Measured,
-    sens: &Sensitivity,
-    prior: &Prior,
-    turned: &mut Vec<Candidate>,
-    c: &Candidate,
-    o: &Options,
-) -> Result<(Option<Fit>, usize)> {
+fn turn_angles(pb: &Problem, turned: &mut Vec<Candidate>, c: &Candidate, o: &Options) -> Result<(Option<Fit>, usize)> {
     let n = c.cracks.len();
     let variants: Vec<Candidate> = (1..1usize << n)
         .map(|mask| {
@@ -202,10 +187,10 @@ fn turn_angles(
     if variants.is_empty() {
         return Ok((None, 0));
     }
-    let (scored, failed) = score(fw, m, sens, prior, variants)?;
+    let (scored, failed) = pb.score(variants)?;
     let Some(s) = scored.first() else { return Ok((None, failed)) };
     turned.push(s.candidate.clone());
-    Ok((refine(fw, m, prior, &s.candidate, o.max_iter)?, failed))
+    Ok((pb.refine(&s.candidate, o.max_iter)?, failed))
 }
 
 /// True when two candidates have their cracks in the same elements at angles within
@@ -238,11 +223,12 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
     })?;
     let sens = Sensitivity::new(&preds[0], &preds[1..]);
     let (u_hat, _) = sens.profile(m, &preds[0]);
+    let pb = Problem { fw, m, sens: &sens, prior };
     let zero = vec![Complex64::new(0.0, 0.0); nd];
     let healthy = with_unbalance(runs[0].clone(), &zero, &u_hat, prior);
     let mut classes = Vec::new();
     if prior.cracks.contains(&0) {
-        let fits = refine(fw, m, prior, &healthy, o.max_iter)?.into_iter().collect();
+        let fits = pb.refine(&healthy, o.max_iter)?.into_iter().collect();
         classes.push(Class { cracks: 0, global: 0, failed: 0, scan_failed: 0, global_best_chi2: f64::NAN, fits });
     }
     let healthy_s = t0.elapsed().as_secs_f64();
@@ -252,7 +238,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
     let mut scored = Vec::new();
     for &n in &counts {
         let count = (o.budget * n / weight.max(1)).max(1);
-        let (s, failed) = score(fw, m, &sens, prior, design(prior, n, count, o.seed, &u_hat))?;
+        let (s, failed) = pb.score(design(prior, n, count, o.seed, &u_hat))?;
         scored.push((n, count, failed, s));
     }
     let global_s = t1.elapsed().as_secs_f64();
@@ -270,7 +256,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
             // between them). Twice as many of these starts are refined per seed as from the
             // global design.
             for c1 in &one_crack {
-                let (added, f) = run_families(fw, m, &sens, prior, &second_crack(c1, prior), 2 * o.starts)?;
+                let (added, f) = run_families(&pb, &second_crack(c1, prior), 2 * o.starts)?;
                 scan_failed += f;
                 for c in distinct(&added, 2 * o.starts) {
                     if !starts.iter().any(|x| same_elements(x, &c)) {
@@ -281,9 +267,9 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
         }
         let mut fits: Vec<Fit> = Vec::new();
         for start in starts {
-            fits.extend(refine(fw, m, prior, &start, o.max_iter)?);
+            fits.extend(pb.refine(&start, o.max_iter)?);
         }
-        scan_failed += improve_elements(fw, m, &sens, prior, &mut fits, o, 3)?;
+        scan_failed += improve_elements(&pb, &mut fits, o, 3)?;
         if n == 1 {
             one_crack = fits.iter().take(ONE_CRACK_SEEDS).map(|f| f.candidate.clone()).collect();
         }
@@ -293,7 +279,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
     let mut hypotheses = Vec::new();
     for h in &o.hypotheses {
         let start = with_unbalance(h.clone(), &zero, &u_hat, prior);
-        hypotheses.push(refine(fw, m, prior, &start, o.max_iter)?);
+        hypotheses.push(pb.refine(&start, o.max_iter)?);
     }
     Ok(Search { classes, hypotheses, healthy_s, global_s, local_s: t2.elapsed().as_secs_f64() })
 }
