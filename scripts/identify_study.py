@@ -5,7 +5,7 @@ never the reduced model that identify fits), noise drawn in (seeded), identified
 channels alone; the true configuration is refined too (`--hypotheses`), so a wrong answer is told
 apart as a search failure (the truth fits better) or an ambiguity of the data (it does not).
 
-Usage: scripts/identify_study.py [--bin target/release/rotorsweep] [--speed 18.1]
+Usage: scripts/identify_study.py [--bin target/release/rotorsweep] [--speed 18.1[,60,...]]
        [--noise fraction:0.01] [--record-revs 4] [--budget 384] [--channels amb] [--out DIR]
        [--cases 0,3,...]
        scripts/identify_study.py --coverage N [--case I] ...
@@ -61,20 +61,25 @@ def model(cracks, unbalance, speed):
 
 
 def measure(a, i):
-    """Model, full-order measurement and truth hypothesis of case i; returns their paths."""
+    """Models, full-order measurements (one per speed) and truth hypothesis of case i; returns
+    the measurements' `--measured` arguments and the hypothesis' path."""
     name, cracks, unbalance = CASES[i]
-    rig, _ = model(cracks, unbalance, a.speed)
-    mpath = os.path.join(a.out, f"{i:02d}-model.json")
-    json.dump(rig, open(mpath, "w"), indent=1)
-    full = os.path.join(a.out, f"{i:02d}-full.json")
-    sim = subprocess.run([a.bin, "simulate", "--model", mpath, "--record-revs", str(a.record_revs), "--json"],
-                         capture_output=True, text=True)
-    if sim.returncode != 0:
-        sys.exit(f"case {i}: simulate failed: {sim.stderr}")
-    open(full, "w").write(sim.stdout)
+    args = []
+    for k, speed in enumerate(a.speeds):
+        rig, _ = model(cracks, unbalance, speed)
+        tag = f"{i:02d}" + (f"-{speed:g}" if len(a.speeds) > 1 else "")
+        mpath = os.path.join(a.out, f"{tag}-model.json")
+        json.dump(rig, open(mpath, "w"), indent=1)
+        full = os.path.join(a.out, f"{tag}-full.json")
+        sim = subprocess.run([a.bin, "simulate", "--model", mpath, "--record-revs", str(a.record_revs), "--json"],
+                             capture_output=True, text=True)
+        if sim.returncode != 0:
+            sys.exit(f"case {i}: simulate failed at {speed} rad/s: {sim.stderr}")
+        open(full, "w").write(sim.stdout)
+        args += ["--measured", full]
     hyp = os.path.join(a.out, f"{i:02d}-truth.json")
     json.dump([{"cracks": [{"element": e, "a_over_d": g, "angle_deg": ang} for e, g, ang in cracks]}], open(hyp, "w"))
-    return full, hyp
+    return args, hyp
 
 
 def coverage(a):
@@ -88,7 +93,7 @@ def coverage(a):
     lines = []
     for seed in range(a.coverage):
         rep = os.path.join(a.out, f"coverage-{seed:03d}.json")
-        r = subprocess.run([a.bin, "identify", "--measured", full, "--noise", a.noise, "--add-noise", str(1000 + seed),
+        r = subprocess.run([a.bin, "identify", *full, "--noise", a.noise, "--add-noise", str(1000 + seed),
                             "--prior", prior, "--budget", "8", "--hypotheses", hyp, "--json", "--out", rep],
                            capture_output=True, text=True)
         if r.returncode != 0:
@@ -115,7 +120,8 @@ def coverage(a):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default=os.path.join(HERE, "..", "target", "release", "rotorsweep"))
-    ap.add_argument("--speed", type=float, default=18.1)
+    ap.add_argument("--speed", default="18.1",
+                    help="speed [rad/s], or comma-separated speeds measured together (each its own record)")
     ap.add_argument("--noise", default="fraction:0.01")
     ap.add_argument("--record-revs", type=int, default=4,
                     help="recorded revolutions of the measurement (N = 512 x this for --noise sensors)")
@@ -126,6 +132,7 @@ def main():
     ap.add_argument("--coverage", type=int, default=0)
     ap.add_argument("--case", type=int, default=6)
     a = ap.parse_args()
+    a.speeds = [float(x) for x in a.speed.split(",")]
     os.makedirs(a.out, exist_ok=True)
     if a.coverage:
         return coverage(a)
@@ -139,7 +146,7 @@ def main():
         rep = os.path.join(a.out, f"{i:02d}-identify.json")
         t0 = time.time()
         idf = subprocess.run(
-            [a.bin, "identify", "--measured", full, "--noise", a.noise, "--add-noise", str(100 + i), "--budget", str(a.budget),
+            [a.bin, "identify", *full, "--noise", a.noise, "--add-noise", str(100 + i), "--budget", str(a.budget),
              "--channels", a.channels, "--hypotheses", hyp, "--json", "--out", rep],
             capture_output=True, text=True)
         if idf.returncode != 0:

@@ -12,9 +12,16 @@
 //! [`REACH`]); the unbalance is profiled at each interpolated depth ([`Sensitivity::profile`])
 //! and the families best by the predicted χ² are run once more at their predicted depth, so
 //! every score that ranks a start is a run's.
+//!
+//! A family moved from a crack elsewhere is also **matched** ([`Reference`]): a crack where the
+//! shaft bends little needs a much deeper crack for the same harmonics than one where it bends
+//! much (beside MB1 at 100 rad/s, e9 at a/D 0.3 and e18 at 0.075 give the same AMB signals), so a
+//! family centred on the depth it moved from can miss its valley by a factor of four. Its runs
+//! give the strength of its signature against the depth; where that strength reaches the moved
+//! crack's own outside the family's reach, a second family is run there.
 
 use super::forward::{Candidate, Prediction};
-use super::measured::ORDERS;
+use super::measured::{Measured, ORDERS};
 use super::prior::Prior;
 use super::profile::{ranked, Problem, Scored};
 use crate::error::Result;
@@ -29,6 +36,53 @@ pub struct Family {
     crack: usize,
     /// The run depths a/D, ascending (one, or three for interpolation).
     depths: Vec<f64>,
+    /// The index of its [`Reference`] in those given to [`run_families`], where it is matched.
+    reference: Option<usize>,
+}
+
+/// What a family moved from another crack is matched against: the candidate without the moved
+/// crack, run, and the moved crack's signature strength ([`strength`]) in the fit it moved from.
+pub struct Reference {
+    /// The prediction without the moved crack (the other cracks and the unbalance kept).
+    pub without: Prediction,
+    /// The moved crack's signature strength [-].
+    pub strength: f64,
+}
+
+/// The strength of a crack's signature: the noise-weighted norm of what prediction `p` adds to
+/// `q` in 2X…8X (the orders that a crack makes and the unbalance does not),
+/// √(Σ |p_k − q_k|² / σ_k²) over speeds, channels and k ≥ 2 [-].
+pub fn strength(m: &Measured, p: &Prediction, q: &Prediction) -> f64 {
+    let mut s = 0.0;
+    for (sp, (ps, qs)) in m.speeds.iter().zip(p.iter().zip(q)) {
+        for (ch, (pc, qc)) in sp.channels.iter().zip(ps.iter().zip(qs)) {
+            for k in 2..ORDERS {
+                s += (pc[k] - qc[k]).norm_sqr() / (ch.sigma[k] * ch.sigma[k]);
+            }
+        }
+    }
+    s.sqrt()
+}
+
+/// Least growth of a family's signature strength with depth, d ln s / d ln(a/D), for a matched
+/// depth to be read off it: a crack's flexibility grows about as (a/D)² or faster (crack-mechanics
+/// §3), so a slower growth means the runs' differences are settling noise, not the crack.
+const MIN_SLOPE: f64 = 0.5;
+
+/// The depth at which the line through (ln a_j, ln s_j), fitted by least squares, reaches
+/// `target`; `None` where it grows slower than [`MIN_SLOPE`] or a strength is not positive.
+fn matched_depth(a: &[f64], s: &[f64], target: f64) -> Option<f64> {
+    if target <= 0.0 || s.iter().any(|&s| !(s > 0.0)) {
+        return None;
+    }
+    let n = a.len() as f64;
+    let x: Vec<f64> = a.iter().map(|a| a.ln()).collect();
+    let y: Vec<f64> = s.iter().map(|s| s.ln()).collect();
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(&y).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = x.iter().map(|x| (x - mx) * (x - mx)).sum();
+    let slope = sxy / sxx;
+    (slope >= MIN_SLOPE).then(|| (mx + (target.ln() - my) / slope).exp())
 }
 
 /// Points of the interpolated depth line per family (in ln a/D across the interpolation range).
@@ -45,7 +99,17 @@ impl Family {
     pub fn new(mut base: Candidate, element: usize, a: f64, prior: &Prior) -> Family {
         base.cracks.sort_by_key(|g| g.element);
         let crack = base.cracks.iter().position(|g| g.element == element).expect("the varied crack is in the candidate");
-        Family { base, crack, depths: depths(a, prior.a_over_d[0], prior.a_over_d[1]) }
+        Family { base, crack, depths: depths(a, prior.a_over_d[0], prior.a_over_d[1]), reference: None }
+    }
+
+    /// The family matched against reference `r` (see [`Reference`]).
+    pub fn matched(self, r: usize) -> Family {
+        Family { reference: Some(r), ..self }
+    }
+
+    /// The same candidate's family around depth `a`, not matched again.
+    fn recentred(&self, a: f64, prior: &Prior) -> Family {
+        Family { base: self.base.clone(), crack: self.crack, depths: depths(a, prior.a_over_d[0], prior.a_over_d[1]), reference: None }
     }
 
     fn member(&self, a: f64) -> Candidate {
@@ -123,34 +187,59 @@ fn line_minimum(pb: &Problem, a: &[f64], p: &[&Prediction]) -> (f64, f64) {
 }
 
 /// Run `families` and score every member; then for each family of three runs (or two, where
-/// one failed) find the depth of least predicted χ² ([`line_minimum`]), and run and score the
-/// `verify` families best by it at that depth, of those whose predicted χ² is below their runs'
-/// (else a run is as good). Every scored candidate, best first; and the count of runs that
-/// diverged or touched down.
-pub fn run_families(pb: &Problem, families: &[Family], verify: usize) -> Result<(Vec<Scored>, usize)> {
+/// one failed) find the depth of least predicted χ² ([`line_minimum`]). A matched family whose
+/// signature strength reaches its reference's at a depth beyond its reach ([`matched_depth`],
+/// within the prior) is run again around that depth, and interpolated alike. The `verify`
+/// families best by the predicted χ², of those whose predicted χ² is below their runs' (else a
+/// run is as good), are run and scored at their predicted depth. Every scored candidate, best
+/// first; and the count of runs that diverged or touched down.
+pub fn run_families(pb: &Problem, families: &[Family], refs: &[Option<Reference>], verify: usize) -> Result<(Vec<Scored>, usize)> {
+    let (mut runs, mut lines, again) = run_lines(pb, families, refs)?;
+    let (more, more_lines, _) = run_lines(pb, &again, &[])?;
+    runs.extend(more);
+    lines.extend(more_lines);
+    lines.sort_by(|x, y| x.1.total_cmp(&y.1));
+    let picked: Vec<Candidate> = lines.into_iter().take(verify).map(|(c, _)| c).collect();
+    let preds = pb.fw.evaluate(&picked)?;
+    runs.extend(pb.score_runs(picked, &preds));
+    Ok(ranked(runs))
+}
+
+/// A candidate at a family's predicted depth, and its predicted χ².
+type Line = (Candidate, f64);
+
+/// One pass of [`run_families`]: every member run and scored (in order, `None` where it
+/// failed), the lines that predict better than their runs, and the matched families to run
+/// again around their matched depth.
+fn run_lines(pb: &Problem, families: &[Family], refs: &[Option<Reference>]) -> Result<(Vec<Option<Scored>>, Vec<Line>, Vec<Family>)> {
     let members: Vec<Candidate> = families.iter().flat_map(|f| f.depths.iter().map(|&a| f.member(a))).collect();
     let preds = pb.fw.evaluate(&members)?;
     let runs = pb.score_runs(members, &preds);
-    let mut lines = Vec::new();
+    let (mut lines, mut again) = (Vec::new(), Vec::new());
     let mut at = 0;
-    for (i, f) in families.iter().enumerate() {
+    for f in families {
         let n = f.depths.len();
         let (p, r) = (&preds[at..at + n], &runs[at..at + n]);
         at += n;
         let (a, p): (Vec<f64>, Vec<&Prediction>) = f.depths.iter().zip(p).filter_map(|(&a, p)| p.as_ref().map(|p| (a, p))).unzip();
-        if n == 3 && a.len() >= 2 {
-            let (a, x2) = line_minimum(pb, &a, &p);
-            if x2 < r.iter().flatten().map(|s| s.chi2).fold(f64::INFINITY, f64::min) {
-                lines.push((i, a, x2));
+        if n < 3 || a.len() < 2 {
+            continue;
+        }
+        let (best_a, x2) = line_minimum(pb, &a, &p);
+        if x2 < r.iter().flatten().map(|s| s.chi2).fold(f64::INFINITY, f64::min) {
+            lines.push((f.member(best_a), x2));
+        }
+        if let Some(rf) = f.reference.and_then(|i| refs.get(i)).and_then(Option::as_ref) {
+            let s: Vec<f64> = p.iter().map(|p| strength(pb.m, p, &rf.without)).collect();
+            let prior = pb.prior.a_over_d;
+            if let Some(am) = matched_depth(&a, &s, rf.strength).map(|x| x.clamp(prior[0], prior[1])) {
+                if am < f.depths[0] / REACH || am > f.depths[2] * REACH {
+                    again.push(f.recentred(am, pb.prior));
+                }
             }
         }
     }
-    lines.sort_by(|x, y| x.2.total_cmp(&y.2));
-    let picked: Vec<Candidate> = lines.iter().take(verify).map(|&(i, a, _)| families[i].member(a)).collect();
-    let preds = pb.fw.evaluate(&picked)?;
-    let mut all = runs;
-    all.extend(pb.score_runs(picked, &preds));
-    Ok(ranked(all))
+    Ok((runs, lines, again))
 }
 
 #[cfg(test)]
@@ -173,6 +262,20 @@ mod tests {
                 assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
             }
         }
+    }
+
+    /// On a power law s = k a^p (a crack's signature against its depth) the matched depth is
+    /// exact; a strength that does not grow gives none.
+    #[test]
+    fn matched_depth_is_exact_on_a_power_law() {
+        let a = [0.045, 0.075, 0.12];
+        let s: Vec<f64> = a.iter().map(|a: &f64| 3.0 * a.powf(2.5)).collect();
+        let target = 3.0 * 0.3_f64.powf(2.5);
+        let m = matched_depth(&a, &s, target).unwrap();
+        assert!((m - 0.3).abs() < 1e-12, "{m}");
+        assert!(matched_depth(&a[..2], &s[..2], target).is_some_and(|m| (m - 0.3).abs() < 1e-12));
+        assert_eq!(matched_depth(&a, &[1.0, 1.01, 1.02], 5.0), None);
+        assert_eq!(matched_depth(&a, &[1.0, 0.0, 2.0], 5.0), None);
     }
 
     /// The run depths lie in the prior, ascending, and keep the 0.6 : 1 : 1.6 spacing where the

@@ -8,8 +8,9 @@ use super::prior::Prior;
 use std::f64::consts::PI;
 
 /// The element scan around a refined candidate: each crack in turn moved to every other free
-/// element of the prior, its depth varied around its own (a crack farther from the bending
-/// moment's peak needs more depth for the same harmonics), the other cracks kept.
+/// element of the prior, its depth varied around its own, the other cracks kept; the family
+/// moving crack i is matched against reference i (the candidate without crack i: a crack
+/// farther from the bending moment's peak needs more depth for the same harmonics).
 pub fn scan(c: &Candidate, prior: &Prior) -> Vec<Family> {
     let mut out = Vec::new();
     for i in 0..c.cracks.len() {
@@ -19,7 +20,7 @@ pub fn scan(c: &Candidate, prior: &Prior) -> Vec<Family> {
             }
             let mut v = c.clone();
             v.cracks[i].element = e;
-            out.push(Family::new(v, e, c.cracks[i].a_over_d, prior));
+            out.push(Family::new(v, e, c.cracks[i].a_over_d, prior).matched(i));
         }
     }
     out

@@ -6,7 +6,7 @@
 //! Bayesian information criterion. Every global and scan candidate is scored with the disc
 //! unbalance profiled out ([`super::profile`]).
 
-use super::family::run_families;
+use super::family::{run_families, strength, Reference};
 use super::fit::Fit;
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::Measured;
@@ -141,7 +141,9 @@ fn improve_elements(pb: &Problem, fits: &mut Vec<Fit>, o: &Options, rounds: usiz
             fits[0] = t.clone();
             best = t;
         }
-        let (near, f) = run_families(pb, &scan(&best.candidate, pb.prior), 2 * o.starts)?;
+        let refs = references(pb, &best)?;
+        failed += refs.iter().filter(|r| r.is_none()).count();
+        let (near, f) = run_families(pb, &scan(&best.candidate, pb.prior), &refs, 2 * o.starts)?;
         failed += f;
         let fresh: Vec<Scored> = near.into_iter().filter(|c| !fits.iter().any(|f| same_elements(&f.candidate, &c.candidate))).collect();
         for start in distinct(&fresh, o.starts) {
@@ -156,6 +158,21 @@ fn improve_elements(pb: &Problem, fits: &mut Vec<Fit>, o: &Options, rounds: usiz
     }
     fits.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
     Ok(failed)
+}
+
+/// The references the scan around `best` is matched against ([`Reference`]): per crack, `best`
+/// without it, run once (`None` where that run failed), and the crack's signature strength in
+/// `best`.
+fn references(pb: &Problem, best: &Fit) -> Result<Vec<Option<Reference>>> {
+    let without: Vec<Candidate> = (0..best.candidate.cracks.len())
+        .map(|i| {
+            let mut c = best.candidate.clone();
+            c.cracks.remove(i);
+            c
+        })
+        .collect();
+    let preds = pb.fw.evaluate(&without)?;
+    Ok(preds.into_iter().map(|p| p.map(|w| Reference { strength: strength(pb.m, &best.prediction, &w), without: w })).collect())
 }
 
 /// Two starts' angles closer than this are the same start [rad]: a refinement from either ends
@@ -256,7 +273,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
             // between them). Twice as many of these starts are refined per seed as from the
             // global design.
             for c1 in &one_crack {
-                let (added, f) = run_families(&pb, &second_crack(c1, prior), 2 * o.starts)?;
+                let (added, f) = run_families(&pb, &second_crack(c1, prior), &[], 2 * o.starts)?;
                 scan_failed += f;
                 for c in distinct(&added, 2 * o.starts) {
                     if !starts.iter().any(|x| same_elements(x, &c)) {
