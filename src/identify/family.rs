@@ -72,7 +72,7 @@ const MIN_SLOPE: f64 = 0.5;
 /// The depth at which the line through (ln a_j, ln s_j), fitted by least squares, reaches
 /// `target`; `None` where it grows slower than [`MIN_SLOPE`] or a strength is not positive.
 fn matched_depth(a: &[f64], s: &[f64], target: f64) -> Option<f64> {
-    if target <= 0.0 || s.iter().any(|&s| !(s > 0.0)) {
+    if target <= 0.0 || s.iter().any(|&s| s.is_nan() || s <= 0.0) {
         return None;
     }
     let n = a.len() as f64;
@@ -194,10 +194,10 @@ fn line_minimum(pb: &Problem, a: &[f64], p: &[&Prediction]) -> (f64, f64) {
 /// run is as good), are run and scored at their predicted depth. Every scored candidate, best
 /// first; and the count of runs that diverged or touched down.
 pub fn run_families(pb: &Problem, families: &[Family], refs: &[Option<Reference>], verify: usize) -> Result<(Vec<Scored>, usize)> {
-    let (mut runs, mut lines, again) = run_lines(pb, families, refs)?;
-    let (more, more_lines, _) = run_lines(pb, &again, &[])?;
-    runs.extend(more);
-    lines.extend(more_lines);
+    let Pass { mut runs, mut lines, again } = run_lines(pb, families, refs)?;
+    let more = run_lines(pb, &again, &[])?;
+    runs.extend(more.runs);
+    lines.extend(more.lines);
     lines.sort_by(|x, y| x.1.total_cmp(&y.1));
     let picked: Vec<Candidate> = lines.into_iter().take(verify).map(|(c, _)| c).collect();
     let preds = pb.fw.evaluate(&picked)?;
@@ -208,10 +208,18 @@ pub fn run_families(pb: &Problem, families: &[Family], refs: &[Option<Reference>
 /// A candidate at a family's predicted depth, and its predicted χ².
 type Line = (Candidate, f64);
 
-/// One pass of [`run_families`]: every member run and scored (in order, `None` where it
-/// failed), the lines that predict better than their runs, and the matched families to run
-/// again around their matched depth.
-fn run_lines(pb: &Problem, families: &[Family], refs: &[Option<Reference>]) -> Result<(Vec<Option<Scored>>, Vec<Line>, Vec<Family>)> {
+/// What one pass of [`run_families`] gives.
+struct Pass {
+    /// Every member run and scored, in order (`None` where it failed).
+    runs: Vec<Option<Scored>>,
+    /// The lines that predict better than their runs.
+    lines: Vec<Line>,
+    /// The matched families to run again around their matched depth.
+    again: Vec<Family>,
+}
+
+/// One pass of [`run_families`] over `families`.
+fn run_lines(pb: &Problem, families: &[Family], refs: &[Option<Reference>]) -> Result<Pass> {
     let members: Vec<Candidate> = families.iter().flat_map(|f| f.depths.iter().map(|&a| f.member(a))).collect();
     let preds = pb.fw.evaluate(&members)?;
     let runs = pb.score_runs(members, &preds);
@@ -239,7 +247,7 @@ fn run_lines(pb: &Problem, families: &[Family], refs: &[Option<Reference>]) -> R
             }
         }
     }
-    Ok((runs, lines, again))
+    Ok(Pass { runs, lines, again })
 }
 
 #[cfg(test)]
