@@ -176,6 +176,61 @@ fn identify_finds_a_deep_overhang_crack_from_half_a_turn_away() {
 }
 
 #[test]
+fn identify_lists_a_deep_crack_beside_a_bearing_among_its_shallow_equivalents() {
+    // The study's case 2 (docs/IDENTIFY.md): a/D 0.3 at element 9, three elements from MB1, where
+    // the shaft bends little, measured by the full order at 100 and 250 rad/s through the default
+    // sensors (4 revolutions each). Shallow cracks where it bends more (e21–e24 at a/D 0.06–0.08)
+    // fit these data better than the truth does, so the answer is not the truth; but the truth
+    // must be among the candidates listed within the noise, which needs the scan to reach a/D 0.3
+    // at e9 from a fit at a/D 0.06: four times the depth, beyond a family centred on the depth it
+    // moved from. The matched families reach it (measured: e9 a/D 0.313, χ² 264.1 against 258.1
+    // for the best); the search before 30a8192 listed e11 a/D 0.185 and e12 0.154 nearest.
+    let dir = scratch("near-mb1");
+    let rig: Value = serde_json::from_str(&std::fs::read_to_string(rig_with(&dir, &[(9, 0.3, 45f64.to_radians())])).unwrap()).unwrap();
+    let mut args: Vec<String> = Vec::new();
+    for speed in [100.0, 250.0] {
+        let mut v = rig.clone();
+        v["speed"] = json!(speed);
+        let model = dir.join(format!("rig{speed}.json"));
+        std::fs::write(&model, v.to_string()).unwrap();
+        let full = full_order(&dir, &model, &[]);
+        let kept = dir.join(format!("full{speed}.json"));
+        std::fs::rename(&full, &kept).unwrap();
+        args.extend(["--measured".to_string(), kept.display().to_string()]);
+    }
+    let prior = dir.join("prior.json");
+    std::fs::write(&prior, r#"{"elements": [5, 24], "cracks": [1]}"#).unwrap();
+    let truth = dir.join("truth.json");
+    std::fs::write(&truth, r#"[{"cracks": [{"element": 9, "a_over_d": 0.3, "angle_deg": 45}]}]"#).unwrap();
+    let search = ["--noise", "sensors", "--add-noise", "7", "--budget", "32", "--starts", "2", "--max-iter", "8"];
+    let out = bin()
+        .arg("identify")
+        .args(&args)
+        .args(search)
+        .arg("--prior")
+        .arg(&prior)
+        .arg("--hypotheses")
+        .arg(&truth)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let listed = r["candidates"].as_array().unwrap();
+    let deep = listed.iter().find(|c| {
+        let g = &c["cracks"][0];
+        (g["element"].as_i64().unwrap() - 9).abs() <= 1 && (g["a_over_d"].as_f64().unwrap() - 0.3).abs() / 0.3 < 0.15
+    });
+    let table: Vec<String> =
+        listed.iter().map(|c| format!("e{} {:.3} {:.1}", c["cracks"][0]["element"], c["cracks"][0]["a_over_d"], c["chi2"])).collect();
+    let deep = deep.unwrap_or_else(|| panic!("no candidate at e9 ± 1 with a/D 0.3 ± 15 %: {table:?}"));
+    assert_eq!(deep["within_noise"], true, "{table:?}");
+    // It is the truth's valley: the truth, refined from where it is given, ends no better.
+    let h = r["hypotheses"][0]["chi2"].as_f64().unwrap();
+    assert!(deep["chi2"].as_f64().unwrap() <= h + 0.5, "candidate {} against the truth's {h}", deep["chi2"]);
+}
+
+#[test]
 fn identify_intervals_cover_the_truth_over_noise_draws() {
     // The issue's coverage check: one full-order measurement (one crack of a/D 0.3 at element 24,
     // 40° from the mark), 20 seeded draws of 1 % noise, each refined with its element given (the
