@@ -85,7 +85,8 @@ fn healthy_one_x_is_linear_in_the_complex_unbalance() {
             gain_std: 0.0,
         })
         .collect();
-    let m = Measured { speeds: vec![Speed { speed_rad_s: 18.1, channels }], source: "test".into(), noise_added: false };
+    let m =
+        Measured { speeds: vec![Speed { speed_rad_s: 18.1, channels }], source: "test".into(), noise_added: false, left_out: Vec::new() };
     let fw = Forward::new(&rotor, &prior, &m, &Engine::Cpu, Precision::F64).unwrap();
     let u = |d: usize, z: Complex64| {
         let mut v = vec![Complex64::new(0.0, 0.0); 2];

@@ -205,8 +205,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     }
     let mut m = m.expect("clap requires --measured");
     // `all`: every channel with noise levels; the others are named in the report.
-    let left_out = if a.channels == "all" { m.drop_noiseless() } else { Vec::new() };
-    m.select(&*channel_filter(&a.channels, rotor.spec.ambs.len())?, "--channels")?;
+    m.select(&*channel_filter(&a.channels, rotor.spec.ambs.len())?, "--channels", a.channels == "all")?;
     // Inputs never become outputs; targets checked before any run.
     let mut inputs = a.measured.clone();
     inputs.extend(a.model.clone());
@@ -240,8 +239,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     let fw = Forward::new(&rotor, &prior, &m, &eng, precision)?;
     let opts = Options { budget, seed: a.seed, starts, max_iter, hypotheses };
     let s = search(&fw, &m, &prior, rotor.spec.discs.len(), &opts)?;
-    let mut r = report(&fw, &m, &prior, &rotor, &s, &eng.describe(), precision.as_str(), t0.elapsed().as_secs_f64());
-    r.channels_left_out = left_out;
+    let r = report(&fw, &m, &prior, &rotor, &s, &eng.describe(), precision.as_str(), t0.elapsed().as_secs_f64());
     let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))? + "\n";
     match &target {
         Target::Stdout => {}

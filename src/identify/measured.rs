@@ -59,6 +59,15 @@ pub struct Measured {
     pub source: String,
     /// Whether the noise was drawn into the values here (`--add-noise`).
     pub noise_added: bool,
+    /// Channels [`Measured::select`] left out because a fitted harmonic has no noise level, once
+    /// each, in order.
+    pub left_out: Vec<String>,
+}
+
+/// True when every fitted harmonic (1X…8X) of noise `sigma` is weighted: σ finite and > 0 (σ = 0
+/// would give it infinite weight).
+fn weighted(sigma: &[f64]) -> bool {
+    sigma.iter().skip(1).all(|x| x.is_finite() && *x > 0.0)
 }
 
 /// How the noise of inputs that carry none is set (`--noise`).
@@ -193,7 +202,7 @@ fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
                 NoiseStd::PerOrder(v) if v.len() == ORDERS => v.clone(),
                 NoiseStd::PerOrder(v) => return Err(bad(format!("{at}.noise_std"), v.len(), "one number, or 9 (0X…8X)")),
             };
-            if sigma.iter().skip(1).any(|s| !(s.is_finite() && *s > 0.0)) {
+            if !weighted(&sigma) {
                 return Err(bad(
                     format!("{at}.noise_std"),
                     format!("{sigma:?}"),
@@ -339,7 +348,7 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
         }
     };
     check(&speeds, what)?;
-    Ok(Measured { speeds, source: source.into(), noise_added: false })
+    Ok(Measured { speeds, source: source.into(), noise_added: false, left_out: Vec::new() })
 }
 
 fn check(speeds: &[Speed], what: &str) -> Result<()> {
@@ -355,39 +364,33 @@ fn check(speeds: &[Speed], what: &str) -> Result<()> {
 }
 
 impl Measured {
-    /// Leave out the channels with a fitted harmonic without noise (σ = 0 or not finite: no
-    /// sensor model gives one, as for `node_torsion` under `--noise sensors`, or a fraction of a
-    /// 1X that is zero), and the columns left out, once each, in order.
-    pub fn drop_noiseless(&mut self) -> Vec<String> {
-        let mut out: Vec<String> = Vec::new();
-        for s in &mut self.speeds {
-            s.channels.retain(|c| {
-                let weighted = c.sigma.iter().skip(1).all(|x| x.is_finite() && *x > 0.0);
-                if !weighted && !out.contains(&c.column) {
-                    out.push(c.column.clone());
-                }
-                weighted
-            });
-        }
-        out
-    }
-
-    /// Keep only the channels `keep` says (by column name); an error when none is left, or when a
-    /// kept channel has a harmonic without noise (σ = 0 gives it infinite weight).
-    pub fn select(&mut self, keep: &dyn Fn(&str) -> bool, flag: &str) -> Result<()> {
+    /// Keep only the channels `keep` says (by column name); with `noiseless_out`, leave out
+    /// those with a fitted harmonic without noise (no sensor model gives one, as for
+    /// `node_torsion` under `--noise sensors`, or a fraction of a 1X that is zero) and name them
+    /// in [`Measured::left_out`]. An error when no channel is left, or when a kept channel has a
+    /// harmonic without noise.
+    pub fn select(&mut self, keep: &dyn Fn(&str) -> bool, flag: &str, noiseless_out: bool) -> Result<()> {
         for (i, s) in self.speeds.iter_mut().enumerate() {
             s.channels.retain(|c| keep(&c.column));
+            if noiseless_out {
+                let left_out = &mut self.left_out;
+                s.channels.retain(|c| {
+                    let w = weighted(&c.sigma);
+                    if !w && !left_out.contains(&c.column) {
+                        left_out.push(c.column.clone());
+                    }
+                    w
+                });
+            }
             if s.channels.is_empty() {
                 return Err(Error::invalid(flag, "", format!("leaves no channel at {} rad/s", s.speed_rad_s)));
             }
-            for c in &s.channels {
-                if c.sigma.iter().skip(1).any(|x| !(x.is_finite() && *x > 0.0)) {
-                    return Err(bad(
-                        format!("speeds[{i}].channels.{}", c.column),
-                        "noise 0",
-                        "every fitted harmonic needs a noise > 0 (no sensor model gives node_torsion one, and a channel without 1X has no fraction noise): leave it out with --channels, where `all` leaves out such channels",
-                    ));
-                }
+            if let Some(c) = s.channels.iter().find(|c| !weighted(&c.sigma)) {
+                return Err(bad(
+                    format!("speeds[{i}].channels.{}", c.column),
+                    "noise 0",
+                    "every fitted harmonic needs a noise > 0 (no sensor model gives node_torsion one, and a channel without 1X has no fraction noise): leave it out with --channels, where `all` leaves out such channels",
+                ));
             }
         }
         Ok(())

@@ -312,7 +312,7 @@ pub fn report(
         noise_added: m.noise_added,
         speeds_rad_s: m.speeds.iter().map(|s| s.speed_rad_s).collect(),
         channels: m.speeds[0].channels.iter().map(|c| c.column.clone()).collect(),
-        channels_left_out: Vec::new(),
+        channels_left_out: m.left_out.clone(),
         data: n,
         prior: prior.clone(),
         backend: backend.into(),

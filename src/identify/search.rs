@@ -2,8 +2,8 @@
 //! Sobol' candidates over the prior, each scored with the disc unbalance profiled out), a local
 //! stage (Levenberg–Marquardt from the best distinct element sets, then the best fit's crack
 //! angles turned half a turn and a scan of every crack over the other elements, each refined
-//! where it fits better: [`super::scan`], [`super::family`]), and the choice between 0, 1 and 2 cracks by the
-//! Bayesian information criterion. Every global and scan candidate is scored with the disc
+//! where it fits better: [`super::scan`], [`super::family`]), and the choice between 0, 1 and 2
+//! cracks by the Bayesian information criterion. Every global and scan candidate is scored with the disc
 //! unbalance profiled out ([`super::profile`]).
 
 use super::family::{run_families, strength, Reference};
