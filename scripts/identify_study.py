@@ -65,7 +65,7 @@ def measure(a, i):
     the measurements' `--measured` arguments and the hypothesis' path."""
     name, cracks, unbalance = CASES[i]
     args = []
-    for k, speed in enumerate(a.speeds):
+    for speed in a.speeds:
         rig, _ = model(cracks, unbalance, speed)
         tag = f"{i:02d}" + (f"-{speed:g}" if len(a.speeds) > 1 else "")
         mpath = os.path.join(a.out, f"{tag}-model.json")
