@@ -43,11 +43,13 @@ fn rig_with(dir: &Path, cracks: &[(usize, f64, f64)]) -> PathBuf {
     p
 }
 
-/// A full-order `simulate --json` run of `model` (extra flags `args`) into `dir/full.json`.
+/// A full-order `simulate --json` run of `model` (extra flags `args`) into `dir/full-STEM.json`,
+/// STEM the model file's stem (so runs of several models stand side by side).
 fn full_order(dir: &Path, model: &Path, args: &[&str]) -> PathBuf {
     let out = bin().arg("simulate").arg("--model").arg(model).args(args).arg("--json").output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let p = dir.join("full.json");
+    let stem = model.file_stem().and_then(|s| s.to_str()).unwrap();
+    let p = dir.join(format!("full-{stem}.json"));
     std::fs::write(&p, &out.stdout).unwrap();
     p
 }
@@ -195,9 +197,7 @@ fn identify_lists_a_deep_crack_beside_a_bearing_among_its_shallow_equivalents() 
         let model = dir.join(format!("rig{speed}.json"));
         std::fs::write(&model, v.to_string()).unwrap();
         let full = full_order(&dir, &model, &[]);
-        let kept = dir.join(format!("full{speed}.json"));
-        std::fs::rename(&full, &kept).unwrap();
-        args.extend(["--measured".to_string(), kept.display().to_string()]);
+        args.extend(["--measured".to_string(), full.display().to_string()]);
     }
     let prior = dir.join("prior.json");
     std::fs::write(&prior, r#"{"elements": [5, 24], "cracks": [1]}"#).unwrap();
@@ -229,6 +229,13 @@ fn identify_lists_a_deep_crack_beside_a_bearing_among_its_shallow_equivalents() 
     // It is the truth's valley: the truth, refined from where it is given, ends no better.
     let h = r["hypotheses"][0]["chi2"].as_f64().unwrap();
     assert!(deep["chi2"].as_f64().unwrap() <= h + 0.5, "candidate {} against the truth's {h}", deep["chi2"]);
+    // The reported spread of the crack over the candidates within the noise holds the truth:
+    // an element within one of its own among the elements, and its depth (± 15 %) within the a/D
+    // range.
+    let spread = &r["spread"][0];
+    let elements: Vec<i64> = spread["elements"].as_array().unwrap().iter().map(|e| e.as_i64().unwrap()).collect();
+    let (lo, hi) = (spread["a_over_d"][0].as_f64().unwrap(), spread["a_over_d"][1].as_f64().unwrap());
+    assert!(elements.iter().any(|e| (e - 9).abs() <= 1) && lo <= 0.3 * 1.15 && hi >= 0.3 * 0.85, "spread {spread} against e9 a/D 0.3");
 }
 
 #[test]

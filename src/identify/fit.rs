@@ -288,6 +288,13 @@ pub fn refine(fw: &Forward, m: &Measured, prior: &Prior, start: &Candidate, max_
     Ok(Some(Fit { candidate: cand, prediction: pred, chi2: best, covariance, iterations }))
 }
 
+/// How much worse in χ² than the best fit of its crack count a fit may be and still not be told
+/// from it by the noise: the 95 % quantile of χ² with the count's continuous parameters (per
+/// crack a/D and angle, per disc Re u and Im u), the likelihood-ratio region of the best fit.
+pub fn noise_margin(cracks: usize, discs: usize) -> f64 {
+    chi2_quantile(0.95, 2 * cracks + 2 * discs)
+}
+
 /// The upper `p` quantile of the χ² distribution with `k` degrees of freedom (Wilson–Hilferty:
 /// relative error below 1 % for k ≥ 3, and below 3 % at k = 1 for p = 0.95).
 pub fn chi2_quantile(p: f64, k: usize) -> f64 {

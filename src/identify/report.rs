@@ -3,7 +3,7 @@
 //! unbalance, χ², BIC), the choice of crack count, the candidates the noise cannot tell from the
 //! best, and the measured against fitted harmonics of the chosen one.
 
-use super::fit::{chi2_quantile, Fit, Packing};
+use super::fit::{noise_margin, Fit, Packing};
 use super::forward::Forward;
 use super::measured::{Measured, ORDERS};
 use super::prior::Prior;
@@ -80,6 +80,50 @@ pub struct CandidateOut {
     pub iterations: usize,
 }
 
+/// Where the candidates within the noise of the chosen crack count put one of its cracks (the
+/// i-th in ascending element of each): the element is discrete and has no σ, so this is its
+/// uncertainty, and the depth's across elements (a deeper crack where the shaft bends less
+/// gives the same AMB harmonics: docs/IDENTIFY.md, "What AMB signals alone cannot tell apart").
+#[derive(Debug, Clone, Serialize)]
+pub struct CrackSpread {
+    /// The elements, 1-based, ascending, each once.
+    pub elements: Vec<usize>,
+    /// Lowest and highest axial position from the shaft's first node [m].
+    pub z_m: [f64; 2],
+    /// Lowest and highest relative depth a/D [-].
+    pub a_over_d: [f64; 2],
+}
+
+/// The spread of each crack of the chosen count `n` over the candidates within the noise
+/// ([`CrackSpread`]); empty when `n` is 0.
+pub fn spread(candidates: &[CandidateOut], n: usize) -> Vec<CrackSpread> {
+    let near: Vec<&CandidateOut> = candidates.iter().filter(|c| c.within_noise && c.n_cracks == n).collect();
+    (0..n)
+        .filter_map(|i| {
+            let cracks: Vec<&CrackOut> = near.iter().map(|c| &c.cracks[i]).collect();
+            let range = |f: &dyn Fn(&CrackOut) -> f64| {
+                cracks.iter().map(|g| f(g)).fold([f64::INFINITY, f64::NEG_INFINITY], |r, x| [r[0].min(x), r[1].max(x)])
+            };
+            let mut elements: Vec<usize> = cracks.iter().map(|g| g.element).collect();
+            elements.sort_unstable();
+            elements.dedup();
+            (!elements.is_empty()).then(|| CrackSpread { elements, z_m: range(&|g| g.z_m), a_over_d: range(&|g| g.a_over_d) })
+        })
+        .collect()
+}
+
+/// Elements as runs: `[9, 14, 15, 16, 46]` as "e9, e14–e16, e46".
+fn element_runs(es: &[usize]) -> String {
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for &e in es {
+        match runs.last_mut() {
+            Some(r) if r.1 + 1 == e => r.1 = e,
+            _ => runs.push((e, e)),
+        }
+    }
+    runs.iter().map(|&(a, b)| if a == b { format!("e{a}") } else { format!("e{a}–e{b}") }).collect::<Vec<_>>().join(", ")
+}
+
 /// One crack count's summary.
 #[derive(Debug, Clone, Serialize)]
 pub struct ClassOut {
@@ -154,6 +198,8 @@ pub struct Report {
     pub classes: Vec<ClassOut>,
     /// Every refined candidate, by BIC.
     pub candidates: Vec<CandidateOut>,
+    /// Per crack of the chosen count, where the candidates within the noise put it.
+    pub spread: Vec<CrackSpread>,
     /// The `--hypotheses`, refined (rank 0; BIC and χ² comparable with the candidates'; `None`
     /// where a run diverged).
     pub hypotheses: Vec<Option<CandidateOut>>,
@@ -255,8 +301,8 @@ pub fn report(
     for (i, (c, _)) in all.iter_mut().enumerate() {
         c.rank = i + 1;
         c.delta_bic = c.bic - best_bic;
-        let p = 2 * c.n_cracks + 2 * rotor.spec.discs.len();
-        c.within_noise = if c.n_cracks == best_n { c.chi2 - best_chi2 <= chi2_quantile(0.95, p) } else { c.delta_bic < 2.0 };
+        let margin = noise_margin(c.n_cracks, rotor.spec.discs.len());
+        c.within_noise = if c.n_cracks == best_n { c.chi2 - best_chi2 <= margin } else { c.delta_bic < 2.0 };
     }
     let fit = all.first().map_or(Vec::new(), |(_, f)| {
         let mut out = Vec::new();
@@ -306,6 +352,7 @@ pub fn report(
         })
         .collect();
     let (runs, steps) = fw.counts();
+    let candidates: Vec<CandidateOut> = all.into_iter().map(|x| x.0).collect();
     Report {
         hypotheses,
         source: m.source.clone(),
@@ -320,7 +367,8 @@ pub fn report(
         n_cracks: best_n,
         healthy: best_n == 0,
         classes,
-        candidates: all.into_iter().map(|x| x.0).collect(),
+        spread: spread(&candidates, best_n),
+        candidates,
         fit,
         trajectories: runs,
         trajectory_steps: steps,
@@ -396,6 +444,18 @@ pub fn render(r: &Report) -> String {
             ub.join(", ")
         ));
     }
+    for (i, sp) in r.spread.iter().enumerate() {
+        s.push_str(&format!(
+            "within the noise, crack {} of {}: {} (z {:.3}–{:.3} m), a/D {:.3}–{:.3}\n",
+            i + 1,
+            r.spread.len(),
+            element_runs(&sp.elements),
+            sp.z_m[0],
+            sp.z_m[1],
+            sp.a_over_d[0],
+            sp.a_over_d[1]
+        ));
+    }
     let fitted: Vec<String> =
         r.fit.iter().filter(|f| f.gain_std > 0.0).map(|f| format!("{} {:+.2} %", f.column, (f.gain - 1.0) * 100.0)).collect();
     if !fitted.is_empty() {
@@ -412,4 +472,16 @@ pub fn render(r: &Report) -> String {
         r.trajectories, r.trajectory_steps, r.wall_s[3], r.wall_s[0], r.wall_s[1], r.wall_s[2]
     ));
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::element_runs;
+
+    #[test]
+    fn element_runs_join_consecutive_elements() {
+        assert_eq!(element_runs(&[9, 14, 15, 16, 46]), "e9, e14–e16, e46");
+        assert_eq!(element_runs(&[3]), "e3");
+        assert_eq!(element_runs(&[3, 4]), "e3–e4");
+    }
 }

@@ -7,7 +7,7 @@
 //! unbalance profiled out ([`super::profile`]).
 
 use super::family::{run_families, strength, Reference};
-use super::fit::Fit;
+use super::fit::{noise_margin, Fit};
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::Measured;
 use super::prior::Prior;
@@ -121,8 +121,8 @@ fn distinct(scored: &[Scored], n: usize) -> Vec<Candidate> {
     out
 }
 
-/// Refine the best fit's neighbourhood: first its cracks' angles turned half a turn
-/// ([`turn_angles`]; the turned fit replaces the best where it is better), then its elements:
+/// Refine the best fit's neighbourhood: first the cracks' angles of the fits within the noise
+/// of the best turned half a turn ([`turn_within_noise`]), then the best fit's elements:
 /// scan ([`scan`]), refine the best `o.starts` element sets of the scan not refined yet (a scan
 /// run is not refined in its angle or unbalance, so a set that scores worse than the best may
 /// still refine better), and repeat while that improves the best (at most `rounds` times). The
@@ -132,15 +132,11 @@ fn improve_elements(pb: &Problem, fits: &mut Vec<Fit>, o: &Options, rounds: usiz
     let mut failed = 0;
     for _ in 0..rounds {
         fits.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
-        let Some(mut best) = fits.first().cloned() else { return Ok(failed) };
-        let mut improved = false;
-        let (turn, f) = turn_angles(pb, &mut turned, &best.candidate, o)?;
+        let Some(first) = fits.first().map(|f| f.chi2) else { return Ok(failed) };
+        let f = turn_within_noise(pb, &mut turned, fits, o)?;
         failed += f;
-        if let Some(t) = turn.filter(|t| t.chi2 < best.chi2) {
-            improved = true;
-            fits[0] = t.clone();
-            best = t;
-        }
+        let best = fits[0].clone();
+        let mut improved = best.chi2 < first;
         let refs = references(pb, &best)?;
         failed += refs.iter().filter(|r| r.is_none()).count();
         let (near, f) = run_families(pb, &scan(&best.candidate, pb.prior), &refs, 2 * o.starts)?;
@@ -175,20 +171,57 @@ fn references(pb: &Problem, best: &Fit) -> Result<Vec<Option<Reference>>> {
     Ok(preds.into_iter().map(|p| p.map(|w| Reference { strength: strength(pb.m, &best.prediction, &w), without: w })).collect())
 }
 
+/// Turn half a turn the cracks of the fits in `fits` (best first) within the noise of the best
+/// ([`noise_margin`]), each turned fit replacing its original where it refines better; `fits`
+/// is left sorted, best first. The best's turned variant ([`half_turn`]) is refined always; the
+/// others' are scored, and those that score within the noise of the best before refinement are
+/// refined, the best 2 × `o.starts` of them (a turned variant that far from the best's χ² rarely
+/// refines within the noise, and a two-crack class at one speed holds tens of fits within it).
+/// The runs that failed. Why the others and not the best only: the fits within the noise are as
+/// good as the best, so any may be the truth half a turn off (the study's crack beside MB1 at
+/// two speeds: the scan reached its element and depth at −139°, half a turn from the truth's
+/// 45°, behind a fit on the overhang that the truth beats).
+fn turn_within_noise(pb: &Problem, turned: &mut Vec<Candidate>, fits: &mut [Fit], o: &Options) -> Result<usize> {
+    let Some(best) = fits.first() else { return Ok(0) };
+    let limit = best.chi2 + noise_margin(best.candidate.cracks.len(), best.candidate.unbalance.len());
+    let mut failed = 0;
+    let mut starts: Vec<(usize, Scored)> = Vec::new();
+    for (i, fit) in fits.iter().enumerate().filter(|(_, f)| f.chi2 <= limit) {
+        let (turn, f) = half_turn(pb, turned, &fit.candidate)?;
+        failed += f;
+        starts.extend(turn.filter(|t| i == 0 || t.chi2 <= limit).map(|t| (i, t)));
+    }
+    // The best's own first, then the others best first.
+    let own = usize::from(starts.first().is_some_and(|s| s.0 == 0));
+    starts[own..].sort_by(|a, b| a.1.chi2.total_cmp(&b.1.chi2));
+    let keep = own + 2 * o.starts;
+    for (i, start) in starts.into_iter().take(keep) {
+        if let Some(t) = pb.refine(&start.candidate, o.max_iter)?.filter(|t| t.chi2 < fits[i].chi2) {
+            fits[i] = t;
+        }
+    }
+    fits.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
+    Ok(failed)
+}
+
 /// Two starts' angles closer than this are the same start [rad]: a refinement from either ends
 /// in the same valley (the angle's σ at the study's noise is below 0.01 rad; its valleys are half
 /// a turn, π, apart).
 const SAME_ANGLE: f64 = 0.5;
 
-/// The fit `c` with some of its cracks' angles turned by π: the variant that scores best of
-/// those not in `turned` (the turned starts already refined, which it joins), refined; and the
-/// runs that failed. Why: turning a crack half a turn shifts its breathing by half a revolution,
-/// which leaves its even harmonics (2X, the strongest) as they are and flips the sign of its odd
-/// ones, and the unbalance takes up much of the flipped 1X; so a fit can settle half a turn from
-/// the truth, a local minimum that the angle's steps do not leave (the study's overhang crack:
-/// χ² 4 992 at 120°, 216 turned to −60° at the same element, 154 at the truth).
-fn turn_angles(pb: &Problem, turned: &mut Vec<Candidate>, c: &Candidate, o: &Options) -> Result<(Option<Fit>, usize)> {
+/// The fit `c` with some of its cracks' angles turned by π: of the variants not in `turned`
+/// (the starts already turned or refined, which `c` and the variant returned join), the one
+/// that scores best, scored; and the runs that failed. Why: turning a crack half a turn shifts
+/// its breathing by half a revolution, which leaves its even harmonics (2X, the strongest) as
+/// they are and flips the sign of its odd ones, and the unbalance takes up much of the flipped
+/// 1X; so a fit can settle half a turn from the truth, a local minimum that the angle's steps
+/// do not leave (the study's overhang crack: χ² 4 992 at 120°, 216 turned to −60° at the same
+/// element, 154 at the truth).
+fn half_turn(pb: &Problem, turned: &mut Vec<Candidate>, c: &Candidate) -> Result<(Option<Scored>, usize)> {
     let n = c.cracks.len();
+    if !turned.iter().any(|t| same_start(t, c)) {
+        turned.push(c.clone());
+    }
     let variants: Vec<Candidate> = (1..1usize << n)
         .map(|mask| {
             let mut v = c.clone();
@@ -205,9 +238,11 @@ fn turn_angles(pb: &Problem, turned: &mut Vec<Candidate>, c: &Candidate, o: &Opt
         return Ok((None, 0));
     }
     let (scored, failed) = pb.score(variants)?;
-    let Some(s) = scored.first() else { return Ok((None, failed)) };
-    turned.push(s.candidate.clone());
-    Ok((pb.refine(&s.candidate, o.max_iter)?, failed))
+    let best = scored.into_iter().next();
+    if let Some(s) = &best {
+        turned.push(s.candidate.clone());
+    }
+    Ok((best, failed))
 }
 
 /// True when two candidates have their cracks in the same elements at angles within
