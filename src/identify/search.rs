@@ -175,8 +175,9 @@ fn references(pb: &Problem, best: &Fit) -> Result<Vec<Option<Reference>>> {
 /// ([`noise_margin`]), each turned fit replacing its original where it refines better; `fits`
 /// is left sorted, best first. The best's turned variant ([`half_turn`]) is refined always; the
 /// others' are scored, and those that score within the noise of the best before refinement are
-/// refined, the best 2 × `o.starts` of them (a turned variant that far from the best's χ² rarely
-/// refines within the noise, and a two-crack class at one speed holds tens of fits within it).
+/// refined, the best 2 × `o.starts` of them (the bound on the cost: a two-crack class at one
+/// speed holds tens of fits within the noise; how often a variant scored outside the noise
+/// would refine into it is not measured).
 /// The runs that failed. Why the others and not the best only: the fits within the noise are as
 /// good as the best, so any may be the truth half a turn off (the study's crack beside MB1 at
 /// two speeds: the scan reached its element and depth at −139°, half a turn from the truth's
