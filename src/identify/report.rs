@@ -95,19 +95,21 @@ pub struct CrackSpread {
 }
 
 /// The spread of each crack of the chosen count `n` over the candidates within the noise
-/// ([`CrackSpread`]); empty when `n` is 0.
-pub fn spread(candidates: &[CandidateOut], n: usize) -> Vec<CrackSpread> {
+/// ([`CrackSpread`]); empty when `n` is 0 (the best candidate is always within the noise, so
+/// every crack of the chosen count has one).
+fn spread(candidates: &[CandidateOut], n: usize) -> Vec<CrackSpread> {
     let near: Vec<&CandidateOut> = candidates.iter().filter(|c| c.within_noise && c.n_cracks == n).collect();
+    let bounds = |xs: Vec<f64>| xs.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |r, &x| [r[0].min(x), r[1].max(x)]);
     (0..n)
-        .filter_map(|i| {
-            let cracks: Vec<&CrackOut> = near.iter().map(|c| &c.cracks[i]).collect();
-            let range = |f: &dyn Fn(&CrackOut) -> f64| {
-                cracks.iter().map(|g| f(g)).fold([f64::INFINITY, f64::NEG_INFINITY], |r, x| [r[0].min(x), r[1].max(x)])
-            };
-            let mut elements: Vec<usize> = cracks.iter().map(|g| g.element).collect();
+        .map(|i| {
+            let mut elements: Vec<usize> = near.iter().map(|c| c.cracks[i].element).collect();
             elements.sort_unstable();
             elements.dedup();
-            (!elements.is_empty()).then(|| CrackSpread { elements, z_m: range(&|g| g.z_m), a_over_d: range(&|g| g.a_over_d) })
+            CrackSpread {
+                elements,
+                z_m: bounds(near.iter().map(|c| c.cracks[i].z_m).collect()),
+                a_over_d: bounds(near.iter().map(|c| c.cracks[i].a_over_d).collect()),
+            }
         })
         .collect()
 }

@@ -186,17 +186,20 @@ fn turn_within_noise(pb: &Problem, turned: &mut Vec<Candidate>, fits: &mut [Fit]
     let Some(best) = fits.first() else { return Ok(0) };
     let limit = best.chi2 + noise_margin(best.candidate.cracks.len(), best.candidate.unbalance.len());
     let mut failed = 0;
-    let mut starts: Vec<(usize, Scored)> = Vec::new();
+    let mut own: Option<Scored> = None;
+    let mut others: Vec<(usize, Scored)> = Vec::new();
     for (i, fit) in fits.iter().enumerate().filter(|(_, f)| f.chi2 <= limit) {
         let (turn, f) = half_turn(pb, turned, &fit.candidate)?;
         failed += f;
-        starts.extend(turn.filter(|t| i == 0 || t.chi2 <= limit).map(|t| (i, t)));
+        match turn {
+            Some(t) if i == 0 => own = Some(t),
+            Some(t) if t.chi2 <= limit => others.push((i, t)),
+            _ => {}
+        }
     }
-    // The best's own first, then the others best first.
-    let own = usize::from(starts.first().is_some_and(|s| s.0 == 0));
-    starts[own..].sort_by(|a, b| a.1.chi2.total_cmp(&b.1.chi2));
-    let keep = own + 2 * o.starts;
-    for (i, start) in starts.into_iter().take(keep) {
+    others.sort_by(|a, b| a.1.chi2.total_cmp(&b.1.chi2));
+    others.truncate(2 * o.starts);
+    for (i, start) in own.map(|t| (0, t)).into_iter().chain(others) {
         if let Some(t) = pb.refine(&start.candidate, o.max_iter)?.filter(|t| t.chi2 < fits[i].chi2) {
             fits[i] = t;
         }
