@@ -81,7 +81,8 @@ pub struct CandidateOut {
 }
 
 /// Where the candidates within the noise of the chosen crack count put one of its cracks (the
-/// i-th in ascending element of each): the element is discrete and has no σ, so this is its
+/// i-th in ascending element of each, which is also the pairing with the best's cracks that
+/// moves them least in z: on a line the sorted pairing minimizes any convex distance): the element is discrete and has no σ, so this is its
 /// uncertainty, and the depth's across elements (a deeper crack where the shaft bends less
 /// gives the same AMB harmonics: docs/IDENTIFY.md, "What AMB signals alone cannot tell apart").
 #[derive(Debug, Clone, Serialize)]

@@ -125,30 +125,36 @@ fn distinct(scored: &[Scored], n: usize) -> Vec<Candidate> {
 /// of the best turned half a turn ([`turn_within_noise`]), then the best fit's elements:
 /// scan ([`scan`]), refine the best `o.starts` element sets of the scan not refined yet (a scan
 /// run is not refined in its angle or unbalance, so a set that scores worse than the best may
-/// still refine better), and repeat while that improves the best (at most `rounds` times). The
-/// runs that failed.
+/// still refine better), and repeat while that moves the best to a start not scanned yet (other
+/// elements, or an angle [`SAME_ANGLE`] or more away; at most `rounds` times). The runs that
+/// failed. Why a new start and not any lower χ²: a refinement that ends in the best's own
+/// valley, a little lower, has the same scan; scanning it again cost a round of about a
+/// thousand runs for nothing.
 fn improve_elements(pb: &Problem, fits: &mut Vec<Fit>, o: &Options, rounds: usize) -> Result<usize> {
     let mut turned: Vec<Candidate> = Vec::new();
+    let mut scanned: Vec<Candidate> = Vec::new();
     let mut failed = 0;
     for _ in 0..rounds {
         fits.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
-        let Some(first) = fits.first().map(|f| f.chi2) else { return Ok(failed) };
-        let f = turn_within_noise(pb, &mut turned, fits, o)?;
-        failed += f;
-        let best = fits[0].clone();
-        let mut improved = best.chi2 < first;
+        failed += turn_within_noise(pb, &mut turned, fits, o)?;
+        let Some(best) = fits.first().cloned() else { return Ok(failed) };
+        if scanned.iter().any(|s| same_start(s, &best.candidate)) {
+            break;
+        }
+        scanned.push(best.candidate.clone());
         let refs = references(pb, &best)?;
         failed += refs.iter().filter(|r| r.is_none()).count();
         let (near, f) = run_families(pb, &scan(&best.candidate, pb.prior), &refs, 2 * o.starts)?;
         failed += f;
         let fresh: Vec<Scored> = near.into_iter().filter(|c| !fits.iter().any(|f| same_elements(&f.candidate, &c.candidate))).collect();
+        let mut moved = false;
         for start in distinct(&fresh, o.starts) {
             if let Some(f) = pb.refine(&start, o.max_iter)? {
-                improved |= f.chi2 < best.chi2;
+                moved |= f.chi2 < best.chi2;
                 fits.push(f);
             }
         }
-        if !improved {
+        if !moved {
             break;
         }
     }
@@ -173,28 +179,54 @@ fn references(pb: &Problem, best: &Fit) -> Result<Vec<Option<Reference>>> {
 
 /// Turn half a turn the cracks of the fits in `fits` (best first) within the noise of the best
 /// ([`noise_margin`]), each turned fit replacing its original where it refines better; `fits`
-/// is left sorted, best first. The best's turned variant ([`half_turn`]) is refined always; the
-/// others' are scored, and those that score within the noise of the best before refinement are
-/// refined, the best 2 × `o.starts` of them (the bound on the cost: a two-crack class at one
-/// speed holds tens of fits within the noise; how often a variant scored outside the noise
-/// would refine into it is not measured).
+/// is left sorted, best first. Every fit's variants ([`half_turns`]) not in `turned` (the
+/// starts already turned or refined, which each fit and its chosen variant join) run as one
+/// batch; per fit, in the fits' order, its best-scoring variant not the start an earlier fit
+/// chose is its turn. The best's turn is refined always; the others' are refined where they
+/// score within the noise of the best before refinement, the best 2 × `o.starts` of them (the
+/// bound on the cost: a two-crack class at one speed holds tens of fits within the noise; how
+/// often a variant scored outside the noise would refine into it is not measured).
 /// The runs that failed. Why the others and not the best only: the fits within the noise are as
 /// good as the best, so any may be the truth half a turn off (the study's crack beside MB1 at
 /// two speeds: the scan reached its element and depth at −139°, half a turn from the truth's
-/// 45°, behind a fit on the overhang that the truth beats).
+/// 45°, behind a fit on the overhang that the truth beats). Why one batch: one crack has one
+/// variant, and a batch of one trajectory keeps all cores but one idle.
 fn turn_within_noise(pb: &Problem, turned: &mut Vec<Candidate>, fits: &mut [Fit], o: &Options) -> Result<usize> {
     let Some(best) = fits.first() else { return Ok(0) };
     let limit = best.chi2 + noise_margin(best.candidate.cracks.len(), best.candidate.unbalance.len());
-    let mut failed = 0;
+    let near: Vec<usize> = (0..fits.len()).filter(|&i| fits[i].chi2 <= limit).collect();
+    let mut owner: Vec<usize> = Vec::new();
+    let mut runs: Vec<Candidate> = Vec::new();
+    for &i in &near {
+        let c = &fits[i].candidate;
+        if !turned.iter().any(|t| same_start(t, c)) {
+            turned.push(c.clone());
+        }
+        for v in half_turns(c).into_iter().filter(|v| !turned.iter().any(|t| same_start(t, v))) {
+            owner.push(i);
+            runs.push(v);
+        }
+    }
+    let preds = pb.fw.evaluate(&runs)?;
+    let scored = pb.score_runs(runs, &preds);
+    let failed = scored.iter().filter(|s| s.is_none()).count();
+    let scored: Vec<(usize, Scored)> = owner.into_iter().zip(scored).filter_map(|(i, s)| Some((i, s?))).collect();
     let mut own: Option<Scored> = None;
     let mut others: Vec<(usize, Scored)> = Vec::new();
-    for (i, fit) in fits.iter().enumerate().filter(|(_, f)| f.chi2 <= limit) {
-        let (turn, f) = half_turn(pb, turned, &fit.candidate)?;
-        failed += f;
-        match turn {
-            Some(t) if i == 0 => own = Some(t),
-            Some(t) if t.chi2 <= limit => others.push((i, t)),
-            _ => {}
+    let mut chosen: Vec<Candidate> = Vec::new();
+    for &i in &near {
+        let pick = scored
+            .iter()
+            .filter(|(j, s)| *j == i && !chosen.iter().any(|c| same_start(c, &s.candidate)))
+            .min_by(|a, b| a.1.chi2.total_cmp(&b.1.chi2))
+            .map(|(_, s)| s.clone());
+        let Some(t) = pick else { continue };
+        chosen.push(t.candidate.clone());
+        turned.push(t.candidate.clone());
+        if i == 0 {
+            own = Some(t);
+        } else if t.chi2 <= limit {
+            others.push((i, t));
         }
     }
     others.sort_by(|a, b| a.1.chi2.total_cmp(&b.1.chi2));
@@ -213,20 +245,15 @@ fn turn_within_noise(pb: &Problem, turned: &mut Vec<Candidate>, fits: &mut [Fit]
 /// a turn, π, apart).
 const SAME_ANGLE: f64 = 0.5;
 
-/// The fit `c` with some of its cracks' angles turned by π: of the variants not in `turned`
-/// (the starts already turned or refined, which `c` and the variant returned join), the one
-/// that scores best, scored; and the runs that failed. Why: turning a crack half a turn shifts
-/// its breathing by half a revolution, which leaves its even harmonics (2X, the strongest) as
-/// they are and flips the sign of its odd ones, and the unbalance takes up much of the flipped
-/// 1X; so a fit can settle half a turn from the truth, a local minimum that the angle's steps
-/// do not leave (the study's overhang crack: χ² 4 992 at 120°, 216 turned to −60° at the same
-/// element, 154 at the truth).
-fn half_turn(pb: &Problem, turned: &mut Vec<Candidate>, c: &Candidate) -> Result<(Option<Scored>, usize)> {
-    let n = c.cracks.len();
-    if !turned.iter().any(|t| same_start(t, c)) {
-        turned.push(c.clone());
-    }
-    let variants: Vec<Candidate> = (1..1usize << n)
+/// The fit `c` with some of its cracks' angles turned by π: every nonempty subset of its
+/// cracks turned, one variant each. Why: turning a crack half a turn shifts its breathing by
+/// half a revolution, which leaves its even harmonics (2X, the strongest) as they are and flips
+/// the sign of its odd ones, and the unbalance takes up much of the flipped 1X; so a fit can
+/// settle half a turn from the truth, a local minimum that the angle's steps do not leave (the
+/// study's overhang crack: χ² 4 992 at 120°, 216 turned to −60° at the same element, 154 at the
+/// truth).
+fn half_turns(c: &Candidate) -> Vec<Candidate> {
+    (1..1usize << c.cracks.len())
         .map(|mask| {
             let mut v = c.clone();
             for (i, g) in v.cracks.iter_mut().enumerate() {
@@ -236,17 +263,7 @@ fn half_turn(pb: &Problem, turned: &mut Vec<Candidate>, c: &Candidate) -> Result
             }
             v
         })
-        .filter(|v| !turned.iter().any(|t| same_start(t, v)))
-        .collect();
-    if variants.is_empty() {
-        return Ok((None, 0));
-    }
-    let (scored, failed) = pb.score(variants)?;
-    let best = scored.into_iter().next();
-    if let Some(s) = &best {
-        turned.push(s.candidate.clone());
-    }
-    Ok((best, failed))
+        .collect()
 }
 
 /// True when two candidates have their cracks in the same elements at angles within
