@@ -6,7 +6,8 @@ channels alone; the true configuration is refined too (`--hypotheses`), so a wro
 apart as a search failure (the truth fits better) or an ambiguity of the data (it does not).
 
 Usage: scripts/identify_study.py [--bin target/release/rotorsweep] [--speed 18.1[,60,...]]
-       [--noise fraction:0.01] [--record-revs 4] [--budget 384] [--channels amb] [--out DIR]
+       [--noise fraction:0.01] [--record-revs 4] [--budget 384] [--channels amb]
+       [--gains per-record|shared] [--out DIR]
        [--cases 0,3,...]
        scripts/identify_study.py --coverage N [--case I] ...
 Writes DIR/study.md (the table) and DIR/NN-*.json (every identify report). With --coverage, case I
@@ -127,6 +128,8 @@ def main():
                     help="recorded revolutions of the measurement (N = 512 x this for --noise sensors)")
     ap.add_argument("--budget", type=int, default=384)
     ap.add_argument("--channels", default="amb", help="identify's --channels (amb: the AMB probes and currents; all: the disc probes too)")
+    ap.add_argument("--gains", default="per-record",
+                    help="identify's --gains (shared: one gain error per channel over the speeds, drawn and fitted)")
     ap.add_argument("--out", default="identify-study")
     ap.add_argument("--cases", default="", help="comma-separated case indices (default all)")
     ap.add_argument("--coverage", type=int, default=0)
@@ -147,7 +150,7 @@ def main():
         t0 = time.time()
         idf = subprocess.run(
             [a.bin, "identify", *full, "--noise", a.noise, "--add-noise", str(100 + i), "--budget", str(a.budget),
-             "--channels", a.channels, "--hypotheses", hyp, "--json", "--out", rep],
+             "--channels", a.channels, "--gains", a.gains, "--hypotheses", hyp, "--json", "--out", rep],
             capture_output=True, text=True)
         if idf.returncode != 0:
             sys.exit(f"case {i}: identify failed: {idf.stderr}")
@@ -171,7 +174,7 @@ def main():
         print(json.dumps(rows[-1]), flush=True)
     with open(os.path.join(a.out, "study.md"), "w") as f:
         f.write(f"Speed {a.speed} rad/s, noise {a.noise}, {a.record_revs} recorded revolutions, budget {a.budget}, "
-                f"channels {a.channels}; full-order measurements.\n\n")
+                f"channels {a.channels}, gains {a.gains}; full-order measurements.\n\n")
         f.write("| # | case | truth (element, a/D, angle°) | found | count | element error | a/D error | χ²/dof found | χ²/dof truth | ΔBIC truth | identify s |\n")
         f.write("|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:

@@ -7,7 +7,7 @@
 
 use num_complex::Complex64;
 use rotorsweep::identify::fit::chi2_quantile;
-use rotorsweep::identify::measured::{Channel, Measured, Speed, ORDERS};
+use rotorsweep::identify::measured::{Channel, Gains, Measured, Speed, ORDERS};
 use rotorsweep::identify::{Candidate, Forward, Prior, PriorSpec};
 use rotorsweep::model::Rotor;
 use rotorsweep::reduced::Precision;
@@ -87,8 +87,13 @@ fn healthy_one_x_is_linear_in_the_complex_unbalance() {
             gain_std: 0.0,
         })
         .collect();
-    let m =
-        Measured { speeds: vec![Speed { speed_rad_s: 18.1, channels }], source: "test".into(), noise_added: false, left_out: Vec::new() };
+    let m = Measured {
+        speeds: vec![Speed { speed_rad_s: 18.1, channels }],
+        source: "test".into(),
+        noise_added: false,
+        left_out: Vec::new(),
+        gains: Gains::PerRecord,
+    };
     let fw = Forward::new(&rotor, &prior, &m, &Engine::Cpu, Precision::F64).unwrap();
     let u = |d: usize, z: Complex64| {
         let mut v = vec![Complex64::new(0.0, 0.0); 2];
@@ -334,6 +339,28 @@ fn identify_reports_a_healthy_rotor_healthy() {
         let (g, s) = (f["gain"].as_f64().unwrap(), f["gain_std"].as_f64().unwrap());
         assert!(s > 0.0 && (g - 1.0).abs() <= 3.5 * s, "{}: gain {g} with prior σ {s}", f["column"]);
     }
+    // The rig recorded twice at this speed with the same sensors (`--gains shared`: one gain
+    // error per channel, drawn and fitted): the healthy fit with one gain per channel explains
+    // both records to the noise (χ²/dof below 1.3; its 99.9 % quantile for 252 degrees of freedom
+    // is 1.28), which it would not if the draw gave the records their own gains (a 2 % gain
+    // difference on a 1X of hundreds of σ), and the two records' fitted gains are one.
+    let twice = bin()
+        .arg("identify")
+        .args(["--measured", full.to_str().unwrap(), "--measured", full.to_str().unwrap(), "--gains", "shared"])
+        .args(noise)
+        .args(["--prior", none.to_str().unwrap(), "--budget", "8", "--json"])
+        .output()
+        .unwrap();
+    assert!(twice.status.success(), "{}", String::from_utf8_lossy(&twice.stderr));
+    let twice: Value = serde_json::from_slice(&twice.stdout).unwrap();
+    assert_eq!(twice["gains"], "shared");
+    let x2_twice = twice["candidates"][0]["chi2_per_dof"].as_f64().unwrap();
+    assert!(x2_twice < 1.3, "shared gains, two records: χ²/dof {x2_twice}");
+    let fit = twice["fit"].as_array().unwrap();
+    assert_eq!(fit.len(), 16);
+    for (a, b) in fit[..8].iter().zip(&fit[8..]) {
+        assert_eq!((&a["column"], &a["gain"]), (&b["column"], &b["gain"]));
+    }
     // `--channels all` under the sensor model: the disc probe's three channels join the eight
     // AMB ones, and node_torsion, which no sensor models (so it has no noise level), is left out
     // and named; asked for by name, it is refused, naming it.
@@ -364,8 +391,18 @@ fn identify_refuses_bad_input_before_running() {
     negative_gain["speeds"][0]["channels"]["amb0_y"]["gain_std"] = json!(-0.01);
     let bad_gain = dir.join("bad_gain.json");
     std::fs::write(&bad_gain, serde_json::to_string(&negative_gain).unwrap()).unwrap();
+    // Two records giving amb0_y two gain priors: they cannot share one gain.
+    let mut two_priors = doc.clone();
+    let mut second = doc["speeds"][0].clone();
+    second["speed_rad_s"] = json!(60.0);
+    second["channels"]["amb0_y"]["gain_std"] = json!(0.01);
+    two_priors["speeds"].as_array_mut().unwrap().push(second);
+    let mixed = dir.join("mixed_gain.json");
+    std::fs::write(&mixed, serde_json::to_string(&two_priors).unwrap()).unwrap();
     let m = measured.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--measured", mixed.to_str().unwrap(), "--gains", "shared"], "--gains"),
+        (vec!["--measured", m, "--gains", "both"], "--gains"),
         (vec!["--measured", m, "--budget", "2"], "--budget"),
         (vec!["--measured", m, "--prior", prior.to_str().unwrap()], "prior.elements"),
         (vec!["--measured", bad_file.to_str().unwrap()], "speeds[0].speed_rad_s"),

@@ -70,6 +70,12 @@ pub struct IdentifyArgs {
     /// file's `gain_std`, else 0. `--add-noise` draws the gain errors of `--noise`'s sensors.
     #[arg(long)]
     pub gain_std: Option<f64>,
+    /// How the sensors' gain errors relate across several `--measured` records (speeds):
+    /// `per-record` (each record's own, as dataset records draw them) or `shared` (one per
+    /// channel: one rig's sensors, not recalibrated between the speeds; `--add-noise` then
+    /// draws one gain error per channel too).
+    #[arg(long, value_enum, default_value_t = GainsArg::PerRecord)]
+    pub gains: GainsArg,
     /// Configurations to test besides the search (JSON list of `{"cracks": [{"element": E,
     /// "a_over_d": A, "angle_deg": G}, ...]}`): each refined in depth, angle and unbalance with its
     /// elements kept, and reported with its χ² and BIC.
@@ -87,6 +93,15 @@ pub struct IdentifyArgs {
     /// Invocations per workgroup on the GPU.
     #[arg(long, default_value_t = crate::gpu::shader::DEFAULT_WORKGROUP)]
     pub workgroup: u32,
+}
+
+/// `--gains`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GainsArg {
+    /// One gain error per record and channel.
+    PerRecord,
+    /// One gain error per channel, shared by the records.
+    Shared,
 }
 
 fn range(flag: &str, v: i64, lo: i64, hi: i64) -> Result<usize> {
@@ -224,12 +239,19 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
         }
         refuse_inputs("--plot", base, &pics, &inputs)?;
     }
+    // What the fit assumes of the gains; `--add-noise` drew those of `--noise`'s sensors
+    // (shared or not as `--gains` says).
+    if a.gains == GainsArg::Shared {
+        m.gains = measured::Gains::Shared;
+    }
     if let Some(seed) = a.add_noise {
         m.add_noise(seed);
     }
-    // What the fit assumes of the gains; `--add-noise` drew those of `--noise`'s sensors.
     if let Some(g) = a.gain_std {
         m.set_gain_std(g);
+    }
+    if a.gains == GainsArg::Shared {
+        m.share_gains("--gains")?;
     }
     let precision = match a.precision {
         PrecisionArg::F32 => Precision::F32,

@@ -4,13 +4,14 @@
 //! Gauss–Newton covariance at the optimum.
 //!
 //! Misfit (`docs/IDENTIFY.md` § "Misfit"): r = (Re, Im)(g X_model − X_measured)/σ for every
-//! channel, order 1…8 and speed, with g the channel's sensor gain (profiled out in closed form
-//! against its prior N(1, s²), whose term (g − 1)/s joins r; g = 1 when s = 0); χ² = Σ r². With
+//! channel, order 1…8 and speed, with g the channel's sensor gain (one per record, or one per
+//! channel shared by the records: `Gains`; profiled out in closed form against its prior
+//! N(1, s²), whose term (g − 1)/s joins r; g = 1 when s = 0); χ² = Σ r². With
 //! independent Gaussian noise of the stated σ, χ² at the truth is χ²-distributed with as many
 //! degrees of freedom as data.
 
 use super::forward::{Candidate, Forward, Prediction};
-use super::measured::{Channel, Measured, ORDERS};
+use super::measured::{Channel, Gains, Measured, ORDERS};
 use super::prior::Prior;
 use crate::error::Result;
 use nalgebra::{DMatrix, DVector};
@@ -21,48 +22,76 @@ use num_complex::Complex64;
 /// Σ_k |g P_k − X_k|²/σ_k² + (g − 1)²/s² over the fitted orders, in closed form. 1 when the
 /// gain is known (s = 0).
 pub fn channel_gain(c: &Channel, p: &[Complex64; ORDERS]) -> f64 {
-    if c.gain_std <= 0.0 {
+    joint_gain(c.gain_std, [(c, p)])
+}
+
+/// The gain g shared by records of one channel (`(channel, prediction)` per record, prior std
+/// `s`): it minimizes Σ_records Σ_k |g P_k − X_k|²/σ_k² + (g − 1)²/s², in closed form; 1 when
+/// s = 0.
+fn joint_gain<'a>(s: f64, records: impl IntoIterator<Item = (&'a Channel, &'a [Complex64; ORDERS])>) -> f64 {
+    if s <= 0.0 {
         return 1.0;
     }
-    let w = 1.0 / (c.gain_std * c.gain_std);
+    let w = 1.0 / (s * s);
     let (mut num, mut den) = (w, w);
-    for ((p, x), s) in p.iter().zip(&c.harmonics).zip(&c.sigma).take(ORDERS).skip(1) {
-        num += (p.conj() * x).re / (s * s);
-        den += p.norm_sqr() / (s * s);
+    for (c, p) in records {
+        for ((p, x), s) in p.iter().zip(&c.harmonics).zip(&c.sigma).take(ORDERS).skip(1) {
+            num += (p.conj() * x).re / (s * s);
+            den += p.norm_sqr() / (s * s);
+        }
     }
     num / den
 }
 
+/// The profiled gain of every channel per speed, `[s][c]`: each record's own
+/// ([`channel_gain`]), or with [`Gains::Shared`] one per column over the records that hold it.
+pub fn gains(m: &Measured, p: &Prediction) -> Vec<Vec<f64>> {
+    let per_record =
+        || m.speeds.iter().zip(p).map(|(s, ps)| s.channels.iter().zip(ps).map(|(c, pc)| channel_gain(c, pc)).collect()).collect();
+    if m.gains == Gains::PerRecord {
+        return per_record();
+    }
+    let index = m.column_index();
+    let columns = index.iter().flatten().max().map_or(0, |&i| i + 1);
+    let shared: Vec<f64> = (0..columns)
+        .map(|i| {
+            let records: Vec<(&Channel, &[Complex64; ORDERS])> = m
+                .speeds
+                .iter()
+                .zip(p)
+                .zip(&index)
+                .flat_map(|((s, ps), row)| s.channels.iter().zip(ps).zip(row).filter(|(_, &j)| j == i).map(|(x, _)| x))
+                .collect();
+            joint_gain(records.first().map_or(0.0, |r| r.0.gain_std), records)
+        })
+        .collect();
+    index.iter().map(|row| row.iter().map(|&i| shared[i]).collect()).collect()
+}
+
 /// The weighted residuals of a prediction, the channels' gains profiled out: first
 /// (Re, Im)(g P_k − X_k)/σ_k per speed, channel and order 1…8 ([`Measured::data_count`] of
-/// them), then (g − 1)/s per channel whose gain is fitted (its prior).
+/// them), then (g − 1)/s per fitted gain ([`Measured::gain_priors`]: its prior).
 pub fn residuals(m: &Measured, p: &Prediction) -> Vec<f64> {
     residuals_and_gains(m, p).0
 }
 
-/// [`residuals`], and the profiled gain of every channel per speed ([`channel_gain`]).
+/// [`residuals`], and the profiled gain of every channel per speed ([`gains`]).
 pub fn residuals_and_gains(m: &Measured, p: &Prediction) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let g = gains(m, p);
     let mut r = Vec::with_capacity(m.residual_count());
-    let mut priors = Vec::new();
-    let mut gains = Vec::with_capacity(m.speeds.len());
-    for (s, ps) in m.speeds.iter().zip(p) {
-        let mut gs = Vec::with_capacity(s.channels.len());
-        for (c, pc) in s.channels.iter().zip(ps) {
-            let g = channel_gain(c, pc);
+    for ((s, ps), gs) in m.speeds.iter().zip(p).zip(&g) {
+        for ((c, pc), &g) in s.channels.iter().zip(ps).zip(gs) {
             for ((p, x), s) in pc.iter().zip(&c.harmonics).zip(&c.sigma).take(ORDERS).skip(1) {
                 let d = p * g - x;
                 r.push(d.re / s);
                 r.push(d.im / s);
             }
-            if c.gain_std > 0.0 {
-                priors.push((g - 1.0) / c.gain_std);
-            }
-            gs.push(g);
         }
-        gains.push(gs);
     }
-    r.extend(priors);
-    (r, gains)
+    for (s, c) in m.gain_priors() {
+        r.push((g[s][c] - 1.0) / m.speeds[s].channels[c].gain_std);
+    }
+    (r, g)
 }
 
 /// χ² of residuals.
@@ -302,4 +331,47 @@ pub fn chi2_quantile(p: f64, k: usize) -> f64 {
     let z = crate::sweep::sample::normal_quantile(p);
     let a = 2.0 / (9.0 * k);
     k * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::measured::Speed;
+
+    #[test]
+    fn a_shared_gain_is_the_weighted_least_squares_one() {
+        // One channel at two speeds, measured exactly g_s × the model's P (P = 1 + i in every
+        // order, σ = 0.01, prior σ s = 0.02): per record the gain is (w + g_s S)/(w + S), with
+        // w = 1/s², S = Σ_k |P_k|²/σ² = 8 × 2 / 1e-4; shared, (w + g_1 S + g_2 S)/(w + 2S), the
+        // closed forms of the two least-squares problems.
+        let p = [Complex64::new(1.0, 1.0); ORDERS];
+        let rec = |w: f64, g: f64| Speed {
+            speed_rad_s: w,
+            channels: vec![Channel {
+                column: "amb0_y".into(),
+                harmonics: p.iter().map(|x| x * g).collect(),
+                sigma: vec![0.01; ORDERS],
+                gain_std: 0.02,
+            }],
+        };
+        let mut m = Measured {
+            speeds: vec![rec(100.0, 1.03), rec(250.0, 0.99)],
+            source: "test".into(),
+            noise_added: false,
+            left_out: Vec::new(),
+            gains: Gains::PerRecord,
+        };
+        let pred: Prediction = vec![vec![p]; 2];
+        let (w, s) = (1.0 / 0.02f64.powi(2), 8.0 * 2.0 / 1e-4);
+        let g = gains(&m, &pred);
+        assert!((g[0][0] - (w + 1.03 * s) / (w + s)).abs() < 1e-12 && (g[1][0] - (w + 0.99 * s) / (w + s)).abs() < 1e-12, "{g:?}");
+        m.gains = Gains::Shared;
+        let g = gains(&m, &pred);
+        let joint = (w + 1.03 * s + 0.99 * s) / (w + 2.0 * s);
+        assert!((g[0][0] - joint).abs() < 1e-12 && g[1][0] == g[0][0], "{g:?} against {joint}");
+        // The residuals: 2 × 8 per record, and one prior term for the one shared gain.
+        let (r, _) = residuals_and_gains(&m, &pred);
+        assert_eq!(r.len(), 2 * 16 + 1);
+        assert!((r[32] - (joint - 1.0) / 0.02).abs() < 1e-12);
+    }
 }

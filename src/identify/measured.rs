@@ -36,8 +36,9 @@ pub struct Channel {
     /// σ_k of the real and of the imaginary part of kX (index k; 0X unused) [channel units].
     pub sigma: Vec<f64>,
     /// Standard deviation of the sensor's gain error [-]: the channel reads (1 + g) × the true
-    /// value with g ~ N(0, gain_std²), one g per record (speed) and channel; the fit profiles g
-    /// out against that prior. 0: the gain is known (clean simulator values).
+    /// value with g ~ N(0, gain_std²), one g per record (speed) and channel, or per channel
+    /// ([`Gains`]); the fit profiles g out against that prior. 0: the gain is known (clean
+    /// simulator values).
     pub gain_std: f64,
 }
 
@@ -48,6 +49,31 @@ pub struct Speed {
     pub speed_rad_s: f64,
     /// Channels.
     pub channels: Vec<Channel>,
+}
+
+/// How the sensors' gain errors relate across the records (speeds) of a measurement (`--gains`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Gains {
+    /// One gain error per record and channel, each its own: records from different runs or with
+    /// the sensors recalibrated between them, and dataset records (the sweep draws each record's
+    /// sensors on their own). The default, because it assumes nothing the records do not say.
+    #[default]
+    PerRecord,
+    /// One gain error per channel (column), the same in every record: one rig's sensors measured
+    /// at several speeds without recalibration. A sensor's calibration does not depend on the
+    /// shaft speed, so the fit then has one gain where it had one per speed, and a difference
+    /// between the speeds' amplitudes can no longer be taken up by the gains.
+    Shared,
+}
+
+impl Gains {
+    /// The name `--gains` and the report use.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Gains::PerRecord => "per-record",
+            Gains::Shared => "shared",
+        }
+    }
 }
 
 /// A measurement: one or more speeds.
@@ -62,6 +88,8 @@ pub struct Measured {
     /// Channels [`Measured::select`] left out because a fitted harmonic has no noise level, once
     /// each, in order.
     pub left_out: Vec<String>,
+    /// Whether a channel's gain error is one per record or shared by the records.
+    pub gains: Gains,
 }
 
 /// True when every fitted harmonic (1X…8X) of noise `sigma` is weighted: σ finite and > 0 (σ = 0
@@ -348,7 +376,7 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
         }
     };
     check(&speeds, what)?;
-    Ok(Measured { speeds, source: source.into(), noise_added: false, left_out: Vec::new() })
+    Ok(Measured { speeds, source: source.into(), noise_added: false, left_out: Vec::new(), gains: Gains::PerRecord })
 }
 
 fn check(speeds: &[Speed], what: &str) -> Result<()> {
@@ -403,16 +431,68 @@ impl Measured {
         }
     }
 
+    /// Index of each record's channels among the measurement's distinct columns, in order of
+    /// first appearance: `[s][c]` (the first record's channels are 0, 1, …).
+    pub fn column_index(&self) -> Vec<Vec<usize>> {
+        let mut names: Vec<&str> = Vec::new();
+        let mut out = Vec::with_capacity(self.speeds.len());
+        for s in &self.speeds {
+            let mut row = Vec::with_capacity(s.channels.len());
+            for ch in &s.channels {
+                let i = names.iter().position(|n| *n == ch.column).unwrap_or_else(|| {
+                    names.push(&ch.column);
+                    names.len() - 1
+                });
+                row.push(i);
+            }
+            out.push(row);
+        }
+        out
+    }
+
+    /// Share each channel's gain error across the records (`--gains shared`; `flag` names it in
+    /// the error): every record must give a channel the same `gain_std`, its one prior.
+    pub fn share_gains(&mut self, flag: &str) -> Result<()> {
+        let index = self.column_index();
+        let mut first: Vec<Option<(f64, f64)>> = Vec::new();
+        for (s, row) in self.speeds.iter().zip(&index) {
+            for (ch, &i) in s.channels.iter().zip(row) {
+                first.resize(first.len().max(i + 1), None);
+                match first[i] {
+                    None => first[i] = Some((ch.gain_std, s.speed_rad_s)),
+                    Some((g, w)) if g != ch.gain_std => {
+                        return Err(Error::invalid(
+                            flag,
+                            "shared",
+                            format!(
+                                "needs one gain_std per channel, but {} has {g} at {w} rad/s and {} at {} rad/s (give --gain-std, or per-record gains)",
+                                ch.column, ch.gain_std, s.speed_rad_s
+                            ),
+                        ))
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+        self.gains = Gains::Shared;
+        Ok(())
+    }
+
     /// Draw the sensors into the values (seeded; for synthetic measurements from clean simulator
     /// output), as the datasets' sensor model does: each channel's harmonics kX (k ≥ 1) are
     /// scaled by 1 + g with g ~ N(0, gain_std²), then each of Re and Im gets an independent
-    /// N(0, σ_k²).
+    /// N(0, σ_k²). Per record each channel draws its own g; with [`Gains::Shared`] a channel's g
+    /// is one draw in every record (the first record's, as it draws per record), the white
+    /// noise still each record's own.
     pub fn add_noise(&mut self, seed: u64) {
+        let index = self.column_index();
+        let shared = self.gains == Gains::Shared;
         for (i, s) in self.speeds.iter_mut().enumerate() {
             for (c, ch) in s.channels.iter_mut().enumerate() {
                 let ch_id = (i * 64 + c) as u64;
+                let gain_id = if shared { index[i][c] as u64 } else { ch_id };
                 // Slot 0 (no harmonic uses it: kX takes 2k and 2k + 1).
-                let gain = 1.0 + ch.gain_std * crate::sweep::sensor::normal(seed, 0x1de_0000, ch_id, 0);
+                let gain = 1.0 + ch.gain_std * crate::sweep::sensor::normal(seed, 0x1de_0000, gain_id, 0);
                 for k in 1..ORDERS {
                     ch.harmonics[k] *= gain;
                     let slot = 2 * k as u64;
@@ -441,6 +521,73 @@ impl Measured {
     /// Number of weighted residuals (`fit::residuals`): the data and one prior term per channel
     /// whose gain is fitted.
     pub fn residual_count(&self) -> usize {
-        self.data_count() + self.speeds.iter().flat_map(|s| &s.channels).filter(|c| c.gain_std > 0.0).count()
+        self.data_count() + self.gain_priors().len()
+    }
+
+    /// The channels whose gain is fitted, one `(speed, channel)` each per prior term of the
+    /// residuals: every record's with `gain_std > 0`, or with [`Gains::Shared`] each column's first.
+    pub fn gain_priors(&self) -> Vec<(usize, usize)> {
+        let index = self.column_index();
+        let mut seen: Vec<usize> = Vec::new();
+        let mut out = Vec::new();
+        for (s, sp) in self.speeds.iter().enumerate() {
+            for (c, ch) in sp.channels.iter().enumerate() {
+                let fresh = self.gains == Gains::PerRecord || !seen.contains(&index[s][c]);
+                seen.push(index[s][c]);
+                if fresh && ch.gain_std > 0.0 {
+                    out.push((s, c));
+                }
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two records (speeds) of two channels, unit harmonics, no white noise (σ = 0), gain σ 0.02.
+    fn two_records() -> Measured {
+        let ch = |column: &str| Channel {
+            column: column.into(),
+            harmonics: vec![Complex64::new(1.0, 0.0); ORDERS],
+            sigma: vec![0.0; ORDERS],
+            gain_std: 0.02,
+        };
+        let speed = |w: f64| Speed { speed_rad_s: w, channels: vec![ch("amb0_y"), ch("amb0_z")] };
+        Measured {
+            speeds: vec![speed(100.0), speed(250.0)],
+            source: "test".into(),
+            noise_added: false,
+            left_out: Vec::new(),
+            gains: Gains::PerRecord,
+        }
+    }
+
+    #[test]
+    fn shared_gains_are_one_draw_per_channel() {
+        // With σ = 0 the drawn value of kX is the gain itself. Per record the four gains are
+        // four draws; shared, each channel's is one draw in both records, the first record's as
+        // it draws per record (so a one-speed measurement is drawn alike either way).
+        let gain = |m: &Measured, s: usize, c: usize| m.speeds[s].channels[c].harmonics[2].re;
+        let mut per = two_records();
+        per.add_noise(7);
+        let mut shared = two_records();
+        shared.share_gains("--gains").unwrap();
+        shared.add_noise(7);
+        for c in 0..2 {
+            assert_ne!(gain(&per, 0, c), gain(&per, 1, c));
+            assert_eq!(gain(&shared, 0, c), gain(&shared, 1, c));
+            assert_eq!(gain(&shared, 0, c), gain(&per, 0, c));
+        }
+        assert_ne!(gain(&shared, 0, 0), gain(&shared, 0, 1));
+        // One prior term per fitted gain: four per record, two shared.
+        assert_eq!((per.gain_priors().len(), shared.gain_priors().len()), (4, 2));
+        // A channel given two priors cannot share one gain.
+        let mut mixed = two_records();
+        mixed.speeds[1].channels[0].gain_std = 0.01;
+        let err = mixed.share_gains("--gains").unwrap_err().to_string();
+        assert!(err.contains("--gains") && err.contains("amb0_y"), "{err}");
     }
 }

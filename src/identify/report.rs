@@ -187,6 +187,9 @@ pub struct Report {
     pub channels_left_out: Vec<String>,
     /// Real data fitted.
     pub data: usize,
+    /// How the sensors' gain errors were fitted across the records: `per-record` or `shared`
+    /// (`--gains`).
+    pub gains: &'static str,
     /// The prior searched.
     pub prior: Prior,
     /// Backend and precision.
@@ -309,9 +312,9 @@ pub fn report(
     }
     let fit = all.first().map_or(Vec::new(), |(_, f)| {
         let mut out = Vec::new();
-        for (sp, ps) in m.speeds.iter().zip(&f.prediction) {
-            for (ch, pc) in sp.channels.iter().zip(ps) {
-                let g = super::fit::channel_gain(ch, pc);
+        let gains = super::fit::gains(m, &f.prediction);
+        for ((sp, ps), gs) in m.speeds.iter().zip(&f.prediction).zip(&gains) {
+            for ((ch, pc), &g) in sp.channels.iter().zip(ps).zip(gs) {
                 out.push(ChannelFit {
                     speed_rad_s: sp.speed_rad_s,
                     column: ch.column.clone(),
@@ -364,6 +367,7 @@ pub fn report(
         channels: m.speeds[0].channels.iter().map(|c| c.column.clone()).collect(),
         channels_left_out: m.left_out.clone(),
         data: n,
+        gains: m.gains.as_str(),
         prior: prior.clone(),
         backend: backend.into(),
         precision: precision.into(),
@@ -459,8 +463,17 @@ pub fn render(r: &Report) -> String {
             sp.a_over_d[1]
         ));
     }
-    let fitted: Vec<String> =
-        r.fit.iter().filter(|f| f.gain_std > 0.0).map(|f| format!("{} {:+.2} %", f.column, (f.gain - 1.0) * 100.0)).collect();
+    // One gain per column when shared or at one speed; else each labelled with its speed.
+    let per_speed = r.gains == "per-record" && r.speeds_rad_s.len() > 1;
+    let mut labels: Vec<String> = Vec::new();
+    let mut fitted: Vec<String> = Vec::new();
+    for f in r.fit.iter().filter(|f| f.gain_std > 0.0) {
+        let label = if per_speed { format!("{} at {} rad/s", f.column, f.speed_rad_s) } else { f.column.clone() };
+        if !labels.contains(&label) {
+            fitted.push(format!("{label} {:+.2} %", (f.gain - 1.0) * 100.0));
+            labels.push(label);
+        }
+    }
     if !fitted.is_empty() {
         s.push_str(&format!("sensor gain errors fitted (best candidate): {}\n", fitted.join(", ")));
     }
