@@ -240,18 +240,19 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
         refuse_inputs("--plot", base, &pics, &inputs)?;
     }
     // What the fit assumes of the gains; `--add-noise` drew those of `--noise`'s sensors
-    // (shared or not as `--gains` says).
+    // (shared or not as `--gains` says). Shared gains need one prior per channel: the files'
+    // unless `--gain-std` sets one for all.
     if a.gains == GainsArg::Shared {
-        m.gains = measured::Gains::Shared;
+        match a.gain_std {
+            None => m.share_gains("--gains")?,
+            Some(_) => m.gains = measured::Gains::Shared,
+        }
     }
     if let Some(seed) = a.add_noise {
         m.add_noise(seed);
     }
     if let Some(g) = a.gain_std {
         m.set_gain_std(g);
-    }
-    if a.gains == GainsArg::Shared {
-        m.share_gains("--gains")?;
     }
     let precision = match a.precision {
         PrecisionArg::F32 => Precision::F32,

@@ -482,17 +482,25 @@ impl Measured {
     /// output), as the datasets' sensor model does: each channel's harmonics kX (k ≥ 1) are
     /// scaled by 1 + g with g ~ N(0, gain_std²), then each of Re and Im gets an independent
     /// N(0, σ_k²). Per record each channel draws its own g; with [`Gains::Shared`] a channel's g
-    /// is one draw in every record (the first record's, as it draws per record), the white
-    /// noise still each record's own.
+    /// is one draw in every record, with the `gain_std` of the first record that holds it (the
+    /// first record's channels draw as they do per record), the white noise still each record's
+    /// own.
     pub fn add_noise(&mut self, seed: u64) {
         let index = self.column_index();
         let shared = self.gains == Gains::Shared;
+        let mut first_std: Vec<Option<f64>> = vec![None; index.iter().flatten().max().map_or(0, |&i| i + 1)];
+        for (s, row) in self.speeds.iter().zip(&index) {
+            for (ch, &j) in s.channels.iter().zip(row) {
+                first_std[j].get_or_insert(ch.gain_std);
+            }
+        }
         for (i, s) in self.speeds.iter_mut().enumerate() {
             for (c, ch) in s.channels.iter_mut().enumerate() {
                 let ch_id = (i * 64 + c) as u64;
-                let gain_id = if shared { index[i][c] as u64 } else { ch_id };
+                let (gain_id, std) =
+                    if shared { (index[i][c] as u64, first_std[index[i][c]].unwrap_or(0.0)) } else { (ch_id, ch.gain_std) };
                 // Slot 0 (no harmonic uses it: kX takes 2k and 2k + 1).
-                let gain = 1.0 + ch.gain_std * crate::sweep::sensor::normal(seed, 0x1de_0000, gain_id, 0);
+                let gain = 1.0 + std * crate::sweep::sensor::normal(seed, 0x1de_0000, gain_id, 0);
                 for k in 1..ORDERS {
                     ch.harmonics[k] *= gain;
                     let slot = 2 * k as u64;

@@ -5,7 +5,7 @@
 
 use super::fit::{noise_margin, Fit, Packing};
 use super::forward::Forward;
-use super::measured::{Measured, ORDERS};
+use super::measured::{Gains, Measured, ORDERS};
 use super::prior::Prior;
 use super::search::Search;
 use serde::Serialize;
@@ -150,6 +150,8 @@ pub struct ClassOut {
 /// Measured against fitted harmonics of one channel at one speed (the chosen candidate).
 #[derive(Debug, Clone, Serialize)]
 pub struct ChannelFit {
+    /// The record (`--measured` speed entry) it belongs to, 1-based in the order read.
+    pub record: usize,
     /// Speed [rad/s].
     pub speed_rad_s: f64,
     /// Column.
@@ -313,9 +315,10 @@ pub fn report(
     let fit = all.first().map_or(Vec::new(), |(_, f)| {
         let mut out = Vec::new();
         let gains = super::fit::gains(m, &f.prediction);
-        for ((sp, ps), gs) in m.speeds.iter().zip(&f.prediction).zip(&gains) {
+        for (record, ((sp, ps), gs)) in m.speeds.iter().zip(&f.prediction).zip(&gains).enumerate() {
             for ((ch, pc), &g) in sp.channels.iter().zip(ps).zip(gs) {
                 out.push(ChannelFit {
+                    record: record + 1,
                     speed_rad_s: sp.speed_rad_s,
                     column: ch.column.clone(),
                     measured_amp: (1..ORDERS).map(|k| ch.harmonics[k].norm()).collect(),
@@ -463,12 +466,18 @@ pub fn render(r: &Report) -> String {
             sp.a_over_d[1]
         ));
     }
-    // One gain per column when shared or at one speed; else each labelled with its speed.
-    let per_speed = r.gains == "per-record" && r.speeds_rad_s.len() > 1;
+    // One gain per column when shared; per record each labelled with its record (1-based) and
+    // speed where there are several.
+    let shared = r.gains == Gains::Shared.as_str();
+    let records = r.speeds_rad_s.len();
     let mut labels: Vec<String> = Vec::new();
     let mut fitted: Vec<String> = Vec::new();
     for f in r.fit.iter().filter(|f| f.gain_std > 0.0) {
-        let label = if per_speed { format!("{} at {} rad/s", f.column, f.speed_rad_s) } else { f.column.clone() };
+        let label = if shared || records == 1 {
+            f.column.clone()
+        } else {
+            format!("{} (record {}, {:.1} rad/s)", f.column, f.record, f.speed_rad_s)
+        };
         if !labels.contains(&label) {
             fitted.push(format!("{label} {:+.2} %", (f.gain - 1.0) * 100.0));
             labels.push(label);

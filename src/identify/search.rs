@@ -180,13 +180,12 @@ fn references(pb: &Problem, best: &Fit) -> Result<Vec<Option<Reference>>> {
 /// Turn half a turn the cracks of the fits in `fits` (best first) within the noise of the best
 /// ([`noise_margin`]), each turned fit replacing its original where it refines better; `fits`
 /// is left sorted, best first. Every fit's variants ([`half_turns`]) not in `turned` (the
-/// starts already turned or refined, which each fit and its chosen variant join) run as one
-/// batch; per fit, in the fits' order, its best-scoring variant not the start an earlier fit
-/// chose is its turn. The best's turn is refined always; the others' are refined where they
+/// starts already turned or refined) run as one batch; then per fit, in the fits' order, the
+/// fit joins `turned` and its best-scoring variant not in `turned` is its turn, and joins it. The best's turn is refined always; the others' are refined where they
 /// score within the noise of the best before refinement, the best 2 × `o.starts` of them (the
 /// bound on the cost: a two-crack class at one speed holds tens of fits within the noise; how
 /// often a variant scored outside the noise would refine into it is not measured).
-/// The runs that failed. Why the others and not the best only: the fits within the noise are as
+/// The runs of the batch that failed. Why the others and not the best only: the fits within the noise are as
 /// good as the best, so any may be the truth half a turn off (the study's crack beside MB1 at
 /// two speeds: the scan reached its element and depth at −139°, half a turn from the truth's
 /// 45°, behind a fit on the overhang that the truth beats). Why one batch: one crack has one
@@ -195,14 +194,12 @@ fn turn_within_noise(pb: &Problem, turned: &mut Vec<Candidate>, fits: &mut [Fit]
     let Some(best) = fits.first() else { return Ok(0) };
     let limit = best.chi2 + noise_margin(best.candidate.cracks.len(), best.candidate.unbalance.len());
     let near: Vec<usize> = (0..fits.len()).filter(|&i| fits[i].chi2 <= limit).collect();
+    // Every variant not turned before this call, run at once (a superset of what the choices
+    // below take: they also skip the starts this call adds to `turned`).
     let mut owner: Vec<usize> = Vec::new();
     let mut runs: Vec<Candidate> = Vec::new();
     for &i in &near {
-        let c = &fits[i].candidate;
-        if !turned.iter().any(|t| same_start(t, c)) {
-            turned.push(c.clone());
-        }
-        for v in half_turns(c).into_iter().filter(|v| !turned.iter().any(|t| same_start(t, v))) {
+        for v in half_turns(&fits[i].candidate).into_iter().filter(|v| !turned.iter().any(|t| same_start(t, v))) {
             owner.push(i);
             runs.push(v);
         }
@@ -213,15 +210,18 @@ fn turn_within_noise(pb: &Problem, turned: &mut Vec<Candidate>, fits: &mut [Fit]
     let scored: Vec<(usize, Scored)> = owner.into_iter().zip(scored).filter_map(|(i, s)| Some((i, s?))).collect();
     let mut own: Option<Scored> = None;
     let mut others: Vec<(usize, Scored)> = Vec::new();
-    let mut chosen: Vec<Candidate> = Vec::new();
+    // Per fit in order: the fit joins `turned`, then its best variant not in `turned` is its turn.
     for &i in &near {
+        let c = &fits[i].candidate;
+        if !turned.iter().any(|t| same_start(t, c)) {
+            turned.push(c.clone());
+        }
         let pick = scored
             .iter()
-            .filter(|(j, s)| *j == i && !chosen.iter().any(|c| same_start(c, &s.candidate)))
+            .filter(|(j, s)| *j == i && !turned.iter().any(|t| same_start(t, &s.candidate)))
             .min_by(|a, b| a.1.chi2.total_cmp(&b.1.chi2))
             .map(|(_, s)| s.clone());
         let Some(t) = pick else { continue };
-        chosen.push(t.candidate.clone());
         turned.push(t.candidate.clone());
         if i == 0 {
             own = Some(t);
