@@ -52,9 +52,11 @@ pub fn gains(m: &Measured, p: &Prediction) -> Vec<Vec<f64>> {
         return per_record();
     }
     let index = m.column_index();
-    let columns = index.iter().flatten().max().map_or(0, |&i| i + 1);
-    let shared: Vec<f64> = (0..columns)
-        .map(|i| {
+    let shared: Vec<f64> = m
+        .column_firsts()
+        .iter()
+        .enumerate()
+        .map(|(i, &(fs, fc))| {
             let records: Vec<(&Channel, &[Complex64; ORDERS])> = m
                 .speeds
                 .iter()
@@ -62,7 +64,7 @@ pub fn gains(m: &Measured, p: &Prediction) -> Vec<Vec<f64>> {
                 .zip(&index)
                 .flat_map(|((s, ps), row)| s.channels.iter().zip(ps).zip(row).filter(|(_, &j)| j == i).map(|(x, _)| x))
                 .collect();
-            joint_gain(records.first().map_or(0.0, |r| r.0.gain_std), records)
+            joint_gain(m.speeds[fs].channels[fc].gain_std, records)
         })
         .collect();
     index.iter().map(|row| row.iter().map(|&i| shared[i]).collect()).collect()

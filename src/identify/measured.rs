@@ -51,8 +51,10 @@ pub struct Speed {
     pub channels: Vec<Channel>,
 }
 
-/// How the sensors' gain errors relate across the records (speeds) of a measurement (`--gains`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How the sensors' gain errors relate across the records (speeds) of a measurement (`--gains`;
+/// in the report `per-record` or `shared`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Gains {
     /// One gain error per record and channel, each its own: records from different runs or with
     /// the sensors recalibrated between them, and dataset records (the sweep draws each record's
@@ -64,16 +66,6 @@ pub enum Gains {
     /// shaft speed, so the fit then has one gain where it had one per speed, and a difference
     /// between the speeds' amplitudes can no longer be taken up by the gains.
     Shared,
-}
-
-impl Gains {
-    /// The name `--gains` and the report use.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Gains::PerRecord => "per-record",
-            Gains::Shared => "shared",
-        }
-    }
 }
 
 /// A measurement: one or more speeds.
@@ -488,17 +480,11 @@ impl Measured {
     pub fn add_noise(&mut self, seed: u64) {
         let index = self.column_index();
         let shared = self.gains == Gains::Shared;
-        let mut first_std: Vec<Option<f64>> = vec![None; index.iter().flatten().max().map_or(0, |&i| i + 1)];
-        for (s, row) in self.speeds.iter().zip(&index) {
-            for (ch, &j) in s.channels.iter().zip(row) {
-                first_std[j].get_or_insert(ch.gain_std);
-            }
-        }
+        let first_std: Vec<f64> = self.column_firsts().iter().map(|&(s, c)| self.speeds[s].channels[c].gain_std).collect();
         for (i, s) in self.speeds.iter_mut().enumerate() {
             for (c, ch) in s.channels.iter_mut().enumerate() {
                 let ch_id = (i * 64 + c) as u64;
-                let (gain_id, std) =
-                    if shared { (index[i][c] as u64, first_std[index[i][c]].unwrap_or(0.0)) } else { (ch_id, ch.gain_std) };
+                let (gain_id, std) = if shared { (index[i][c] as u64, first_std[index[i][c]]) } else { (ch_id, ch.gain_std) };
                 // Slot 0 (no harmonic uses it: kX takes 2k and 2k + 1).
                 let gain = 1.0 + std * crate::sweep::sensor::normal(seed, 0x1de_0000, gain_id, 0);
                 for k in 1..ORDERS {
@@ -535,14 +521,22 @@ impl Measured {
     /// The channels whose gain is fitted, one `(speed, channel)` each per prior term of the
     /// residuals: every record's with `gain_std > 0`, or with [`Gains::Shared`] each column's first.
     pub fn gain_priors(&self) -> Vec<(usize, usize)> {
-        let index = self.column_index();
-        let mut seen: Vec<usize> = Vec::new();
+        let fitted = |&(s, c): &(usize, usize)| self.speeds[s].channels[c].gain_std > 0.0;
+        match self.gains {
+            Gains::PerRecord => {
+                self.speeds.iter().enumerate().flat_map(|(s, sp)| (0..sp.channels.len()).map(move |c| (s, c))).filter(fitted).collect()
+            }
+            Gains::Shared => self.column_firsts().into_iter().filter(fitted).collect(),
+        }
+    }
+
+    /// Per distinct column ([`Measured::column_index`]), the `(speed, channel)` of the first
+    /// record that holds it: whose `gain_std` a shared gain takes.
+    pub fn column_firsts(&self) -> Vec<(usize, usize)> {
         let mut out = Vec::new();
-        for (s, sp) in self.speeds.iter().enumerate() {
-            for (c, ch) in sp.channels.iter().enumerate() {
-                let fresh = self.gains == Gains::PerRecord || !seen.contains(&index[s][c]);
-                seen.push(index[s][c]);
-                if fresh && ch.gain_std > 0.0 {
+        for (s, row) in self.column_index().iter().enumerate() {
+            for (c, &i) in row.iter().enumerate() {
+                if i == out.len() {
                     out.push((s, c));
                 }
             }

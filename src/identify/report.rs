@@ -191,7 +191,7 @@ pub struct Report {
     pub data: usize,
     /// How the sensors' gain errors were fitted across the records: `per-record` or `shared`
     /// (`--gains`).
-    pub gains: &'static str,
+    pub gains: Gains,
     /// The prior searched.
     pub prior: Prior,
     /// Backend and precision.
@@ -370,7 +370,7 @@ pub fn report(
         channels: m.speeds[0].channels.iter().map(|c| c.column.clone()).collect(),
         channels_left_out: m.left_out.clone(),
         data: n,
-        gains: m.gains.as_str(),
+        gains: m.gains,
         prior: prior.clone(),
         backend: backend.into(),
         precision: precision.into(),
@@ -468,7 +468,7 @@ pub fn render(r: &Report) -> String {
     }
     // One gain per column when shared; per record each labelled with its record (1-based) and
     // speed where there are several.
-    let shared = r.gains == Gains::Shared.as_str();
+    let shared = r.gains == Gains::Shared;
     let records = r.speeds_rad_s.len();
     let mut labels: Vec<String> = Vec::new();
     let mut fitted: Vec<String> = Vec::new();
