@@ -7,7 +7,7 @@ apart as a search failure (the truth fits better) or an ambiguity of the data (i
 
 Usage: scripts/identify_study.py [--bin target/release/rotorsweep] [--speed 18.1[,60,...]]
        [--noise fraction:0.01] [--record-revs 4] [--budget 384] [--channels amb]
-       [--gains per-record|shared] [--out DIR]
+       [--gains per-record|shared] [--exhaustive] [--out DIR]
        [--cases 0,3,...]
        scripts/identify_study.py --coverage N [--case I] ...
 Writes DIR/study.md (the table) and DIR/NN-*.json (every identify report). With --coverage, case I
@@ -130,6 +130,8 @@ def main():
     ap.add_argument("--channels", default="amb", help="identify's --channels (amb: the AMB probes and currents; all: the disc probes too)")
     ap.add_argument("--gains", default="per-record",
                     help="identify's --gains (shared: one gain error per channel over the speeds, drawn and fitted)")
+    ap.add_argument("--exhaustive", action="store_true",
+                    help="identify's --exhaustive (the two-crack class's half turns and scans always run)")
     ap.add_argument("--out", default="identify-study")
     ap.add_argument("--cases", default="", help="comma-separated case indices (default all)")
     ap.add_argument("--coverage", type=int, default=0)
@@ -150,7 +152,8 @@ def main():
         t0 = time.time()
         idf = subprocess.run(
             [a.bin, "identify", *full, "--noise", a.noise, "--add-noise", str(100 + i), "--budget", str(a.budget),
-             "--channels", a.channels, "--gains", a.gains, "--hypotheses", hyp, "--json", "--out", rep],
+             "--channels", a.channels, "--gains", a.gains, "--hypotheses", hyp, "--json", "--out", rep]
+            + (["--exhaustive"] if a.exhaustive else []),
             capture_output=True, text=True)
         if idf.returncode != 0:
             sys.exit(f"case {i}: identify failed: {idf.stderr}")
@@ -174,9 +177,9 @@ def main():
         print(json.dumps(rows[-1]), flush=True)
     with open(os.path.join(a.out, "study.md"), "w") as f:
         f.write(f"Speed {a.speed} rad/s, noise {a.noise}, {a.record_revs} recorded revolutions, budget {a.budget}, "
-                f"channels {a.channels}, gains {a.gains}; full-order measurements.\n\n")
-        f.write("| # | case | truth (element, a/D, angle°) | found | count | element error | a/D error | χ²/dof found | χ²/dof truth | ΔBIC truth | identify s |\n")
-        f.write("|---|---|---|---|---|---|---|---|---|---|---|\n")
+                f"channels {a.channels}, gains {a.gains}{', exhaustive' if a.exhaustive else ''}; full-order measurements.\n\n")
+        f.write("| # | case | truth (element, a/D, angle°) | found | count | element error | a/D error | χ²/dof found | χ²/dof truth | ΔBIC truth | trajectories | identify s |\n")
+        f.write("|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
             de = ", ".join(f"{x:+.0%}" for x in r["depth_error"]) or "-"
             ee = ", ".join(f"{x:+d}" for x in r["element_error"]) or "-"
@@ -184,7 +187,7 @@ def main():
             fo = "; ".join(f"e{e} {g} {ang}" for e, g, ang in r["found"]) or "healthy"
             tc = f"{r['truth_chi2_per_dof']:.2f}" if r["truth_chi2_per_dof"] is not None else "-"
             tb = f"{r['truth_delta_bic']:+.1f}" if r["truth_delta_bic"] is not None else "-"
-            f.write(f"| {r['case']} | {r['name']} | {tr} | {fo} | {'yes' if r['count_ok'] else 'NO'} | {ee} | {de} | {r['chi2_per_dof']:.2f} | {tc} | {tb} | {r['identify_s']:.0f} |\n")
+            f.write(f"| {r['case']} | {r['name']} | {tr} | {fo} | {'yes' if r['count_ok'] else 'NO'} | {ee} | {de} | {r['chi2_per_dof']:.2f} | {tc} | {tb} | {r['trajectories']} | {r['identify_s']:.0f} |\n")
         ok = sum(r["count_ok"] for r in rows)
         f.write(f"\nCount right in {ok} of {len(rows)}.\n")
     print(open(os.path.join(a.out, "study.md")).read())

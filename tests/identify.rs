@@ -327,6 +327,30 @@ fn identify_reports_a_healthy_rotor_healthy() {
     let healthy = r["candidates"].as_array().unwrap().iter().find(|c| c["n_cracks"] == 0).unwrap();
     let x2 = healthy["chi2_per_dof"].as_f64().unwrap();
     assert!(x2 < 1.4, "healthy χ²/dof {x2}");
+    // Up to two cracks, on a narrow prior to bound the cost: a second crack fits noise only, so
+    // the two-crack class's refined starts fit less than half a crack's BIC penalty (3 ln 128 / 2
+    // = 7.3) better than one crack, and it skips its half turns and element scans (its best is
+    // its best refined start). With `--exhaustive` they run: everything before them is the same
+    // (the classes of none and one crack, the two-crack starts), they cost more, and the verdict
+    // stays healthy, so the skipped scans would not have changed it.
+    let two = dir.join("two.json");
+    std::fs::write(&two, r#"{"elements": [12, 15], "cracks": [0, 1, 2]}"#).unwrap();
+    let two_search = [noise.as_slice(), &["--budget", "24", "--starts", "1", "--max-iter", "6", "--prior", two.to_str().unwrap()]].concat();
+    let gated = identify(&full, &two_search);
+    let full_search = identify(&full, &[two_search.as_slice(), &["--exhaustive"]].concat());
+    let class = |r: &Value, n: u64| r["classes"].as_array().unwrap().iter().find(|c| c["n_cracks"] == n).unwrap().clone();
+    let (g1, g2, e2) = (class(&gated, 1), class(&gated, 2), class(&full_search, 2));
+    let chi2 = |c: &Value, k: &str| c[k].as_f64().unwrap();
+    let gap = chi2(&g1, "best_chi2") - chi2(&g2, "starts_best_chi2");
+    assert!(gap < 1.5 * 128f64.ln(), "two cracks' starts {gap} better than one crack: the gate should not skip");
+    assert_eq!((&g2["scanned"], &e2["scanned"]), (&json!(false), &json!(true)), "{g2} / {e2}");
+    assert_eq!(chi2(&g2, "best_chi2"), chi2(&g2, "starts_best_chi2"), "{g2}");
+    for n in [0, 1] {
+        assert_eq!(class(&gated, n), class(&full_search, n));
+    }
+    assert_eq!(g2["starts_best_chi2"], e2["starts_best_chi2"]);
+    assert!(e2["local_trajectories"].as_u64().unwrap() > g2["local_trajectories"].as_u64().unwrap(), "{g2} / {e2}");
+    assert_eq!((&gated["healthy"], &full_search["healthy"]), (&json!(true), &json!(true)));
     // The same data fitted as if the gains were exact: the gain errors the sensors drew are then
     // misfit as rotor response (measured: χ²/dof 1.5 against 1.0). Each fitted gain stays
     // within 3.5 of its prior σ (a 1 in 2000 draw).

@@ -81,6 +81,11 @@ pub struct IdentifyArgs {
     /// elements kept, and reported with its χ² and BIC.
     #[arg(long)]
     pub hypotheses: Option<PathBuf>,
+    /// Run the half turns and element scans in every crack class. By default a class of two
+    /// cracks skips them where its refined starts fit less than half a crack's BIC penalty
+    /// (3 ln n / 2) better than one crack: it could then win only if they gained more than that.
+    #[arg(long)]
+    pub exhaustive: bool,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -260,7 +265,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     };
     let eng = engine(a.backend, a.workgroup)?;
     let fw = Forward::new(&rotor, &prior, &m, &eng, precision)?;
-    let opts = Options { budget, seed: a.seed, starts, max_iter, hypotheses };
+    let opts = Options { budget, seed: a.seed, starts, max_iter, hypotheses, exhaustive: a.exhaustive };
     let s = search(&fw, &m, &prior, rotor.spec.discs.len(), &opts)?;
     let r = report(&fw, &m, &prior, &rotor, &s, &eng.describe(), precision.as_str(), t0.elapsed().as_secs_f64());
     let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))? + "\n";

@@ -319,6 +319,18 @@ pub fn refine(fw: &Forward, m: &Measured, prior: &Prior, start: &Candidate, max_
     Ok(Some(Fit { candidate: cand, prediction: pred, chi2: best, covariance, iterations }))
 }
 
+/// The parameters a fit with `cracks` cracks and `discs` discs' unbalance is charged for: 3 per
+/// crack (element, a/D, angle; the element counted as one) + 2 per disc (Re u, Im u).
+pub fn parameters(cracks: usize, discs: usize) -> usize {
+    3 * cracks + 2 * discs
+}
+
+/// The Bayesian information criterion of such a fit to `data` measured values: χ² + k ln n, k its
+/// [`parameters`].
+pub fn bic(chi2: f64, cracks: usize, discs: usize, data: usize) -> f64 {
+    chi2 + parameters(cracks, discs) as f64 * (data as f64).ln()
+}
+
 /// How much worse in χ² than the best fit of its crack count a fit may be and still not be told
 /// from it by the noise: the 95 % quantile of χ² with the count's continuous parameters (per
 /// crack a/D and angle, per disc Re u and Im u), the likelihood-ratio region of the best fit.

@@ -3,7 +3,7 @@
 //! unbalance, χ², BIC), the choice of crack count, the candidates the noise cannot tell from the
 //! best, and the measured against fitted harmonics of the chosen one.
 
-use super::fit::{noise_margin, Fit, Packing};
+use super::fit::{bic, noise_margin, parameters, Fit, Packing};
 use super::forward::Forward;
 use super::measured::{Gains, Measured, ORDERS};
 use super::prior::Prior;
@@ -141,10 +141,19 @@ pub struct ClassOut {
     pub scan_failed: usize,
     /// Best profiled χ² of the global stage.
     pub global_best_chi2: Option<f64>,
+    /// Best χ² of the refined starts, before the half turns and the element scans.
+    pub starts_best_chi2: Option<f64>,
     /// Best χ² after refinement.
     pub best_chi2: Option<f64>,
     /// Best BIC.
     pub best_bic: Option<f64>,
+    /// Trajectories of the class's local stage (its starts' refinements, the half turns, the
+    /// element scans and their refinements; for two cracks also the second-crack starts).
+    pub local_trajectories: u64,
+    /// Whether the half turns and element scans ran: false for the healthy class, and for a
+    /// class of two cracks whose refined starts fit less than half a crack's BIC penalty better
+    /// than one crack (unless `--exhaustive`).
+    pub scanned: bool,
 }
 
 /// Measured against fitted harmonics of one channel at one speed (the chosen candidate).
@@ -266,8 +275,7 @@ fn candidate_out(fw: &Forward, f: &Fit, rotor: &crate::model::Rotor, n: usize) -
             }
         })
         .collect();
-    let k = pk.len() + c.cracks.len();
-    let dof = n.saturating_sub(k).max(1);
+    let dof = n.saturating_sub(parameters(c.cracks.len(), c.unbalance.len())).max(1);
     CandidateOut {
         rank: 0,
         n_cracks: c.cracks.len(),
@@ -278,7 +286,7 @@ fn candidate_out(fw: &Forward, f: &Fit, rotor: &crate::model::Rotor, n: usize) -
         chi2: f.chi2,
         dof,
         chi2_per_dof: f.chi2 / dof as f64,
-        bic: f.chi2 + k as f64 * (n as f64).ln(),
+        bic: bic(f.chi2, c.cracks.len(), c.unbalance.len(), n),
         delta_bic: 0.0,
         within_noise: false,
         iterations: f.iterations,
@@ -344,8 +352,11 @@ pub fn report(
                 global_failed: cl.failed,
                 scan_failed: cl.scan_failed,
                 global_best_chi2: cl.global_best_chi2.is_finite().then_some(cl.global_best_chi2),
+                starts_best_chi2: cl.starts_best_chi2.is_finite().then_some(cl.starts_best_chi2),
                 best_chi2: mine.iter().map(|c| c.chi2).min_by(f64::total_cmp),
                 best_bic: mine.iter().map(|c| c.bic).min_by(f64::total_cmp),
+                local_trajectories: cl.local_runs,
+                scanned: cl.scanned,
             }
         })
         .collect();
@@ -408,15 +419,24 @@ pub fn render(r: &Report) -> String {
         s.push_str(&format!("left out (no noise level): {}\n", r.channels_left_out.join(", ")));
     }
     s.push_str(&format!("verdict: {verdict} (lowest BIC)\n\n"));
-    s.push_str("count  global  failed  scan failed  best chi2   best BIC\n");
+    s.push_str("count  global  failed  scan failed  local runs  scans    starts chi2  best chi2   best BIC\n");
     for c in &r.classes {
         let f = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.1}"));
         s.push_str(&format!(
-            "{:>5}  {:>6}  {:>6}  {:>11}  {:>9}  {:>9}\n",
+            "{:>5}  {:>6}  {:>6}  {:>11}  {:>10}  {:<7}  {:>11}  {:>9}  {:>9}\n",
             c.n_cracks,
             c.global_candidates,
             c.global_failed,
             c.scan_failed,
+            c.local_trajectories,
+            if c.n_cracks == 0 {
+                "-"
+            } else if c.scanned {
+                "yes"
+            } else {
+                "skipped"
+            },
+            f(c.starts_best_chi2),
             f(c.best_chi2),
             f(c.best_bic)
         ));

@@ -2,12 +2,13 @@
 //! Sobol' candidates over the prior, each scored with the disc unbalance profiled out), a local
 //! stage (Levenberg–Marquardt from the best distinct element sets, then the best fit's crack
 //! angles turned half a turn and a scan of every crack over the other elements, each refined
-//! where it fits better: [`super::scan`], [`super::family`]), and the choice between 0, 1 and 2
+//! where it fits better: [`super::scan`], [`super::family`]; for two cracks only where the
+//! refined starts beat one crack by half a crack's BIC penalty: [`worth_scanning`]), and the choice between 0, 1 and 2
 //! cracks by the Bayesian information criterion. Every global and scan candidate is scored with the disc
 //! unbalance profiled out ([`super::profile`]).
 
 use super::family::{run_families, strength, Reference};
-use super::fit::{noise_margin, Fit};
+use super::fit::{bic, noise_margin, Fit};
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::Measured;
 use super::prior::Prior;
@@ -33,6 +34,9 @@ pub struct Options {
     /// Configurations to test besides the search (`--hypotheses`): each refined in its
     /// continuous parameters from where it is given, its elements kept.
     pub hypotheses: Vec<Candidate>,
+    /// Run the half turns and element scans in every crack class, even one whose refined
+    /// starts leave it needing more than half a crack's BIC penalty from them ([`worth_scanning`]).
+    pub exhaustive: bool,
 }
 
 /// What one crack count gave.
@@ -49,6 +53,13 @@ pub struct Class {
     pub scan_failed: usize,
     /// Best profiled χ² of the global stage.
     pub global_best_chi2: f64,
+    /// Best χ² of the refined starts, before the half turns and the element scans
+    /// (`improve_elements`): what those then gained (NaN where no start refined).
+    pub starts_best_chi2: f64,
+    /// Trajectories of the class's local stage (its starts, refinements, turns and scans).
+    pub local_runs: u64,
+    /// Whether the half turns and element scans ran ([`worth_scanning`]).
+    pub scanned: bool,
     /// The refined candidates, best first.
     pub fits: Vec<Fit>,
 }
@@ -277,6 +288,25 @@ fn same_elements(a: &Candidate, b: &Candidate) -> bool {
     a.cracks.iter().map(|g| g.element).eq(b.cracks.iter().map(|g| g.element))
 }
 
+/// The fraction of a crack's BIC penalty (3 ln n, [`bic`]: 14.6 at n = 128) by which a class of
+/// two or more cracks must fit better than the best of one crack fewer, after its starts are
+/// refined, for its half turns and element scans to run ([`worth_scanning`]).
+pub const SCAN_GATE: f64 = 0.5;
+
+/// Whether the half turns and element scans of the class of `cracks` cracks are worth their cost:
+/// always for one crack (cheap, and its fits seed the two-crack starts); for more, when its best
+/// refined start (χ² `starts_best`) fits better than the best of one crack fewer (`lower`) by at
+/// least [`SCAN_GATE`] of a crack's BIC penalty (7.3 at n = 128), and always where the prior
+/// has no class of one crack fewer. Why: the class is chosen only where it beats the lower one
+/// by the whole penalty, so below the gate the scans would have to gain more than half of it.
+/// Where the data show no second crack, the two-crack class was 65–84 % of a case's trajectories
+/// in the study at 100 rad/s, its starts beat one crack by 0.9–3.3 and its scans gained 0–2.1 in
+/// χ² (docs/IDENTIFY.md, the study at 100 rad/s).
+fn worth_scanning(cracks: usize, starts_best: f64, lower: Option<f64>, data: usize) -> bool {
+    let penalty = bic(0.0, 1, 0, data);
+    cracks < 2 || lower.is_none_or(|l| l - starts_best >= SCAN_GATE * penalty)
+}
+
 /// One-crack fits that seed the two-crack starts ([`second_crack`]), best first.
 const ONE_CRACK_SEEDS: usize = 2;
 
@@ -291,6 +321,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
         runs.push(c);
     }
     let preds = fw.evaluate(&runs)?;
+    let runs_before = fw.counts().0;
     let preds: Vec<Prediction> = preds.into_iter().collect::<Option<Vec<_>>>().ok_or_else(|| {
         Error::Numerical("the healthy model diverged at the measured speed: nothing to compare the measurement with".into())
     })?;
@@ -301,8 +332,20 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
     let healthy = with_unbalance(runs[0].clone(), &zero, &u_hat, prior);
     let mut classes = Vec::new();
     if prior.cracks.contains(&0) {
-        let fits = pb.refine(&healthy, o.max_iter)?.into_iter().collect();
-        classes.push(Class { cracks: 0, global: 0, failed: 0, scan_failed: 0, global_best_chi2: f64::NAN, fits });
+        let fits: Vec<Fit> = pb.refine(&healthy, o.max_iter)?.into_iter().collect();
+        let starts_best_chi2 = fits.first().map_or(f64::NAN, |f| f.chi2);
+        let local_runs = fw.counts().0 - runs_before;
+        classes.push(Class {
+            cracks: 0,
+            global: 0,
+            failed: 0,
+            scan_failed: 0,
+            global_best_chi2: f64::NAN,
+            starts_best_chi2,
+            local_runs,
+            scanned: false,
+            fits,
+        });
     }
     let healthy_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
@@ -318,6 +361,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
     let t2 = Instant::now();
     let mut one_crack: Vec<Candidate> = Vec::new();
     for (n, count, failed, s) in scored {
+        let runs0 = fw.counts().0;
         let mut starts = distinct(&s, o.starts);
         let mut scan_failed = 0;
         if n == 2 {
@@ -342,12 +386,29 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
         for start in starts {
             fits.extend(pb.refine(&start, o.max_iter)?);
         }
-        scan_failed += improve_elements(&pb, &mut fits, o, 3)?;
+        fits.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
+        let starts_best_chi2 = fits.first().map_or(f64::NAN, |f| f.chi2);
+        let lower = classes.iter().find(|c| c.cracks + 1 == n).and_then(|c| c.fits.first()).map(|f| f.chi2);
+        let scanned = o.exhaustive || worth_scanning(n, starts_best_chi2, lower, m.data_count());
+        if scanned {
+            scan_failed += improve_elements(&pb, &mut fits, o, 3)?;
+        }
         if n == 1 {
             one_crack = fits.iter().take(ONE_CRACK_SEEDS).map(|f| f.candidate.clone()).collect();
         }
         let global_best_chi2 = s.first().map_or(f64::INFINITY, |x| x.chi2);
-        classes.push(Class { cracks: n, global: count, failed, scan_failed, global_best_chi2, fits });
+        let local_runs = fw.counts().0 - runs0;
+        classes.push(Class {
+            cracks: n,
+            global: count,
+            failed,
+            scan_failed,
+            global_best_chi2,
+            starts_best_chi2,
+            local_runs,
+            scanned,
+            fits,
+        });
     }
     let mut hypotheses = Vec::new();
     for h in &o.hypotheses {
