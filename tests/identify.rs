@@ -2,8 +2,9 @@
 //! model it fits: no inverse crime): a deep crack found at its element and depth, a deep overhang
 //! crack found from fits half a turn away, a healthy rotor reported healthy, the unbalance
 //! profiling's premise (a healthy rotor's 1X is linear in the complex eccentricity), the 95 %
-//! intervals covering the truth over seeded noise draws, the sensors' gain errors fitted, the χ²
-//! quantiles against their table, and bad input refused before any run with nothing written.
+//! intervals covering the truth over seeded noise draws, the sensors' gain errors and the AMB
+//! controllers' gain scales fitted, the χ² quantiles against their table, and bad input refused
+//! before any run with nothing written.
 
 use num_complex::Complex64;
 use rotorsweep::identify::fit::chi2_quantile;
@@ -98,7 +99,7 @@ fn healthy_one_x_is_linear_in_the_complex_unbalance() {
     let u = |d: usize, z: Complex64| {
         let mut v = vec![Complex64::new(0.0, 0.0); 2];
         v[d] = z;
-        Candidate { cracks: Vec::new(), unbalance: v }
+        Candidate::new(Vec::new(), v, &prior)
     };
     let beta = 1.1;
     let cands = [
@@ -241,6 +242,16 @@ fn identify_lists_a_deep_crack_beside_a_bearing_among_its_shallow_equivalents() 
     let elements: Vec<i64> = spread["elements"].as_array().unwrap().iter().map(|e| e.as_i64().unwrap()).collect();
     let (lo, hi) = (spread["a_over_d"][0].as_f64().unwrap(), spread["a_over_d"][1].as_f64().unwrap());
     assert!(elements.iter().any(|e| (e - 9).abs() <= 1) && lo <= 0.3 * 1.15 && hi >= 0.3 * 0.85, "spread {spread} against e9 a/D 0.3");
+    // The scan runs within the noise (`valley`): each within the margin of the best (the 95 %
+    // quantile of χ² with one crack's and two discs' continuous parameters, 6), in an element no
+    // refined candidate within the noise has, and in the spread.
+    let margin = chi2_quantile(0.95, 6);
+    let refined: Vec<&Value> = listed.iter().filter(|c| c["within_noise"] == true).map(|c| &c["cracks"][0]["element"]).collect();
+    for v in r["valley"].as_array().unwrap() {
+        let e = &v["cracks"][0]["element"];
+        assert!(v["delta_chi2"].as_f64().unwrap() <= margin && !refined.contains(&e), "{v} against {refined:?}");
+        assert!(elements.contains(&e.as_i64().unwrap()), "{v} not in the spread {spread}");
+    }
 }
 
 #[test]
@@ -398,6 +409,46 @@ fn identify_reports_a_healthy_rotor_healthy() {
 }
 
 #[test]
+fn identify_fits_the_amb_gain_scales_the_prior_leaves_open() {
+    // An intact rig at 100 rad/s whose AMB controllers run 5 % more P gain and 7 % less D gain
+    // than the model's (an amplifier's or a force constant's tolerance), measured by the full
+    // order through the default sensors (gain errors drawn in). Fitted with the nominal gains,
+    // the controllers' difference is misfit as sensor gain errors and unbalance (measured:
+    // χ²/dof 1.54, a probe's gain 5.6 % off against its 2 % prior); with the prior's
+    // gain scales open ([0.8, 1.2] each) the fit explains the data to the noise (χ²/dof below
+    // 1.4, about the 99.8 % quantile; measured 1.02) and each fitted scale holds the truth
+    // within 3 σ (measured: P 1.065 ± 0.011, D 1.01 ± 0.11: at 100 rad/s the D gain's share of
+    // the AMB force, D ω against P, is 5 % at 1X, so the data say little about it).
+    let dir = scratch("gains");
+    let mut v: Value = serde_json::from_str(rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
+    v["speed"] = json!(100.0);
+    for a in v["ambs"].as_array_mut().unwrap() {
+        a["p_gain"] = json!(a["p_gain"].as_f64().unwrap() * 1.05);
+        a["d_gain"] = json!(a["d_gain"].as_f64().unwrap() * 0.93);
+    }
+    let model = dir.join("rig-gains.json");
+    std::fs::write(&model, v.to_string()).unwrap();
+    let full = full_order(&dir, &model, &["--crack-mode", "closed"]);
+    let (fixed, open) = (dir.join("fixed.json"), dir.join("open.json"));
+    std::fs::write(&fixed, r#"{"cracks": [0]}"#).unwrap();
+    std::fs::write(&open, r#"{"cracks": [0], "p_scale": [0.8, 1.2], "d_scale": [0.8, 1.2]}"#).unwrap();
+    let run =
+        |prior: &Path| identify(&full, &["--noise", "sensors", "--add-noise", "3", "--budget", "8", "--prior", prior.to_str().unwrap()]);
+    let (nominal, fitted) = (run(&fixed), run(&open));
+    let (a, b) = (&nominal["candidates"][0], &fitted["candidates"][0]);
+    let x2 = |c: &Value| c["chi2_per_dof"].as_f64().unwrap();
+    assert!(x2(b) < 1.4 && x2(a) > x2(b) + 0.3, "χ²/dof {} with the nominal gains, {} fitted", x2(a), x2(b));
+    assert_eq!((&a["p_scale"], &a["p_scale_sigma"]), (&json!(1.0), &Value::Null), "a fixed scale has no σ");
+    assert_eq!(fitted["prior"]["p_scale"], json!([0.8, 1.2]));
+    for (k, truth, sigma_max) in [("p_scale", 1.05, 0.02), ("d_scale", 0.93, 0.2)] {
+        let (x, s) = (b[k].as_f64().unwrap(), b[format!("{k}_sigma")].as_f64().unwrap());
+        assert!(s > 0.0 && s < sigma_max && (x - truth).abs() <= 3.0 * s, "{k} {x} ± {s} against {truth}");
+    }
+    // The dof counts the two scales.
+    assert_eq!(b["dof"].as_u64().unwrap() + 2, a["dof"].as_u64().unwrap());
+}
+
+#[test]
 fn identify_refuses_bad_input_before_running() {
     let dir = scratch("bad");
     let measured = dir.join("m.json");
@@ -423,8 +474,14 @@ fn identify_refuses_bad_input_before_running() {
     two_priors["speeds"].as_array_mut().unwrap().push(second);
     let mixed = dir.join("mixed_gain.json");
     std::fs::write(&mixed, serde_json::to_string(&two_priors).unwrap()).unwrap();
+    let reversed = dir.join("reversed.json");
+    std::fs::write(&reversed, r#"{"p_scale": [1.2, 0.8]}"#).unwrap();
+    let tiny = dir.join("tiny.json");
+    std::fs::write(&tiny, r#"{"d_scale": 0.05}"#).unwrap();
     let m = measured.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--measured", m, "--prior", reversed.to_str().unwrap()], "prior.p_scale"),
+        (vec!["--measured", m, "--prior", tiny.to_str().unwrap()], "prior.d_scale"),
         (vec!["--measured", mixed.to_str().unwrap(), "--gains", "shared"], "--gains"),
         (vec!["--measured", m, "--gains", "both"], "--gains"),
         (vec!["--measured", m, "--budget", "2"], "--budget"),

@@ -26,7 +26,8 @@ pub struct IdentifyArgs {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// What to search (JSON: cracks, elements, position, a_over_d, eccentricity_max_m, p_scale,
-    /// d_scale); default: 0, 1 or 2 cracks anywhere on the shaft, a/D 0.05…0.4.
+    /// d_scale: a number fixes an AMB gain scale, [lo, hi] fits it); default: 0, 1 or 2 cracks
+    /// anywhere on the shaft, a/D 0.05…0.4, the nominal gains.
     #[arg(long)]
     pub prior: Option<PathBuf>,
     /// Where the ensembles run (auto: the CPU backend).
@@ -189,7 +190,7 @@ fn hypotheses(text: &str, what: &str, rotor: &crate::model::Rotor, prior: &Prior
             });
         }
         cracks.sort_by_key(|g| g.element);
-        out.push(crate::identify::Candidate { cracks, unbalance: vec![num_complex::Complex64::new(0.0, 0.0); rotor.spec.discs.len()] });
+        out.push(crate::identify::Candidate::new(cracks, vec![num_complex::Complex64::new(0.0, 0.0); rotor.spec.discs.len()], prior));
     }
     Ok(out)
 }

@@ -1,6 +1,6 @@
 //! The misfit and the local fit of `identify`: noise-weighted residuals of the complex harmonics,
 //! a Levenberg–Marquardt refinement of a candidate's continuous parameters (depths, angles,
-//! unbalance) with finite-difference Jacobians run as one batch of trajectories, and the
+//! unbalance, the AMB gain scales where the prior fits them) with finite-difference Jacobians run as one batch of trajectories, and the
 //! Gauss–Newton covariance at the optimum.
 //!
 //! Misfit (`docs/IDENTIFY.md` § "Misfit"): r = (Re, Im)(g X_model − X_measured)/σ for every
@@ -102,28 +102,35 @@ pub fn chi2(r: &[f64]) -> f64 {
 }
 
 /// The continuous parameters of a candidate, scaled to order one: per crack a/D / 0.01 and its
-/// angle / 0.05 rad, per disc Re u and Im u / 1e-7 m (the scales set the finite-difference
-/// steps: [`STEP`] of each).
+/// angle / 0.05 rad, per disc Re u and Im u / 1e-7 m, then each fitted AMB gain scale / 0.01
+/// (the scales set the finite-difference steps: [`STEP`] of each).
 #[derive(Debug, Clone)]
 pub struct Packing {
-    /// Cracks and discs.
+    /// Cracks.
     pub cracks: usize,
     /// Discs.
     pub discs: usize,
+    /// The gain scales fitted ([`Prior::fitted_scales`]: indices into `prior::SCALE_NAMES`).
+    pub scales: Vec<usize>,
 }
 
-/// Scale of a/D, of a crack angle [rad] and of an unbalance component [m].
-pub const SCALES: [f64; 3] = [0.01, 0.05, 1e-7];
+/// Scale of a/D, of a crack angle [rad], of an unbalance component [m] and of a gain scale [-].
+pub const SCALES: [f64; 4] = [0.01, 0.05, 1e-7, 0.01];
 
-/// Finite-difference step in scaled units: 0.002 in a/D, 0.6° in angle, 5e-8 m of unbalance;
-/// large against the runs' steady-state tolerance (1e-5 of peak-to-peak), small against the
-/// curvature of the response in depth.
+/// Finite-difference step in scaled units: 0.002 in a/D, 0.6° in angle, 5e-8 m of unbalance,
+/// 0.2 % of a gain; large against the runs' steady-state tolerance (1e-5 of peak-to-peak), small
+/// against the curvature of the response in depth.
 pub const STEP: f64 = 0.2;
 
 impl Packing {
+    /// The parameters of `c` under `prior`.
+    pub fn new(c: &Candidate, prior: &Prior) -> Self {
+        Packing { cracks: c.cracks.len(), discs: c.unbalance.len(), scales: prior.fitted_scales() }
+    }
+
     /// Number of parameters.
     pub fn len(&self) -> usize {
-        2 * self.cracks + 2 * self.discs
+        2 * self.cracks + 2 * self.discs + self.scales.len()
     }
 
     /// True when there is none.
@@ -131,12 +138,30 @@ impl Packing {
         self.len() == 0
     }
 
+    /// Index of the first gain scale's parameter.
+    pub fn first_scale(&self) -> usize {
+        2 * self.cracks + 2 * self.discs
+    }
+
     /// The scale of parameter j.
     pub fn scale(&self, j: usize) -> f64 {
         if j < 2 * self.cracks {
             SCALES[j % 2]
-        } else {
+        } else if j < self.first_scale() {
             SCALES[2]
+        } else {
+            SCALES[3]
+        }
+    }
+
+    /// The upper bound of parameter j (unscaled), where it has one: an a/D's, a gain scale's.
+    pub fn upper(&self, j: usize, prior: &Prior) -> Option<f64> {
+        if j < 2 * self.cracks {
+            j.is_multiple_of(2).then_some(prior.a_over_d[1])
+        } else if j < self.first_scale() {
+            None
+        } else {
+            Some(prior.scale_range(self.scales[j - self.first_scale()])[1])
         }
     }
 
@@ -151,11 +176,14 @@ impl Packing {
             x.push(u.re / SCALES[2]);
             x.push(u.im / SCALES[2]);
         }
+        for &k in &self.scales {
+            x.push(c.scales[k] / SCALES[3]);
+        }
         x
     }
 
-    /// `template` with the parameters `x` (a/D clamped to the prior's range, unbalance to its
-    /// largest eccentricity, angles wrapped to (−π, π]).
+    /// `template` with the parameters `x` (a/D and gain scales clamped to the prior's ranges,
+    /// unbalance to its largest eccentricity, angles wrapped to (−π, π]).
     pub fn unpack(&self, template: &Candidate, x: &[f64], prior: &Prior) -> Candidate {
         let mut c = template.clone();
         for (i, g) in c.cracks.iter_mut().enumerate() {
@@ -166,6 +194,10 @@ impl Packing {
             let j = 2 * self.cracks + 2 * d;
             let v = Complex64::new(x[j], x[j + 1]) * SCALES[2];
             *u = prior.clamp_eccentricity(v);
+        }
+        for (i, &k) in self.scales.iter().enumerate() {
+            let [lo, hi] = prior.scale_range(k);
+            c.scales[k] = (x[self.first_scale() + i] * SCALES[3]).clamp(lo, hi);
         }
         c
     }
@@ -209,11 +241,10 @@ fn jacobian(
     x: &[f64],
     r0: &[f64],
 ) -> Result<Option<DMatrix<f64>>> {
-    // Each parameter's step; an a/D at its upper bound steps down, so the difference is not
-    // clamped to zero.
-    let steps: Vec<f64> = (0..pk.len())
-        .map(|j| if j >= 2 * pk.cracks || j % 2 == 1 || (x[j] + STEP) * SCALES[0] <= prior.a_over_d[1] { STEP } else { -STEP })
-        .collect();
+    // Each parameter's step; an a/D or gain scale at its upper bound steps down, so the
+    // difference is not clamped to zero.
+    let steps: Vec<f64> =
+        (0..pk.len()).map(|j| if pk.upper(j, prior).is_none_or(|hi| (x[j] + STEP) * pk.scale(j) <= hi) { STEP } else { -STEP }).collect();
     let cands: Vec<Candidate> = steps
         .iter()
         .enumerate()
@@ -249,7 +280,7 @@ pub fn covariance(j: &DMatrix<f64>, chi2: f64, data: usize) -> Option<DMatrix<f6
 /// Levenberg–Marquardt from `start` (its elements fixed), at most `max_iter` iterations: each
 /// iteration one Jacobian batch and one batch of three damped steps (λ/10, λ, 10λ).
 pub fn refine(fw: &Forward, m: &Measured, prior: &Prior, start: &Candidate, max_iter: usize) -> Result<Option<Fit>> {
-    let pk = Packing { cracks: start.cracks.len(), discs: start.unbalance.len() };
+    let pk = Packing::new(start, prior);
     let Some(Some(mut pred)) = fw.evaluate(std::slice::from_ref(start))?.pop() else { return Ok(None) };
     let mut x = pk.pack(start);
     let mut cand = start.clone();
@@ -319,23 +350,25 @@ pub fn refine(fw: &Forward, m: &Measured, prior: &Prior, start: &Candidate, max_
     Ok(Some(Fit { candidate: cand, prediction: pred, chi2: best, covariance, iterations }))
 }
 
-/// The parameters a fit with `cracks` cracks and `discs` discs' unbalance is charged for: 3 per
-/// crack (element, a/D, angle; the element counted as one) + 2 per disc (Re u, Im u).
-pub fn parameters(cracks: usize, discs: usize) -> usize {
-    3 * cracks + 2 * discs
+/// The parameters a fit with `cracks` cracks, `discs` discs' unbalance and `scales` fitted AMB
+/// gain scales is charged for: 3 per crack (element, a/D, angle; the element counted as one) +
+/// 2 per disc (Re u, Im u) + 1 per gain scale.
+pub fn parameters(cracks: usize, discs: usize, scales: usize) -> usize {
+    3 * cracks + 2 * discs + scales
 }
 
 /// The Bayesian information criterion of such a fit to `data` measured values: χ² + k ln n, k its
 /// [`parameters`].
-pub fn bic(chi2: f64, cracks: usize, discs: usize, data: usize) -> f64 {
-    chi2 + parameters(cracks, discs) as f64 * (data as f64).ln()
+pub fn bic(chi2: f64, cracks: usize, discs: usize, scales: usize, data: usize) -> f64 {
+    chi2 + parameters(cracks, discs, scales) as f64 * (data as f64).ln()
 }
 
 /// How much worse in χ² than the best fit of its crack count a fit may be and still not be told
 /// from it by the noise: the 95 % quantile of χ² with the count's continuous parameters (per
-/// crack a/D and angle, per disc Re u and Im u), the likelihood-ratio region of the best fit.
-pub fn noise_margin(cracks: usize, discs: usize) -> f64 {
-    chi2_quantile(0.95, 2 * cracks + 2 * discs)
+/// crack a/D and angle, per disc Re u and Im u, each fitted gain scale), the likelihood-ratio
+/// region of the best fit.
+pub fn noise_margin(cracks: usize, discs: usize, scales: usize) -> f64 {
+    chi2_quantile(0.95, 2 * cracks + 2 * discs + scales)
 }
 
 /// The upper `p` quantile of the χ² distribution with `k` degrees of freedom (Wilson–Hilferty:
@@ -351,6 +384,28 @@ pub fn chi2_quantile(p: f64, k: usize) -> f64 {
 mod tests {
     use super::*;
     use crate::identify::measured::Speed;
+    use crate::identify::prior::{PriorSpec, ScaleSpec};
+
+    #[test]
+    fn a_fitted_gain_scale_packs_after_the_unbalance_and_stays_in_its_range() {
+        // The P scale open in [0.9, 1.1], the D scale fixed at 0.95: one scale parameter, after
+        // the two discs' four unbalance components; it starts at the middle, 1.0, unpacks
+        // clamped to its range, and steps down at its upper bound.
+        let rotor = crate::model::Rotor::default_rig();
+        let spec = PriorSpec { p_scale: Some(ScaleSpec::Range([0.9, 1.1])), d_scale: Some(ScaleSpec::Fixed(0.95)), ..Default::default() };
+        let prior = Prior::new(&spec, &rotor).unwrap();
+        assert_eq!((prior.fitted_scales(), prior.scale_start()), (vec![0], [1.0, 0.95]));
+        let c = Candidate::new(Vec::new(), vec![Complex64::new(1e-6, -2e-6); 2], &prior);
+        let pk = Packing::new(&c, &prior);
+        assert_eq!((pk.len(), pk.first_scale()), (5, 4));
+        let mut x = pk.pack(&c);
+        assert!((x[4] - 100.0).abs() < 1e-12 && pk.unpack(&c, &x, &prior).scales == c.scales, "{x:?}");
+        x[4] = 1.3 / SCALES[3];
+        let far = pk.unpack(&c, &x, &prior);
+        assert_eq!(far.scales, [1.1, 0.95]);
+        assert_eq!(pk.upper(4, &prior), Some(1.1));
+        assert_eq!(pk.upper(0, &prior), None, "an unbalance component has no bound");
+    }
 
     #[test]
     fn a_shared_gain_is_the_weighted_least_squares_one() {

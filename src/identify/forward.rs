@@ -39,14 +39,24 @@ pub struct CrackGuess {
     pub angle: f64,
 }
 
-/// A candidate rotor: its cracks (ascending elements) and each disc's unbalance as a complex
-/// eccentricity u = e e^{iβ} [m] (β rotor-fixed from the keyphasor mark).
+/// A candidate rotor: its cracks (ascending elements), each disc's unbalance as a complex
+/// eccentricity u = e e^{iβ} [m] (β rotor-fixed from the keyphasor mark), and the scales of
+/// every AMB's P and D gains.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Candidate {
     /// Cracks.
     pub cracks: Vec<CrackGuess>,
     /// Unbalance per disc [m].
     pub unbalance: Vec<Complex64>,
+    /// P and D gain scales of every AMB [-] (`prior::SCALE_NAMES`).
+    pub scales: [f64; 2],
+}
+
+impl Candidate {
+    /// A candidate with `cracks` and `unbalance` at the prior's starting gain scales.
+    pub fn new(cracks: Vec<CrackGuess>, unbalance: Vec<Complex64>, prior: &Prior) -> Self {
+        Candidate { cracks, unbalance, scales: prior.scale_start() }
+    }
 }
 
 /// A candidate's harmonics: per measured speed, per measured channel, 0X…8X.
@@ -79,8 +89,8 @@ pub const STEPS_PER_REV: usize = 512;
 pub const TOLERANCE: f64 = 1e-5;
 
 impl<'a> Forward<'a> {
-    /// The forward model of `measured` on `rotor` (its cracks are replaced by each candidate's),
-    /// with the gains and crack positions of `prior`.
+    /// The forward model of `measured` on `rotor` (its cracks, unbalance and AMB gain scales
+    /// are each candidate's), with the crack positions of `prior`.
     pub fn new(rotor: &'a Rotor, prior: &'a Prior, measured: &Measured, engine: &'a Engine, precision: Precision) -> Result<Self> {
         let all = channel_columns(rotor.spec.ambs.len());
         let mut columns = Vec::new();
@@ -110,8 +120,8 @@ impl<'a> Forward<'a> {
             min_revs: 4,
             max_revs: 600,
             record_revs: 4,
-            p_scale: prior.p_scale,
-            d_scale: prior.d_scale,
+            p_scale: 1.0,
+            d_scale: 1.0,
             node: rotor.response_point().1,
             periodic_starts: crate::reduced::prepare::DEFAULT_PERIODIC_STARTS,
         };
@@ -206,7 +216,8 @@ impl<'a> Forward<'a> {
         let w = self.speeds[s];
         let basis = &self.bases[s];
         let rotors = c.iter().map(|c| self.rotor_of(c, w)).collect::<Result<Vec<_>>>()?;
-        let opts = vec![self.case.clone(); rotors.len()];
+        let opts: Vec<CaseOptions> =
+            c.iter().map(|c| CaseOptions { p_scale: c.scales[0], d_scale: c.scales[1], ..self.case.clone() }).collect();
         let mut ens = Ensemble::<T>::new(basis, &rotors, &opts)?;
         match self.engine {
             Engine::Cpu => ens.advance_cpu(DEFAULT_CHUNK),

@@ -1,6 +1,7 @@
 //! What `identify` searches (`--prior PRIOR.json`): the crack counts, the elements, the depths
-//! and angles, and the bound on the disc unbalance; the AMB gain scales are fixed values. Every
-//! field has a default that covers the model's shaft (`docs/IDENTIFY.md` § "Prior").
+//! and angles, the bound on the disc unbalance, and the AMB gain scales (fixed, or a range the
+//! local stage fits them in). Every field has a default that covers the model's shaft
+//! (`docs/IDENTIFY.md` § "Prior").
 
 use crate::error::{Error, Result};
 use crate::model::Rotor;
@@ -23,11 +24,25 @@ pub struct PriorSpec {
     pub a_over_d: Option<[f64; 2]>,
     /// Largest disc eccentricity [m] the local stage may reach (default 1e-4, 0.1 mm).
     pub eccentricity_max_m: Option<f64>,
-    /// P gain scale of every AMB [-] (fixed; default 1).
-    pub p_scale: Option<f64>,
-    /// D gain scale of every AMB [-] (fixed; default 1).
-    pub d_scale: Option<f64>,
+    /// P gain scale of every AMB [-]: a number (fixed) or [lo, hi] (fitted; default 1, the
+    /// controller's nominal gains).
+    pub p_scale: Option<ScaleSpec>,
+    /// D gain scale of every AMB [-], as `p_scale`.
+    pub d_scale: Option<ScaleSpec>,
 }
+
+/// An AMB gain scale as written: fixed, or a range to fit it in.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum ScaleSpec {
+    /// Known [-].
+    Fixed(f64),
+    /// [lo, hi] [-]: fitted by the local stage, from the middle.
+    Range([f64; 2]),
+}
+
+/// The AMB gain scales (P, D) of a candidate: index 0 the P gains', 1 the D gains'.
+pub const SCALE_NAMES: [&str; 2] = ["p_scale", "d_scale"];
 
 /// A validated prior.
 #[derive(Debug, Clone, Serialize)]
@@ -42,10 +57,10 @@ pub struct Prior {
     pub a_over_d: [f64; 2],
     /// Largest eccentricity [m].
     pub eccentricity_max_m: f64,
-    /// P gain scale [-].
-    pub p_scale: f64,
-    /// D gain scale [-].
-    pub d_scale: f64,
+    /// Range [lo, hi] of the P gain scale [-]: lo = hi where it is fixed.
+    pub p_scale: [f64; 2],
+    /// Range of the D gain scale [-], as `p_scale`.
+    pub d_scale: [f64; 2],
 }
 
 fn bad(field: &str, value: impl ToString, why: String) -> Error {
@@ -85,16 +100,33 @@ impl Prior {
         if !(eccentricity_max_m > 0.0 && eccentricity_max_m <= 1e-2) {
             return Err(bad("eccentricity_max_m", eccentricity_max_m, "must be in (0, 0.01] m".into()));
         }
-        let floor = rotor.p_scale_floor();
-        let p_scale = spec.p_scale.unwrap_or(1.0);
-        if !(p_scale > floor && p_scale <= 10.0) {
-            return Err(bad("p_scale", p_scale, format!("must be in ({floor:.3}, 10] (below the floor the AMBs cannot hold the rotor)")));
+        // The reduced model takes scales in [0.1, 10]; the P scale must also keep every AMB's
+        // closed-loop stiffness positive (the rotor's floor).
+        let floors = [rotor.p_scale_floor().max(0.1), 0.1];
+        let mut scales = [[1.0; 2]; 2];
+        for (k, spec) in [spec.p_scale, spec.d_scale].into_iter().enumerate() {
+            let (field, lo) = (SCALE_NAMES[k], floors[k]);
+            let r = match spec {
+                None => [1.0, 1.0],
+                Some(ScaleSpec::Fixed(x)) => [x, x],
+                Some(ScaleSpec::Range(r)) => {
+                    if r[0] >= r[1] {
+                        return Err(bad(
+                            field,
+                            format!("{r:?}"),
+                            "a range must be [lo, hi] with lo < hi (a number fixes the scale)".into(),
+                        ));
+                    }
+                    r
+                }
+            };
+            if !(r[0] >= lo && r[1] <= 10.0) {
+                let v = if r[0] == r[1] { r[0].to_string() } else { format!("{r:?}") };
+                return Err(bad(field, v, format!("must lie in [{lo:.3}, 10] (a scale of the nominal gain; below {lo:.3} the reduced model or the AMBs cannot hold the rotor)")));
+            }
+            scales[k] = r;
         }
-        let d_scale = spec.d_scale.unwrap_or(1.0);
-        if !(d_scale > 0.0 && d_scale <= 10.0) {
-            return Err(bad("d_scale", d_scale, "must be in (0, 10]".into()));
-        }
-        Ok(Prior { cracks, elements, position, a_over_d, eccentricity_max_m, p_scale, d_scale })
+        Ok(Prior { cracks, elements, position, a_over_d, eccentricity_max_m, p_scale: scales[0], d_scale: scales[1] })
     }
 
     /// `u` [m] scaled down to the largest eccentricity where it is beyond it.
@@ -104,6 +136,21 @@ impl Prior {
         } else {
             u
         }
+    }
+
+    /// The gain scales a candidate starts from: the middle of each range (the value where fixed).
+    pub fn scale_start(&self) -> [f64; 2] {
+        [0, 1].map(|k| 0.5 * (self.scale_range(k)[0] + self.scale_range(k)[1]))
+    }
+
+    /// The range of gain scale `k` ([`SCALE_NAMES`]).
+    pub fn scale_range(&self, k: usize) -> [f64; 2] {
+        [self.p_scale, self.d_scale][k]
+    }
+
+    /// The gain scales fitted (indices into [`SCALE_NAMES`]): those given as a range.
+    pub fn fitted_scales(&self) -> Vec<usize> {
+        (0..2).filter(|&k| self.scale_range(k)[0] < self.scale_range(k)[1]).collect()
     }
 
     /// Elements in the range.

@@ -1,10 +1,10 @@
 //! The answer of `identify` as people and programs read it: the ranked candidates (crack count,
 //! per crack element, position, depth, angle with their standard deviations, ψ, the disc
-//! unbalance, χ², BIC), the choice of crack count, the candidates the noise cannot tell from the
+//! unbalance, the AMB gain scales, χ², BIC), the choice of crack count, the candidates the noise cannot tell from the
 //! best, and the measured against fitted harmonics of the chosen one.
 
 use super::fit::{bic, noise_margin, parameters, Fit, Packing};
-use super::forward::Forward;
+use super::forward::{CrackGuess, Forward};
 use super::measured::{Gains, Measured, ORDERS};
 use super::prior::Prior;
 use super::search::Search;
@@ -62,6 +62,14 @@ pub struct CandidateOut {
     pub psi_sigma_deg: Option<f64>,
     /// Disc unbalance.
     pub unbalance: Vec<UnbalanceOut>,
+    /// Scale of every AMB's P gain [-] (the prior's value where it is fixed).
+    pub p_scale: f64,
+    /// σ of the P gain scale [-] (absent where it is fixed or the covariance could not be formed).
+    pub p_scale_sigma: Option<f64>,
+    /// Scale of every AMB's D gain [-].
+    pub d_scale: f64,
+    /// σ of the D gain scale [-].
+    pub d_scale_sigma: Option<f64>,
     /// χ² of the misfit.
     pub chi2: f64,
     /// Degrees of freedom: data − free parameters (the element of each crack counted as one).
@@ -80,6 +88,21 @@ pub struct CandidateOut {
     pub iterations: usize,
 }
 
+/// An element scan's run within the noise of the best of its crack count that no refined
+/// candidate within the noise shares its elements with (not refined: no σ, and refining could
+/// only lower its χ²).
+#[derive(Debug, Clone, Serialize)]
+pub struct ValleyOut {
+    /// Crack count.
+    pub n_cracks: usize,
+    /// Cracks, ascending element (σ absent).
+    pub cracks: Vec<CrackOut>,
+    /// χ² of the run.
+    pub chi2: f64,
+    /// χ² − the best refined candidate's of the same count (within the noise margin).
+    pub delta_chi2: f64,
+}
+
 /// Where the candidates within the noise of the chosen crack count put one of its cracks (the
 /// i-th in ascending element of each, which is also the pairing with the best's cracks that
 /// moves them least in z: on a line the sorted pairing minimizes any convex distance): the element is discrete and has no σ, so this is its
@@ -95,21 +118,26 @@ pub struct CrackSpread {
     pub a_over_d: [f64; 2],
 }
 
-/// The spread of each crack of the chosen count `n` over the candidates within the noise
-/// ([`CrackSpread`]); empty when `n` is 0 (the best candidate is always within the noise, so
-/// every crack of the chosen count has one).
-fn spread(candidates: &[CandidateOut], n: usize) -> Vec<CrackSpread> {
-    let near: Vec<&CandidateOut> = candidates.iter().filter(|c| c.within_noise && c.n_cracks == n).collect();
+/// The spread of each crack of the chosen count `n` over the candidates within the noise and
+/// the scan runs within it (`valley`, [`ValleyOut`]) ([`CrackSpread`]); empty when `n` is 0
+/// (the best candidate is always within the noise, so every crack of the chosen count has one).
+fn spread(candidates: &[CandidateOut], valley: &[ValleyOut], n: usize) -> Vec<CrackSpread> {
+    let near: Vec<&[CrackOut]> = candidates
+        .iter()
+        .filter(|c| c.within_noise && c.n_cracks == n)
+        .map(|c| c.cracks.as_slice())
+        .chain(valley.iter().filter(|v| v.n_cracks == n).map(|v| v.cracks.as_slice()))
+        .collect();
     let bounds = |xs: Vec<f64>| xs.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |r, &x| [r[0].min(x), r[1].max(x)]);
     (0..n)
         .map(|i| {
-            let mut elements: Vec<usize> = near.iter().map(|c| c.cracks[i].element).collect();
+            let mut elements: Vec<usize> = near.iter().map(|c| c[i].element).collect();
             elements.sort_unstable();
             elements.dedup();
             CrackSpread {
                 elements,
-                z_m: bounds(near.iter().map(|c| c.cracks[i].z_m).collect()),
-                a_over_d: bounds(near.iter().map(|c| c.cracks[i].a_over_d).collect()),
+                z_m: bounds(near.iter().map(|c| c[i].z_m).collect()),
+                a_over_d: bounds(near.iter().map(|c| c[i].a_over_d).collect()),
             }
         })
         .collect()
@@ -215,7 +243,9 @@ pub struct Report {
     pub classes: Vec<ClassOut>,
     /// Every refined candidate, by BIC.
     pub candidates: Vec<CandidateOut>,
-    /// Per crack of the chosen count, where the candidates within the noise put it.
+    /// The element scans' runs within the noise, per crack count, best first ([`ValleyOut`]).
+    pub valley: Vec<ValleyOut>,
+    /// Per crack of the chosen count, where the candidates and scan runs within the noise put it.
     pub spread: Vec<CrackSpread>,
     /// The `--hypotheses`, refined (rank 0; BIC and χ² comparable with the candidates'; `None`
     /// where a run diverged).
@@ -230,26 +260,26 @@ pub struct Report {
     pub wall_s: [f64; 4],
 }
 
-fn candidate_out(fw: &Forward, f: &Fit, rotor: &crate::model::Rotor, n: usize) -> CandidateOut {
+/// Crack `g` as reported, with the σ of its a/D and angle [rad] where they were formed.
+fn crack_out(fw: &Forward, g: &CrackGuess, rotor: &crate::model::Rotor, a_sd: Option<f64>, angle_sd: Option<f64>) -> CrackOut {
+    CrackOut {
+        element: g.element,
+        position_m: fw.crack_z(g) - rotor.node_x[g.element - 1],
+        z_m: fw.crack_z(g),
+        depth_m: fw.depth_m(g),
+        depth_sigma_m: a_sd.map(|s| s * rotor.element_diameter[g.element - 1]),
+        a_over_d: g.a_over_d,
+        a_over_d_sigma: a_sd,
+        angle_deg: g.angle.to_degrees(),
+        angle_sigma_deg: angle_sd.map(f64::to_degrees),
+    }
+}
+
+fn candidate_out(fw: &Forward, f: &Fit, prior: &Prior, rotor: &crate::model::Rotor, n: usize) -> CandidateOut {
     let c = &f.candidate;
-    let pk = Packing { cracks: c.cracks.len(), discs: c.unbalance.len() };
+    let pk = Packing::new(c, prior);
     let sd = |j: usize| f.covariance.as_ref().map(|cv| cv[(j, j)].max(0.0).sqrt() * pk.scale(j));
-    let cracks = c
-        .cracks
-        .iter()
-        .enumerate()
-        .map(|(i, g)| CrackOut {
-            element: g.element,
-            position_m: fw.crack_z(g) - rotor.node_x[g.element - 1],
-            z_m: fw.crack_z(g),
-            depth_m: fw.depth_m(g),
-            depth_sigma_m: sd(2 * i).map(|s| s * rotor.element_diameter[g.element - 1]),
-            a_over_d: g.a_over_d,
-            a_over_d_sigma: sd(2 * i),
-            angle_deg: g.angle.to_degrees(),
-            angle_sigma_deg: sd(2 * i + 1).map(f64::to_degrees),
-        })
-        .collect();
+    let cracks = c.cracks.iter().enumerate().map(|(i, g)| crack_out(fw, g, rotor, sd(2 * i), sd(2 * i + 1))).collect();
     let (psi_deg, psi_sigma_deg) = if c.cracks.len() == 2 {
         let psi = super::fit::wrap(c.cracks[1].angle - c.cracks[0].angle).to_degrees();
         let s = f.covariance.as_ref().map(|cv| {
@@ -275,7 +305,9 @@ fn candidate_out(fw: &Forward, f: &Fit, rotor: &crate::model::Rotor, n: usize) -
             }
         })
         .collect();
-    let dof = n.saturating_sub(parameters(c.cracks.len(), c.unbalance.len())).max(1);
+    let scale_sigma = |k: usize| pk.scales.iter().position(|&x| x == k).and_then(|i| sd(pk.first_scale() + i));
+    let ns = pk.scales.len();
+    let dof = n.saturating_sub(parameters(c.cracks.len(), c.unbalance.len(), ns)).max(1);
     CandidateOut {
         rank: 0,
         n_cracks: c.cracks.len(),
@@ -283,10 +315,14 @@ fn candidate_out(fw: &Forward, f: &Fit, rotor: &crate::model::Rotor, n: usize) -
         psi_deg,
         psi_sigma_deg,
         unbalance,
+        p_scale: c.scales[0],
+        p_scale_sigma: scale_sigma(0),
+        d_scale: c.scales[1],
+        d_scale_sigma: scale_sigma(1),
         chi2: f.chi2,
         dof,
         chi2_per_dof: f.chi2 / dof as f64,
-        bic: bic(f.chi2, c.cracks.len(), c.unbalance.len(), n),
+        bic: bic(f.chi2, c.cracks.len(), c.unbalance.len(), ns, n),
         delta_bic: 0.0,
         within_noise: false,
         iterations: f.iterations,
@@ -309,7 +345,7 @@ pub fn report(
     let mut all: Vec<(CandidateOut, &Fit)> = Vec::new();
     for cl in &s.classes {
         for f in &cl.fits {
-            all.push((candidate_out(fw, f, rotor, n), f));
+            all.push((candidate_out(fw, f, prior, rotor, n), f));
         }
     }
     all.sort_by(|a, b| a.0.bic.total_cmp(&b.0.bic));
@@ -317,7 +353,7 @@ pub fn report(
     for (i, (c, _)) in all.iter_mut().enumerate() {
         c.rank = i + 1;
         c.delta_bic = c.bic - best_bic;
-        let margin = noise_margin(c.n_cracks, rotor.spec.discs.len());
+        let margin = noise_margin(c.n_cracks, rotor.spec.discs.len(), prior.fitted_scales().len());
         c.within_noise = if c.n_cracks == best_n { c.chi2 - best_chi2 <= margin } else { c.delta_bic < 2.0 };
     }
     let fit = all.first().map_or(Vec::new(), |(_, f)| {
@@ -365,9 +401,22 @@ pub fn report(
         .iter()
         .map(|h| {
             h.as_ref().map(|f| {
-                let mut c = candidate_out(fw, f, rotor, n);
+                let mut c = candidate_out(fw, f, prior, rotor, n);
                 c.delta_bic = c.bic - best_bic;
                 c
+            })
+        })
+        .collect();
+    let valley: Vec<ValleyOut> = s
+        .classes
+        .iter()
+        .flat_map(|cl| {
+            let best = cl.fits.first().map_or(f64::NAN, |f| f.chi2);
+            cl.valley.iter().map(move |v| ValleyOut {
+                n_cracks: cl.cracks,
+                cracks: v.candidate.cracks.iter().map(|g| crack_out(fw, g, rotor, None, None)).collect(),
+                chi2: v.chi2,
+                delta_chi2: v.chi2 - best,
             })
         })
         .collect();
@@ -388,7 +437,8 @@ pub fn report(
         n_cracks: best_n,
         healthy: best_n == 0,
         classes,
-        spread: spread(&candidates, best_n),
+        spread: spread(&candidates, &valley, best_n),
+        valley,
         candidates,
         fit,
         trajectories: runs,
@@ -460,8 +510,13 @@ pub fn render(r: &Report) -> String {
             })
             .collect();
         let psi = c.psi_deg.map_or("-".into(), |p| format!("{p:.0}° {}", sig(c.psi_sigma_deg, |v| format!("{v:.0}°"))));
-        let ub: Vec<String> =
+        let mut ub: Vec<String> =
             c.unbalance.iter().map(|u| format!("{} {:.2} µm at {:.0}°", u.disc, u.eccentricity_m * 1e6, u.angle_deg)).collect();
+        // The gain scales where the prior fits them.
+        for k in r.prior.fitted_scales() {
+            let (name, x, sd) = [("P", c.p_scale, c.p_scale_sigma), ("D", c.d_scale, c.d_scale_sigma)][k];
+            ub.push(format!("{name} gains ×{x:.4} {}", sig(sd, |v| format!("{v:.4}"))));
+        }
         s.push_str(&format!(
             "{:>4}  {:>6}  {:>8.2}  {:>5.1}  {:>12}  {}  {}  {}\n",
             c.rank,
@@ -484,6 +539,22 @@ pub fn render(r: &Report) -> String {
             sp.z_m[1],
             sp.a_over_d[0],
             sp.a_over_d[1]
+        ));
+    }
+    let valley: Vec<String> = r
+        .valley
+        .iter()
+        .filter(|v| v.n_cracks == r.n_cracks)
+        .map(|v| {
+            let cr: Vec<String> = v.cracks.iter().map(|g| format!("e{} a/D {:.3}", g.element, g.a_over_d)).collect();
+            format!("{} (+{:.1})", cr.join(" + "), v.delta_chi2)
+        })
+        .collect();
+    if !valley.is_empty() {
+        let more = if valley.len() > 8 { format!(", and {} more", valley.len() - 8) } else { String::new() };
+        s.push_str(&format!(
+            "of those, scan runs within the noise, not refined (chi2 above the best): {}{more}\n",
+            valley.iter().take(8).cloned().collect::<Vec<_>>().join(", ")
         ));
     }
     // One gain per column when shared; per record each labelled with its record (1-based) and

@@ -8,11 +8,11 @@
 //! unbalance profiled out ([`super::profile`]).
 
 use super::family::{run_families, strength, Reference};
-use super::fit::{bic, noise_margin, Fit};
+use super::fit::{bic, chi2, noise_margin, residuals, Fit};
 use super::forward::{Candidate, CrackGuess, Forward, Prediction};
 use super::measured::Measured;
 use super::prior::Prior;
-use super::profile::{with_unbalance, Problem, Scored, Sensitivity, U_REF};
+use super::profile::{ranked, with_unbalance, Problem, Scored, Sensitivity, U_REF};
 use super::scan::{scan, second_crack};
 use crate::error::{Error, Result};
 use crate::sweep::sample::{Design, Method};
@@ -62,6 +62,9 @@ pub struct Class {
     pub scanned: bool,
     /// The refined candidates, best first.
     pub fits: Vec<Fit>,
+    /// The element scans' runs within the noise of the best fit that no refined fit within the
+    /// noise shares its elements with ([`valley`]), best first: run as scored, not refined.
+    pub valley: Vec<Scored>,
 }
 
 /// The search's outcome.
@@ -110,7 +113,7 @@ fn design(prior: &Prior, cracks: usize, count: usize, seed: u64, u: &[Complex64]
                 });
             }
             gs.sort_by_key(|g| g.element);
-            Candidate { cracks: gs, unbalance: u.to_vec() }
+            Candidate::new(gs, u.to_vec(), prior)
         })
         .collect()
 }
@@ -141,7 +144,8 @@ fn distinct(scored: &[Scored], n: usize) -> Vec<Candidate> {
 /// failed. Why a new start and not any lower χ²: a refinement that ends in the best's own
 /// valley, a little lower, has the same scan; scanning it again cost a round of about a
 /// thousand runs for nothing.
-fn improve_elements(pb: &Problem, fits: &mut Vec<Fit>, o: &Options, rounds: usize) -> Result<usize> {
+/// Every scan run scored joins `seen` ([`valley`] reads it).
+fn improve_elements(pb: &Problem, fits: &mut Vec<Fit>, seen: &mut Vec<Scored>, o: &Options, rounds: usize) -> Result<usize> {
     let mut turned: Vec<Candidate> = Vec::new();
     let mut scanned: Vec<Candidate> = Vec::new();
     let mut failed = 0;
@@ -157,6 +161,7 @@ fn improve_elements(pb: &Problem, fits: &mut Vec<Fit>, o: &Options, rounds: usiz
         failed += refs.iter().filter(|r| r.is_none()).count();
         let (near, f) = run_families(pb, &scan(&best.candidate, pb.prior), &refs, 2 * o.starts)?;
         failed += f;
+        seen.extend(near.iter().cloned());
         let fresh: Vec<Scored> = near.into_iter().filter(|c| !fits.iter().any(|f| same_elements(&f.candidate, &c.candidate))).collect();
         let mut moved = false;
         for start in distinct(&fresh, o.starts) {
@@ -203,7 +208,7 @@ fn references(pb: &Problem, best: &Fit) -> Result<Vec<Option<Reference>>> {
 /// variant, and a batch of one trajectory keeps all cores but one idle.
 fn turn_within_noise(pb: &Problem, turned: &mut Vec<Candidate>, fits: &mut [Fit], o: &Options) -> Result<usize> {
     let Some(best) = fits.first() else { return Ok(0) };
-    let limit = best.chi2 + noise_margin(best.candidate.cracks.len(), best.candidate.unbalance.len());
+    let limit = best.chi2 + noise_margin(best.candidate.cracks.len(), best.candidate.unbalance.len(), pb.prior.fitted_scales().len());
     let near: Vec<usize> = (0..fits.len()).filter(|&i| fits[i].chi2 <= limit).collect();
     // Every variant not turned before this call, run at once (a superset of what the choices
     // below take: they also skip the starts this call adds to `turned`).
@@ -303,8 +308,37 @@ pub const SCAN_GATE: f64 = 0.5;
 /// in the study at 100 rad/s, its starts beat one crack by 0.9–3.3 and its scans gained 0–2.1 in
 /// χ² (docs/IDENTIFY.md, the study at 100 rad/s).
 fn worth_scanning(cracks: usize, starts_best: f64, lower: Option<f64>, data: usize) -> bool {
-    let penalty = bic(0.0, 1, 0, data);
+    let penalty = bic(0.0, 1, 0, 0, data);
     cracks < 2 || lower.is_none_or(|l| l - starts_best >= SCAN_GATE * penalty)
+}
+
+/// The scan runs (`seen`) that lie within the noise of the best of `fits` ([`noise_margin`]):
+/// the element sets the data cannot tell from the best that the refinement did not reach. Each
+/// element set once (its best run), none that a refined fit within the noise has; each is run
+/// once more as it was scored (the scan's χ² profiles the unbalance by its linear sensitivity,
+/// a prediction) and kept where that run is within the noise, so every listed χ² is a run's.
+/// Why: the scan moves each crack to every element at its matched depth, so it sees the whole
+/// valley of a position–depth trade, while only the best `--starts` element sets are refined;
+/// the spread of the refined fits alone had holes in the valley (the study's case 8 at
+/// 100 rad/s: e12–e13 and e21–e25 within the noise, not e15, the truth's element, whose refined
+/// fit is within the noise too).
+fn valley(pb: &Problem, fits: &[Fit], mut seen: Vec<Scored>) -> Result<Vec<Scored>> {
+    let Some(best) = fits.first() else { return Ok(Vec::new()) };
+    let limit = best.chi2 + noise_margin(best.candidate.cracks.len(), best.candidate.unbalance.len(), pb.prior.fitted_scales().len());
+    seen.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
+    let mut picked: Vec<Candidate> = Vec::new();
+    for s in seen.into_iter().take_while(|s| s.chi2 <= limit) {
+        let known = |c: &Candidate| same_elements(c, &s.candidate);
+        if !fits.iter().any(|f| f.chi2 <= limit && known(&f.candidate)) && !picked.iter().any(known) {
+            picked.push(s.candidate);
+        }
+    }
+    let preds = pb.fw.evaluate(&picked)?;
+    let runs = picked.into_iter().zip(preds).filter_map(|(c, p)| {
+        let x2 = chi2(&residuals(pb.m, &p?));
+        (x2 <= limit).then_some(Scored { candidate: c, chi2: x2 })
+    });
+    Ok(ranked(runs.map(Some).collect()).0)
 }
 
 /// One-crack fits that seed the two-crack starts ([`second_crack`]), best first.
@@ -314,7 +348,7 @@ const ONE_CRACK_SEEDS: usize = 2;
 pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options) -> Result<Search> {
     let t0 = Instant::now();
     // The healthy runs: no unbalance, then a unit unbalance at each disc.
-    let mut runs = vec![Candidate { cracks: Vec::new(), unbalance: vec![Complex64::new(0.0, 0.0); nd] }];
+    let mut runs = vec![Candidate::new(Vec::new(), vec![Complex64::new(0.0, 0.0); nd], prior)];
     for d in 0..nd {
         let mut c = runs[0].clone();
         c.unbalance[d] = Complex64::new(U_REF, 0.0);
@@ -345,6 +379,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
             local_runs,
             scanned: false,
             fits,
+            valley: Vec::new(),
         });
     }
     let healthy_s = t0.elapsed().as_secs_f64();
@@ -390,9 +425,11 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
         let starts_best_chi2 = fits.first().map_or(f64::NAN, |f| f.chi2);
         let lower = classes.iter().find(|c| c.cracks + 1 == n).and_then(|c| c.fits.first()).map(|f| f.chi2);
         let scanned = o.exhaustive || worth_scanning(n, starts_best_chi2, lower, m.data_count());
+        let mut seen = Vec::new();
         if scanned {
-            scan_failed += improve_elements(&pb, &mut fits, o, 3)?;
+            scan_failed += improve_elements(&pb, &mut fits, &mut seen, o, 3)?;
         }
+        let valley = valley(&pb, &fits, seen)?;
         if n == 1 {
             one_crack = fits.iter().take(ONE_CRACK_SEEDS).map(|f| f.candidate.clone()).collect();
         }
@@ -408,6 +445,7 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
             local_runs,
             scanned,
             fits,
+            valley,
         });
     }
     let mut hypotheses = Vec::new();
