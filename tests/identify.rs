@@ -243,11 +243,14 @@ fn identify_lists_a_deep_crack_beside_a_bearing_among_its_shallow_equivalents() 
     let (lo, hi) = (spread["a_over_d"][0].as_f64().unwrap(), spread["a_over_d"][1].as_f64().unwrap());
     assert!(elements.iter().any(|e| (e - 9).abs() <= 1) && lo <= 0.3 * 1.15 && hi >= 0.3 * 0.85, "spread {spread} against e9 a/D 0.3");
     // The scan runs within the noise (`valley`): each within the margin of the best (the 95 %
-    // quantile of χ² with one crack's and two discs' continuous parameters, 6), in an element no
-    // refined candidate within the noise has, and in the spread.
+    // quantile of χ² with one crack's and two discs' continuous parameters, 6 of them), in an
+    // element no refined candidate within the noise has, and in the spread.
     let margin = chi2_quantile(0.95, 6);
     let refined: Vec<&Value> = listed.iter().filter(|c| c["within_noise"] == true).map(|c| &c["cracks"][0]["element"]).collect();
-    for v in r["valley"].as_array().unwrap() {
+    let valley = r["valley"].as_array().unwrap();
+    // Measured: 11, at e10–e20, a/D 0.073–0.248, 1.0–6.6 above the best.
+    assert!(!valley.is_empty(), "no scan run within the noise: the shallow equivalents are a valley");
+    for v in valley {
         let e = &v["cracks"][0]["element"];
         assert!(v["delta_chi2"].as_f64().unwrap() <= margin && !refined.contains(&e), "{v} against {refined:?}");
         assert!(elements.contains(&e.as_i64().unwrap()), "{v} not in the spread {spread}");
@@ -478,10 +481,13 @@ fn identify_refuses_bad_input_before_running() {
     std::fs::write(&reversed, r#"{"p_scale": [1.2, 0.8]}"#).unwrap();
     let tiny = dir.join("tiny.json");
     std::fs::write(&tiny, r#"{"d_scale": 0.05}"#).unwrap();
+    let narrow = dir.join("narrow.json");
+    std::fs::write(&narrow, r#"{"p_scale": [1.0, 1.005]}"#).unwrap();
     let m = measured.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["--measured", m, "--prior", reversed.to_str().unwrap()], "prior.p_scale"),
         (vec!["--measured", m, "--prior", tiny.to_str().unwrap()], "prior.d_scale"),
+        (vec!["--measured", m, "--prior", narrow.to_str().unwrap()], "prior.p_scale"),
         (vec!["--measured", mixed.to_str().unwrap(), "--gains", "shared"], "--gains"),
         (vec!["--measured", m, "--gains", "both"], "--gains"),
         (vec!["--measured", m, "--budget", "2"], "--budget"),

@@ -41,6 +41,10 @@ pub enum ScaleSpec {
     Range([f64; 2]),
 }
 
+/// The narrowest range a gain scale may be fitted in [-]: 1 %, five finite-difference steps;
+/// a gain known better than that is fixed.
+pub const MIN_SCALE_RANGE: f64 = 0.01;
+
 /// The AMB gain scales (P, D) of a candidate: index 0 the P gains', 1 the D gains'.
 pub const SCALE_NAMES: [&str; 2] = ["p_scale", "d_scale"];
 
@@ -110,11 +114,13 @@ impl Prior {
                 None => [1.0, 1.0],
                 Some(ScaleSpec::Fixed(x)) => [x, x],
                 Some(ScaleSpec::Range(r)) => {
-                    if r[0] >= r[1] {
+                    // Narrower than this, the finite-difference steps (0.2 % of a gain) reach
+                    // both bounds and the Jacobian's column is clamped.
+                    if !(r[1] - r[0] >= MIN_SCALE_RANGE) {
                         return Err(bad(
                             field,
                             format!("{r:?}"),
-                            "a range must be [lo, hi] with lo < hi (a number fixes the scale)".into(),
+                            format!("a range must be [lo, hi] with hi - lo >= {MIN_SCALE_RANGE} (a number fixes the scale)"),
                         ));
                     }
                     r
@@ -122,7 +128,7 @@ impl Prior {
             };
             if !(r[0] >= lo && r[1] <= 10.0) {
                 let v = if r[0] == r[1] { r[0].to_string() } else { format!("{r:?}") };
-                return Err(bad(field, v, format!("must lie in [{lo:.3}, 10] (a scale of the nominal gain; below {lo:.3} the reduced model or the AMBs cannot hold the rotor)")));
+                return Err(bad(field, v, format!("must lie in [{lo:.6}, 10] (a scale of the nominal gain; below {lo:.6} the reduced model or the AMBs cannot hold the rotor)")));
             }
             scales[k] = r;
         }

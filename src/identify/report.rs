@@ -64,7 +64,7 @@ pub struct CandidateOut {
     pub unbalance: Vec<UnbalanceOut>,
     /// Scale of every AMB's P gain [-] (the prior's value where it is fixed).
     pub p_scale: f64,
-    /// σ of the P gain scale [-] (absent where it is fixed or the covariance could not be formed).
+    /// σ of the P gain scale [-] (null where it is fixed or the covariance could not be formed).
     pub p_scale_sigma: Option<f64>,
     /// Scale of every AMB's D gain [-].
     pub d_scale: f64,

@@ -320,10 +320,14 @@ fn worth_scanning(cracks: usize, starts_best: f64, lower: Option<f64>, data: usi
 /// Why: the scan moves each crack to every element at its matched depth, so it sees the whole
 /// valley of a position–depth trade, while only the best `--starts` element sets are refined;
 /// the spread of the refined fits alone had holes in the valley (the study's case 8 at
-/// 100 rad/s: e12–e13 and e21–e25 within the noise, not e15, the truth's element, whose refined
-/// fit is within the noise too).
-fn valley(pb: &Problem, fits: &[Fit], mut seen: Vec<Scored>) -> Result<Vec<Scored>> {
-    let Some(best) = fits.first() else { return Ok(Vec::new()) };
+/// 100 rad/s: its span crack at e12–e13, e21–e25, e31 and e40, not e15, the truth's element,
+/// although the truth refined as a hypothesis is within the noise). A set that a refined fit
+/// holds outside the noise may be listed: that refinement started elsewhere in it. The scores
+/// profile the unbalance with the sensitivity of the healthy runs, at the prior's starting gain
+/// scales, so where the scales are fitted the pre-selection is approximate; the reruns are not.
+/// Also the reruns that failed.
+fn valley(pb: &Problem, fits: &[Fit], mut seen: Vec<Scored>) -> Result<(Vec<Scored>, usize)> {
+    let Some(best) = fits.first() else { return Ok((Vec::new(), 0)) };
     let limit = best.chi2 + noise_margin(best.candidate.cracks.len(), best.candidate.unbalance.len(), pb.prior.fitted_scales().len());
     seen.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
     let mut picked: Vec<Candidate> = Vec::new();
@@ -334,11 +338,12 @@ fn valley(pb: &Problem, fits: &[Fit], mut seen: Vec<Scored>) -> Result<Vec<Score
         }
     }
     let preds = pb.fw.evaluate(&picked)?;
+    let failed = preds.iter().filter(|p| p.is_none()).count();
     let runs = picked.into_iter().zip(preds).filter_map(|(c, p)| {
         let x2 = chi2(&residuals(pb.m, &p?));
         (x2 <= limit).then_some(Scored { candidate: c, chi2: x2 })
     });
-    Ok(ranked(runs.map(Some).collect()).0)
+    Ok((ranked(runs.map(Some).collect()).0, failed))
 }
 
 /// One-crack fits that seed the two-crack starts ([`second_crack`]), best first.
@@ -429,7 +434,8 @@ pub fn search(fw: &Forward, m: &Measured, prior: &Prior, nd: usize, o: &Options)
         if scanned {
             scan_failed += improve_elements(&pb, &mut fits, &mut seen, o, 3)?;
         }
-        let valley = valley(&pb, &fits, seen)?;
+        let (valley, f) = valley(&pb, &fits, seen)?;
+        scan_failed += f;
         if n == 1 {
             one_crack = fits.iter().take(ONE_CRACK_SEEDS).map(|f| f.candidate.clone()).collect();
         }
