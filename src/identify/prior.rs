@@ -116,7 +116,7 @@ impl Prior {
                 Some(ScaleSpec::Range(r)) => {
                     // Narrower than this, the finite-difference steps (0.2 % of a gain) reach
                     // both bounds and the Jacobian's column is clamped.
-                    if !(r[1] - r[0] >= MIN_SCALE_RANGE) {
+                    if r[1] - r[0] < MIN_SCALE_RANGE {
                         return Err(bad(
                             field,
                             format!("{r:?}"),
