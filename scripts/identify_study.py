@@ -7,13 +7,15 @@ apart as a search failure (the truth fits better) or an ambiguity of the data (i
 
 Usage: scripts/identify_study.py [--bin target/release/rotorsweep] [--speed 18.1[,60,...]]
        [--noise fraction:0.01] [--record-revs 4] [--budget 384] [--channels amb]
-       [--gains per-record|shared] [--exhaustive] [--out DIR]
+       [--gains per-record|shared] [--exhaustive] [--gain-scales P,D] [--out DIR]
        [--cases 0,3,...]
        scripts/identify_study.py --coverage N [--case I] ...
 Writes DIR/study.md (the table) and DIR/NN-*.json (every identify report). With --coverage, case I
 (default 6) is measured once and identified with N noise draws, its elements given (the truth
 refined as a hypothesis, no search): how often the 95 % intervals (±1.96 σ) of a/D and angle hold
-the truth, into DIR/coverage.md.
+the truth, into DIR/coverage.md. With --gain-scales P,D the measured rig's AMB controllers run
+P x its P gain and D x its D gain, and identify's prior opens both scales ([0.8, 1.2]); the
+coverage then counts the fitted scales' intervals too.
 """
 
 import argparse
@@ -44,9 +46,12 @@ CASES = [
 ]
 
 
-def model(cracks, unbalance, speed):
+def model(cracks, unbalance, speed, scales=(1.0, 1.0)):
     rig = json.load(open(RIG))
     rig["speed"] = speed
+    for amb in rig["ambs"]:
+        amb["p_gain"] *= scales[0]
+        amb["d_gain"] *= scales[1]
     d = {}
     for s in rig["shaft"]:
         for _ in range(s["elements"]):
@@ -67,7 +72,7 @@ def measure(a, i):
     name, cracks, unbalance = CASES[i]
     args = []
     for speed in a.speeds:
-        rig, _ = model(cracks, unbalance, speed)
+        rig, _ = model(cracks, unbalance, speed, a.scales)
         tag = f"{i:02d}" + (f"-{speed:g}" if len(a.speeds) > 1 else "")
         mpath = os.path.join(a.out, f"{tag}-model.json")
         json.dump(rig, open(mpath, "w"), indent=1)
@@ -83,15 +88,23 @@ def measure(a, i):
     return args, hyp
 
 
+def scale_prior(a):
+    """The prior's open gain scales where the measured rig's gains differ from the model's."""
+    if a.scales == (1.0, 1.0):
+        return {}
+    return {"p_scale": [0.8, 1.2], "d_scale": [0.8, 1.2]}
+
+
 def coverage(a):
     i = a.case
     _, cracks, _ = CASES[i]
     full, hyp = measure(a, i)
     prior = os.path.join(a.out, "prior-none.json")
-    json.dump({"cracks": [0]}, open(prior, "w"))
+    json.dump({"cracks": [0], **scale_prior(a)}, open(prior, "w"))
     hits = {"a_over_d": 0, "angle": 0}
     n = 0
     lines = []
+    scale_hits, scale_fits = {"p_scale": 0, "d_scale": 0}, {"p_scale": [], "d_scale": []}
     for seed in range(a.coverage):
         rep = os.path.join(a.out, f"coverage-{seed:03d}.json")
         r = subprocess.run([a.bin, "identify", *full, "--noise", a.noise, "--add-noise", str(1000 + seed),
@@ -109,12 +122,29 @@ def coverage(a):
             hits["a_over_d"] += da <= 1.96 * sa
             hits["angle"] += dg <= 1.96 * sg
             lines.append(f"| {seed} | e{e} | {c['a_over_d']:.4f} ± {sa:.4f} (truth {g}) | {c['angle_deg']:.2f} ± {sg:.2f} (truth {ang}) | {h['chi2_per_dof']:.2f} |")
+        if not cracks:
+            lines.append(f"| {seed} | healthy | - | - | {h['chi2_per_dof']:.2f} |")
         print(lines[-1], flush=True)
+        if scale_prior(a):
+            for k, truth in zip(("p_scale", "d_scale"), a.scales):
+                x, sx = h[k], h[k + "_sigma"] if h[k + "_sigma"] is not None else float("inf")
+                scale_hits[k] += abs(x - truth) <= 1.96 * sx
+                scale_fits[k].append((x, sx))
+            print("  " + ", ".join(f"{k} {x:.4f} ± {sx:.4f}" for k, fits in scale_fits.items() for x, sx in fits[-1:]), flush=True)
     with open(os.path.join(a.out, "coverage.md"), "w") as f:
         f.write(f"Case {i} ({CASES[i][0]}), speed {a.speed} rad/s, noise {a.noise}, {a.coverage} draws, elements given.\n\n")
         f.write("| draw | element | a/D ± σ | angle ± σ [deg] | χ²/dof |\n|---|---|---|---|---|\n")
         f.write("\n".join(lines) + "\n\n")
         f.write(f"95 % intervals holding the truth: a/D {hits['a_over_d']} of {n}, angle {hits['angle']} of {n}.\n")
+        for k, truth in zip(("p_scale", "d_scale"), a.scales):
+            if not scale_fits[k]:
+                continue
+            xs = [x for x, _ in scale_fits[k]]
+            mean = sum(xs) / len(xs)
+            spread = math.sqrt(sum((x - mean) ** 2 for x in xs) / max(len(xs) - 1, 1))
+            sigma = sum(sx for _, sx in scale_fits[k]) / len(xs)
+            f.write(f"{k} (truth {truth}): intervals holding it {scale_hits[k]} of {len(xs)}; mean {mean:.4f}, "
+                    f"spread of the draws {spread:.4f}, mean σ {sigma:.4f}.\n")
     print(open(os.path.join(a.out, "coverage.md")).read())
 
 
@@ -132,11 +162,16 @@ def main():
                     help="identify's --gains (shared: one gain error per channel over the speeds, drawn and fitted)")
     ap.add_argument("--exhaustive", action="store_true",
                     help="identify's --exhaustive (the two-crack class's half turns and scans always run)")
+    ap.add_argument("--gain-scales", default="1,1",
+                    help="P,D: the measured rig's AMB gains times these; identify then fits both scales in [0.8, 1.2]")
     ap.add_argument("--out", default="identify-study")
     ap.add_argument("--cases", default="", help="comma-separated case indices (default all)")
     ap.add_argument("--coverage", type=int, default=0)
     ap.add_argument("--case", type=int, default=6)
     a = ap.parse_args()
+    a.scales = tuple(float(x) for x in a.gain_scales.split(","))
+    if len(a.scales) != 2 or not all(0.5 <= x <= 2.0 for x in a.scales):
+        ap.error("--gain-scales: two factors P,D in [0.5, 2]")
     a.speeds = [float(x) for x in a.speed.split(",")]
     os.makedirs(a.out, exist_ok=True)
     if a.coverage:
@@ -149,11 +184,16 @@ def main():
         full, hyp = measure(a, i)
         t_full = time.time() - t0
         rep = os.path.join(a.out, f"{i:02d}-identify.json")
+        extra = []
+        if scale_prior(a):
+            prior = os.path.join(a.out, "prior-scales.json")
+            json.dump(scale_prior(a), open(prior, "w"))
+            extra = ["--prior", prior]
         t0 = time.time()
         idf = subprocess.run(
             [a.bin, "identify", *full, "--noise", a.noise, "--add-noise", str(100 + i), "--budget", str(a.budget),
              "--channels", a.channels, "--gains", a.gains, "--hypotheses", hyp, "--json", "--out", rep]
-            + (["--exhaustive"] if a.exhaustive else []),
+            + extra + (["--exhaustive"] if a.exhaustive else []),
             capture_output=True, text=True)
         if idf.returncode != 0:
             sys.exit(f"case {i}: identify failed: {idf.stderr}")
