@@ -2,6 +2,7 @@
 //! font: no system font or fontconfig needed): orbits, harmonic spectra, time histories.
 
 use crate::error::{Error, Result};
+use crate::sweep::output::write_atomic_with;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -19,11 +20,14 @@ fn font() {
 /// Colours of up to four series (ψ = 0°, 90°, 180°, 270°).
 pub const COLOURS: [RGBColor; 4] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
 
+/// A drawing or encoding error of plotters or the PNG encoder (not of the physics).
 fn err<E: std::fmt::Display>(e: E) -> Error {
-    Error::Numerical(format!("plotting: {e}"))
+    Error::Numerical(format!("drawing a picture: {e}"))
 }
 
-/// Draw with `f` into `base.png` and `base.svg`.
+/// Draw with `f` into `base.png` and with `g` into `base.svg`: both drawn in memory first (a
+/// drawing error writes nothing), then each written atomically ([`write_atomic_with`]: never
+/// through a link planted at its temporary, never a half-written picture).
 fn both(
     base: &Path,
     size: (u32, u32),
@@ -33,19 +37,25 @@ fn both(
     font();
     let png = base.with_extension("png");
     let svg = base.with_extension("svg");
+    let mut pixels = vec![0u8; 3 * size.0 as usize * size.1 as usize];
     {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         f(&root)?;
         root.present().map_err(err)?;
     }
+    let mut encoded = Vec::new();
+    image::ImageEncoder::write_image(image::codecs::png::PngEncoder::new(&mut encoded), &pixels, size.0, size.1, image::ColorType::Rgb8)
+        .map_err(err)?;
+    let mut text = String::new();
     {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
         g(&root)?;
         root.present().map_err(err)?;
     }
-    Ok(())
+    write_atomic_with(&png, |w| w.write_all(&encoded), |_| Ok(()))?;
+    write_atomic_with(&svg, |w| w.write_all(text.as_bytes()), |_| Ok(()))
 }
 
 /// A labelled (x, y) polyline set.

@@ -483,8 +483,52 @@ fn identify_refuses_bad_input_before_running() {
     std::fs::write(&tiny, r#"{"d_scale": 0.05}"#).unwrap();
     let narrow = dir.join("narrow.json");
     std::fs::write(&narrow, r#"{"p_scale": [1.0, 1.005]}"#).unwrap();
+    // Measured files a rig could not have written: a misspelt channel, a key twice, a negative
+    // 2X amplitude, 10 phases, a speed beyond the model's bound, two documents as JSON Lines.
+    let edit = |name: &str, f: &dyn Fn(&mut Value)| {
+        let mut d = doc.clone();
+        f(&mut d);
+        let p = dir.join(name);
+        std::fs::write(&p, serde_json::to_string(&d).unwrap()).unwrap();
+        p
+    };
+    let misspelt = edit("misspelt.json", &|d| d["speeds"][0]["channels"]["AMB0_Y"] = channel.clone());
+    let negative = edit("negative.json", &|d| d["speeds"][0]["channels"]["amb0_y"]["amplitude"][2] = json!(-1e-9));
+    let phases = edit("phases.json", &|d| d["speeds"][0]["channels"]["amb0_y"]["phase_rad"] = json!(vec![0.0; 10]));
+    let fast = edit("fast.json", &|d| d["speeds"][0]["speed_rad_s"] = json!(1e9));
+    let twice = dir.join("twice.json");
+    let one = serde_json::to_string(&channel).unwrap();
+    std::fs::write(&twice, format!(r#"{{"format": "rotorsweep-measured/1", "speeds": [{{"speed_rad_s": 18.1, "channels": {{"amb0_y": {one}, "amb0_y": {one}}}}}]}}"#)).unwrap();
+    let lines = dir.join("lines.jsonl");
+    std::fs::write(&lines, format!("{}\n{}\n", serde_json::to_string(&doc).unwrap(), serde_json::to_string(&doc).unwrap())).unwrap();
+    let (o_svg, o_base) = (dir.join("o.svg"), dir.join("o"));
+    // simulate --json documents whose flags or lists were edited: not steady, 2X…8X cut off.
+    let sim = |steady: bool, orders: usize| {
+        let list: Vec<Value> = (0..orders).map(|k| json!({"order": k, "amplitude": 1e-8, "phase": 0.0})).collect();
+        let amb = json!({"horizontal": list, "vertical": list, "control_current": {"horizontal": list, "vertical": list}});
+        let node = json!({"horizontal": list, "vertical": list, "axial": list, "torsional": list});
+        json!({"speed_rad_s": 18.1, "status": "ok", "steady": steady, "stats": {"touchdown": false, "diverged": false},
+               "positions": [node, amb, amb]})
+    };
+    let unsteady = dir.join("unsteady.json");
+    std::fs::write(&unsteady, sim(false, 9).to_string()).unwrap();
+    let short = dir.join("short.json");
+    let mut cut = sim(true, 9);
+    cut["positions"][1]["horizontal"] = json!(sim(true, 2)["positions"][1]["horizontal"]);
+    std::fs::write(&short, cut.to_string()).unwrap();
     let m = measured.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--measured", misspelt.to_str().unwrap()], "speeds[0].channels.AMB0_Y"),
+        (vec!["--measured", negative.to_str().unwrap()], "speeds[0].channels.amb0_y.amplitude[2]"),
+        (vec!["--measured", phases.to_str().unwrap()], "speeds[0].channels.amb0_y.phase_rad"),
+        (vec!["--measured", fast.to_str().unwrap()], "speeds[0].speed_rad_s"),
+        (vec!["--measured", twice.to_str().unwrap()], "duplicate key"),
+        (vec!["--measured", lines.to_str().unwrap()], "line 1"),
+        (vec!["--measured", m, "--measured", m], "--measured"),
+        (vec!["--measured", "no-such-file.json"], "--measured"),
+        (vec!["--measured", m, "--out", o_svg.to_str().unwrap(), "--plot", o_base.to_str().unwrap()], "--plot"),
+        (vec!["--measured", unsteady.to_str().unwrap(), "--noise", "sensors"], "steady"),
+        (vec!["--measured", short.to_str().unwrap(), "--noise", "sensors"], "positions[1].horizontal"),
         (vec!["--measured", m, "--prior", reversed.to_str().unwrap()], "prior.p_scale"),
         (vec!["--measured", m, "--prior", tiny.to_str().unwrap()], "prior.d_scale"),
         (vec!["--measured", m, "--prior", narrow.to_str().unwrap()], "prior.p_scale"),
@@ -506,6 +550,32 @@ fn identify_refuses_bad_input_before_running() {
         assert!(err.contains(field), "{args:?}: {err} does not name {field}");
     }
     assert_eq!(std::fs::read(&measured).unwrap(), before, "an input was changed");
+}
+
+#[test]
+fn identify_writes_no_file_through_a_link_planted_at_its_temporary() {
+    // `--out o.json` writes `.o.json.tmp-PID` and renames it: a symbolic link planted at that
+    // name (the PID is the shell's, which execs the binary) must not lead the report into the
+    // input it points to; the link is replaced, the input unchanged, o.json a file of its own.
+    let dir = scratch("planted");
+    let channel = json!({"amplitude": [0.0, 1e-8, 1e-9, 1e-9, 0.0, 0.0, 0.0, 0.0, 0.0], "phase_rad": vec![0.0; 9], "noise_std": 1e-10});
+    let doc = json!({"format": "rotorsweep-measured/1", "speeds": [{"speed_rad_s": 18.1, "channels": {"amb0_y": channel}}]});
+    std::fs::write(dir.join("m.json"), doc.to_string()).unwrap();
+    std::fs::write(dir.join("p.json"), r#"{"cracks": [0]}"#).unwrap();
+    let before = std::fs::read(dir.join("m.json")).unwrap();
+    let script = format!(
+        "ln -s m.json .o.json.tmp-$$ && exec {} identify --measured m.json --prior p.json --budget 8 --out o.json",
+        crate::common::rotorsweep_bin().display()
+    );
+    let out = std::process::Command::new("bash").arg("-c").arg(&script).current_dir(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read(dir.join("m.json")).unwrap(), before, "the input was written through the link");
+    let meta = std::fs::symlink_metadata(dir.join("o.json")).unwrap();
+    assert!(meta.file_type().is_file(), "o.json is not a regular file");
+    let report: Value = serde_json::from_slice(&std::fs::read(dir.join("o.json")).unwrap()).unwrap();
+    assert_eq!(report["source"], "measured");
+    let left: Vec<String> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(!left.iter().any(|n| n.contains(".tmp-")), "a temporary is left: {left:?}");
 }
 
 #[test]

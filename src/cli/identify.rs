@@ -90,7 +90,8 @@ pub struct IdentifyArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
-    /// Also write the JSON report to this file (atomically), a FIFO or a device.
+    /// Also write the JSON report to this file (atomically), a FIFO or a device; `-`: standard
+    /// output, the JSON in place of the text (as `--json`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Write the picture of measured against fitted harmonics to BASE.png and BASE.svg.
@@ -108,6 +109,14 @@ pub enum GainsArg {
     PerRecord,
     /// One gain error per channel, shared by the records.
     Shared,
+}
+
+/// Read the input file `p` given by `flag`; a file that cannot be read is that flag's error.
+fn read_input(flag: &str, p: &std::path::Path) -> Result<String> {
+    crate::model::read_bounded(p).map_err(|e| match e {
+        Error::Io { cause, .. } => Error::invalid(flag, p.display(), format!("cannot be read: {cause}")),
+        e => e,
+    })
 }
 
 fn range(flag: &str, v: i64, lo: i64, hi: i64) -> Result<usize> {
@@ -131,7 +140,11 @@ fn channel_filter(spec: &str, n_ambs: usize) -> Result<Filter> {
             let names: Vec<String> = list.split(',').map(|s| s.trim().to_string()).collect();
             for n in &names {
                 if !all.contains(n) {
-                    return Err(Error::invalid("--channels", n, format!("must be amb, all, or columns among {}", all.join(", "))));
+                    return Err(Error::invalid(
+                        "--channels",
+                        format!("{list:?}"),
+                        format!("{n:?} is no column: give amb or all alone, or a comma-separated list of columns among {}", all.join(", ")),
+                    ));
                 }
             }
             Ok(Box::new(move |c: &str| names.iter().any(|n| n == c)))
@@ -206,19 +219,28 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
         measured::check_gain_std("--gain-std", g)?;
     }
     let rotor = super::load_model(&a.model)?;
+    for (i, p) in a.measured.iter().enumerate() {
+        if let Some(q) = a.measured[..i].iter().find(|q| crate::sweep::target::same_file(p, q)) {
+            return Err(Error::invalid(
+                "--measured",
+                p.display(),
+                format!("is {} again: each measurement once (its data would count twice)", q.display()),
+            ));
+        }
+    }
     let prior_spec: PriorSpec = match &a.prior {
-        Some(p) => crate::model::parse_json(&crate::model::read_bounded(p)?, &p.display().to_string())?,
+        Some(p) => crate::model::parse_json(&read_input("--prior", p)?, &p.display().to_string())?,
         None => PriorSpec::default(),
     };
     let prior = Prior::new(&prior_spec, &rotor)?;
     let hypotheses = match &a.hypotheses {
-        Some(p) => hypotheses(&crate::model::read_bounded(p)?, &p.display().to_string(), &rotor, &prior)?,
+        Some(p) => hypotheses(&read_input("--hypotheses", p)?, &p.display().to_string(), &rotor, &prior)?,
         None => Vec::new(),
     };
     let mut m: Option<measured::Measured> = None;
     for path in &a.measured {
         let what = path.display().to_string();
-        let one = measured::parse(&crate::model::read_bounded(path)?, &what, a.noise, samples)?;
+        let one = measured::parse(&read_input("--measured", path)?, &what, a.noise, samples)?;
         match &mut m {
             None => m = Some(one),
             Some(all) => all.join(one),
@@ -244,6 +266,15 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
             }
         }
         refuse_inputs("--plot", base, &pics, &inputs)?;
+        if let Target::File(o) | Target::Stream(o) = &target {
+            if let Some(p) = pics.iter().find(|p| *p == o || crate::sweep::target::same_file(p, o)) {
+                return Err(Error::invalid(
+                    "--plot",
+                    base.display(),
+                    format!("would write {}, the --out file: give another BASE", p.display()),
+                ));
+            }
+        }
     }
     // What the fit assumes of the gains; `--add-noise` drew those of `--noise`'s sensors
     // (shared or not as `--gains` says). Shared gains need one prior per channel: the files'
@@ -270,14 +301,6 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     let s = search(&fw, &m, &prior, rotor.spec.discs.len(), &opts)?;
     let r = report(&fw, &m, &prior, &rotor, &s, &eng.describe(), precision.as_str(), t0.elapsed().as_secs_f64());
     let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))? + "\n";
-    match &target {
-        Target::Stdout => {}
-        Target::Stream(p) => {
-            use std::io::Write;
-            open_stream("--out", p)?.write_all(text.as_bytes()).map_err(Error::sink(p))?;
-        }
-        Target::File(p) => crate::sweep::output::write_atomic(p, &text)?,
-    }
     if let Some(base) = &a.plot {
         let panels: Vec<crate::plot::FitPanel> = r
             .fit
@@ -292,7 +315,16 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
         let title = if r.healthy { "identify: healthy".to_string() } else { format!("identify: {} crack(s)", r.n_cracks) };
         crate::plot::harmonic_fit(base, &title, &panels)?;
     }
-    if a.json {
+    match &target {
+        Target::Stdout => {}
+        Target::Stream(p) => {
+            use std::io::Write;
+            open_stream("--out", p)?.write_all(text.as_bytes()).map_err(Error::sink(p))?;
+        }
+        Target::File(p) => crate::sweep::output::write_atomic(p, &text)?,
+    }
+    // `--out -` is standard output: the JSON goes there, as with `--json`.
+    if a.json || target == Target::Stdout && a.out.is_some() {
         super::print_stdout(&text)
     } else {
         super::print_stdout(&render(&r))

@@ -193,6 +193,49 @@ fn bad(field: impl Into<String>, value: impl ToString, why: &str) -> Error {
     Error::invalid(field, value, why.to_string())
 }
 
+/// The largest harmonic amplitude a channel may have, by its unit: 0.01 m (20 times an AMB's
+/// nominal gap of 0.5 mm: no rotor on its bearings moves more), 100 A (25 times the default
+/// rig's largest coil current), 2π rad. Above it a value is a unit or typing error, not a
+/// measurement.
+fn max_amplitude(column: &str) -> f64 {
+    match crate::sweep::dataset::channel_unit(column) {
+        "A" => 100.0,
+        "rad" => std::f64::consts::TAU,
+        _ => 0.01,
+    }
+}
+
+/// Whether `a` may be the amplitude of harmonic `k` of `column`: finite, at most
+/// [`max_amplitude`] in size, and ≥ 0 from 1X on (a phase carries their sign; 0X is the signed
+/// mean, e.g. a journal's static sag under gravity).
+fn amplitude_ok(column: &str, k: usize, a: f64) -> bool {
+    a.is_finite() && a.abs() <= max_amplitude(column) && (k == 0 || a >= 0.0)
+}
+
+/// What [`amplitude_ok`] allows, for an error.
+fn amplitude_range(column: &str) -> String {
+    let (max, unit) = (max_amplitude(column), crate::sweep::dataset::channel_unit(column));
+    format!("must be in [0, {max}] {unit} from 1X on (a phase carries the sign), 0X (the signed mean) in [-{max}, {max}] {unit}")
+}
+
+/// Check the 9 amplitudes 0X…8X of `column` (at JSON path `at`.`key`) ([`amplitude_ok`]).
+fn check_amplitudes(at: &str, key: &str, column: &str, amp: &[f64]) -> Result<()> {
+    match (0..amp.len()).find(|&k| !amplitude_ok(column, k, amp[k])) {
+        Some(k) => Err(bad(format!("{at}.{key}[{k}]"), format!("{:e}", amp[k]), &amplitude_range(column))),
+        None => Ok(()),
+    }
+}
+
+/// Check a speed [rad/s] (`field` names it): > 0 and at most the model's bound.
+fn check_speed(field: &str, w: f64) -> Result<()> {
+    let max = crate::model::limits::SPEED.hi;
+    if w.is_finite() && w > 0.0 && w <= max {
+        Ok(())
+    } else {
+        Err(bad(field, format!("{w:e}"), &format!("must be a speed in (0, {max:e}] rad/s")))
+    }
+}
+
 /// Parse the measured format (`what`: the file name, for errors).
 fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
     let f: FileMeasured = serde_path_to_error::deserialize(v).map_err(|e| {
@@ -205,18 +248,27 @@ fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
     let mut speeds = Vec::new();
     for (i, s) in f.speeds.iter().enumerate() {
         let at = format!("speeds[{i}]");
-        if !(s.speed_rad_s.is_finite() && s.speed_rad_s > 0.0) {
-            return Err(bad(format!("{at}.speed_rad_s"), s.speed_rad_s, "must be a speed > 0 rad/s"));
-        }
+        check_speed(&format!("{at}.speed_rad_s"), s.speed_rad_s)?;
         let mut channels = Vec::new();
+        let known = channel_columns(MAX_AMBS);
         for (name, c) in &s.channels {
             let at = format!("{at}.channels.{name}");
-            if c.amplitude.len() != ORDERS || c.phase_rad.len() != ORDERS {
-                return Err(bad(format!("{at}.amplitude"), c.amplitude.len(), "amplitude and phase_rad need 9 values each (0X…8X)"));
+            if !known.contains(name) {
+                return Err(bad(
+                    at.clone(),
+                    name,
+                    "is no channel: amb{i}_y, amb{i}_z, amb{i}_current_y, amb{i}_current_z (i the AMB, from 0), node_y, node_z, node_axial, node_torsion",
+                ));
             }
-            if c.amplitude.iter().chain(&c.phase_rad).any(|x| !x.is_finite()) {
-                return Err(bad(format!("{at}.amplitude"), "non-finite", "every amplitude and phase must be finite"));
+            for (key, list) in [("amplitude", &c.amplitude), ("phase_rad", &c.phase_rad)] {
+                if list.len() != ORDERS {
+                    return Err(bad(format!("{at}.{key}"), format!("{} values", list.len()), "needs 9 values (0X…8X)"));
+                }
             }
+            if let Some(k) = c.phase_rad.iter().position(|x| !x.is_finite()) {
+                return Err(bad(format!("{at}.phase_rad[{k}]"), c.phase_rad[k], "must be finite [rad]"));
+            }
+            check_amplitudes(&at, "amplitude", name, &c.amplitude)?;
             let sigma = match &c.noise_std {
                 NoiseStd::One(s) => vec![*s; ORDERS],
                 NoiseStd::PerOrder(v) if v.len() == ORDERS => v.clone(),
@@ -243,16 +295,33 @@ fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
 }
 
 /// The harmonics list of a `simulate --json` position entry.
-fn sim_list(v: &Value, at: &str) -> Result<Vec<Complex64>> {
+/// Every order 0…8 exactly once, each amplitude checked as a measured one ([`check_amplitudes`]).
+fn sim_list(v: &Value, at: &str, column: &str) -> Result<Vec<Complex64>> {
     let list = v.as_array().ok_or_else(|| bad(at, "", "must be a list of harmonics"))?;
     let mut h = vec![Complex64::new(0.0, 0.0); ORDERS];
-    for e in list {
+    let mut seen = [false; ORDERS];
+    for (i, e) in list.iter().enumerate() {
         let k = e["order"].as_u64().unwrap_or(u64::MAX) as usize;
         let (a, p) = (e["amplitude"].as_f64(), e["phase"].as_f64());
         match (a, p) {
-            (Some(a), Some(p)) if k < ORDERS && a.is_finite() && p.is_finite() => h[k] = Complex64::from_polar(a, p),
-            _ => return Err(bad(at, e.to_string(), "each harmonic needs order 0…8 and a finite amplitude and phase")),
+            (Some(a), Some(p)) if k < ORDERS && !seen[k] && p.is_finite() => {
+                if !amplitude_ok(column, k, a) {
+                    return Err(bad(format!("{at}[{i}].amplitude"), format!("{a:e}"), &amplitude_range(column)));
+                }
+                seen[k] = true;
+                h[k] = Complex64::from_polar(a, p);
+            }
+            _ => {
+                return Err(bad(
+                    format!("{at}[{i}]"),
+                    e.to_string(),
+                    "each harmonic needs an order 0…8 not given before, and a finite amplitude and phase",
+                ))
+            }
         }
+    }
+    if let Some(k) = seen.iter().position(|x| !x) {
+        return Err(bad(at, format!("{} harmonics", list.len()), &format!("must give every order 0…8 once ({k}X is missing)")));
     }
     Ok(h)
 }
@@ -260,8 +329,23 @@ fn sim_list(v: &Value, at: &str) -> Result<Vec<Complex64>> {
 /// Parse a `simulate --json` document.
 fn parse_simulate(v: &Value, noise: Noise) -> Result<Vec<Speed>> {
     let speed = v["speed_rad_s"].as_f64().ok_or_else(|| bad("speed_rad_s", "", "a simulate document has its speed"))?;
+    check_speed("speed_rad_s", speed)?;
     if v["status"].as_str() != Some("ok") {
         return Err(bad("status", v["status"].to_string(), "must be \"ok\": a run that is not steady or diverged is no measurement"));
+    }
+    // The status is the summary; the flags behind it must agree (a document edited or cut).
+    for (field, value, want) in [
+        ("steady", &v["steady"], true),
+        ("stats.touchdown", &v["stats"]["touchdown"], false),
+        ("stats.diverged", &v["stats"]["diverged"], false),
+    ] {
+        if value.as_bool() != Some(want) {
+            return Err(bad(
+                field,
+                value.to_string(),
+                &format!("must be {want}: a run that is not steady, touched down or diverged is no measurement"),
+            ));
+        }
     }
     let samples = v["steps_per_rev"].as_u64().unwrap_or(512) as usize * v["record_revs"].as_u64().unwrap_or(4) as usize;
     let pos = v["positions"].as_array().ok_or_else(|| bad("positions", "", "a simulate document lists positions"))?;
@@ -275,15 +359,15 @@ fn parse_simulate(v: &Value, noise: Noise) -> Result<Vec<Speed>> {
         let at = format!("positions[{i}]");
         if i == 0 {
             for (key, col) in [("horizontal", "node_y"), ("vertical", "node_z"), ("axial", "node_axial"), ("torsional", "node_torsion")] {
-                push(col.into(), sim_list(&p[key], &format!("{at}.{key}"))?);
+                push(col.into(), sim_list(&p[key], &format!("{at}.{key}"), col)?);
             }
         } else {
             let a = i - 1;
-            push(format!("amb{a}_y"), sim_list(&p["horizontal"], &format!("{at}.horizontal"))?);
-            push(format!("amb{a}_z"), sim_list(&p["vertical"], &format!("{at}.vertical"))?);
+            push(format!("amb{a}_y"), sim_list(&p["horizontal"], &format!("{at}.horizontal"), "amb_y")?);
+            push(format!("amb{a}_z"), sim_list(&p["vertical"], &format!("{at}.vertical"), "amb_z")?);
             let c = &p["control_current"];
-            push(format!("amb{a}_current_y"), sim_list(&c["horizontal"], &format!("{at}.control_current.horizontal"))?);
-            push(format!("amb{a}_current_z"), sim_list(&c["vertical"], &format!("{at}.control_current.vertical"))?);
+            push(format!("amb{a}_current_y"), sim_list(&c["horizontal"], &format!("{at}.control_current.horizontal"), "amb_current")?);
+            push(format!("amb{a}_current_z"), sim_list(&c["vertical"], &format!("{at}.control_current.vertical"), "amb_current")?);
         }
     }
     Ok(vec![Speed { speed_rad_s: speed, channels }])
@@ -301,6 +385,7 @@ fn parse_record(v: &Value, line: usize, noise: Noise, samples: usize) -> Result<
         ));
     }
     let speed = v["speed_rad_s"].as_f64().ok_or_else(|| bad(format!("{at}: speed_rad_s"), "", "a record has its speed"))?;
+    check_speed(&format!("{at}: speed_rad_s"), speed)?;
     let mut channels = Vec::new();
     for name in channel_columns(MAX_AMBS) {
         let nums = |key: String| -> Result<Option<Vec<f64>>> {
@@ -311,7 +396,21 @@ fn parse_record(v: &Value, line: usize, noise: Noise, samples: usize) -> Result<
                 _ => Err(bad(format!("{at}: {key}"), l.to_string(), "must be a list of 9 finite numbers (0X…8X)")),
             }
         };
-        let (Some(a), Some(p)) = (nums(format!("{name}_amp"))?, nums(format!("{name}_phase"))?) else { continue };
+        let (a, p) = match (nums(format!("{name}_amp"))?, nums(format!("{name}_phase"))?) {
+            (Some(a), Some(p)) => (a, p),
+            (None, None) => continue,
+            (a, _) => {
+                let (has, lacks) = if a.is_some() { ("amp", "phase") } else { ("phase", "amp") };
+                return Err(bad(
+                    format!("{at}: {name}_{lacks}"),
+                    "(missing)",
+                    &format!("{name}_{has} is given: a channel needs both lists"),
+                ));
+            }
+        };
+        if let Some(k) = (0..ORDERS).find(|&k| !amplitude_ok(&name, k, a[k])) {
+            return Err(bad(format!("{at}: {name}_amp[{k}]"), format!("{:e}", a[k]), &amplitude_range(&name)));
+        }
         let h = harmonics_of(&a, &p);
         let sigma = sigma_of(&name, &h, noise, samples);
         let gain_std = gain_std_of(&name, noise);
@@ -337,6 +436,11 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
         })
     };
     let first: Option<Value> = serde_json::from_str(text).ok();
+    // A key given twice would be read as its last value: refused, in a document or a line.
+    let dup = |t: &str, at: String| crate::model::json::refuse_duplicate_keys(t).map_err(|e| bad(at, "", &e));
+    if first.is_some() {
+        dup(text, what.to_string())?;
+    }
     let (speeds, source) = match first {
         Some(v) if v.get("format").is_some() => {
             let mut speeds = parse_file(v, what)?;
@@ -352,7 +456,14 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
         Some(v) if v.get("speed_rad_s").is_some() && v.get("status").is_some() => {
             (vec![parse_record(&v, 1, need("dataset record")?, samples)?], "dataset")
         }
-        _ => {
+        Some(_) => {
+            return Err(bad(
+                what,
+                "a JSON document",
+                "is none of the inputs: the measured format (with \"format\": \"rotorsweep-measured/1\"), a simulate --json document (with \"positions\") or a dataset record (with \"speed_rad_s\" and \"status\")",
+            ))
+        }
+        None => {
             let mut speeds = Vec::new();
             for (i, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
                 let v: Value = serde_json::from_str(line).map_err(|e| {
@@ -362,6 +473,14 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
                         &format!("is not JSON ({e}); expected the measured format, a simulate --json document or dataset records"),
                     )
                 })?;
+                dup(line, format!("{what}: line {}", i + 1))?;
+                if v.get("format").is_some() || v.get("positions").is_some() {
+                    return Err(bad(
+                        format!("{what}: line {}", i + 1),
+                        "a measured or simulate document",
+                        "JSON Lines hold dataset records; give each measured or simulate document as a file of its own (--measured A --measured B)",
+                    ));
+                }
                 speeds.push(parse_record(&v, i + 1, need("dataset")?, samples)?);
             }
             (speeds, "dataset")

@@ -216,7 +216,7 @@ pub fn write_atomic_with(
     let tmp = temporary_path(path);
     let io = Error::io(path);
     let write = || -> std::io::Result<()> {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+        let mut w = std::io::BufWriter::new(create_temporary(&tmp)?);
         fill(&mut w)?;
         w.flush()?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()
@@ -233,6 +233,20 @@ pub fn write_atomic_with(
 pub fn temporary_path(path: &Path) -> PathBuf {
     let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Create the temporary `tmp` ([`temporary_path`]) as a new file: never through a link or into
+/// an existing file planted at its name (`O_EXCL`). A name left at it (this process's PID, so
+/// no live writer's) is unlinked first: a link goes, not its target.
+pub fn create_temporary(tmp: &Path) -> std::io::Result<std::fs::File> {
+    let open = || std::fs::OpenOptions::new().write(true).create_new(true).open(tmp);
+    match open() {
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            std::fs::remove_file(tmp)?;
+            open()
+        }
+        r => r,
+    }
 }
 
 /// Rename `from` onto `to` (same folder) and sync the folder, so the new name survives a crash.

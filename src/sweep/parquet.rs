@@ -9,7 +9,7 @@
 
 use super::dataset::{fnv1a64, fnv_text, status_counts_of, Column, FNV_OFFSET};
 use super::journal::Journal;
-use super::output::{file_hash, rename_into, temporary_path, Manifest};
+use super::output::{create_temporary, file_hash, rename_into, temporary_path, Manifest};
 use crate::error::{Error, Result};
 use arrow_array::{Array, ArrayRef, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_buffer::NullBuffer;
@@ -179,7 +179,7 @@ fn arrow_error(path: &Path) -> impl Fn(arrow_schema::ArrowError) -> Error + '_ {
 fn write_atomic_parquet(path: &Path, fill: impl FnOnce(&mut std::fs::File) -> Result<()>) -> Result<String> {
     let tmp = temporary_path(path);
     let write = || -> Result<String> {
-        let mut f = std::fs::File::create(&tmp).map_err(Error::io(path))?;
+        let mut f = create_temporary(&tmp).map_err(Error::io(path))?;
         fill(&mut f)?;
         f.sync_all().map_err(Error::io(path))?;
         drop(f);

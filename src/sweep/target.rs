@@ -28,6 +28,10 @@ impl Target {
     }
 }
 
+/// The longest output file name [bytes]: 255 (Linux's `NAME_MAX`) less the longest companion's
+/// additions, `.` + `.manifest.json` + `.tmp-` + a PID of up to 10 digits, with room to spare.
+pub const MAX_NAME: usize = 215;
+
 /// Classify `out` (given as `flag`) and check it can be written, before any work: a path ending
 /// in `/` names a folder and is refused, as is an existing folder, block device or socket, and a
 /// file whose folder does not exist or is not a folder.
@@ -43,6 +47,13 @@ pub fn classify(flag: &str, out: Option<&Path>) -> Result<Target> {
         && (name.ends_with(".partial") || name.ends_with(".partial.json") || name.ends_with(".lock") || name.contains(".tmp-"));
     if companion {
         return Err(Error::invalid(flag, &shown, "is a writer's hidden partial file, journal, lock or temporary: give a data file name"));
+    }
+    if name.len() > MAX_NAME {
+        return Err(Error::invalid(
+            flag,
+            &shown,
+            format!("its file name is {} bytes: at most {MAX_NAME} (its companions, up to .NAME.manifest.json.tmp-PID, must fit the 255 bytes a file name may have)", name.len()),
+        ));
     }
     if name.ends_with(".manifest.json") {
         return Err(Error::invalid(flag, &shown, "names a manifest (written beside a data file): give the data file's name (NAME.jsonl)"));
