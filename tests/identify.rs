@@ -481,6 +481,8 @@ fn identify_refuses_bad_input_before_running() {
     std::fs::write(&reversed, r#"{"p_scale": [1.2, 0.8]}"#).unwrap();
     let tiny = dir.join("tiny.json");
     std::fs::write(&tiny, r#"{"d_scale": 0.05}"#).unwrap();
+    let three = dir.join("three.json");
+    std::fs::write(&three, r#"{"p_scale": [0.9, 1.0, 1.1]}"#).unwrap();
     let narrow = dir.join("narrow.json");
     std::fs::write(&narrow, r#"{"p_scale": [1.0, 1.005]}"#).unwrap();
     // Measured files a rig could not have written: a misspelt channel, a key twice, a negative
@@ -532,9 +534,11 @@ fn identify_refuses_bad_input_before_running() {
         (vec!["--measured", m, "--prior", reversed.to_str().unwrap()], "prior.p_scale"),
         (vec!["--measured", m, "--prior", tiny.to_str().unwrap()], "prior.d_scale"),
         (vec!["--measured", m, "--prior", narrow.to_str().unwrap()], "prior.p_scale"),
+        (vec!["--measured", m, "--prior", three.to_str().unwrap()], "`p_scale`: [0.9,1.0,1.1] is neither a number"),
         (vec!["--measured", mixed.to_str().unwrap(), "--gains", "shared"], "--gains"),
         (vec!["--measured", m, "--gains", "both"], "--gains"),
         (vec!["--measured", m, "--budget", "2"], "--budget"),
+        (vec!["--measured", m, "--workgroup", "0"], "--workgroup"),
         (vec!["--measured", m, "--prior", prior.to_str().unwrap()], "prior.elements"),
         (vec!["--measured", bad_file.to_str().unwrap()], "speeds[0].speed_rad_s"),
         (vec!["--measured", m, "--channels", "amb9_y"], "--channels"),

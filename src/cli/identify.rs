@@ -215,17 +215,26 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     let starts = range("--starts", a.starts, 1, 16)?;
     let max_iter = range("--max-iter", a.max_iter, 1, 100)?;
     let samples = range("--record-samples", a.record_samples, 16, 1 << 24)?;
+    range("--workgroup", a.workgroup.into(), 1, 1024)?;
     if let Some(g) = a.gain_std {
         measured::check_gain_std("--gain-std", g)?;
     }
     let rotor = super::load_model(&a.model)?;
+    // A measurement given twice would count twice; clean values given twice with `--add-noise`
+    // are two records, each drawn its own noise (a rig recorded twice).
     for (i, p) in a.measured.iter().enumerate() {
-        if let Some(q) = a.measured[..i].iter().find(|q| crate::sweep::target::same_file(p, q)) {
-            return Err(Error::invalid(
-                "--measured",
-                p.display(),
-                format!("is {} again: each measurement once (its data would count twice)", q.display()),
-            ));
+        match a.measured[..i].iter().find(|q| crate::sweep::target::same_file(p, q)) {
+            Some(q) if a.add_noise.is_none() => {
+                return Err(Error::invalid(
+                    "--measured",
+                    p.display(),
+                    format!(
+                        "is {} again: its data would count twice (with --add-noise each copy is a record of its own draw)",
+                        q.display()
+                    ),
+                ))
+            }
+            _ => {}
         }
     }
     let prior_spec: PriorSpec = match &a.prior {

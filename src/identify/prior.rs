@@ -32,13 +32,28 @@ pub struct PriorSpec {
 }
 
 /// An AMB gain scale as written: fixed, or a range to fit it in.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ScaleSpec {
     /// Known [-].
     Fixed(f64),
     /// [lo, hi] [-]: fitted by the local stage, from the middle.
     Range([f64; 2]),
+}
+
+impl<'de> Deserialize<'de> for ScaleSpec {
+    /// A number, or a list of two numbers; anything else is refused saying so (an untagged
+    /// enum's error names neither form).
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let v = serde_json::Value::deserialize(d)?;
+        let list: Option<Vec<f64>> = v.as_array().and_then(|l| l.iter().map(serde_json::Value::as_f64).collect());
+        match (v.as_f64(), list.as_deref()) {
+            (Some(x), _) => Ok(ScaleSpec::Fixed(x)),
+            (None, Some(&[lo, hi])) => Ok(ScaleSpec::Range([lo, hi])),
+            _ => Err(serde::de::Error::custom(format!(
+                "{v} is neither a number (the scale, fixed) nor [lo, hi] (the range it is fitted in)"
+            ))),
+        }
+    }
 }
 
 /// The narrowest range a gain scale may be fitted in [-]: 1 %, five finite-difference steps;
