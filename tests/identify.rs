@@ -518,8 +518,13 @@ fn identify_refuses_bad_input_before_running() {
     let mut cut = sim(true, 9);
     cut["positions"][1]["horizontal"] = json!(sim(true, 2)["positions"][1]["horizontal"]);
     std::fs::write(&short, cut.to_string()).unwrap();
+    let no_mb2 = dir.join("no_mb2.json");
+    let mut cut_amb = sim(true, 9);
+    cut_amb["positions"].as_array_mut().unwrap().pop();
+    std::fs::write(&no_mb2, cut_amb.to_string()).unwrap();
     let m = measured.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--measured", no_mb2.to_str().unwrap(), "--noise", "sensors"], "without amb1_y"),
         (vec!["--measured", misspelt.to_str().unwrap()], "speeds[0].channels.AMB0_Y"),
         (vec!["--measured", negative.to_str().unwrap()], "speeds[0].channels.amb0_y.amplitude[2]"),
         (vec!["--measured", phases.to_str().unwrap()], "speeds[0].channels.amb0_y.phase_rad"),
