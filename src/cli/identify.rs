@@ -250,25 +250,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     for path in &a.measured {
         let what = path.display().to_string();
         let one = measured::parse(&read_input("--measured", path)?, &what, a.noise, samples)?;
-        // simulate documents and dataset records hold every AMB channel of their model: one
-        // without is cut or edited (fewer channels are fitted with --channels).
-        if one.source != "measured" {
-            let want = crate::sweep::dataset::channel_columns(rotor.spec.ambs.len());
-            for s in &one.speeds {
-                if let Some(c) = want.iter().find(|c| c.starts_with("amb") && !s.channels.iter().any(|h| &h.column == *c)) {
-                    return Err(Error::invalid(
-                        "--measured",
-                        &what,
-                        format!(
-                            "is a {} without {c} at {} rad/s, which every one of the model's {} AMBs gives: a cut or edited file is no measurement (fit fewer channels with --channels)",
-                            if one.source == "simulate" { "simulate document" } else { "dataset record" },
-                            s.speed_rad_s,
-                            rotor.spec.ambs.len()
-                        ),
-                    ));
-                }
-            }
-        }
+        one.require_amb_channels(rotor.spec.ambs.len(), "--measured", &what)?;
         match &mut m {
             None => m = Some(one),
             Some(all) => all.join(one),

@@ -205,25 +205,19 @@ fn max_amplitude(column: &str) -> f64 {
     }
 }
 
-/// Whether `a` may be the amplitude of harmonic `k` of `column`: finite, at most
-/// [`max_amplitude`] in size, and ≥ 0 from 1X on (a phase carries their sign; 0X is the signed
-/// mean, e.g. a journal's static sag under gravity).
-fn amplitude_ok(column: &str, k: usize, a: f64) -> bool {
-    a.is_finite() && a.abs() <= max_amplitude(column) && (k == 0 || a >= 0.0)
-}
-
-/// What [`amplitude_ok`] allows, for an error.
-fn amplitude_range(column: &str) -> String {
+/// Check the amplitude `a` of harmonic `k` of `column` (`field`: its JSON path, made only for
+/// the error): finite, at most [`max_amplitude`] in size, and ≥ 0 from 1X on (a phase carries
+/// their sign; 0X is the signed mean, e.g. a journal's static sag under gravity).
+fn check_amplitude(field: impl FnOnce() -> String, column: &str, k: usize, a: f64) -> Result<()> {
     let (max, unit) = (max_amplitude(column), crate::sweep::dataset::channel_unit(column));
-    format!("must be in [0, {max}] {unit} from 1X on (a phase carries the sign), 0X (the signed mean) in [-{max}, {max}] {unit}")
-}
-
-/// Check the 9 amplitudes 0X…8X of `column` (at JSON path `at`.`key`) ([`amplitude_ok`]).
-fn check_amplitudes(at: &str, key: &str, column: &str, amp: &[f64]) -> Result<()> {
-    match (0..amp.len()).find(|&k| !amplitude_ok(column, k, amp[k])) {
-        Some(k) => Err(bad(format!("{at}.{key}[{k}]"), format!("{:e}", amp[k]), &amplitude_range(column))),
-        None => Ok(()),
+    if a.is_finite() && a.abs() <= max && (k == 0 || a >= 0.0) {
+        return Ok(());
     }
+    Err(bad(
+        field(),
+        format!("{a:e}"),
+        &format!("must be in [0, {max}] {unit} from 1X on (a phase carries the sign), 0X (the signed mean) in [-{max}, {max}] {unit}"),
+    ))
 }
 
 /// Check a speed [rad/s] (`field` names it): > 0 and at most the model's bound.
@@ -268,7 +262,9 @@ fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
             if let Some(k) = c.phase_rad.iter().position(|x| !x.is_finite()) {
                 return Err(bad(format!("{at}.phase_rad[{k}]"), c.phase_rad[k], "must be finite [rad]"));
             }
-            check_amplitudes(&at, "amplitude", name, &c.amplitude)?;
+            for (k, &a) in c.amplitude.iter().enumerate() {
+                check_amplitude(|| format!("{at}.amplitude[{k}]"), name, k, a)?;
+            }
             let sigma = match &c.noise_std {
                 NoiseStd::One(s) => vec![*s; ORDERS],
                 NoiseStd::PerOrder(v) if v.len() == ORDERS => v.clone(),
@@ -295,7 +291,7 @@ fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
 }
 
 /// The harmonics list of a `simulate --json` position entry.
-/// Every order 0…8 exactly once, each amplitude checked as a measured one ([`check_amplitudes`]).
+/// Every order 0…8 exactly once, each amplitude checked as a measured one ([`check_amplitude`]).
 fn sim_list(v: &Value, at: &str, column: &str) -> Result<Vec<Complex64>> {
     let list = v.as_array().ok_or_else(|| bad(at, "", "must be a list of harmonics"))?;
     let mut h = vec![Complex64::new(0.0, 0.0); ORDERS];
@@ -305,9 +301,7 @@ fn sim_list(v: &Value, at: &str, column: &str) -> Result<Vec<Complex64>> {
         let (a, p) = (e["amplitude"].as_f64(), e["phase"].as_f64());
         match (a, p) {
             (Some(a), Some(p)) if k < ORDERS && !seen[k] && p.is_finite() => {
-                if !amplitude_ok(column, k, a) {
-                    return Err(bad(format!("{at}[{i}].amplitude"), format!("{a:e}"), &amplitude_range(column)));
-                }
+                check_amplitude(|| format!("{at}[{i}].amplitude"), column, k, a)?;
                 seen[k] = true;
                 h[k] = Complex64::from_polar(a, p);
             }
@@ -350,24 +344,26 @@ fn parse_simulate(v: &Value, noise: Noise) -> Result<Vec<Speed>> {
     let samples = v["steps_per_rev"].as_u64().unwrap_or(512) as usize * v["record_revs"].as_u64().unwrap_or(4) as usize;
     let pos = v["positions"].as_array().ok_or_else(|| bad("positions", "", "a simulate document lists positions"))?;
     let mut channels = Vec::new();
-    let mut push = |column: String, h: Vec<Complex64>| {
+    let mut push = |column: String, list: &Value, at: String| -> Result<()> {
+        let h = sim_list(list, &at, &column)?;
         let sigma = sigma_of(&column, &h, noise, samples);
         let gain_std = gain_std_of(&column, noise);
         channels.push(Channel { column, harmonics: h, sigma, gain_std });
+        Ok(())
     };
     for (i, p) in pos.iter().enumerate() {
         let at = format!("positions[{i}]");
         if i == 0 {
             for (key, col) in [("horizontal", "node_y"), ("vertical", "node_z"), ("axial", "node_axial"), ("torsional", "node_torsion")] {
-                push(col.into(), sim_list(&p[key], &format!("{at}.{key}"), col)?);
+                push(col.into(), &p[key], format!("{at}.{key}"))?;
             }
         } else {
             let a = i - 1;
-            push(format!("amb{a}_y"), sim_list(&p["horizontal"], &format!("{at}.horizontal"), "amb_y")?);
-            push(format!("amb{a}_z"), sim_list(&p["vertical"], &format!("{at}.vertical"), "amb_z")?);
+            push(format!("amb{a}_y"), &p["horizontal"], format!("{at}.horizontal"))?;
+            push(format!("amb{a}_z"), &p["vertical"], format!("{at}.vertical"))?;
             let c = &p["control_current"];
-            push(format!("amb{a}_current_y"), sim_list(&c["horizontal"], &format!("{at}.control_current.horizontal"), "amb_current")?);
-            push(format!("amb{a}_current_z"), sim_list(&c["vertical"], &format!("{at}.control_current.vertical"), "amb_current")?);
+            push(format!("amb{a}_current_y"), &c["horizontal"], format!("{at}.control_current.horizontal"))?;
+            push(format!("amb{a}_current_z"), &c["vertical"], format!("{at}.control_current.vertical"))?;
         }
     }
     Ok(vec![Speed { speed_rad_s: speed, channels }])
@@ -408,8 +404,8 @@ fn parse_record(v: &Value, line: usize, noise: Noise, samples: usize) -> Result<
                 ));
             }
         };
-        if let Some(k) = (0..ORDERS).find(|&k| !amplitude_ok(&name, k, a[k])) {
-            return Err(bad(format!("{at}: {name}_amp[{k}]"), format!("{:e}", a[k]), &amplitude_range(&name)));
+        for (k, &x) in a.iter().enumerate() {
+            check_amplitude(|| format!("{at}: {name}_amp[{k}]"), &name, k, x)?;
         }
         let h = harmonics_of(&a, &p);
         let sigma = sigma_of(&name, &h, noise, samples);
@@ -494,11 +490,7 @@ fn check(speeds: &[Speed], what: &str) -> Result<()> {
     if speeds.is_empty() {
         return Err(bad(what, "", "holds no speed"));
     }
-    for (i, s) in speeds.iter().enumerate() {
-        if !(s.speed_rad_s.is_finite() && s.speed_rad_s > 0.0) {
-            return Err(bad(format!("speeds[{i}].speed_rad_s"), s.speed_rad_s, "must be > 0 rad/s"));
-        }
-    }
+    // Each speed was checked where it was read, named as its input names it ([`check_speed`]).
     Ok(())
 }
 
@@ -529,6 +521,31 @@ impl Measured {
                     format!("speeds[{i}].channels.{}", c.column),
                     "noise 0",
                     "every fitted harmonic needs a noise > 0 (no sensor model gives node_torsion one, and a channel without 1X has no fraction noise): leave it out with --channels, where `all` leaves out such channels",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuse (naming `flag`) a simulate document or dataset records without one of the AMB
+    /// channels of a model with `n_ambs` AMBs: `simulate` and `run` write them all, so one
+    /// without is cut or edited (fewer channels are fitted with `--channels`). A measured-format
+    /// file gives what its rig has.
+    pub fn require_amb_channels(&self, n_ambs: usize, flag: &str, what: &str) -> Result<()> {
+        if self.source == "measured" {
+            return Ok(());
+        }
+        let kind = if self.source == "simulate" { "simulate document" } else { "dataset record" };
+        let want = channel_columns(n_ambs);
+        for s in &self.speeds {
+            if let Some(c) = want.iter().find(|c| c.starts_with("amb") && !s.channels.iter().any(|h| &h.column == *c)) {
+                return Err(Error::invalid(
+                    flag,
+                    what,
+                    format!(
+                        "is a {kind} without {c} at {} rad/s, which every one of the model's {n_ambs} AMBs gives: a cut or edited file is no measurement (fit fewer channels with --channels)",
+                        s.speed_rad_s
+                    ),
                 ));
             }
         }
