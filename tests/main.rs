@@ -52,3 +52,6 @@ mod parquet;
 
 /// `identify`: cracks from full-order AMB signals, a healthy rotor healthy, bad input refused.
 mod identify;
+
+/// The dataset contract made whole (issue 38): merge, manifests, links, streams, prechecks, paper.
+mod contract;
