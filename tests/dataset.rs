@@ -310,8 +310,8 @@ fn jsonl_records_are_identical_for_any_chunk_shard_and_thread_count() {
         assert!(std::fs::read(p(other)).unwrap() == all, "{other} differs from the single run");
     }
     // The manifest describes the file; every line follows its schema.
-    let man: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p("all.manifest.json")).unwrap()).unwrap();
-    let merged: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p("merged.manifest.json")).unwrap()).unwrap();
+    let man: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p("all.jsonl.manifest.json")).unwrap()).unwrap();
+    let merged: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p("merged.jsonl.manifest.json")).unwrap()).unwrap();
     for k in [
         "schema_version",
         "sweep_hash",
@@ -391,7 +391,7 @@ fn merge_refuses_missing_duplicate_foreign_and_damaged_shards() {
     let s1 = d("a/x-00001-of-00002.jsonl");
     refused(std::slice::from_ref(&s0), "missing shard", "shards missing: [1]");
     refused(&[s0.clone(), d("b/x-00001-of-00002.jsonl")], "foreign shard", "belongs to another run");
-    std::fs::copy(d("a/x-00000-of-00002.manifest.json"), d("b/copy.manifest.json")).unwrap();
+    std::fs::copy(d("a/x-00000-of-00002.jsonl.manifest.json"), d("b/copy.manifest.json")).unwrap();
     std::fs::copy(&s0, d("b/x-00000-of-00002.jsonl")).unwrap();
     refused(&[s0.clone(), s1.clone(), d("b/copy.manifest.json")], "duplicate shard", "given twice");
     // A truncated shard.
@@ -400,13 +400,13 @@ fn merge_refuses_missing_duplicate_foreign_and_damaged_shards() {
     refused(&[d("a")], "truncated shard", "data_hash");
     std::fs::write(&s1, text).unwrap();
     // --out must not be an input, nor a manifest.
-    for bad_out in [d("a/x-00000-of-00002.manifest.json"), s0.clone()] {
+    for bad_out in [d("a/x-00000-of-00002.jsonl.manifest.json"), s0.clone()] {
         let o = merge(&[d("a")], &bad_out);
         assert_eq!(o.status.code(), Some(2), "{bad_out}: {}", String::from_utf8_lossy(&o.stderr));
         assert!(String::from_utf8_lossy(&o.stderr).contains("--out"));
     }
     // A damaged manifest (shard index out of range) is refused, not a panic.
-    let mpath = d("a/x-00001-of-00002.manifest.json");
+    let mpath = d("a/x-00001-of-00002.jsonl.manifest.json");
     let good_m = std::fs::read_to_string(&mpath).unwrap();
     let mut m: serde_json::Value = serde_json::from_str(&good_m).unwrap();
     m["shard"]["index"] = serde_json::json!(9);
@@ -529,7 +529,7 @@ fn bad_sample_sections_and_shards_are_refused_with_the_field_named() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{what}: {err}");
         assert!(err.contains(field), "{what}: the error must name `{field}`: {err}");
-        assert!(!out_file.exists() && !dir.join("out.manifest.json").exists(), "{what}: no output file on bad input");
+        assert!(!out_file.exists() && !dir.join("out.jsonl.manifest.json").exists(), "{what}: no output file on bad input");
     }
     // Grid and sample together; shards out of range; bad Slurm variables.
     let mut both = tiny(4, 4);
@@ -594,16 +594,19 @@ fn a_killed_run_leaves_no_finished_file_and_resume_completes_it_byte_identical()
     }
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
-    assert!(!dir.join("cut.jsonl").exists() && !dir.join("cut.manifest.json").exists(), "a killed run leaves no finished-looking file");
+    assert!(
+        !dir.join("cut.jsonl").exists() && !dir.join("cut.jsonl.manifest.json").exists(),
+        "a killed run leaves no finished-looking file"
+    );
     assert!(dir.join(".cut.jsonl.partial").exists());
     run_ok(&["run", &sw, "--backend", "cpu", "--chunk-points", "1", "--resume", "--out", &p("cut.jsonl")], &[]);
     assert!(std::fs::read(p("cut.jsonl")).unwrap() == std::fs::read(p("whole.jsonl")).unwrap(), "resumed run differs");
     assert!(!journal.exists() && !dir.join(".cut.jsonl.partial").exists());
     // A resumed run of a finished output changes nothing.
-    let before = std::fs::read(p("cut.manifest.json")).unwrap();
+    let before = std::fs::read(p("cut.jsonl.manifest.json")).unwrap();
     let out = bin().args(["run", &sw, "--backend", "cpu", "--resume", "--out", &p("cut.jsonl")]).output().unwrap();
     assert!(out.status.success() && String::from_utf8_lossy(&out.stderr).contains("complete already"));
-    assert_eq!(std::fs::read(p("cut.manifest.json")).unwrap(), before);
+    assert_eq!(std::fs::read(p("cut.jsonl.manifest.json")).unwrap(), before);
     // A partial file cut shorter than its journal is refused, not padded.
     let mut c2 = bin().args(["run", &sw, "--backend", "cpu", "-q", "--chunk-points", "1", "--out", &p("cut2.jsonl")]).spawn().unwrap();
     let j2 = dir.join(".cut2.jsonl.partial.json");
@@ -644,7 +647,7 @@ fn smoke_runs_end_to_end_as_json_lines() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let man: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("smoke.manifest.json")).unwrap()).unwrap();
+    let man: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("smoke.jsonl.manifest.json")).unwrap()).unwrap();
     let text = std::fs::read_to_string(&out).unwrap();
     assert_eq!(text.lines().count(), 8);
     for l in text.lines() {

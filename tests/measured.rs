@@ -308,7 +308,7 @@ fn measured_records_are_seeded_floored_split_and_summarized() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&merged).unwrap(), "shards + merge changed a record or a split");
     let man = |p: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
-    let (ma, mm) = (man(&dir.join("a.manifest.json")), man(&dir.join("m.manifest.json")));
+    let (ma, mm) = (man(&dir.join("a.jsonl.manifest.json")), man(&dir.join("m.jsonl.manifest.json")));
     assert_eq!(ma["labels"], mm["labels"], "merged label summary differs from the unsharded one");
     let recs = records(&a);
     // Another sensor seed: other noise on the same clean values.

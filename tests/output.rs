@@ -89,14 +89,14 @@ fn no_writer_overwrites_its_inputs() {
     std::fs::write(d.join("m.json"), rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
     let mut with_model = fast();
     with_model["model"] = json!("m.json");
-    write(&d, "o.manifest.json", &with_model);
-    let err = refused(&d, &["run", "o.manifest.json", "--out", "m.json"], "`--out`");
+    write(&d, "o.jsonl.manifest.json", &with_model);
+    let err = refused(&d, &["run", "o.jsonl.manifest.json", "--out", "m.json"], "`--out`");
     assert!(err.contains("m.json"), "{err}");
-    let err = refused(&d, &["run", "o.manifest.json", "--out", "o.jsonl"], "`--out`");
-    assert!(err.contains("o.manifest.json"), "{err}");
+    let err = refused(&d, &["run", "o.jsonl.manifest.json", "--out", "o.jsonl"], "`--out`");
+    assert!(err.contains("o.jsonl.manifest.json"), "{err}");
     assert_eq!(std::fs::read(&sweep).unwrap(), before, "the sweep file is unchanged");
     assert_eq!(std::fs::read_to_string(d.join("m.json")).unwrap(), rotorsweep::model::DEFAULT_RIG_JSON);
-    assert_eq!(names(&d), set(&["k.json", "alias.json", "m.json", "o.manifest.json"]), "nothing written");
+    assert_eq!(names(&d), set(&["k.json", "alias.json", "m.json", "o.jsonl.manifest.json"]), "nothing written");
     // merge: an input shard's data or manifest as --out.
     assert!(run_in(&d, &["run", "k.json", "--out", "s.jsonl", "--shard", "0/2", "-q"], &[]).status.success());
     assert!(run_in(&d, &["run", "k.json", "--out", "s.jsonl", "--shard", "1/2", "-q"], &[]).status.success());
@@ -189,25 +189,28 @@ fn a_second_run_on_the_same_output_is_refused_while_the_first_writes() {
     assert!(first.try_wait().unwrap().is_none(), "the first run was still writing when the second was refused");
     refused(&d, &["points", "k.json", "--out", "o.jsonl"], "another run is writing");
     assert!(first.wait().unwrap().success());
-    let m = manifest(&d.join("o.manifest.json"));
+    let m = manifest(&d.join("o.jsonl.manifest.json"));
     assert_eq!(m["precision"], "f32");
     assert_eq!(m["data_hash"].as_str().unwrap(), file_hash(&d.join("o.jsonl")).unwrap());
-    assert_eq!(names(&d), set(&["k.json", "o.jsonl", "o.manifest.json"]));
+    assert_eq!(names(&d), set(&["k.json", "o.jsonl", "o.jsonl.manifest.json"]));
 }
 
 /// Shared by the kill tests: a finished JSON Lines output in `dir` is either absent or its
-/// manifest matches its data (hash and record count).
+/// manifest matches its data (hash and record count); so does a legacy-named manifest
+/// (`NAME.manifest.json`, read for one release) that names it.
 fn consistent(dir: &Path, data: &str) -> Result<(), String> {
-    let m = dir.join(data.replace(".jsonl", ".manifest.json"));
-    if !m.exists() {
-        return Ok(());
-    }
-    let man = manifest(&m);
-    let p = dir.join(data);
-    let hash = file_hash(&p).map_err(|e| format!("manifest without data: {e}"))?;
-    let lines = std::fs::read(&p).unwrap().iter().filter(|&&b| b == b'\n').count();
-    if man["data_hash"].as_str() != Some(hash.as_str()) || man["records"].as_u64() != Some(lines as u64) {
-        return Err(format!("manifest {} / {} records beside data {hash} / {lines} lines", man["data_hash"], man["records"]));
+    let legacy = dir.join(format!("{}.manifest.json", data.trim_end_matches(".jsonl")));
+    for m in [dir.join(format!("{data}.manifest.json")), legacy] {
+        if !m.exists() || manifest(&m)["data_file"] != data {
+            continue;
+        }
+        let man = manifest(&m);
+        let p = dir.join(data);
+        let hash = file_hash(&p).map_err(|e| format!("manifest without data: {e}"))?;
+        let lines = std::fs::read(&p).unwrap().iter().filter(|&&b| b == b'\n').count();
+        if man["data_hash"].as_str() != Some(hash.as_str()) || man["records"].as_u64() != Some(lines as u64) {
+            return Err(format!("manifest {} / {} records beside data {hash} / {lines} lines", man["data_hash"], man["records"]));
+        }
     }
     Ok(())
 }
@@ -219,17 +222,20 @@ fn a_run_killed_at_any_write_leaves_no_output_or_a_whole_one_and_resume_ends_byt
     let args = ["run", "k.json", "--out", "o.jsonl", "-q", "--chunk-points", "2"];
     assert!(run_in(&base, &args, &[]).status.success());
     let reference = std::fs::read(base.join("o.jsonl")).unwrap();
-    let ref_manifest = manifest(&base.join("o.manifest.json"));
+    let ref_manifest = manifest(&base.join("o.jsonl.manifest.json"));
     // An older output of another run at the same name: a kill must never pair its manifest with
     // the new data, or the new manifest with its data.
     let old = scratch("kill-old");
     write(&old, "k.json", &fast());
     assert!(run_in(&old, &["run", "k.json", "--out", "o.jsonl", "-q", "--precision", "f64"], &[]).status.success());
+    // ... described twice: by its manifest and by an older release's legacy-named one, which the
+    // install removes too (first the manifest, then the legacy one, then the data is renamed in).
+    std::fs::copy(old.join("o.jsonl.manifest.json"), old.join("o.manifest.json")).unwrap();
     let mut killed = 0;
     for point in ["append", "rename", "unlink"] {
         for n in 1..=20 {
             let d = scratch(&format!("kill-{point}-{n}"));
-            for f in ["k.json", "o.jsonl", "o.manifest.json"] {
+            for f in ["k.json", "o.jsonl", "o.jsonl.manifest.json", "o.manifest.json"] {
                 std::fs::copy(old.join(f), d.join(f)).unwrap();
             }
             let fault = format!("{point}:{n}");
@@ -245,17 +251,17 @@ fn a_run_killed_at_any_write_leaves_no_output_or_a_whole_one_and_resume_ends_byt
             let resumed = run_in(&d, &["run", "k.json", "--out", "o.jsonl", "-q", "--resume", "--chunk-points", "3"], &[]);
             assert!(resumed.status.success(), "{fault}: {}", String::from_utf8_lossy(&resumed.stderr));
             assert_eq!(std::fs::read(d.join("o.jsonl")).unwrap(), reference, "resumed after {fault}");
-            let m = manifest(&d.join("o.manifest.json"));
+            let m = manifest(&d.join("o.jsonl.manifest.json"));
             for k in ["data_hash", "records", "status_counts", "precision", "sweep_hash"] {
                 assert_eq!(m[k], ref_manifest[k], "{k} after {fault}");
             }
-            assert_eq!(names(&d), set(&["k.json", "o.jsonl", "o.manifest.json"]), "leftovers after {fault} and --resume");
+            assert_eq!(names(&d), set(&["k.json", "o.jsonl", "o.jsonl.manifest.json"]), "leftovers after {fault} and --resume");
             let _ = std::fs::remove_dir_all(&d);
         }
     }
-    // 4 chunk commits; 7 renames (journal 5 times, data, manifest); 2 unlinks (the old manifest,
-    // the journal).
-    assert_eq!(killed, 4 + 7 + 2);
+    // 4 chunk commits; 7 renames (journal 5 times, data, manifest); 3 unlinks (the old manifest,
+    // the legacy one, the journal).
+    assert_eq!(killed, 4 + 7 + 3);
 }
 
 #[test]
@@ -271,7 +277,7 @@ fn merge_killed_at_any_write_leaves_no_output_or_a_whole_one() {
     let shards = ["s-00000-of-00002.jsonl", "s-00001-of-00002.jsonl"];
     // An old, different merged file at the output's name.
     std::fs::copy(d.join(shards[0]), d.join("m.jsonl")).unwrap();
-    std::fs::copy(d.join("s-00000-of-00002.manifest.json"), d.join("m.manifest.json")).unwrap();
+    std::fs::copy(d.join("s-00000-of-00002.jsonl.manifest.json"), d.join("m.jsonl.manifest.json")).unwrap();
     for fault in ["unlink:1", "rename:1", "rename:2"] {
         let o = run_in(&d, &["merge", shards[0], shards[1], "--out", "m.jsonl"], &[("ROTORSWEEP_FAULT", fault)]);
         assert!(!o.status.success(), "{fault} is reached");
@@ -332,7 +338,7 @@ fn merge_recounts_and_checks_every_shard_manifest() {
         let s = format!("{k}/2");
         assert!(run_in(&d, &["run", "k.json", "--out", "s.jsonl", "--shard", &s, "-q"], &[]).status.success());
     }
-    let m1 = d.join("s-00001-of-00002.manifest.json");
+    let m1 = d.join("s-00001-of-00002.jsonl.manifest.json");
     let good = std::fs::read_to_string(&m1).unwrap();
     let v: Value = serde_json::from_str(&good).unwrap();
     let edit = |f: &dyn Fn(&mut Value)| {
@@ -350,7 +356,7 @@ fn merge_recounts_and_checks_every_shard_manifest() {
     for (what, text, named) in cases {
         std::fs::write(&m1, &text).unwrap();
         let err = refused(&d, &["merge", ".", "--out", "m.jsonl"], named);
-        assert!(!d.join("m.jsonl").exists() && !d.join("m.manifest.json").exists(), "{what}: nothing written ({err})");
+        assert!(!d.join("m.jsonl").exists() && !d.join("m.jsonl.manifest.json").exists(), "{what}: nothing written ({err})");
     }
     std::fs::write(&m1, &good).unwrap();
     assert!(run_in(&d, &["merge", ".", "--out", "m.jsonl"], &[]).status.success());
@@ -506,7 +512,7 @@ fn a_run_whose_every_point_diverged_exits_3_with_the_counts() {
     assert_eq!(o.status.code(), Some(3), "{err}");
     assert!(err.contains("diverged 1") && err.contains("every one of the 1 points diverged"), "{err}");
     // Written all the same: the records say why.
-    let m = manifest(&d.join("o.manifest.json"));
+    let m = manifest(&d.join("o.jsonl.manifest.json"));
     assert_eq!(m["status_counts"]["diverged"], 1);
     // A run with some results exits 0 whatever the other statuses (they are data).
     let mut s = fast();
@@ -570,19 +576,19 @@ fn probed_aliases_mixed_splits_and_stale_manifests_are_refused_or_cleared() {
     // A JSON document or a points file replacing a JSON Lines output takes its manifest along.
     assert!(run_in(&d, &["run", "k.json", "--out", "x.jsonl", "-q"], &[]).status.success());
     assert!(run_in(&d, &["run", "k.json", "--out", "x.jsonl", "--format", "json", "-q"], &[]).status.success());
-    assert!(!d.join("x.manifest.json").exists(), "no manifest beside data it does not describe");
+    assert!(!d.join("x.jsonl.manifest.json").exists(), "no manifest beside data it does not describe");
     assert!(run_in(&d, &["run", "k.json", "--out", "y.jsonl", "-q"], &[]).status.success());
     assert!(run_in(&d, &["points", "k.json", "--out", "y.jsonl"], &[]).status.success());
-    assert!(!d.join("y.manifest.json").exists());
+    assert!(!d.join("y.jsonl.manifest.json").exists());
     // --resume keeps a finished output only when its manifest is the one this run writes.
     assert!(run_in(&d, &["run", "k.json", "--out", "z.jsonl", "-q"], &[]).status.success());
-    let good = std::fs::read_to_string(d.join("z.manifest.json")).unwrap();
+    let good = std::fs::read_to_string(d.join("z.jsonl.manifest.json")).unwrap();
     let mut v: Value = serde_json::from_str(&good).unwrap();
     v["columns"] = json!(v["columns"].as_array().unwrap()[..3].to_vec());
-    std::fs::write(d.join("z.manifest.json"), serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    std::fs::write(d.join("z.jsonl.manifest.json"), serde_json::to_string_pretty(&v).unwrap()).unwrap();
     let o = run_in(&d, &["run", "k.json", "--out", "z.jsonl", "--resume"], &[]);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("recomputing"), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(manifest(&d.join("z.manifest.json"))["columns"], serde_json::from_str::<Value>(&good).unwrap()["columns"]);
+    assert_eq!(manifest(&d.join("z.jsonl.manifest.json"))["columns"], serde_json::from_str::<Value>(&good).unwrap()["columns"]);
     // `--out -` is standard output.
     let o = run_in(&d, &["points", "k.json", "--out", "-"], &[]);
     assert!(o.status.success() && o.stdout.iter().filter(|&&b| b == b'\n').count() == 8 && !d.join("-").exists());

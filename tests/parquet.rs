@@ -195,8 +195,12 @@ fn parquet_holds_the_json_lines_records_value_for_value_with_the_manifest_types(
     ok(&d, &["run", "k.json", "--out", "a.jsonl", "-q", "--chunk-points", "3"]);
     // The extension chooses the format.
     ok(&d, &["run", "k.json", "--out", "b.parquet", "-q", "--chunk-points", "3"]);
-    assert_eq!(names(&d), set(&["k.json", "a.jsonl", "a.manifest.json", "b.parquet", "b.manifest.json"]), "no companion left");
-    let (mj, mp) = (manifest(&d.join("a.manifest.json")), manifest(&d.join("b.manifest.json")));
+    assert_eq!(
+        names(&d),
+        set(&["k.json", "a.jsonl", "a.jsonl.manifest.json", "b.parquet", "b.parquet.manifest.json"]),
+        "no companion left"
+    );
+    let (mj, mp) = (manifest(&d.join("a.jsonl.manifest.json")), manifest(&d.join("b.parquet.manifest.json")));
     assert_eq!((mj["format"].as_str(), mp["format"].as_str()), (Some("jsonl"), Some("parquet")));
     assert_eq!(mp["data_file"], "b.parquet");
     assert_eq!(mp["data_hash"].as_str().unwrap(), file_hash(&d.join("b.parquet")).unwrap(), "data_hash: the Parquet file's bytes");
@@ -224,7 +228,7 @@ fn the_manifest_is_stored_in_the_file_without_what_describes_one_execution() {
     let text = kv.iter().find(|k| k.key == rotorsweep::sweep::parquet::MANIFEST_KEY).unwrap().value.clone().unwrap();
     assert_eq!(rotorsweep::sweep::parquet::MANIFEST_KEY, "rotorsweep.manifest");
     let mut stored: Value = serde_json::from_str(&text).unwrap();
-    let mut side = manifest(&d.join("o.manifest.json"));
+    let mut side = manifest(&d.join("o.parquet.manifest.json"));
     assert_eq!(
         (&stored["data_file"], &stored["data_hash"], &stored["adapter"], &stored["wall_s"], &stored["gpu_s"]),
         (&json!(""), &json!(""), &json!(""), &json!(0.0), &Value::Null)
@@ -282,8 +286,7 @@ fn sharded_runs_merge_into_the_unsharded_file() {
         let shards = [format!("s{chunk}-00000-of-00002.parquet"), format!("s{chunk}-00001-of-00002.parquet")];
         let merged = format!("m{chunk}.parquet");
         ok(&d, &["merge", &shards[0], &shards[1], "--out", &merged]);
-        let (mm, mw) =
-            (manifest(&d.join(format!("m{chunk}.manifest.json"))), manifest(&d.join(whole.replace(".parquet", ".manifest.json"))));
+        let (mm, mw) = (manifest(&d.join(format!("m{chunk}.parquet.manifest.json"))), manifest(&d.join(format!("{whole}.manifest.json"))));
         assert_eq!(mm["data_hash"].as_str().unwrap(), file_hash(&d.join(&merged)).unwrap());
         for k in ["records", "status_counts", "format", "columns", "first_id", "end_id", "shard", "trajectory_steps"] {
             assert_eq!(mm[k], mw[k], "chunk {chunk}: {k}");
@@ -313,7 +316,7 @@ fn sharded_runs_merge_into_the_unsharded_file() {
     let err = refused(&d, &["merge", "s2-00000-of-00002.parquet", "s2-00001-of-00002.parquet", "--out", "y.parquet"], "data_hash");
     assert!(err.contains("s2-00001-of-00002.parquet"), "{err}");
     std::fs::write(&s1, &good).unwrap();
-    let m1 = d.join("s2-00001-of-00002.manifest.json");
+    let m1 = d.join("s2-00001-of-00002.parquet.manifest.json");
     let text = std::fs::read_to_string(&m1).unwrap();
     let mut v: Value = serde_json::from_str(&text).unwrap();
     v["status_counts"]["diverged"] = json!(v["status_counts"]["diverged"].as_u64().unwrap() + 1);
@@ -325,7 +328,7 @@ fn sharded_runs_merge_into_the_unsharded_file() {
         !d.join("x.parquet").exists()
             && !d.join("x.jsonl").exists()
             && !d.join("y.parquet").exists()
-            && !d.join("y.manifest.json").exists()
+            && !d.join("y.parquet.manifest.json").exists()
     );
     // Into a FIFO: refused (Parquet is read from its end).
     let fifo = d.join("pipe");
@@ -338,7 +341,7 @@ fn sharded_runs_merge_into_the_unsharded_file() {
 /// A finished Parquet output in `dir` is either absent or its manifest matches its bytes and row
 /// count.
 fn consistent(dir: &Path, data: &str) -> Result<(), String> {
-    let m = dir.join(data.replace(".parquet", ".manifest.json"));
+    let m = dir.join(format!("{data}.manifest.json"));
     if !m.exists() {
         return Ok(());
     }
@@ -358,7 +361,7 @@ fn a_parquet_run_killed_at_any_write_resumes_byte_identical() {
     let args = ["run", "k.json", "--out", "o.parquet", "-q", "--chunk-points", "2"];
     ok(&base, &args);
     let reference = std::fs::read(base.join("o.parquet")).unwrap();
-    let ref_manifest = manifest(&base.join("o.manifest.json"));
+    let ref_manifest = manifest(&base.join("o.parquet.manifest.json"));
     // An older output of another run at the same name.
     let old = setup("kill-old");
     ok(&old, &["run", "k.json", "--out", "o.parquet", "-q", "--precision", "f64"]);
@@ -366,7 +369,7 @@ fn a_parquet_run_killed_at_any_write_resumes_byte_identical() {
     for point in ["append", "rename", "unlink"] {
         for n in 1..=20 {
             let d = scratch(&format!("kill-{point}-{n}"));
-            for f in ["k.json", "o.parquet", "o.manifest.json"] {
+            for f in ["k.json", "o.parquet", "o.parquet.manifest.json"] {
                 std::fs::copy(old.join(f), d.join(f)).unwrap();
             }
             let fault = format!("{point}:{n}");
@@ -381,11 +384,11 @@ fn a_parquet_run_killed_at_any_write_resumes_byte_identical() {
             let resumed = run_in(&d, &["run", "k.json", "--out", "o.parquet", "-q", "--resume", "--chunk-points", "2"], &[]);
             assert!(resumed.status.success(), "{fault}: {}", String::from_utf8_lossy(&resumed.stderr));
             assert_eq!(std::fs::read(d.join("o.parquet")).unwrap(), reference, "resumed after {fault}");
-            let m = manifest(&d.join("o.manifest.json"));
+            let m = manifest(&d.join("o.parquet.manifest.json"));
             for k in ["data_hash", "records", "status_counts", "precision", "sweep_hash", "format"] {
                 assert_eq!(m[k], ref_manifest[k], "{k} after {fault}");
             }
-            assert_eq!(names(&d), set(&["k.json", "o.parquet", "o.manifest.json"]), "leftovers after {fault} and --resume");
+            assert_eq!(names(&d), set(&["k.json", "o.parquet", "o.parquet.manifest.json"]), "leftovers after {fault} and --resume");
             let _ = std::fs::remove_dir_all(&d);
         }
     }
@@ -418,13 +421,13 @@ fn resume_keeps_a_finished_parquet_output_only_when_it_is_this_runs() {
     assert_eq!(std::fs::read(d.join("o.parquet")).unwrap(), good);
     let o = run_in(&d, &["run", "k.json", "--out", "o.parquet", "--resume", "--precision", "f64"], &[]);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("recomputing"), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(manifest(&d.join("o.manifest.json"))["precision"], "f64");
+    assert_eq!(manifest(&d.join("o.parquet.manifest.json"))["precision"], "f64");
     // A JSON Lines output of the same run is not a finished Parquet one.
     ok(&d, &["run", "k.json", "--out", "j.jsonl", "-q"]);
     std::fs::copy(d.join("j.jsonl"), d.join("j.parquet")).unwrap();
     let o = run_in(&d, &["run", "k.json", "--out", "j.parquet", "--resume"], &[]);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stderr).contains("recomputing"), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(manifest(&d.join("j.manifest.json"))["format"], "parquet");
+    assert_eq!(manifest(&d.join("j.parquet.manifest.json"))["format"], "parquet");
 }
 
 /// A character device of our own (no /dev node is touched): `mknod` needs root, else `None`.

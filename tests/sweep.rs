@@ -263,7 +263,7 @@ fn smoke_jsonl(backend: &str, precision: &str, dir: &Path) -> (Vec<String>, serd
         .output()
         .unwrap();
     assert!(out.status.success(), "{backend} {precision}: {}", String::from_utf8_lossy(&out.stderr));
-    let man = dir.join(format!("smoke-{backend}-{precision}.manifest.json"));
+    let man = dir.join(format!("smoke-{backend}-{precision}.jsonl.manifest.json"));
     let man: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(man).unwrap()).unwrap();
     (std::fs::read_to_string(&out_file).unwrap().lines().map(String::from).collect(), man)
 }

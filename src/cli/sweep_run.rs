@@ -238,10 +238,12 @@ pub fn points(a: &PointsArgs) -> Result<()> {
         }
         Target::File(out) => {
             let manifest = crate::sweep::output::manifest_path(&out);
-            refuse_inputs("--out", &out, &[out.clone(), lock_path(&out), manifest.clone()], &sweep.inputs)?;
-            let _lock = OutputLock::acquire("--out", &out)?;
+            let mut outputs = vec![out.clone(), lock_path(&out), manifest];
+            outputs.extend(crate::sweep::output::legacy_manifest_of(&out));
+            refuse_inputs("--out", &out, &outputs, &sweep.inputs)?;
+            let _lock = OutputLock::acquire("--out", &out, &sweep.inputs)?;
             // A dataset's manifest beside the name no longer describes the file: it goes first.
-            crate::sweep::output::remove_manifest(&manifest)?;
+            crate::sweep::output::remove_manifest(&out)?;
             crate::sweep::output::write_atomic_with(&out, |w| write(w), |_| Ok(())).map_err(|e| match e {
                 Error::Io { cause, .. } => Error::invalid("--out", out.display(), format!("cannot be written: {cause}")),
                 other => other,

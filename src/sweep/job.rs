@@ -277,14 +277,15 @@ impl Job<'_> {
         }
         let (partial, journal) = partial_paths(&data);
         let manifest_file = manifest_path(&data);
-        let outputs = vec![data.clone(), partial.clone(), journal.clone(), lock_path(&data), manifest_file.clone()];
+        let mut outputs = vec![data.clone(), partial.clone(), journal.clone(), lock_path(&data), manifest_file.clone()];
+        outputs.extend(super::output::legacy_manifest_of(&data));
         for p in &outputs[1..] {
             if std::fs::symlink_metadata(p).is_ok_and(|m| !m.is_file()) {
                 return Err(Error::invalid("--out", out.display(), format!("{} exists and is not a regular file: remove it", p.display())));
             }
         }
         refuse_inputs("--out", out, &outputs, &self.sweep.inputs)?;
-        let _lock = OutputLock::acquire("--out", &data)?;
+        let _lock = OutputLock::acquire("--out", &data, &self.sweep.inputs)?;
         let (backend, precision) = (self.engine.name(), self.precision);
         let flat = matches!(o.format, Format::Jsonl | Format::Parquet);
         if o.resume && flat && data.exists() && complete_already(&data, self.sweep, backend, precision, o, &self.range) {
@@ -343,7 +344,7 @@ impl Job<'_> {
                 // The old manifest goes first, then the data file replaces the old one, then its
                 // manifest appears: a data file is finished only beside a manifest whose hash it
                 // matches, and no state pairs a manifest with data it does not describe.
-                remove_manifest(&manifest_file)?;
+                remove_manifest(&data)?;
                 if file_hash(&partial.path)? != j.hash {
                     return Err(Error::Numerical(format!(
                         "{} changed while it was written (its hash no longer matches its journal)",
@@ -357,7 +358,7 @@ impl Job<'_> {
                 // As JSON Lines, but the data file is the partial file's records converted (and
                 // checked against its journal on the way) into a temporary Parquet file, synced
                 // and renamed in; the partial file and the journal go last.
-                remove_manifest(&manifest_file)?;
+                remove_manifest(&data)?;
                 let m = self.manifest_of(&data, &j)?;
                 let hash = super::parquet::write_from_jsonl(&partial.path, &j, &m, self.chunk, &data)?;
                 self.write_manifest(&data, &j, Some(hash))?;
@@ -365,7 +366,7 @@ impl Job<'_> {
             Format::Json => {
                 // A manifest of an earlier JSON Lines output of this name does not describe this
                 // document: it goes first.
-                remove_manifest(&manifest_file)?;
+                remove_manifest(&data)?;
                 let wrap = self.wrap(&j)?;
                 let p = partial.path.clone();
                 write_atomic_with(&data, |w| write_json_doc(w, std::io::BufReader::new(std::fs::File::open(&p)?), &wrap), |_| Ok(()))?;

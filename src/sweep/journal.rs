@@ -105,15 +105,14 @@ impl Journal {
         if !Journal::seal_holds(text.trim_end()) {
             return Err(bad("the journal was changed after it was written (its seal does not match its fields)".into()));
         }
-        let times_ok = j.wall_s.is_finite() && j.wall_s >= 0.0 && j.gpu_s.is_none_or(|g| g.is_finite() && g >= 0.0);
-        if !times_ok {
-            return Err(bad(format!("the journal's times are not finite and >= 0 s ({} s, gpu {:?})", j.wall_s, j.gpu_s)));
-        }
         if j.run_key != key {
             return Err(bad(
                 "the partial run there belongs to another sweep, model, backend, precision, format, shard or kernel version".into()
             ));
         }
+        // The times a resumed run carries into its manifest pass merge's check of them.
+        super::output::check_times(j.wall_s, j.gpu_s, super::output::key_backend(key))
+            .map_err(|why| bad(format!("the journal's {why}")))?;
         Ok(j)
     }
 
@@ -189,7 +188,10 @@ pub struct Partial {
 impl Partial {
     /// Open the partial file of `data` for run `key` from point `first_id`: continued from its
     /// journal when `resume` (after [`Journal::read`] and [`Journal::verify`]; bytes past the
-    /// last committed chunk are cut), else started empty. The caller holds the output's lock.
+    /// last committed chunk are cut), else started empty. Never written through: a fresh run
+    /// unlinks whatever is at the partial file's name and creates a new file, and a continued
+    /// partial file that shares its data with another name (a hard link, `cp -al`) is first
+    /// copied to a file of its own. The caller holds the output's lock.
     pub fn open(data: &Path, key: &str, first_id: usize, resume: bool) -> Result<Partial> {
         let (path, journal_path) = partial_paths(data);
         let mut journal = Journal::new(key, first_id);
@@ -209,7 +211,7 @@ impl Partial {
         let cannot = |e: std::io::Error| {
             Error::invalid("--out", data.display(), format!("cannot write the partial file {} in its folder: {e}", path.display()))
         };
-        let file = std::fs::OpenOptions::new().create(true).read(true).write(true).truncate(false).open(&path).map_err(cannot)?;
+        let file = if journal.done > 0 { own_copy(&path, journal.bytes).map_err(cannot)? } else { fresh(&path).map_err(cannot)? };
         file.set_len(journal.bytes).map_err(cannot)?;
         let mut p = Partial { path, journal_path, file, journal, state };
         p.file.seek(std::io::SeekFrom::Start(p.journal.bytes)).map_err(Error::io(&p.path))?;
@@ -253,4 +255,34 @@ impl Partial {
         super::fault::point("unlink");
         std::fs::remove_file(&self.journal_path).map_err(Error::io(&self.journal_path))
     }
+}
+
+/// A new, empty file at `path`: whatever is there is unlinked first (a link or a hard-linked
+/// file loses only this name), then the file is created exclusively.
+fn fresh(path: &Path) -> std::io::Result<std::fs::File> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+        _ => {}
+    }
+    std::fs::OpenOptions::new().read(true).write(true).create_new(true).open(path)
+}
+
+/// The partial file at `path` opened for appending after its first `bytes` bytes, as a file no
+/// other name shares: a regular file of one link is opened as it is; one with more links (or
+/// anything else) has its first `bytes` bytes copied into a fresh temporary renamed onto `path`.
+fn own_copy(path: &Path, bytes: u64) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::MetadataExt;
+    let meta = std::fs::symlink_metadata(path)?;
+    if meta.is_file() && meta.nlink() == 1 {
+        return std::fs::OpenOptions::new().read(true).write(true).open(path);
+    }
+    let tmp = super::output::temporary_path(path);
+    let mut out = super::output::create_temporary(&tmp)?;
+    let copied = std::fs::File::open(path).and_then(|src| std::io::copy(&mut src.take(bytes), &mut out));
+    let done = copied.and_then(|_| out.sync_all()).and_then(|_| std::fs::rename(&tmp, path));
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    done?;
+    std::fs::OpenOptions::new().read(true).write(true).open(path)
 }

@@ -1,16 +1,18 @@
 //! `merge`: join the JSON Lines (or Parquet) shards of one sweep into one file and its manifest, after
 //! checking that they belong to one run (every header field but the shard's own, the columns
-//! against the model's, the sweep and model against their hashes), that every shard 0…N−1 is
+//! against the model's, the sweep and model against their hashes, and every manifest field, known
+//! fields only, equal to what the sweep and model it carries make), that every shard 0…N−1 is
 //! there exactly once, and that each data file is whole (its hash and record ids match its
-//! manifest); the status counts are recounted from the records, not copied. The merged JSON Lines
+//! manifest); the status counts are recounted from the records, not copied. Each data file is
+//! opened once: checked, then copied through that one descriptor and hashed again as it is
+//! copied, so a shard replaced or changed after its check is never merged. The merged JSON Lines
 //! file is byte-identical to the unsharded run's; a merged Parquet file keeps each shard's row
 //! groups (byte-identical to the unsharded run's where the shards split at its chunk boundaries).
-//! A device or FIFO as `--out` gets JSON Lines data only.
+//! Standard output (`--out -`), a device or a FIFO as `--out` gets JSON Lines data only.
 
-use super::dataset::{flat_columns, hash, Header};
-use super::dataset::{fnv1a64, fnv_text, FNV_OFFSET};
-use super::journal::record_head;
-use super::output::{file_hash, manifest_path, remove_manifest, write_atomic, write_atomic_with, Format, Manifest};
+use super::dataset::{flat_columns, fnv1a64, fnv_text, hash, Header, FNV_OFFSET};
+use super::journal::{record_head, Journal};
+use super::output::{hash_open, legacy_manifest_of, manifest_path, remove_manifest, write_atomic, write_atomic_with, Format, Manifest};
 use super::spec::Sweep;
 use super::target::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
 use crate::error::{Error, Result};
@@ -29,9 +31,30 @@ pub struct MergeSummary {
     pub status_counts: BTreeMap<String, usize>,
 }
 
-fn read_manifest(path: &Path) -> Result<Manifest> {
+/// A shard's manifest as read: parsed, and as the JSON value it is (every field, known or not).
+struct Given {
+    path: PathBuf,
+    manifest: Manifest,
+    raw: serde_json::Value,
+}
+
+fn read_manifest(path: &Path) -> Result<Given> {
     let text = crate::model::read_bounded(path)?;
-    crate::model::parse_json(&text, &path.display().to_string())
+    let manifest = crate::model::parse_json(&text, &path.display().to_string())?;
+    let raw = crate::model::parse_json(&text, &path.display().to_string())?;
+    Ok(Given { path: path.to_path_buf(), manifest, raw })
+}
+
+/// The manifest of the data file `p`: beside it ([`manifest_path`]), or its legacy name where
+/// that one names it.
+fn manifest_of_data(p: &Path) -> Result<PathBuf> {
+    let m = manifest_path(p);
+    if m.exists() {
+        return Ok(m);
+    }
+    legacy_manifest_of(p).ok_or_else(|| {
+        Error::invalid("INPUTS", p.display(), format!("has no manifest beside it ({}): is it a finished shard?", m.display()))
+    })
 }
 
 /// The manifests named by `inputs`: folders (every `*.manifest.json` in them), manifests, or data
@@ -50,15 +73,7 @@ fn manifests(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         } else if p.to_string_lossy().ends_with(".manifest.json") {
             out.push(p.clone());
         } else {
-            let m = manifest_path(p);
-            if !m.exists() {
-                return Err(Error::invalid(
-                    "INPUTS",
-                    p.display(),
-                    format!("has no manifest beside it ({}): is it a finished shard?", m.display()),
-                ));
-            }
-            out.push(m);
+            out.push(manifest_of_data(p)?);
         }
     }
     out.sort();
@@ -69,11 +84,27 @@ fn manifests(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
+/// Drop, of two manifests naming one data file, the legacy-named one (a folder of an older
+/// release's shards re-run with this one holds both); other repeats stay (and are refused).
+fn drop_legacy_twins(shards: &mut Vec<Given>) {
+    let data = |r: &Given| r.path.with_file_name(&r.manifest.data_file);
+    let canonical: Vec<PathBuf> = shards.iter().filter(|r| manifest_path(&data(r)).file_name() == r.path.file_name()).map(data).collect();
+    shards.retain(|r| manifest_path(&data(r)).file_name() == r.path.file_name() || !canonical.contains(&data(r)));
+}
+
 /// Check, in one read, that `data` holds one record a line with ids `first…end − 1` in order; the
 /// hash of its bytes and the status counts of its records.
 pub fn check_records(data: &Path, first: usize, end: usize) -> Result<(String, BTreeMap<String, usize>)> {
+    check_records_in(&std::fs::File::open(data).map_err(Error::io(data))?, data, first, end)
+}
+
+/// [`check_records`] on the open file `f` of `data`, read from its start through this descriptor.
+fn check_records_in(f: &std::fs::File, data: &Path, first: usize, end: usize) -> Result<(String, BTreeMap<String, usize>)> {
+    use std::io::Seek;
     let bad = |why: String| Error::invalid(data.display().to_string(), format!("ids {first}..{end}"), why);
-    let mut f = std::io::BufReader::new(std::fs::File::open(data).map_err(Error::io(data))?);
+    let mut r = f;
+    r.seek(std::io::SeekFrom::Start(0)).map_err(Error::io(data))?;
+    let mut f = std::io::BufReader::new(r);
     let (mut next, mut line, mut h) = (first, Vec::new(), FNV_OFFSET);
     let mut counts = BTreeMap::new();
     loop {
@@ -96,35 +127,39 @@ pub fn check_records(data: &Path, first: usize, end: usize) -> Result<(String, B
     Ok((fnv_text(h), super::dataset::status_counts_of(&counts)))
 }
 
-/// Check that `data` holds exactly the records of `m`: hash, count and ids; its status counts.
-fn check_data(data: &Path, m: &Manifest) -> Result<BTreeMap<String, usize>> {
-    let bad = |why: String| Error::invalid(data.display().to_string(), &m.data_file, why);
-    if !data.is_file() {
-        return Err(bad("the shard's data file is missing".into()));
-    }
-    if m.format == Format::Parquet {
-        let counts = super::parquet::check_file(data, m)?;
-        if super::dataset::status_counts_of(&m.run.status_counts) != counts {
-            return Err(bad(format!(
-                "its records' statuses {counts:?} differ from its manifest's status_counts {:?}",
-                m.run.status_counts
-            )));
-        }
-        return Ok(counts);
-    }
-    let changed = || bad("its bytes do not match its manifest's data_hash (truncated or changed)".into());
-    let (hash, counts) = match check_records(data, m.run.first_id, m.run.end_id) {
-        Ok(x) => x,
-        // Bytes that are not the manifest's say so first (the hash is read again only here).
-        Err(e) => return Err(if file_hash(data)? != m.data_hash { changed() } else { e }),
+/// A shard's data file, opened once: checked, then copied, through this descriptor.
+struct Data {
+    path: PathBuf,
+    file: std::fs::File,
+}
+
+/// Open the data file of `m` (beside its manifest `p`), a regular file, and check that it holds
+/// exactly the records of `m`: hash, count and ids; its status counts.
+fn check_data(p: &Path, m: &Manifest) -> Result<(Data, BTreeMap<String, usize>)> {
+    let path = p.with_file_name(&m.data_file);
+    let bad = |why: String| Error::invalid(path.display().to_string(), &m.data_file, why);
+    let file = match std::fs::File::open(&path) {
+        Ok(f) if f.metadata().is_ok_and(|x| x.is_file()) => f,
+        _ => return Err(bad("the shard's data file is missing (or not a regular file)".into())),
     };
-    if hash != m.data_hash {
-        return Err(changed());
-    }
+    let counts = if m.format == Format::Parquet {
+        super::parquet::check_open(&file, &path, m)?
+    } else {
+        let changed = || bad("its bytes do not match its manifest's data_hash (truncated or changed)".into());
+        match check_records_in(&file, &path, m.run.first_id, m.run.end_id) {
+            Ok((h, _)) if h != m.data_hash => return Err(changed()),
+            Ok((_, counts)) => counts,
+            // Bytes that are not the manifest's say so first (the hash is read again only here).
+            Err(e) => {
+                let h = hash_open(&file, &mut std::io::sink()).map_err(Error::io(&path))?;
+                return Err(if h != m.data_hash { changed() } else { e });
+            }
+        }
+    };
     if super::dataset::status_counts_of(&m.run.status_counts) != counts {
         return Err(bad(format!("its records' statuses {counts:?} differ from its manifest's status_counts {:?}", m.run.status_counts)));
     }
-    Ok(counts)
+    Ok((Data { path, file }, counts))
 }
 
 /// The header fields every shard of one run shares (the shard's own blanked), as JSON.
@@ -158,7 +193,14 @@ fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
             "merge joins JSON Lines or Parquet shards: run them with --format jsonl or parquet",
         ));
     }
-    if m.data_file.is_empty() || m.data_file.contains('/') || m.data_file.starts_with('.') || m.data_file.ends_with(".manifest.json") {
+    let df = &m.data_file;
+    if df.is_empty()
+        || df.contains('/')
+        || df == "."
+        || df == ".."
+        || super::output::is_companion_name(df)
+        || df.ends_with(".manifest.json")
+    {
         return Err(damaged("data_file", m.data_file.clone(), "must name a data file beside the manifest".into()));
     }
     if hash(&m.run.sweep) != m.run.sweep_hash {
@@ -199,13 +241,8 @@ fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
             format!("shard {}/{} of {} points holds {} records", sh.index, sh.count, m.run.points, r.len()),
         ));
     }
-    let times_ok = m.run.wall_s.is_finite() && m.run.wall_s >= 0.0 && m.run.gpu_s.is_none_or(|g| g.is_finite() && g >= 0.0);
-    if !times_ok || (m.run.gpu_s.is_some() && m.run.backend != "gpu") {
-        return Err(damaged(
-            "wall_s",
-            format!("{} / gpu_s {:?}", m.run.wall_s, m.run.gpu_s),
-            "times must be finite and >= 0 s, gpu_s only on the gpu backend".into(),
-        ));
+    if let Err(why) = super::output::check_times(m.run.wall_s, m.run.gpu_s, &m.run.backend) {
+        return Err(damaged("wall_s", format!("{} / gpu_s {:?}", m.run.wall_s, m.run.gpu_s), why));
     }
     if m.run.first_id != r.start || m.run.end_id != r.end {
         return Err(damaged(
@@ -222,78 +259,88 @@ fn format_name(f: Format) -> String {
     serde_json::to_value(f).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
 }
 
-/// Merge the shards named by `inputs` into `out` (and its manifest; a device or FIFO `out`
-/// gets the data only).
-pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
-    let target = classify("--out", Some(out))?;
-    if out.to_string_lossy().ends_with(".manifest.json") {
-        return Err(Error::invalid("--out", out.display(), "names a manifest: give the merged data file (NAME.jsonl)"));
+/// The manifest `m`'s sweep and model make for its shard, with its own measured values (status
+/// counts, steps, times, adapter, hash): what an honest manifest of that shard holds.
+fn expected(sweep: &Sweep, m: &Manifest, data: &Path) -> Result<Manifest> {
+    let mut j = Journal::new("", m.run.first_id);
+    j.status_counts = m.run.status_counts.clone();
+    j.steps = m.run.trajectory_steps;
+    j.wall_s = m.run.wall_s;
+    j.gpu_s = m.run.gpu_s;
+    j.hash = m.data_hash.clone();
+    let r = &m.run;
+    super::output::manifest(sweep, m.format, data, r.shard, r.first_id..r.end_id, &r.backend, &r.adapter, r.precision, &j)
+}
+
+/// Refuse a manifest with a field that is not what its sweep and model make (name, seed,
+/// method, versions, tolerance, points, columns, labels, …) or a field merge does not know.
+fn check_recomputed(sweep: &Sweep, g: &Given) -> Result<()> {
+    let m = &g.manifest;
+    let want = serde_json::to_value(expected(sweep, m, &g.path.with_file_name(&m.data_file))?).unwrap_or_default();
+    let (Some(want), Some(got)) = (want.as_object(), g.raw.as_object()) else {
+        return Err(Error::invalid(g.path.display().to_string(), "manifest", "must be a JSON object"));
+    };
+    let field = g.path.display().to_string();
+    if let Some(k) = got.keys().find(|k| !want.contains_key(*k)) {
+        return Err(Error::invalid(
+            format!("{field}: {k}"),
+            "an unknown field",
+            "a damaged manifest: merge reads only the fields rotorsweep writes",
+        ));
     }
+    if let Some((k, v)) = want.iter().find(|(k, v)| got.get(*k) != Some(v)) {
+        let shown = got.get(k).map(|x| x.to_string()).unwrap_or_else(|| "missing".into());
+        let shown: String = shown.chars().take(80).collect();
+        return Err(Error::invalid(
+            format!("{field}: {k}"),
+            shown,
+            format!(
+                "a damaged manifest: its sweep and model make {} (rotorsweep {}, schema {})",
+                v.to_string().chars().take(80).collect::<String>(),
+                env!("CARGO_PKG_VERSION"),
+                super::dataset::SCHEMA_VERSION
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The shards of `inputs` for the output `out`, read, each checked on its own and against what
+/// its sweep and model make, all of one run, every shard once: in shard order, with the sweep.
+fn checked_shards(inputs: &[PathBuf], out: &Path, target: &Target) -> Result<(Vec<Given>, Sweep)> {
     let out_manifest = manifest_path(out);
-    let mut shards: Vec<(PathBuf, Manifest)> = Vec::new();
+    let mut shards: Vec<Given> = Vec::new();
     for p in manifests(inputs)? {
         // The output's own manifest, from an earlier merge into the same folder, is not an input.
-        let m = read_manifest(&p)?;
-        if m.run.shard.is_none() && matches!(target, Target::File(_)) && super::target::same_file(&p, &out_manifest) {
+        let g = read_manifest(&p)?;
+        if g.manifest.run.shard.is_none() && matches!(target, Target::File(_)) && super::target::same_file(&p, &out_manifest) {
             continue;
         }
-        shards.push((p, m));
+        shards.push(g);
     }
+    drop_legacy_twins(&mut shards);
     if shards.is_empty() {
         return Err(Error::invalid("INPUTS", format!("{inputs:?}"), "no shard manifests (*.manifest.json) found"));
     }
-    let read: Vec<PathBuf> = shards.iter().flat_map(|(p, m)| [p.clone(), p.with_file_name(&m.data_file)]).collect();
-    let outputs = match &target {
-        Target::File(_) => vec![out.to_path_buf(), out_manifest.clone(), lock_path(out)],
-        _ => vec![out.to_path_buf()],
-    };
-    refuse_inputs("--out", out, &outputs, &read)?;
-    let _lock = match &target {
-        Target::File(_) => Some(OutputLock::acquire("--out", out)?),
-        _ => None,
-    };
-    for (p, m) in &shards {
-        check_manifest(p, m)?;
+    for g in &shards {
+        check_manifest(&g.path, &g.manifest)?;
     }
-    let (p0, m0) = &shards[0];
-    for (p, m) in &shards {
-        if m.format != m0.format {
+    let (p0, m0) = (&shards[0].path, &shards[0].manifest);
+    for g in &shards {
+        if g.manifest.format != m0.format {
             return Err(Error::invalid(
-                p.display().to_string(),
-                format!("format {}", format_name(m.format)),
+                g.path.display().to_string(),
+                format!("format {}", format_name(g.manifest.format)),
                 format!("the shards mix formats: {} is {}; run every shard with one --format", p0.display(), format_name(m0.format)),
             ));
         }
     }
-    let ext = out.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
-    let named = match ext.as_str() {
-        "jsonl" => Some(Format::Jsonl),
-        "parquet" => Some(Format::Parquet),
-        _ => None,
-    };
-    if named.is_some_and(|f| f != m0.format) {
-        return Err(Error::invalid(
-            "--out",
-            out.display(),
-            format!(
-                "the shards are {}, not .{ext}: merge writes the shards' format, so give the merged file their extension",
-                format_name(m0.format)
-            ),
-        ));
-    }
-    if m0.format == Format::Parquet && matches!(target, Target::Stream(_)) {
-        return Err(Error::invalid(
-            "--out",
-            out.display(),
-            "Parquet shards merge into a file (a Parquet file is read from its end): give --out NAME.parquet",
-        ));
-    }
     let key0 = shared(m0);
-    for (p, m) in &shards {
-        if shared(m) != key0 {
-            let s = m.run.shard.expect("checked");
+    for g in &shards {
+        if shared(&g.manifest) != key0 {
+            let s = g.manifest.run.shard.expect("checked");
             return Err(Error::invalid(
-                p.display().to_string(),
+                g.path.display().to_string(),
                 format!("shard {}/{}", s.index, s.count),
                 format!(
                     "belongs to another run than {} (sweep, model, backend, precision, schema, rotorsweep version, shard count or columns differ)",
@@ -302,78 +349,179 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
             ));
         }
     }
-    let n = m0.run.shard.map(|s| s.count).unwrap_or(1);
-    let mut by_index: Vec<Option<usize>> = vec![None; n];
-    for (i, (p, m)) in shards.iter().enumerate() {
-        let k = m.run.shard.map(|s| s.index).unwrap_or(0);
-        if let Some(j) = by_index[k] {
+    let sweep = Sweep::with_rotor(m0.run.sweep.clone(), crate::model::Rotor::new(m0.run.model.clone())?, Vec::new())?;
+    for g in &shards {
+        check_recomputed(&sweep, g)?;
+    }
+    Ok((in_shard_order(shards)?, sweep))
+}
+
+/// The shards sorted by index, each index 0…N−1 exactly once.
+fn in_shard_order(shards: Vec<Given>) -> Result<Vec<Given>> {
+    let n = shards[0].manifest.run.shard.map(|s| s.count).unwrap_or(1);
+    let mut by_index: Vec<Option<Given>> = (0..n).map(|_| None).collect();
+    for g in shards {
+        let k = g.manifest.run.shard.map(|s| s.index).unwrap_or(0);
+        if let Some(other) = &by_index[k] {
             return Err(Error::invalid(
-                p.display().to_string(),
+                g.path.display().to_string(),
                 format!("shard {k}/{n}"),
-                format!("given twice (also {})", shards[j].0.display()),
+                format!("given twice (also {})", other.path.display()),
             ));
         }
-        by_index[k] = Some(i);
+        by_index[k] = Some(g);
     }
     let missing: Vec<usize> = (0..n).filter(|&k| by_index[k].is_none()).collect();
     if !missing.is_empty() {
         return Err(Error::invalid("INPUTS", format!("{} of {n} shards", n - missing.len()), format!("shards missing: {missing:?}")));
     }
-    let order: Vec<&(PathBuf, Manifest)> = by_index.iter().map(|i| &shards[i.expect("checked")]).collect();
-    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
-    let (mut steps, mut wall, mut gpu) = (0u64, 0.0, None);
-    for (p, m) in &order {
-        for (k, v) in check_data(&p.with_file_name(&m.data_file), m)? {
-            *counts.entry(k).or_insert(0) += v;
-        }
-        steps += m.run.trajectory_steps;
-        wall += m.run.wall_s;
-        if let Some(g) = m.run.gpu_s {
-            *gpu.get_or_insert(0.0) += g;
+    Ok(by_index.into_iter().flatten().collect())
+}
+
+/// Refuse an `--out` whose extension is not the shards' format, and Parquet to a stream.
+fn check_out_format(out: &Path, target: &Target, format: Format) -> Result<()> {
+    let ext = out.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
+    let named = match ext.as_str() {
+        "jsonl" => Some(Format::Jsonl),
+        "parquet" => Some(Format::Parquet),
+        _ => None,
+    };
+    if named.is_some_and(|f| f != format) {
+        return Err(Error::invalid(
+            "--out",
+            out.display(),
+            format!(
+                "the shards are {}, not .{ext}: merge writes the shards' format, so give the merged file their extension",
+                format_name(format)
+            ),
+        ));
+    }
+    if format == Format::Parquet && target.is_stream() {
+        return Err(Error::invalid(
+            "--out",
+            out.display(),
+            "Parquet shards merge into a file (a Parquet file is read from its end): give --out NAME.parquet",
+        ));
+    }
+    Ok(())
+}
+
+/// Copy the JSON Lines shards `data` (checked) to `w` through their descriptors, each hashed again
+/// as it is copied: the first shard whose bytes are no longer its manifest's stops the copy
+/// (its index in `changed`).
+fn join(data: &[Data], order: &[Given], w: &mut dyn Write, changed: &mut Option<usize>) -> std::io::Result<()> {
+    for (k, (d, g)) in data.iter().zip(order).enumerate() {
+        if hash_open(&d.file, w)? != g.manifest.data_hash {
+            *changed = Some(k);
+            return Err(std::io::Error::other("a shard changed while it was merged"));
         }
     }
-    // The label summary is recomputed from the sweep, not taken from the shards' manifests.
-    let sweep = Sweep::with_rotor(m0.run.sweep.clone(), crate::model::Rotor::new(m0.run.model.clone())?, Vec::new())?;
-    let labels = super::labels::summary(&sweep, 0..m0.run.points);
-    let join = |w: &mut dyn Write| -> std::io::Result<()> {
-        for (p, m) in &order {
-            std::io::copy(&mut std::fs::File::open(p.with_file_name(&m.data_file))?, w)?;
-        }
-        w.flush()
-    };
-    let summary = MergeSummary { shards: n, records: m0.run.points, status_counts: counts.clone() };
-    if let Target::Stream(p) = &target {
-        join(&mut open_stream("--out", p)?).map_err(Error::sink(p))?;
-        return Ok(summary);
+    w.flush()
+}
+
+/// The refusal of a shard changed after its check.
+fn changed_error(d: &Data) -> Error {
+    Error::invalid(
+        d.path.display().to_string(),
+        "its bytes",
+        "changed while it was merged (after its check): the merge was abandoned; merge again once the shard is final",
+    )
+}
+
+/// Merge the shards named by `inputs` into `out` (and its manifest; standard output, a device
+/// or a FIFO `out` gets the data only).
+pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
+    let target = classify("--out", Some(out))?;
+    if out.to_string_lossy().ends_with(".manifest.json") {
+        return Err(Error::invalid("--out", out.display(), "names a manifest: give the merged data file (NAME.jsonl)"));
     }
-    let name = out.file_name().map(|x| x.to_string_lossy().to_string()).unwrap_or_else(|| "merged.jsonl".into());
-    let run = Header {
-        shard: None,
-        first_id: 0,
-        end_id: m0.run.points,
-        status_counts: counts,
-        trajectory_steps: steps,
-        wall_s: wall,
-        gpu_s: gpu,
-        ..m0.run.clone()
+    let listed = manifests(inputs)?;
+    let mut read: Vec<PathBuf> = listed.clone();
+    for p in &listed {
+        if let Ok(g) = read_manifest(p) {
+            read.push(p.with_file_name(&g.manifest.data_file));
+        }
+    }
+    let outputs = match &target {
+        Target::File(_) => {
+            [vec![out.to_path_buf(), manifest_path(out), lock_path(out)], legacy_manifest_of(out).into_iter().collect()].concat()
+        }
+        Target::Stream(_) => vec![out.to_path_buf()],
+        Target::Stdout => vec![],
     };
-    // The output contract (sweeps/README.md): the old manifest goes, the data file is replaced,
-    // then its manifest appears.
-    remove_manifest(&out_manifest)?;
-    let mut merged =
-        Manifest { run, data_file: name, data_hash: String::new(), records: m0.run.points, labels: Some(labels), ..m0.clone() };
+    refuse_inputs("--out", out, &outputs, &read)?;
+    let _lock = match &target {
+        Target::File(_) => Some(OutputLock::acquire("--out", out, &read)?),
+        _ => None,
+    };
+    let (order, sweep) = checked_shards(inputs, out, &target)?;
+    let m0 = order[0].manifest.clone();
+    check_out_format(out, &target, m0.format)?;
+    let mut j = Journal::new("", 0);
+    let mut data = Vec::with_capacity(order.len());
+    for g in &order {
+        let (d, counts) = check_data(&g.path, &g.manifest)?;
+        data.push(d);
+        for (k, v) in counts {
+            *j.status_counts.entry(k).or_insert(0) += v;
+        }
+        j.steps += g.manifest.run.trajectory_steps;
+        j.wall_s += g.manifest.run.wall_s;
+        if let Some(gs) = g.manifest.run.gpu_s {
+            *j.gpu_s.get_or_insert(0.0) += gs;
+        }
+    }
+    super::fault::pause("merge-checked");
+    let summary = MergeSummary { shards: order.len(), records: m0.run.points, status_counts: j.status_counts.clone() };
+    let mut changed = None;
+    let streamed = match &target {
+        Target::Stdout => Some((Path::new("<stdout>"), join(&data, &order, &mut std::io::stdout().lock(), &mut changed))),
+        Target::Stream(p) => {
+            let mut f = open_stream("--out", p)?;
+            Some((p.as_path(), join(&data, &order, &mut f, &mut changed)))
+        }
+        Target::File(_) => None,
+    };
+    if let Some((what, done)) = streamed {
+        return match (done, changed) {
+            (_, Some(k)) => Err(changed_error(&data[k])),
+            (r, None) => r.map(|_| summary).map_err(Error::sink(what)),
+        };
+    }
+    install(&sweep, &m0, &order, &data, &j, out)?;
+    Ok(summary)
+}
+
+/// Write the merged file `out` and its manifest, as the output contract says: the old manifest
+/// goes, the data file is replaced, then its manifest appears.
+fn install(sweep: &Sweep, m0: &Manifest, order: &[Given], data: &[Data], j: &Journal, out: &Path) -> Result<()> {
+    let r = &m0.run;
+    let points = 0..r.points;
+    let mut merged = super::output::manifest(sweep, m0.format, out, None, points, &r.backend, &r.adapter, r.precision, j)?;
+    remove_manifest(out)?;
     merged.data_hash = if m0.format == Format::Parquet {
-        let files: Vec<PathBuf> = order.iter().map(|(p, m)| p.with_file_name(&m.data_file)).collect();
-        super::parquet::merge_files(&files, &merged, out)?
+        let sources: Vec<super::parquet::Source> = data
+            .iter()
+            .zip(order)
+            .map(|(d, g)| super::parquet::Source { path: &d.path, file: &d.file, hash: &g.manifest.data_hash })
+            .collect();
+        super::parquet::merge_files(&sources, &merged, out)?
     } else {
-        let mut data_hash = String::new();
-        write_atomic_with(out, join, |tmp| {
-            data_hash = file_hash(tmp)?;
-            Ok(())
-        })?;
+        let (mut data_hash, mut changed) = (String::new(), None);
+        let written = write_atomic_with(
+            out,
+            |w| join(data, order, w, &mut changed),
+            |tmp| {
+                data_hash = super::output::file_hash(tmp)?;
+                Ok(())
+            },
+        );
+        if let Some(k) = changed {
+            return Err(changed_error(&data[k]));
+        }
+        written?;
         data_hash
     };
     let text = serde_json::to_string_pretty(&merged).map_err(|e| Error::Numerical(format!("cannot write the manifest: {e}")))? + "\n";
-    write_atomic(&out_manifest, &text)?;
-    Ok(summary)
+    write_atomic(&manifest_path(out), &text)
 }

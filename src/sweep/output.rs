@@ -125,16 +125,70 @@ pub fn shard_path(out: &Path, shard: Option<Shard>) -> PathBuf {
     out.with_file_name(name)
 }
 
-/// The manifest beside a data file: `data.jsonl` → `data.manifest.json`.
+/// The manifest beside a data file: its whole name and `.manifest.json` (`data.jsonl` →
+/// `data.jsonl.manifest.json`), so `NAME.jsonl`, `NAME.parquet`, `NAME.json` and `NAME` each
+/// have their own.
 pub fn manifest_path(data: &Path) -> PathBuf {
-    let stem = data.file_stem().map(|x| x.to_string_lossy().to_string()).unwrap_or_else(|| "data".into());
-    data.with_file_name(format!("{stem}.manifest.json"))
+    let mut name = data.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "data".into());
+    name.push(".manifest.json");
+    data.with_file_name(name)
+}
+
+/// The manifest name of rotorsweep 0.1.0's first releases, `data.jsonl` → `data.manifest.json`
+/// (shared by every extension of one stem): read for one release where its `data_file` names
+/// `data`, and removed when `data` is replaced.
+pub fn legacy_manifest_path(data: &Path) -> Option<PathBuf> {
+    let stem = data.file_stem()?;
+    data.extension()?;
+    let mut name = stem.to_os_string();
+    name.push(".manifest.json");
+    Some(data.with_file_name(name))
+}
+
+/// The legacy manifest of `data` ([`legacy_manifest_path`]) when one is there and its
+/// `data_file` names `data` (another file's legacy manifest is not `data`'s).
+pub fn legacy_manifest_of(data: &Path) -> Option<PathBuf> {
+    let p = legacy_manifest_path(data)?;
+    let text = crate::model::read_bounded(&p).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let name = data.file_name()?.to_str()?;
+    (v.get("data_file").and_then(|d| d.as_str()) == Some(name)).then_some(p)
+}
+
+/// The most seconds a run's time fields may hold (about 3 000 years): their sums stay finite.
+pub const MAX_SECONDS: f64 = 1e11;
+
+/// Check a run's times as a manifest or journal holds them: `wall_s` and `gpu_s` finite, in
+/// `0..=MAX_SECONDS` and not `-0`, and `gpu_s` only on the `gpu` backend. The reason, on failure.
+pub fn check_times(wall_s: f64, gpu_s: Option<f64>, backend: &str) -> std::result::Result<(), String> {
+    let fine = |t: f64| t.is_finite() && (0.0..=MAX_SECONDS).contains(&t) && !t.is_sign_negative();
+    if !fine(wall_s) || gpu_s.is_some_and(|g| !fine(g)) {
+        return Err(format!("times must be finite, in 0..={MAX_SECONDS:e} s and not -0 (wall_s {wall_s:e} s, gpu_s {gpu_s:?} s)"));
+    }
+    if gpu_s.is_some() && backend != "gpu" {
+        return Err(format!("gpu_s ({gpu_s:?}) is measured on the gpu backend only, this run is {backend}"));
+    }
+    Ok(())
 }
 
 /// The partial file and its journal of a data file (hidden names beside it).
 pub fn partial_paths(data: &Path) -> (PathBuf, PathBuf) {
-    let name = data.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
-    (data.with_file_name(format!(".{name}.partial")), data.with_file_name(format!(".{name}.partial.json")))
+    (companion(data, ".partial"), companion(data, ".partial.json"))
+}
+
+/// A hidden companion of `data`: `.NAME` + `suffix` beside it (from the name's raw bytes).
+pub fn companion(data: &Path, suffix: &str) -> PathBuf {
+    let mut name = std::ffi::OsString::from(".");
+    name.push(data.file_name().unwrap_or("out".as_ref()));
+    name.push(suffix);
+    data.with_file_name(name)
+}
+
+/// True when the file name `name` is a writer's hidden companion (partial file, journal, lock or
+/// temporary) of some output: never a data file.
+pub fn is_companion_name(name: &str) -> bool {
+    name.starts_with('.')
+        && (name.ends_with(".partial") || name.ends_with(".partial.json") || name.ends_with(".lock") || name.contains(".tmp-"))
 }
 
 /// The manifest (dataset card) of a data file: the run's [`Header`] and what is in the file.
@@ -178,28 +232,44 @@ pub fn run_key(sweep: &Sweep, backend: &str, precision: Precision, format: Forma
     )
 }
 
-/// Remove the manifest beside a data file about to be replaced (the output contract's first
-/// install step).
-pub fn remove_manifest(manifest: &Path) -> Result<()> {
-    if manifest.exists() {
-        super::fault::point("unlink");
-        std::fs::remove_file(manifest).map_err(Error::io(manifest))?;
+/// The backend named in a [`run_key`] (its third field).
+pub fn key_backend(key: &str) -> &str {
+    key.split('|').nth(2).unwrap_or("")
+}
+
+/// Remove the manifest beside a data file about to be replaced, and its legacy manifest where
+/// that names it (the output contract's first install step).
+pub fn remove_manifest(data: &Path) -> Result<()> {
+    for m in std::iter::once(manifest_path(data)).chain(legacy_manifest_of(data)) {
+        if std::fs::symlink_metadata(&m).is_ok() {
+            super::fault::point("unlink");
+            std::fs::remove_file(&m).map_err(Error::io(&m))?;
+        }
     }
     Ok(())
 }
 
 /// FNV-1a 64 of a file's bytes, streamed.
 pub fn file_hash(path: &Path) -> Result<String> {
-    use std::io::Read;
-    let mut f = std::fs::File::open(path).map_err(Error::io(path))?;
+    let f = std::fs::File::open(path).map_err(Error::io(path))?;
+    hash_open(&f, &mut std::io::sink()).map_err(Error::io(path))
+}
+
+/// FNV-1a 64 of the bytes of the open file `f` from its start to its end, each byte also
+/// written to `w` (so what is copied is what is hashed).
+pub fn hash_open(f: &std::fs::File, w: &mut dyn Write) -> std::io::Result<String> {
+    use std::io::{Read, Seek};
+    let mut r = f;
+    r.seek(std::io::SeekFrom::Start(0))?;
     let mut h = FNV_OFFSET;
     let mut buf = vec![0u8; 1 << 20];
     loop {
-        let n = f.read(&mut buf).map_err(Error::io(path))?;
+        let n = r.read(&mut buf)?;
         if n == 0 {
             break;
         }
         h = fnv1a64(h, &buf[..n]);
+        w.write_all(&buf[..n])?;
     }
     Ok(fnv_text(h))
 }
@@ -231,8 +301,7 @@ pub fn write_atomic_with(
 /// The temporary file of this process for an atomic write of `path`: `.NAME.tmp-PID` beside it
 /// (removed by the next lock holder of the output when the process died).
 pub fn temporary_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    companion(path, &format!(".tmp-{}", std::process::id()))
 }
 
 /// Create the temporary `tmp` ([`temporary_path`]) as a new file: never through a link or into

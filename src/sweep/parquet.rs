@@ -428,11 +428,16 @@ fn same_stored(a: &Manifest, b: &Manifest) -> bool {
 /// `m.columns`', and its `id` column holds `first_id…end_id − 1` in order. Returns the status
 /// counts recounted from its `status` column (every status present). Errors name the file.
 pub fn check_file(data: &Path, m: &Manifest) -> Result<BTreeMap<String, usize>> {
+    check_open(&std::fs::File::open(data).map_err(Error::io(data))?, data, m)
+}
+
+/// [`check_file`] on the open file `f` of `data` (read through this descriptor only).
+pub fn check_open(f: &std::fs::File, data: &Path, m: &Manifest) -> Result<BTreeMap<String, usize>> {
     let bad = |why: String| Error::invalid(data.display().to_string(), &m.data_file, why);
-    if file_hash(data)? != m.data_hash {
+    if super::output::hash_open(f, &mut std::io::sink()).map_err(Error::io(data))? != m.data_hash {
         return Err(bad("its bytes do not match its manifest's data_hash (truncated or changed)".into()));
     }
-    let f = std::fs::File::open(data).map_err(Error::io(data))?;
+    let f = f.try_clone().map_err(Error::io(data))?;
     let meta = ArrowReaderMetadata::load(&f, ArrowReaderOptions::new()).map_err(|e| bad(format!("not a Parquet file: {e}")))?;
     let stored = stored_of(data, &meta).map_err(|e| bad(format!("its stored manifest: {e}")))?;
     if !same_stored(&stored, m) {
@@ -506,19 +511,33 @@ fn read_ids_and_statuses(
     Ok(())
 }
 
-/// Join the Parquet `shards` (data files already checked by [`check_file`], in shard order) into
-/// `out`, atomically: each input row group becomes one output row group (so shards run with one
-/// chunking merge into the file an unsharded run with it writes, where the shards split at chunk
-/// boundaries), the schema `m.columns`', `m` stored in the file. The ids are checked again to run
-/// on from shard to shard. Returns the FNV-1a 64 hash of the merged file's bytes.
-pub fn merge_files(shards: &[std::path::PathBuf], m: &Manifest, out: &Path) -> Result<String> {
+/// A shard's data file for [`merge_files`]: opened once, checked through this descriptor, with
+/// its manifest's hash.
+pub struct Source<'a> {
+    /// The data file's path (for messages).
+    pub path: &'a Path,
+    /// The data file, open.
+    pub file: &'a std::fs::File,
+    /// Its manifest's `data_hash`.
+    pub hash: &'a str,
+}
+
+/// Join the Parquet `shards` (data files already checked by [`check_open`] through the same
+/// descriptors, in shard order) into `out`, atomically: each input row group becomes one output
+/// row group (so shards run with one chunking merge into the file an unsharded run with it
+/// writes, where the shards split at chunk boundaries), the schema `m.columns`', `m` stored in
+/// the file. The ids are checked again to run on from shard to shard, and each shard's bytes are
+/// hashed again after they were copied: a shard changed in place meanwhile fails the merge before
+/// the output is renamed in. Returns the FNV-1a 64 hash of the merged file's bytes.
+pub fn merge_files(shards: &[Source], m: &Manifest, out: &Path) -> Result<String> {
     let schema = schema(&m.columns)?;
     let props = properties(manifest_text(m)?);
     write_atomic_parquet(out, |f| {
         let mut w = ArrowWriter::try_new(std::io::BufWriter::new(f), schema.clone(), Some(props)).map_err(parquet_error(out))?;
         let mut next = 0i64;
-        for p in shards {
-            let file = std::fs::File::open(p).map_err(Error::io(p))?;
+        for s in shards {
+            let p = s.path;
+            let file = s.file.try_clone().map_err(Error::io(p))?;
             let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::new()).map_err(parquet_error(p))?;
             check_schema(p, &meta, &m.columns)?;
             for g in 0..meta.metadata().num_row_groups() {
@@ -545,7 +564,17 @@ pub fn merge_files(shards: &[std::path::PathBuf], m: &Manifest, out: &Path) -> R
             }
         }
         let buf = w.into_inner().map_err(parquet_error(out))?;
-        buf.into_inner().map_err(|e| Error::io(out)(e.into_error()))?.flush().map_err(Error::io(out))
+        buf.into_inner().map_err(|e| Error::io(out)(e.into_error()))?.flush().map_err(Error::io(out))?;
+        for s in shards {
+            if super::output::hash_open(s.file, &mut std::io::sink()).map_err(Error::io(s.path))? != s.hash {
+                return Err(Error::invalid(
+                    s.path.display().to_string(),
+                    "its bytes",
+                    "changed while it was merged (after its check): nothing was written; merge again once the shard is final",
+                ));
+            }
+        }
+        Ok(())
     })
 }
 

@@ -42,10 +42,15 @@ pub fn classify(flag: &str, out: Option<&Path>) -> Result<Target> {
     if text.is_empty() {
         return Err(Error::invalid(flag, "\"\"", "must name a file"));
     }
+    if out.to_str().is_none() {
+        return Err(Error::invalid(
+            flag,
+            &shown,
+            "is not valid UTF-8: a dataset's manifest names its data file in JSON text, so give a UTF-8 file name",
+        ));
+    }
     let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-    let companion = name.starts_with('.')
-        && (name.ends_with(".partial") || name.ends_with(".partial.json") || name.ends_with(".lock") || name.contains(".tmp-"));
-    if companion {
+    if super::output::is_companion_name(&name) {
         return Err(Error::invalid(flag, &shown, "is a writer's hidden partial file, journal, lock or temporary: give a data file name"));
     }
     if name.len() > MAX_NAME {
@@ -137,8 +142,7 @@ pub fn open_stream(flag: &str, p: &Path) -> Result<std::fs::File> {
 
 /// The lock file of an output: `.NAME.lock` beside it.
 pub fn lock_path(data: &Path) -> PathBuf {
-    let name = data.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
-    data.with_file_name(format!(".{name}.lock"))
+    super::output::companion(data, ".lock")
 }
 
 /// An exclusive lock on an output file, held while a run writes it (and its manifest, partial
@@ -149,18 +153,34 @@ pub struct OutputLock {
     file: Option<std::fs::File>,
 }
 
+/// True when `text` is what a lock file holds: nothing, or the PID of its holder and a newline.
+fn is_lock_text(text: &str) -> bool {
+    let t = text.strip_suffix('\n').unwrap_or(text);
+    t.is_empty() || (t.len() <= 10 && t.bytes().all(|b| b.is_ascii_digit()))
+}
+
 impl OutputLock {
     /// Take the lock of `data` (given as `flag`), or refuse (exit 2) naming the run that holds it.
-    pub fn acquire(flag: &str, data: &Path) -> Result<OutputLock> {
+    /// The lock file is never written through: a symbolic link there is refused, a hard link
+    /// (`cp -al`) is unlinked and the lock taken on a fresh file, and a file that does not hold
+    /// a lock's text (empty or a PID) is refused. The holder then removes the temporaries that
+    /// dead writers of `data` left, except any of `inputs`.
+    pub fn acquire(flag: &str, data: &Path, inputs: &[PathBuf]) -> Result<OutputLock> {
         use std::io::{Read, Seek, Write};
         use std::os::unix::fs::MetadataExt;
         let path = lock_path(data);
         let cannot = |e: std::io::Error| {
             Error::invalid(flag, data.display(), format!("cannot create its lock file {} in its folder: {e}", path.display()))
         };
+        let foreign = |why: &str| {
+            Error::invalid(flag, data.display(), format!("its lock file {} {why}: it is not rotorsweep's; remove it", path.display()))
+        };
         // A holder removes the lock file on release: a lock taken on a file that is no longer
         // the one at `path` is retaken on the new one.
         for _ in 0..100 {
+            if std::fs::symlink_metadata(&path).is_ok_and(|m| !m.is_file()) {
+                return Err(foreign("is not a regular file (a link, folder or device)"));
+            }
             let mut f = std::fs::OpenOptions::new().create(true).truncate(false).read(true).write(true).open(&path).map_err(cannot)?;
             match f.try_lock() {
                 Ok(()) => {}
@@ -168,7 +188,7 @@ impl OutputLock {
                     let mut pid = String::new();
                     let _ = f.read_to_string(&mut pid);
                     let pid = pid.trim();
-                    let who = if pid.is_empty() { String::new() } else { format!(", pid {pid}") };
+                    let who = if pid.is_empty() || !is_lock_text(pid) { String::new() } else { format!(", pid {pid}") };
                     return Err(Error::invalid(
                         flag,
                         data.display(),
@@ -178,10 +198,19 @@ impl OutputLock {
                 Err(std::fs::TryLockError::Error(e)) => return Err(cannot(e)),
             }
             let here = f.metadata().map_err(cannot)?;
-            match std::fs::metadata(&path) {
+            match std::fs::symlink_metadata(&path) {
                 Ok(m) if m.dev() == here.dev() && m.ino() == here.ino() => {
+                    if here.nlink() > 1 {
+                        // Another name shares this file: only ours goes, then a fresh file.
+                        std::fs::remove_file(&path).map_err(cannot)?;
+                        continue;
+                    }
+                    let mut text = String::new();
+                    if here.len() > 64 || f.read_to_string(&mut text).is_err() || !is_lock_text(&text) {
+                        return Err(foreign("holds something else than a lock (nothing or a PID)"));
+                    }
                     f.set_len(0).and_then(|_| f.rewind()).and_then(|_| writeln!(f, "{}", std::process::id())).map_err(cannot)?;
-                    remove_stale_temporaries(data);
+                    remove_stale_temporaries(data, inputs);
                     return Ok(OutputLock { path, file: Some(f) });
                 }
                 _ => continue,
@@ -207,8 +236,11 @@ fn alive(pid: u32) -> bool {
 
 /// Remove the temporaries (`.NAME.tmp-PID`) of dead processes for `data`, its manifest, its
 /// partial file and its journal: left by a kill during an atomic write. Called by the lock
-/// holder, so no live writer of these names exists besides itself.
-fn remove_stale_temporaries(data: &Path) {
+/// holder, so no live writer of these names exists besides itself. Only what can be nothing but
+/// such a temporary goes: a regular file of one name (not a link, not hard-linked elsewhere),
+/// its PID's process gone, and none of the command's `inputs`.
+fn remove_stale_temporaries(data: &Path, inputs: &[PathBuf]) {
+    use std::os::unix::fs::MetadataExt;
     let (partial, journal) = super::output::partial_paths(data);
     let names: Vec<String> = [data.to_path_buf(), super::output::manifest_path(data), partial, journal]
         .iter()
@@ -219,10 +251,10 @@ fn remove_stale_temporaries(data: &Path) {
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().to_string();
         for prefix in &names {
-            if let Some(pid) = name.strip_prefix(prefix.as_str()).and_then(|p| p.parse::<u32>().ok()) {
-                if !alive(pid) && e.file_type().map(|t| t.is_file()).unwrap_or(false) {
-                    let _ = std::fs::remove_file(e.path());
-                }
+            let Some(pid) = name.strip_prefix(prefix.as_str()).and_then(|p| p.parse::<u32>().ok()) else { continue };
+            let single = std::fs::symlink_metadata(e.path()).is_ok_and(|m| m.is_file() && m.nlink() == 1);
+            if !alive(pid) && single && !inputs.iter().any(|i| same_file(i, &e.path())) {
+                let _ = std::fs::remove_file(e.path());
             }
         }
     }
