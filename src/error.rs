@@ -1,5 +1,5 @@
 //! The library's error type. Input errors name the offending field and the allowed range; the
-//! binary maps them to exit code 2.
+//! binary maps them to exit code 2 ([`Error::exit_code`] has every code).
 
 use std::path::PathBuf;
 
@@ -47,6 +47,23 @@ pub enum Error {
     /// exit code 0, nothing left behind.
     #[error("the output stream was closed by its reader")]
     Closed,
+    /// Writing an output stream (standard output, a device, a FIFO) failed for another reason
+    /// than its reader closing it (a full device: `ENOSPC`; an I/O error): exit code 1, as
+    /// coreutils' "write error".
+    #[error("write error on {}: {cause}", path.display())]
+    Write {
+        /// The stream (`<stdout>` or the path given).
+        path: PathBuf,
+        /// The underlying error.
+        cause: std::io::Error,
+    },
+    /// Standard output is closed (`>&-`) where the command's data or report goes: refused before
+    /// any computation, exit code 1 (nothing could be written).
+    #[error("standard output is closed: nothing can be written ({hint})")]
+    StdoutClosed {
+        /// What to do instead, e.g. `give --out FILE`.
+        hint: String,
+    },
 }
 
 impl Error {
@@ -61,13 +78,14 @@ impl Error {
     }
 
     /// `map_err` adapter for a write to an output stream named `what` (`<stdout>`, a device): a
-    /// closed pipe is [`Error::Closed`], anything else an I/O error on `what`.
+    /// closed pipe is [`Error::Closed`], anything else a write error on `what` ([`Error::Write`],
+    /// exit code 1).
     pub fn sink(what: &std::path::Path) -> impl Fn(std::io::Error) -> Self + '_ {
         move |cause| {
             if cause.kind() == std::io::ErrorKind::BrokenPipe {
                 Error::Closed
             } else {
-                Error::Io { path: what.to_path_buf(), cause }
+                Error::Write { path: what.to_path_buf(), cause }
             }
         }
     }
@@ -77,8 +95,11 @@ impl Error {
         matches!(self, Error::Invalid { .. } | Error::Parse { .. } | Error::Io { .. })
     }
 
-    /// The process exit code for this error: 2 bad input, 3 a flagged result (written, but
-    /// diverged, touched down or not steady), 0 a closed output stream, 1 a failure of the engine.
+    /// The process exit code for this error: 2 bad input (a value, a file that cannot be parsed,
+    /// read or written), 3 a flagged result (written, but diverged, touched down or not steady),
+    /// 0 an output stream closed by its reader (`… | head`), 1 a failure of the engine, a write
+    /// error on an output stream ([`Error::Write`]) or a closed standard output
+    /// ([`Error::StdoutClosed`]).
     pub fn exit_code(&self) -> u8 {
         match self {
             e if e.is_input_error() => 2,

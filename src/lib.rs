@@ -23,6 +23,8 @@
 //! - [`quadrature`]: Gauss–Legendre rules.
 //! - [`gpu`]: the wgpu context and the adapter policy (`ROTORSWEEP_GPU`).
 //! - [`identify`]: the inverse problem: cracks and unbalance from measured AMB harmonics.
+//! - [`stdio`]: the standard streams handled as data: diagnostics that never panic, a closed
+//!   or failing standard output an error.
 //! - [`cli`]: the subcommands behind the thin `rotorsweep` binary (the only place clap is used).
 //!
 //! Axes: x along the shaft from the coupling end, y horizontal, z vertical (up). The shaft spins
@@ -41,6 +43,7 @@ pub mod reduced;
 pub mod report;
 pub mod sim;
 pub mod spectrum;
+pub mod stdio;
 pub mod sweep;
 
 pub use error::{Error, Result};

@@ -1,5 +1,6 @@
 //! The subcommands behind the `rotorsweep` binary (argument definitions with clap, then the work).
-//! The binary only parses, calls [`run`] and maps errors to exit codes (2 for bad input).
+//! The binary only parses, calls [`run`] and maps errors to exit codes (2 for bad input). A
+//! command whose data or report goes to standard output refuses a closed one before any work.
 
 pub mod adapters;
 pub mod compare;
@@ -70,6 +71,9 @@ pub enum Command {
 
 /// Run a parsed command line, writing results to stdout.
 pub fn run(cli: Cli) -> Result<()> {
+    if let Some(hint) = stdout_hint(&cli.command) {
+        crate::stdio::require_stdout(hint)?;
+    }
     match cli.command {
         Command::Modes(a) => modes::run(&a),
         Command::CrackFlex(a) => crack::run_flex(&a),
@@ -83,6 +87,29 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Validate(a) => validate::run(&a),
         Command::Identify(a) => identify::run(&a),
         Command::Adapters(a) => adapters::run(&a),
+    }
+}
+
+/// What to say when standard output is closed, for a command that writes its data or its report
+/// there (None: it writes nothing to standard output, e.g. `run --out FILE`).
+fn stdout_hint(c: &Command) -> Option<&'static str> {
+    let stdout = |out: Option<&std::path::Path>| out.is_none_or(|o| o.as_os_str() == "-");
+    let out_file = "give --out FILE";
+    let redirect = "redirect it to a file, or to /dev/null to discard it";
+    match c {
+        Command::Run(a) => stdout(a.out.as_deref()).then_some(out_file),
+        Command::Points(a) => stdout(a.out.as_deref()).then_some(out_file),
+        Command::Merge(a) => stdout(Some(&a.out)).then_some(out_file),
+        Command::Identify(a) if stdout(a.out.as_deref()) => Some(out_file),
+        // identify --out FILE and paper print a report there once the data is written.
+        Command::Identify(_) | Command::Paper(_) => Some("the report is printed there: redirect it to /dev/null to discard it"),
+        Command::Modes(_)
+        | Command::CrackFlex(_)
+        | Command::CrackTable(_)
+        | Command::Simulate(_)
+        | Command::Compare(_)
+        | Command::Validate(_)
+        | Command::Adapters(_) => Some(redirect),
     }
 }
 
@@ -105,12 +132,11 @@ pub fn emit<T: serde::Serialize>(json: bool, value: &T, render: impl FnOnce(&T) 
     }
 }
 
-/// Write `text` to standard output: a reader that closed the pipe (`… | head`) ends the command
-/// quietly ([`Error::Closed`]) instead of a panic.
+/// Write `text` to standard output ([`crate::stdio::write_stdout`]): a reader that closed the
+/// pipe (`… | head`) ends the command quietly ([`Error::Closed`]), a closed standard output or
+/// another write error (`>/dev/full`) is exit code 1, never a panic.
 pub fn print_stdout(text: &str) -> Result<()> {
-    use std::io::Write;
-    let mut o = std::io::stdout().lock();
-    o.write_all(text.as_bytes()).and_then(|_| o.flush()).map_err(Error::sink(std::path::Path::new("<stdout>")))
+    crate::stdio::write_stdout(text.as_bytes())
 }
 
 /// `FROM:TO:N`: N equally spaced speeds from FROM to TO [rad/s] (a clap value parser).

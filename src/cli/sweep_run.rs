@@ -127,7 +127,7 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     let range = shard.map(|s| s.range(sweep.len())).unwrap_or(0..sweep.len());
     let which = shard.map(|s| format!(" (shard {}/{}: points {}..{})", s.index, s.count, range.start, range.end)).unwrap_or_default();
     if !a.quiet {
-        eprintln!(
+        crate::note!(
             "{}: {} of {} points{which} on {} ({}), {:?}",
             sweep.spec.name,
             range.len(),
@@ -149,12 +149,12 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     let all_diverged = !s.already_complete && s.points > 0 && diverged == s.points;
     if !a.quiet || all_diverged {
         if s.already_complete {
-            eprintln!(
+            crate::note!(
                 "{} is complete already (its manifest matches this run): nothing to do",
                 s.data.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
             );
         } else {
-            eprintln!(
+            crate::note!(
                 "{} points in {:.2} s ({:.0} trajectory-steps/s): {}{}",
                 s.points,
                 s.wall_s,
@@ -188,7 +188,7 @@ pub struct MergeArgs {
 /// `rotorsweep merge`.
 pub fn merge(a: &MergeArgs) -> Result<()> {
     let s = crate::sweep::merge::merge(&a.inputs, &a.out)?;
-    eprintln!(
+    crate::note!(
         "{} shards, {} records -> {}: {}",
         s.shards,
         s.records,

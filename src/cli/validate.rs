@@ -104,7 +104,7 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
     let precision: Precision = a.precision.into();
     let eng = engine(a.backend, crate::gpu::shader::DEFAULT_WORKGROUP)?;
     let backend = format!("{} ({})", eng.name(), eng.describe());
-    eprintln!("validating {k} of {n} points on {backend}, {precision:?}, against the CPU f64 reduced model and the full order");
+    crate::note!("validating {k} of {n} points on {backend}, {precision:?}, against the CPU f64 reduced model and the full order");
     let r = &sweep.spec.run;
     let mut o = SteadyOptions::default();
     o.step.crack_mode = r.crack_mode;

@@ -406,7 +406,7 @@ where
             if trace {
                 let done = si_now.iter().filter(|s| s.phase == PHASE_DONE).count();
                 let min_steps = si_now.iter().map(|s| s.steps).min().unwrap_or(0);
-                eprintln!("gpu batch {}: {this} steps in {dt:.1} ms, {done}/{n} done, fewest steps {min_steps}", stats.batches);
+                crate::note!("gpu batch {}: {this} steps in {dt:.1} ms, {done}/{n} done, fewest steps {min_steps}", stats.batches);
             }
             if si_now.iter().all(|s| s.phase == PHASE_DONE) || steps >= ens.max_steps {
                 break;

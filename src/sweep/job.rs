@@ -311,7 +311,7 @@ impl Job<'_> {
             }
         }
         if o.resume && flat && data.exists() && !o.quiet {
-            eprintln!(
+            crate::note!(
                 "{}: its manifest does not match this run or its data (checked: run, columns, hash, ids, statuses): recomputing",
                 data.display()
             );
