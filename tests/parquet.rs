@@ -339,18 +339,20 @@ fn sharded_runs_merge_into_the_unsharded_file() {
 }
 
 /// A finished Parquet output in `dir` is either absent or its manifest matches its bytes and row
-/// count.
+/// count; so does a legacy-named manifest (`NAME.manifest.json`) that names it.
 fn consistent(dir: &Path, data: &str) -> Result<(), String> {
-    let m = dir.join(format!("{data}.manifest.json"));
-    if !m.exists() {
-        return Ok(());
-    }
-    let man = manifest(&m);
-    let p = dir.join(data);
-    let hash = file_hash(&p).map_err(|e| format!("manifest without data: {e}"))?;
-    let rows: i64 = read(&p).1.iter().sum();
-    if man["data_hash"].as_str() != Some(hash.as_str()) || man["records"].as_i64() != Some(rows) {
-        return Err(format!("manifest {} / {} records beside data {hash} / {rows} rows", man["data_hash"], man["records"]));
+    let legacy = dir.join(format!("{}.manifest.json", data.trim_end_matches(".parquet")));
+    for m in [dir.join(format!("{data}.manifest.json")), legacy] {
+        if !m.exists() || manifest(&m)["data_file"] != data {
+            continue;
+        }
+        let man = manifest(&m);
+        let p = dir.join(data);
+        let hash = file_hash(&p).map_err(|e| format!("manifest without data: {e}"))?;
+        let rows: i64 = read(&p).1.iter().sum();
+        if man["data_hash"].as_str() != Some(hash.as_str()) || man["records"].as_i64() != Some(rows) {
+            return Err(format!("manifest {} / {} records beside data {hash} / {rows} rows", man["data_hash"], man["records"]));
+        }
     }
     Ok(())
 }
@@ -365,11 +367,13 @@ fn a_parquet_run_killed_at_any_write_resumes_byte_identical() {
     // An older output of another run at the same name.
     let old = setup("kill-old");
     ok(&old, &["run", "k.json", "--out", "o.parquet", "-q", "--precision", "f64"]);
+    // ... described by its manifest and by an older release's legacy-named one too.
+    std::fs::copy(old.join("o.parquet.manifest.json"), old.join("o.manifest.json")).unwrap();
     let mut killed = 0;
     for point in ["append", "rename", "unlink"] {
         for n in 1..=20 {
             let d = scratch(&format!("kill-{point}-{n}"));
-            for f in ["k.json", "o.parquet", "o.parquet.manifest.json"] {
+            for f in ["k.json", "o.parquet", "o.parquet.manifest.json", "o.manifest.json"] {
                 std::fs::copy(old.join(f), d.join(f)).unwrap();
             }
             let fault = format!("{point}:{n}");
@@ -392,9 +396,9 @@ fn a_parquet_run_killed_at_any_write_resumes_byte_identical() {
             let _ = std::fs::remove_dir_all(&d);
         }
     }
-    // 4 chunk commits; 7 renames (journal 5 times, data, manifest); 2 unlinks (the old manifest,
-    // the journal).
-    assert_eq!(killed, 4 + 7 + 2);
+    // 4 chunk commits; 7 renames (journal 5 times, data, manifest); 3 unlinks (the old manifest,
+    // the legacy one, the journal).
+    assert_eq!(killed, 4 + 7 + 3);
 }
 
 #[test]
