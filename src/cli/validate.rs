@@ -113,10 +113,12 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
     o.min_revs = r.min_revs;
     o.max_revs = r.max_revs;
     o.record_revs = r.record_revs;
+    // The sweep's own checks first, named by their JSON paths as `run` makes them (every basis
+    // setting of the sweep, not only the points checked here: a gravity scale that saturates an
+    // AMB is `grid.gravity_scale[j]`, not the model's AMB).
+    crate::sweep::run::Runner::new(&sweep, Precision::F64, &Engine::Cpu).precheck()?;
     // Every full-order refusal before any run (the step rule and the record size of each point).
     let rotors = ids.iter().map(|&id| full_order_checked(&sweep, id, &o)).collect::<Result<Vec<_>>>()?;
-    // The sweep's own checks first, named by their JSON paths (as `run` makes them).
-    crate::sweep::run::Runner::new(&sweep, Precision::F64, &Engine::Cpu).precheck()?;
     let (under_test, _) = run_points(&sweep, &ids, precision, &eng)?;
     let (reduced, _) = run_points(&sweep, &ids, Precision::F64, &Engine::Cpu)?;
     let mut points = Vec::new();

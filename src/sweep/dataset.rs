@@ -394,6 +394,40 @@ pub fn flat_line(r: &Record, split: &str, shape: &LineShape) -> String {
     o
 }
 
+/// Two flat lines of point `id` of `sweep` with features of `precision`, made without running
+/// it: every channel's features present (zeros; orbits of `run.orbit_points` samples, `clean_`
+/// columns where `sensors.clean_columns` asks for them), then the same point diverged (null
+/// features). They have the shape of every line the run writes (`--format parquet` converts
+/// them before the first point, so a column its writer cannot hold is found before any work).
+pub fn probe_lines(sweep: &Sweep, id: usize, precision: Precision) -> Vec<String> {
+    let s = &sweep.rotor.spec;
+    let columns = channel_columns(s.ambs.len());
+    let points = sweep.spec.run.orbit_points;
+    let clean = sweep.sensors.as_ref().is_some_and(|x| x.clean_columns);
+    let shape = LineShape { slots: s.cracks.len(), columns: &columns, orbit_points: points, f32: precision == Precision::F32, clean };
+    let zero = |c: &String| ChannelFeatures {
+        amp: [0.0; ORDERS],
+        phase: [0.0; ORDERS],
+        ptp: 0.0,
+        orbit: if points > 0 && has_orbit(c) { vec![0.0; points] } else { Vec::new() },
+    };
+    let feats: Vec<ChannelFeatures> = columns.iter().map(zero).collect();
+    let ok = Record {
+        id,
+        params: sweep.params(id),
+        status: RunStatus::Ok,
+        revs_to_steady: 0,
+        failure: None,
+        touchdown_bearings: Vec::new(),
+        positions: Vec::new(),
+        clean: if clean { feats.clone() } else { Vec::new() },
+        channels: feats,
+        touchdown: vec![false; s.ambs.len()],
+    };
+    let diverged = Record { id: id + 1, status: RunStatus::Diverged, channels: Vec::new(), clean: Vec::new(), ..ok.clone() };
+    [ok, diverged].iter().map(|r| flat_line(r, sweep.splits.of(id), &shape)).collect()
+}
+
 /// A record as one compact JSON line of `--format json` (the nested record).
 pub fn nested_line(r: &Record) -> String {
     serde_json::to_string(r).unwrap_or_default()

@@ -164,6 +164,9 @@ pub fn run_job(sweep: &Sweep, engine: &Engine, precision: Precision, o: &JobOpti
         _ => {}
     }
     let range = o.shard.map(|s| s.range(sweep.len())).unwrap_or(0..sweep.len());
+    if o.format == Format::Parquet {
+        super::parquet::precheck(sweep, precision, range.start.min(sweep.len().saturating_sub(1)))?;
+    }
     let key = run_key(sweep, engine.name(), precision, o.format, o.shard);
     let mut job = Job { sweep, engine, precision, o, chunk, range, key, runner: Runner::new(sweep, precision, engine) };
     match target {

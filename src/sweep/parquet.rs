@@ -7,7 +7,7 @@
 //! checks `--resume` and `merge` make on a finished Parquet file, and the merge of Parquet shards
 //! row group by row group. The output contract is in `sweeps/README.md`.
 
-use super::dataset::{fnv1a64, fnv_text, status_counts_of, Column, FNV_OFFSET};
+use super::dataset::{fnv1a64, fnv_text, probe_lines, status_counts_of, Column, FNV_OFFSET};
 use super::journal::Journal;
 use super::output::{create_temporary, file_hash, rename_into, temporary_path, Manifest};
 use crate::error::{Error, Result};
@@ -165,8 +165,32 @@ fn properties(manifest: String) -> WriterProperties {
         .build()
 }
 
+/// A failure to read the Parquet file `path`: it cannot be parsed.
 fn parquet_error(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> Error + '_ {
     move |e| Error::Parse { what: path.display().to_string(), message: format!("Parquet: {e}") }
+}
+
+/// A failure to write the Parquet file `path`: an I/O error (a full disk, a file size limit)
+/// is an [`Error::Io`] on `path` saying it could not be written (the exit code of every other
+/// failed write), never a parse error; anything else the encoder reports is a failure of the
+/// engine.
+pub fn write_error(path: &Path) -> impl Fn(parquet::errors::ParquetError) -> Error + '_ {
+    move |e| match e {
+        parquet::errors::ParquetError::External(inner) => match inner.downcast::<std::io::Error>() {
+            Ok(io) => write_io_error(path)(*io),
+            Err(other) => Error::Numerical(format!("cannot write the Parquet file {}: {other}", path.display())),
+        },
+        other => Error::Numerical(format!("cannot write the Parquet file {}: {other}", path.display())),
+    }
+}
+
+/// `map_err` adapter for an I/O failure while writing the Parquet file `path`: an
+/// [`Error::Io`] on `path` whose message says the file could not be written.
+fn write_io_error(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |cause| Error::Io {
+        path: path.to_path_buf(),
+        cause: std::io::Error::new(cause.kind(), format!("cannot write the Parquet file: {cause}")),
+    }
 }
 
 fn arrow_error(path: &Path) -> impl Fn(arrow_schema::ArrowError) -> Error + '_ {
@@ -179,9 +203,9 @@ fn arrow_error(path: &Path) -> impl Fn(arrow_schema::ArrowError) -> Error + '_ {
 fn write_atomic_parquet(path: &Path, fill: impl FnOnce(&mut std::fs::File) -> Result<()>) -> Result<String> {
     let tmp = temporary_path(path);
     let write = || -> Result<String> {
-        let mut f = create_temporary(&tmp).map_err(Error::io(path))?;
+        let mut f = create_temporary(&tmp).map_err(write_io_error(path))?;
         fill(&mut f)?;
-        f.sync_all().map_err(Error::io(path))?;
+        f.sync_all().map_err(write_io_error(path))?;
         drop(f);
         let hash = file_hash(&tmp)?;
         rename_into(&tmp, path)?;
@@ -293,8 +317,11 @@ impl ColumnBuffer {
         let values = self.values.array();
         let Some(n) = self.kind.len else { return Ok(values) };
         let valid = std::mem::take(&mut self.valid);
+        let rows = valid.len();
         let nulls = (!valid.iter().all(|&v| v)).then(|| NullBuffer::from(valid));
-        let list = FixedSizeListArray::try_new(item_field(self.kind.scalar), n as i32, values, nulls)
+        // The row count given, not inferred from the values: a `list<…>[0]` column (the crack
+        // slots of a crack-free model) has no values at all, whatever its rows.
+        let list = FixedSizeListArray::try_new_with_length(item_field(self.kind.scalar), n as i32, values, nulls, rows)
             .map_err(|e| Error::Numerical(format!("cannot build a list column: {e}")))?;
         Ok(Arc::new(list))
     }
@@ -325,8 +352,30 @@ pub fn write_from_jsonl(partial: &Path, j: &Journal, m: &Manifest, rows_per_grou
                 partial.display()
             )));
         }
-        w.into_inner().map_err(|e| Error::io(data)(e.into_error()))?.flush().map_err(Error::io(data))
+        w.into_inner().map_err(|e| write_io_error(data)(e.into_error()))?.flush().map_err(write_io_error(data))
     })
+}
+
+/// Check, before the first point runs, that `--format parquet` can write the records of `sweep`
+/// at `precision`: two lines of the shape every record of the run has ([`probe_lines`]: point
+/// `first_id` with every feature, and diverged) are converted in memory with the manifest's
+/// columns. A column kind the writer does not know, a line that is not the columns, or a row
+/// group it cannot build is refused here (naming `--format`), not after every point is computed.
+pub fn precheck(sweep: &super::Sweep, precision: crate::reduced::Precision, first_id: usize) -> Result<()> {
+    let columns = super::dataset::flat_columns(&sweep.spec, &sweep.rotor.spec, sweep.node, precision);
+    let text = probe_lines(sweep, first_id, precision).iter().map(|l| format!("{l}\n")).collect::<String>();
+    let probe = Path::new("<the records' shape>");
+    let props = properties(String::new());
+    let done = convert(text.as_bytes(), probe, first_id, &columns, 1, props, std::io::sink(), probe);
+    match done {
+        Ok((2, ..)) => Ok(()),
+        Ok((n, ..)) => Err(Error::Numerical(format!("the Parquet precheck converted {n} of its 2 lines"))),
+        Err(e) => Err(Error::invalid(
+            "--format",
+            "parquet",
+            format!("the records of this sweep cannot be written as Parquet ({e}): give --format jsonl"),
+        )),
+    }
 }
 
 /// Convert JSON Lines records (`r`, read from `source`; ids from `first_id`) into a Parquet file
@@ -349,13 +398,14 @@ fn convert<W: Write + Send>(
     let schema = schema(columns)?;
     let kinds = kinds(columns)?;
     let index: HashMap<&str, usize> = columns.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect();
-    let mut w = ArrowWriter::try_new(w, schema.clone(), Some(props)).map_err(parquet_error(data))?;
+    let mut w = ArrowWriter::try_new(w, schema.clone(), Some(props)).map_err(write_error(data))?;
     let mut bufs: Vec<ColumnBuffer> =
         kinds.iter().map(|&kind| ColumnBuffer { kind, values: Values::new(kind.scalar), valid: Vec::new() }).collect();
     let flush = |bufs: &mut Vec<ColumnBuffer>, w: &mut ArrowWriter<W>| -> Result<()> {
         let arrays = bufs.iter_mut().map(|b| b.array()).collect::<Result<Vec<_>>>()?;
-        let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(arrow_error(data))?;
-        w.write(&batch).and_then(|_| w.flush()).map_err(parquet_error(data))
+        let batch = RecordBatch::try_new(schema.clone(), arrays)
+            .map_err(|e| Error::Numerical(format!("cannot write the Parquet file {}: its row group: {e}", data.display())))?;
+        w.write(&batch).and_then(|_| w.flush()).map_err(write_error(data))
     };
     let (mut h, mut n, mut rows, mut line) = (FNV_OFFSET, 0usize, 0usize, String::new());
     let mut seen = vec![false; columns.len()];
@@ -394,7 +444,7 @@ fn convert<W: Write + Send>(
     if rows > 0 {
         flush(&mut bufs, &mut w)?;
     }
-    Ok((n, h, w.into_inner().map_err(parquet_error(data))?))
+    Ok((n, h, w.into_inner().map_err(write_error(data))?))
 }
 
 /// The manifest stored in the Parquet file `data` (its key-value metadata under

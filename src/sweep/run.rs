@@ -5,7 +5,7 @@
 //! count or the backend's chunking).
 
 use super::dataset::{channel_columns, has_orbit, ChannelFeatures, Record};
-use super::spec::{Params, Sweep};
+use super::spec::{BasisSetting, Params, Sweep};
 use crate::error::{Error, Result};
 use crate::gpu::ensemble::{advance_gpu, GpuOptions, GpuReal};
 use crate::gpu::GpuContext;
@@ -93,11 +93,65 @@ pub fn truncation(sweep: &Sweep) -> Truncation {
 /// The reduced basis of the sweep's model at `speed` [rad/s] and `gravity_scale` [-] (the AMB
 /// operating point).
 pub fn basis_at(sweep: &Sweep, speed: f64, gravity_scale: f64) -> Result<Basis> {
+    build(&rotor_at(sweep, speed, gravity_scale)?, sweep.spec.run.steps_per_rev, truncation(sweep))
+}
+
+/// The sweep's model at `speed` [rad/s] with its gravity scaled by `gravity_scale` [-].
+fn rotor_at(sweep: &Sweep, speed: f64, gravity_scale: f64) -> Result<crate::model::Rotor> {
     let mut spec = sweep.rotor.spec.clone();
     spec.speed = speed;
     spec.gravity *= gravity_scale;
-    let rotor = crate::model::Rotor::new(spec)?;
-    build(&rotor, sweep.spec.run.steps_per_rev, truncation(sweep))
+    crate::model::Rotor::new(spec)
+}
+
+/// Whether the model's AMBs hold its static load at `speed` and `gravity_scale` (the
+/// equilibrium every basis is linearized at); its error where not.
+fn equilibrium_at(sweep: &Sweep, speed: f64, gravity_scale: f64) -> Result<()> {
+    let rotor = rotor_at(sweep, speed, gravity_scale)?;
+    crate::model::statics::equilibrium(&rotor, &crate::model::assembly::Assembly::new(&rotor)).map(|_| ())
+}
+
+/// The largest gravity scale below `above` whose static load the model's AMBs hold at `speed`,
+/// rounded down to 3 significant digits, as text (None: not even 0). Found by bisection: the
+/// static currents grow with the scale (in proportion), so the scales that hold form an interval
+/// from 0.
+fn largest_gravity_scale(sweep: &Sweep, speed: f64, above: f64) -> Option<String> {
+    equilibrium_at(sweep, speed, 0.0).ok()?;
+    let (mut lo, mut hi) = (0.0f64, above);
+    // 14 halvings: within 1/16384 of `above`, enough for the 3 digits shown.
+    for _ in 0..14 {
+        let mid = 0.5 * (lo + hi);
+        if equilibrium_at(sweep, speed, mid).is_ok() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    if lo <= 0.0 {
+        return Some("0".into());
+    }
+    let digits = 2 - lo.log10().floor() as i32;
+    let p = 10f64.powi(-digits);
+    Some(format!("{:.*}", digits.max(0) as usize, (lo / p).floor() * p))
+}
+
+/// A refusal of a basis setting in terms of the sweep file. Where the gravity scale is swept and
+/// the model at that scale is refused (a gravity above the model's limit) or its AMBs do not hold
+/// the static load (an AMB saturated), the gravity scale's JSON path is named, with the largest
+/// scale that holds; otherwise as [`sweep_field`] names it.
+fn setting_refusal(sweep: &Sweep, s: &BasisSetting, e: Error) -> Error {
+    let Some(at) = &s.gravity_at else { return sweep_field(sweep, e, &s.speed_at, s.speed) };
+    let (speed, g) = (s.speed, s.gravity_scale);
+    let why = match rotor_at(sweep, speed, g) {
+        Err(model) => format!("the model's gravity {} m/s^2 times it is refused: {model}", sweep.rotor.spec.gravity),
+        Ok(_) => match equilibrium_at(sweep, speed, g) {
+            Ok(()) => return sweep_field(sweep, e, &s.speed_at, speed),
+            Err(Error::Invalid { field, value, allowed }) => format!("the static load saturates AMB {field}: {value}: {allowed}"),
+            Err(other) => format!("the AMBs do not hold the static load: {other}"),
+        },
+    };
+    let most = largest_gravity_scale(sweep, speed, g).map(|x| format!("; at most {x} holds at this speed")).unwrap_or_default();
+    Error::invalid(at.as_str(), g, format!("{why} (at {speed} rad/s, {}){most}", s.speed_at))
 }
 
 /// A basis refusal in terms of the sweep file: the CLI flags the reduced model names become the
@@ -252,15 +306,29 @@ impl<'a> Runner<'a> {
         Runner { sweep, precision, engine, bases: HashMap::new() }
     }
 
-    /// Check, before any point runs, that the sweep's settings hold at every point: the basis at
-    /// the lowest speed (the one needing the most steps per revolution) is built and kept. A
-    /// refusal names the sweep file's JSON path (`run.modes`, `run.cutoff_hz`,
-    /// `run.steps_per_rev`) and the speed's.
+    /// Check, before any point runs, that the sweep's settings hold at every point: the basis of
+    /// every setting [`Sweep::basis_settings`] lists (every speed and gravity scale of a grid,
+    /// in each combination; a sample's extremes) is built, in parallel, and the first
+    /// [`MAX_BASES`] of them kept for the run. A refusal names the sweep file's JSON path
+    /// (`grid.gravity_scale[j]`, `sample.params.gravity_scale`, `run.modes`, `run.cutoff_hz`,
+    /// `run.steps_per_rev`) and the speed's; the first refused setting in the points' order is
+    /// reported.
     pub fn precheck(&mut self) -> Result<()> {
-        let (speed, at) = self.sweep.lowest_speed();
-        let g = self.sweep.lowest_gravity_scale();
-        let b = basis_at(self.sweep, speed, g).map_err(|e| sweep_field(self.sweep, e, &at, speed))?;
-        self.bases.insert((speed.to_bits(), g.to_bits()), Arc::new(b));
+        let sweep = self.sweep;
+        let settings = sweep.basis_settings();
+        let built: Vec<Result<Option<(BasisKey, Basis)>>> = settings
+            .par_iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let b = basis_at(sweep, s.speed, s.gravity_scale)?;
+                Ok((i < MAX_BASES).then(|| ((s.speed.to_bits(), s.gravity_scale.to_bits()), b)))
+            })
+            .collect();
+        for (b, s) in built.into_iter().zip(&settings) {
+            if let Some((key, basis)) = b.map_err(|e| setting_refusal(sweep, s, e))? {
+                self.bases.insert(key, Arc::new(basis));
+            }
+        }
         Ok(())
     }
 

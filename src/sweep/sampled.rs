@@ -128,6 +128,18 @@ pub fn snap(dist: &Distribution, v: f64, step: f64, geometric: bool) -> f64 {
     }
 }
 
+/// The lowest and the highest value a draw of `dist` can take once snapped ([`snap`]), one value
+/// where they are the same.
+fn extremes(dist: &Distribution, step: f64, geometric: bool) -> Vec<f64> {
+    let (lo, hi) = dist.bounds();
+    let (a, b) = (snap(dist, lo, step, geometric), snap(dist, hi, step, geometric));
+    if a == b {
+        vec![a]
+    } else {
+        vec![a, b]
+    }
+}
+
 /// A parameter's distribution and its dimension in the design.
 #[derive(Debug, Clone)]
 struct Dim {
@@ -394,6 +406,25 @@ impl Sampled {
     /// The range of the sampled gravity scale [-] (None: 1).
     pub fn gravity_range(&self) -> Option<(f64, f64)> {
         self.gravity.as_ref().map(|d| d.dist.bounds())
+    }
+
+    /// The speeds a run's bases are checked at before the first point [rad/s] (None: the
+    /// model's speed): every value of a `choice` (each is run as given), else the lowest and the
+    /// highest value of the geometric grid continuous draws snap to.
+    pub fn speed_checks(&self) -> Option<Vec<f64>> {
+        self.speed.as_ref().map(|d| match &d.dist {
+            super::sample::Distribution::Choice(v) => v.clone(),
+            dist => extremes(dist, self.basis_step, true),
+        })
+    }
+
+    /// The gravity scales a run's bases are checked at before the first point [-] (None: 1):
+    /// the lowest and the highest value a draw can take (snapped to the grid of
+    /// `sample.basis_step`). The extremes suffice: the static load is proportional to the scale,
+    /// and so are the journal reactions and the static currents the AMBs need to carry it, so a
+    /// scale that saturates no AMB at the highest value saturates none below it.
+    pub fn gravity_checks(&self) -> Option<Vec<f64>> {
+        self.gravity.as_ref().map(|d| extremes(&d.dist, self.basis_step, false))
     }
 
     /// Number of samples.

@@ -467,6 +467,20 @@ fn grid_axes(rotor: &Rotor, g: &GridSpec) -> Result<Axes> {
     Ok(axes)
 }
 
+/// A setting a reduced basis is built for, with the JSON paths of the sweep file that set it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BasisSetting {
+    /// Shaft speed [rad/s].
+    pub speed: f64,
+    /// Its JSON path (`grid.speed_rad_s[i]`, `sample.params.speed_rad_s`, or the model's `speed`).
+    pub speed_at: String,
+    /// Gravity scale [-].
+    pub gravity_scale: f64,
+    /// Its JSON path (`grid.gravity_scale[j]`, `sample.params.gravity_scale`); None: the model's
+    /// own gravity (scale 1, not swept).
+    pub gravity_at: Option<String>,
+}
+
 impl Sweep {
     /// Read, parse and validate a sweep file.
     pub fn from_file(path: &Path) -> Result<Self> {
@@ -582,32 +596,50 @@ impl Sweep {
         }
     }
 
-    /// The lowest speed any point may run at [rad/s], with the JSON path that sets it: the one
-    /// that needs the most steps per revolution (the step resolves the same fastest mode at every
-    /// speed), so the basis there is the one to check before a run.
-    pub fn lowest_speed(&self) -> (f64, String) {
-        match &self.design {
+    /// The (speed, gravity scale) settings whose reduced bases are built before the first point
+    /// ([`crate::sweep::run::Runner::precheck`]), each with the JSON paths that set it, in the
+    /// order the points meet them. A grid: every pair of its speeds and gravity scales (each is
+    /// some point's basis). A sample: the extremes of each distribution (every value of a speed
+    /// `choice`); the lowest speed needs the most steps per revolution (the step resolves the same
+    /// fastest mode at every speed) and the highest gravity scale the largest static currents.
+    pub fn basis_settings(&self) -> Vec<BasisSetting> {
+        // (value, JSON path) of each speed and each gravity scale.
+        type Values<P> = Vec<(f64, P)>;
+        let (speeds, gravities): (Values<String>, Values<Option<String>>) = match &self.design {
             Design::Grid(a) => {
-                let (i, &v) = a.speed_rad_s.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1)).expect("an axis has a value");
-                if self.spec.grid.as_ref().is_some_and(|g| g.speed_rad_s.is_some()) {
-                    (v, format!("grid.speed_rad_s[{i}]"))
-                } else {
-                    (v, "speed".into())
-                }
+                let g = self.spec.grid.as_ref();
+                let swept = g.is_some_and(|g| g.speed_rad_s.is_some());
+                let at = |i: usize| if swept { format!("grid.speed_rad_s[{i}]") } else { "speed".to_string() };
+                let speeds = a.speed_rad_s.iter().enumerate().map(|(i, &v)| (v, at(i))).collect();
+                let scaled = g.is_some_and(|g| g.gravity_scale.is_some());
+                let gravities =
+                    a.gravity_scale.iter().enumerate().map(|(j, &v)| (v, scaled.then(|| format!("grid.gravity_scale[{j}]")))).collect();
+                (speeds, gravities)
             }
-            Design::Sample(s) => match s.speed_range() {
-                Some((lo, _)) => (lo, "sample.params.speed_rad_s".into()),
-                None => (self.rotor.spec.speed, "speed".into()),
-            },
+            Design::Sample(s) => {
+                let speeds = match s.speed_checks() {
+                    Some(v) => v.into_iter().map(|x| (x, "sample.params.speed_rad_s".to_string())).collect(),
+                    None => vec![(self.rotor.spec.speed, "speed".to_string())],
+                };
+                let gravities = match s.gravity_checks() {
+                    Some(v) => v.into_iter().map(|x| (x, Some("sample.params.gravity_scale".to_string()))).collect(),
+                    None => vec![(1.0, None)],
+                };
+                (speeds, gravities)
+            }
+        };
+        let mut out = Vec::with_capacity(speeds.len() * gravities.len());
+        for (gravity_scale, gravity_at) in &gravities {
+            for (speed, speed_at) in &speeds {
+                out.push(BasisSetting {
+                    speed: *speed,
+                    speed_at: speed_at.clone(),
+                    gravity_scale: *gravity_scale,
+                    gravity_at: gravity_at.clone(),
+                });
+            }
         }
-    }
-
-    /// The lowest gravity scale any point may run at [-] (the precheck's basis).
-    pub fn lowest_gravity_scale(&self) -> f64 {
-        match &self.design {
-            Design::Grid(a) => a.gravity_scale.iter().copied().fold(f64::INFINITY, f64::min),
-            Design::Sample(s) => s.gravity_range().map(|r| r.0).unwrap_or(1.0),
-        }
+        out
     }
 
     /// True when the sweep has no point (never: every axis has a value, a sample at least one).

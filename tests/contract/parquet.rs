@@ -1,1 +1,194 @@
-//! placeholder
+//! `--format parquet` for every design (issue 38, defects 7 and 16): a crack-free model (cracks
+//! removed by the sweep's overrides, or a model file with an empty crack list), a one-crack
+//! model, sensors with and without `clean_columns`, each Parquet file equal to the JSON Lines
+//! file of the same run value for value (f64 bit for bit); and a write failure (a file size
+//! limit: `EFBIG`) reported as a write error naming the output, not as a parse error, with the
+//! partial file kept for `--resume`.
+
+use super::*;
+use ::parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use arrow_array::{Array, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, Int64Array, RecordBatch, StringArray};
+use serde_json::value::RawValue;
+use std::collections::HashMap;
+
+/// Two points of `model` (a model file name, or `default`) with `extra` merged into the sweep:
+/// short transients, 8-sample orbits, the second point diverged (eccentricity 0.1 m: null
+/// features).
+fn sweep(model: &str, extra: Value) -> Value {
+    let mut s = json!({
+        "name": "pq",
+        "model": model,
+        "run": {"steps_per_rev": 256, "tolerance": 1e-3, "min_revs": 2, "max_revs": 4, "record_revs": 1, "orbit_points": 8},
+        "grid": {"eccentricity_m": [[1e-5, 0.1], [1e-5]]}
+    });
+    for (k, v) in extra.as_object().unwrap() {
+        s[k] = v.clone();
+    }
+    s
+}
+
+/// The shipped model `name` (sweeps/NAME.json) with its cracks cut to the first `n`.
+fn model_with_cracks(dir: &Path, name: &str, n: usize) -> String {
+    let mut m = json_of(&crate::common::repo_dir().join("sweeps").join(format!("{name}.json")));
+    let cracks: Vec<Value> = m["cracks"].as_array().unwrap().iter().take(n).cloned().collect();
+    m["cracks"] = Value::Array(cracks);
+    let file = format!("{name}-{n}-cracks.json");
+    write(dir, &file, &m);
+    file
+}
+
+/// Every record batch of a Parquet file, and its row groups.
+fn batches(p: &Path) -> (Vec<RecordBatch>, usize) {
+    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(p).unwrap()).unwrap();
+    let groups = b.metadata().num_row_groups();
+    (b.build().unwrap().map(|x| x.unwrap()).collect(), groups)
+}
+
+/// Row `r` of the batches: (batch, row in it).
+fn locate(batches: &[RecordBatch], mut r: usize) -> (&RecordBatch, usize) {
+    for b in batches {
+        if r < b.num_rows() {
+            return (b, r);
+        }
+        r -= b.num_rows();
+    }
+    panic!("row out of range");
+}
+
+/// One JSON value (`raw`, as written) against row `i` of `a`, by the column's kind (the approach
+/// of tests/parquet.rs: floats compared bit for bit with the JSON text parsed exactly).
+fn same_value(kind: &str, raw: &str, a: &dyn Array, i: usize) -> std::result::Result<(), String> {
+    if raw == "null" || a.is_null(i) {
+        return if raw == "null" && a.is_null(i) { Ok(()) } else { Err(format!("{raw} in JSON, null = {} in Parquet", a.is_null(i))) };
+    }
+    let scalar = |kind: &str, raw: &str, a: &dyn Array, i: usize| -> bool {
+        match kind {
+            "int" => a.as_any().downcast_ref::<Int64Array>().unwrap().value(i) == raw.parse::<i64>().unwrap(),
+            "float" => a.as_any().downcast_ref::<Float64Array>().unwrap().value(i).to_bits() == raw.parse::<f64>().unwrap().to_bits(),
+            "float32" => a.as_any().downcast_ref::<Float32Array>().unwrap().value(i).to_bits() == raw.parse::<f32>().unwrap().to_bits(),
+            "bool" => a.as_any().downcast_ref::<BooleanArray>().unwrap().value(i) == (raw == "true"),
+            "string" => a.as_any().downcast_ref::<StringArray>().unwrap().value(i) == serde_json::from_str::<String>(raw).unwrap(),
+            other => panic!("kind {other}"),
+        }
+    };
+    match kind.strip_prefix("list<") {
+        Some(rest) => {
+            let inner = rest.split_once('>').unwrap().0;
+            let v = a.as_any().downcast_ref::<FixedSizeListArray>().unwrap().value(i);
+            let items: Vec<&RawValue> = serde_json::from_str(raw).unwrap();
+            if items.len() != v.len() {
+                return Err(format!("{} items in JSON, {} in Parquet", items.len(), v.len()));
+            }
+            match items.iter().enumerate().find(|(k, item)| !scalar(inner, item.get(), v.as_ref(), *k)) {
+                Some((k, item)) => Err(format!("[{k}]: JSON {} differs", item.get())),
+                None => Ok(()),
+            }
+        }
+        None if scalar(kind, raw, a, i) => Ok(()),
+        None => Err(format!("JSON {raw} differs")),
+    }
+}
+
+/// Run `s` to JSON Lines and to Parquet in `dir`; the Parquet file holds the JSON Lines records
+/// value for value, every column of the manifest (named `tag` in failures). Returns the columns.
+fn same_as_json_lines(dir: &Path, tag: &str, s: &Value) -> Vec<Value> {
+    write(dir, &format!("{tag}.json"), s);
+    let sweep = format!("{tag}.json");
+    let (jl, pq) = (format!("{tag}.jsonl"), format!("{tag}.parquet"));
+    ok(dir, &["run", &sweep, "--out", &jl, "-q", "--chunk-points", "1"]);
+    // The manifest keeps the data file's extension (`NAME.jsonl.manifest.json`), or has the
+    // older name without it.
+    let manifest = [format!("{jl}.manifest.json"), format!("{tag}.manifest.json")].map(|n| dir.join(n));
+    let manifest = manifest.iter().find(|p| p.exists()).expect("a manifest");
+    let columns = json_of(manifest)["columns"].as_array().unwrap().clone();
+    let o = run_in(dir, &["run", &sweep, "--out", &pq, "-q", "--chunk-points", "1"], &[]);
+    assert!(o.status.success(), "{tag}: --format parquet: {}", String::from_utf8_lossy(&o.stderr));
+    let (b, groups) = batches(&dir.join(&pq));
+    assert_eq!(groups, 2, "{tag}: one row group per chunk");
+    assert_eq!(b.iter().map(|b| b.num_rows()).sum::<usize>(), 2, "{tag}");
+    let text = std::fs::read_to_string(dir.join(&jl)).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 2, "{tag}");
+    for (r, line) in lines.iter().enumerate() {
+        let fields: HashMap<String, &RawValue> = serde_json::from_str(line).unwrap();
+        assert_eq!(fields.len(), columns.len(), "{tag}");
+        let (batch, i) = locate(&b, r);
+        assert_eq!(batch.num_columns(), columns.len(), "{tag}");
+        for c in &columns {
+            let (name, kind) = (c["name"].as_str().unwrap(), c["type"].as_str().unwrap());
+            let col = batch.column_by_name(name).unwrap_or_else(|| panic!("{tag}: no column {name}"));
+            assert_eq!(col.len(), batch.num_rows(), "{tag}: {name} has every row");
+            same_value(kind, fields[name].get(), col.as_ref(), i).unwrap_or_else(|e| panic!("{tag}: record {r}, {name}: {e}"));
+        }
+    }
+    let names: Vec<&str> = columns.iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert!(names.contains(&"crack_present") && names.contains(&"node_y_orbit"), "{tag}");
+    columns
+}
+
+/// Defect 7: a crack-free model (`"overrides": {"cracks": null}`, or a model file with no
+/// cracks) computed every point, then failed to write its Parquet file (exit 2, unequal column
+/// lengths) and left a partial file that could never be finished; so did no other design.
+#[test]
+fn every_design_writes_parquet_equal_to_its_json_lines() {
+    let d = scratch("parquet-designs");
+    let kind = |cols: &[Value], name: &str| cols.iter().find(|c| c["name"] == name).unwrap()["type"].clone();
+    // Cracks removed by the sweep's overrides (a JSON merge patch: null removes the key).
+    let cols = same_as_json_lines(&d, "free", &sweep("default", json!({"overrides": {"cracks": null}})));
+    assert_eq!(kind(&cols, "crack_present"), "list<bool>[0]");
+    assert_eq!(kind(&cols, "crack_depth_m"), "list<float>[0]");
+    // A model file with an empty crack list (the free rig), with sensors and their clean columns.
+    let free = model_with_cracks(&d, "free_rig", 0);
+    let cols = same_as_json_lines(&d, "free-file", &sweep(&free, json!({"sensors": {"clean_columns": true}})));
+    assert!(cols.iter().any(|c| c["name"] == "clean_node_y_amp"), "clean columns asked for");
+    // One crack, with sensors (measured values only).
+    let one = model_with_cracks(&d, "default_rig", 1);
+    let cols = same_as_json_lines(&d, "one", &sweep(&one, json!({"sensors": {}})));
+    assert_eq!(kind(&cols, "crack_present"), "list<bool>[1]");
+    // The default rig's two cracks, clean.
+    same_as_json_lines(&d, "two", &sweep("default", json!({})));
+    let left: Vec<String> = names(&d).into_iter().filter(|n| n.starts_with('.')).collect();
+    assert!(left.is_empty(), "no partial, journal, lock or temporary left: {left:?}");
+}
+
+/// Run `args` in `dir` under a file size limit of `blocks` (SIGXFSZ ignored, so a write past
+/// the limit fails with EFBIG as on a full disk, and the process goes on to report it).
+fn run_limited(dir: &Path, blocks: u64, args: &[&str]) -> Output {
+    let bin = crate::common::rotorsweep_bin();
+    let script = format!("trap '' XFSZ; ulimit -f {blocks} && exec \"$0\" \"$@\"");
+    Command::new("sh").current_dir(dir).arg("-c").arg(script).arg(bin).args(args).output().unwrap()
+}
+
+/// Defect 16: a write failure of the Parquet file (a full disk; here a file size limit) was
+/// reported as "cannot parse … Parquet", an input error about reading.
+#[test]
+fn a_failed_parquet_write_is_a_write_error_naming_the_output() {
+    let d = scratch("parquet-efbig");
+    let mut s = fast();
+    s["grid"] = json!({"psi_deg": [0.0, 90.0]});
+    write(&d, "s.json", &s);
+    ok(&d, &["run", "s.json", "--out", "whole.jsonl", "-q"]);
+    ok(&d, &["run", "s.json", "--out", "whole.parquet", "-q"]);
+    let (partial, pq) =
+        (std::fs::metadata(d.join("whole.jsonl")).unwrap().len(), std::fs::metadata(d.join("whole.parquet")).unwrap().len());
+    // A limit above the partial file (the JSON Lines records) and below the Parquet file, in
+    // 512-byte blocks (dash) or 1024-byte ones (bash).
+    let blocks = partial / 512 + 1;
+    assert!(2 * 512 * blocks < pq, "the window: partial {partial} B, Parquet {pq} B");
+    let before = names(&d);
+    let o = run_limited(&d, blocks, &["run", "s.json", "--out", "o.parquet", "-q"]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(!err.contains("cannot parse"), "a write failure is not a parse error: {err}");
+    assert!(err.contains("o.parquet") && err.contains("cannot write"), "names the output and says it could not be written: {err}");
+    assert!(err.contains("File too large") || err.contains("os error 27"), "the cause: {err}");
+    // The exit code of every other failed write (the JSON Lines partial file past the limit).
+    let jl = run_limited(&d, 1, &["run", "s.json", "--out", "o.jsonl", "-q"]);
+    assert_eq!(o.status.code(), jl.status.code(), "{err} / {}", String::from_utf8_lossy(&jl.stderr));
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let new: Vec<String> = names(&d).difference(&before).cloned().collect();
+    assert!(!new.iter().any(|n| n == "o.parquet" || n.contains("manifest") || n.contains(".tmp-")), "no output, no temporary: {new:?}");
+    assert!(new.contains(&".o.parquet.partial".to_string()), "the computed records are kept: {new:?}");
+    // With room again, --resume finishes it: the file one uninterrupted run writes.
+    ok(&d, &["run", "s.json", "--out", "o.parquet", "-q", "--resume"]);
+    assert_eq!(std::fs::read(d.join("o.parquet")).unwrap(), std::fs::read(d.join("whole.parquet")).unwrap());
+}
