@@ -2,8 +2,9 @@
 //! 180°, 270°, a summary JSON, a terminal table of the harmonic amplitudes, and pictures (orbits of
 //! D2, spectra of horizontal, vertical, axial and torsional motion, axial and torsional time
 //! histories) as PNG and SVG. Cases run in parallel on the available cores. The output folder is
-//! checked before computing and written through [`super::output::StagedDir`]: complete or not at
-//! all. A flagged case (diverged, touchdown, not steady) is written with its status and makes the
+//! checked before computing (never a symbolic link, never a folder holding the `--model` file)
+//! and written through [`super::output::StagedDir`]: complete or not at all, its errors naming
+//! `--out`. A flagged case (diverged, touchdown, not steady) is written with its status and makes the
 //! exit code 3.
 
 use super::output::StagedDir;
@@ -24,7 +25,8 @@ pub const PAPER_PSI: [f64; 4] = [0.0, 90.0, 180.0, 270.0];
 #[derive(Debug, Args)]
 pub struct PaperArgs {
     /// Output folder: created, or replaced as a whole with `--force` (a non-empty folder is
-    /// refused without it). Written complete or not at all.
+    /// refused without it; a symbolic link, or a folder holding the --model file, always).
+    /// Written complete or not at all.
     #[arg(long, default_value = "out/paper")]
     pub out: PathBuf,
     /// Replace a non-empty `--out` folder.
@@ -202,8 +204,10 @@ pub fn run(a: &PaperArgs) -> Result<()> {
         ));
     }
     let rotors: Vec<Rotor> = PAPER_PSI.iter().map(|&p| configure(&base, Some(p), None)).collect::<Result<_>>()?;
-    // The target is checked (and the staging folder made) before the minutes of computation.
-    let out = StagedDir::prepare("--out", &a.out, a.force)?;
+    // The target is checked against what it would replace and against the model (never deleted,
+    // even with --force), and the staging folder made, before the minutes of computation.
+    let inputs: Vec<(&str, &Path)> = a.model.iter().map(|m| ("--model", m.as_path())).collect();
+    let out = StagedDir::prepare("--out", &a.out, a.force, &inputs)?;
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(rotors.len());
     let mut results: Vec<Option<Result<(CaseReport, SteadyRun)>>> = (0..rotors.len()).map(|_| None).collect();
     std::thread::scope(|s| {
@@ -232,20 +236,18 @@ pub fn run(a: &PaperArgs) -> Result<()> {
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Numerical(e.to_string()))?;
     let text: String = reports.iter().map(render_case).collect::<Vec<_>>().join("\n") + "\n" + &table(&reports);
-    let dir = out.path();
-    let p = dir.join("summary.json");
-    std::fs::write(&p, &json).map_err(Error::io(&p))?;
-    let p = dir.join("table.txt");
-    std::fs::write(&p, &text).map_err(Error::io(&p))?;
+    // Every write error names `--out` and the user's path, not the hidden staging folder; on any
+    // error the staging folder is removed (its drop) and the old target stays as it was.
+    out.write("summary.json", json.as_bytes())?;
+    out.write("table.txt", text.as_bytes())?;
     // A diverged case has no record: no time series and no pictures of it (its status is in the
     // summary and the table).
     let valid: Vec<(CaseReport, SteadyRun)> = runs.into_iter().filter(|(c, _)| c.status != RunStatus::Diverged).collect();
     for (c, r) in &valid {
-        let p = dir.join(format!("timeseries_psi{:03.0}.csv", c.psi_deg.unwrap_or(0.0)));
-        std::fs::write(&p, timeseries_csv(&base, r)).map_err(Error::io(&p))?;
+        out.write(&format!("timeseries_psi{:03.0}.csv", c.psi_deg.unwrap_or(0.0)), timeseries_csv(&base, r).as_bytes())?;
     }
     if !a.no_plots && !valid.is_empty() {
-        plots(dir, &base, &valid)?;
+        plots(out.path(), &base, &valid).map_err(|e| out.named(e))?;
     }
     out.commit()?;
     super::print_stdout(&format!("{text}\nwrote {}\n", a.out.display()))?;
