@@ -137,13 +137,15 @@ fn paper_writes_summary_table_and_pictures() {
     let dir = std::env::temp_dir().join(format!("rotorsweep-paper-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     // An earlier output (with its marker) is replaced as a whole, and a staging folder left by a
-    // killed run (PID 999999999 does not exist) is cleaned up.
+    // killed run (PID 999999999 does not exist; it holds the marker, as every staging folder
+    // does) is cleaned up.
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join(".rotorsweep-output"), "").unwrap();
     std::fs::write(dir.join("stale.csv"), "old").unwrap();
     let name = dir.file_name().unwrap().to_string_lossy().into_owned();
     let stale = dir.with_file_name(format!(".{name}.partial-999999999"));
     std::fs::create_dir_all(&stale).unwrap();
+    std::fs::write(stale.join(".rotorsweep-output"), "").unwrap();
     let out = bin().args(["paper", "--steps-per-rev", "64", "--max-revs", "3", "--record-revs", "1", "--out"]).arg(&dir).output().unwrap();
     assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("status not_steady"));

@@ -35,7 +35,8 @@ pub struct StagedDir {
     force: bool,
     inputs: Vec<(String, PathBuf)>,
     stage: PathBuf,
-    committed: bool,
+    /// True while the staging folder is ours and not yet renamed into place (removed on drop).
+    staged: bool,
 }
 
 /// Whether process `pid` is alive (Linux: /proc; elsewhere assume it is, and keep its folder).
@@ -127,8 +128,7 @@ impl StagedDir {
             name,
             force,
             inputs: inputs.iter().map(|(f, p)| (f.to_string(), p.to_path_buf())).collect(),
-            // Not staged yet: nothing of ours to remove if a check below refuses.
-            committed: true,
+            staged: false,
         };
         dir.check_target()?;
         let stale = dir.stale_folders()?;
@@ -137,7 +137,7 @@ impl StagedDir {
             let _ = std::fs::remove_dir_all(s);
         }
         std::fs::create_dir(&dir.stage).map_err(|e| bad(format!("cannot create its staging folder beside it: {e}")))?;
-        dir.committed = false;
+        dir.staged = true;
         let marker = dir.stage.join(MARKER);
         std::fs::write(&marker, "written by rotorsweep; the next run into this folder replaces it as a whole\n")
             .map_err(|e| bad(format!("cannot write {MARKER}: {e}")))?;
@@ -187,7 +187,7 @@ impl StagedDir {
         } else {
             std::fs::rename(&self.stage, &self.target).map_err(|e| bad("move the new folder into place", e))?;
         }
-        self.committed = true;
+        self.staged = false;
         Ok(())
     }
 
@@ -246,17 +246,17 @@ impl StagedDir {
         }
         let ids: Vec<Identity> = self.inputs.iter().map(|(f, p)| identity(f, p)).collect();
         let canon = std::fs::canonicalize(root).map_err(|e| self.refuse(format!("{what} cannot be resolved: {e}")))?;
-        let refuse = |i: &Identity| {
+        let refuse = |i: &Identity, link: Option<&Path>| {
+            let link = link.map(|l| format!(" (a hard link to it: {})", l.display())).unwrap_or_default();
             self.refuse(format!(
-                "{what} ({}) holds the input {} ({}), which replacing it would delete: move the input out of it or name another folder (--force never deletes an input)",
-                root.display(),
+                "{what} holds the input {} ({}){link}, which replacing it would delete: move the input out of it or name another folder (--force never deletes an input)",
                 i.given.display(),
                 i.flag
             ))
         };
         for i in &ids {
             if [&i.named, &i.resolved].iter().any(|p| p.as_ref().is_some_and(|p| p.starts_with(&canon))) {
-                return Err(refuse(i));
+                return Err(refuse(i, None));
             }
         }
         let mut stack = vec![root.to_path_buf()];
@@ -268,7 +268,7 @@ impl StagedDir {
                 let m = std::fs::symlink_metadata(e.path())
                     .map_err(|x| self.refuse(format!("{} cannot be inspected: {x}", e.path().display())))?;
                 if let Some(i) = ids.iter().find(|i| i.id == Some((m.dev(), m.ino()))) {
-                    return Err(refuse(i));
+                    return Err(refuse(i, Some(&e.path())));
                 }
                 if m.is_dir() {
                     stack.push(e.path());
@@ -294,7 +294,7 @@ impl StagedDir {
             let real = e.file_type().map(|t| t.is_dir()).unwrap_or(false);
             let marked = std::fs::symlink_metadata(e.path().join(MARKER)).map(|m| m.is_file()).unwrap_or(false);
             if real && marked && (mine || !alive(pid)) {
-                self.holds_no_input(&e.path(), "a stale staging folder a killed run left")?;
+                self.holds_no_input(&e.path(), &format!("the stale staging folder {} a killed run left", e.path().display()))?;
                 stale.push(e.path());
             } else if mine {
                 return Err(self.refuse(format!(
@@ -326,7 +326,7 @@ fn check_parent(parent: &Path) -> std::result::Result<(), String> {
 
 impl Drop for StagedDir {
     fn drop(&mut self) {
-        if !self.committed {
+        if self.staged {
             let _ = std::fs::remove_dir_all(&self.stage);
         }
     }
