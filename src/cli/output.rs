@@ -249,7 +249,7 @@ impl StagedDir {
         let refuse = |i: &Identity, link: Option<&Path>| {
             let link = link.map(|l| format!(" (a hard link to it: {})", l.display())).unwrap_or_default();
             self.refuse(format!(
-                "{what} holds the input {} ({}){link}, which replacing it would delete: move the input out of it or name another folder (--force never deletes an input)",
+                "{what} holds the input {} ({}){link}, which would be deleted with it: move the input out of it or name another folder (--force never deletes an input)",
                 i.given.display(),
                 i.flag
             ))

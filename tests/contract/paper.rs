@@ -76,7 +76,7 @@ fn paper_never_deletes_its_model_inside_the_output_folder() {
             args.push("--force");
         }
         let err = refused(&d, &paper(&args), "`--out`");
-        assert!(err.contains(model) && err.contains("--model") && err.contains("would delete"), "{args:?}: {err}");
+        assert!(err.contains(model) && err.contains("--model") && err.contains("would be deleted"), "{args:?}: {err}");
         assert_eq!(tree(&d), before, "{args:?}: nothing written or deleted");
     }
     assert!(stale.join("model.json").is_file());
