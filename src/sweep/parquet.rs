@@ -583,7 +583,7 @@ pub fn merge_files(shards: &[Source], m: &Manifest, out: &Path) -> Result<String
     let schema = schema(&m.columns)?;
     let props = properties(manifest_text(m)?);
     write_atomic_parquet(out, |f| {
-        let mut w = ArrowWriter::try_new(std::io::BufWriter::new(f), schema.clone(), Some(props)).map_err(parquet_error(out))?;
+        let mut w = ArrowWriter::try_new(std::io::BufWriter::new(f), schema.clone(), Some(props)).map_err(write_error(out))?;
         let mut next = 0i64;
         for s in shards {
             let p = s.path;
@@ -608,12 +608,12 @@ pub fn merge_files(shards: &[Source], m: &Manifest, out: &Path) -> Result<String
                         }
                         next += 1;
                     }
-                    w.write(&batch).map_err(parquet_error(out))?;
+                    w.write(&batch).map_err(write_error(out))?;
                 }
-                w.flush().map_err(parquet_error(out))?;
+                w.flush().map_err(write_error(out))?;
             }
         }
-        let buf = w.into_inner().map_err(parquet_error(out))?;
+        let buf = w.into_inner().map_err(write_error(out))?;
         buf.into_inner().map_err(|e| Error::io(out)(e.into_error()))?.flush().map_err(Error::io(out))?;
         for s in shards {
             if super::output::hash_open(s.file, &mut std::io::sink()).map_err(Error::io(s.path))? != s.hash {

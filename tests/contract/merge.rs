@@ -115,7 +115,16 @@ fn merge_out_dash_is_standard_output() {
 fn merge_recomputes_every_header_field_and_refuses_unknown_ones() {
     let d = scratch("merge-header");
     let s = shards(&d, "jsonl");
-    let manifests = [d.join(format!("{}.manifest.json", s[0])), d.join(format!("{}.manifest.json", s[1]))];
+    // (Found under the legacy name too, so the test shows the defect on a binary of before.)
+    let named = |data: &str| {
+        let m = d.join(format!("{data}.manifest.json"));
+        if m.exists() {
+            m
+        } else {
+            d.join(data.replace(".jsonl", ".manifest.json"))
+        }
+    };
+    let manifests = [named(&s[0]), named(&s[1])];
     let good: Vec<String> = manifests.iter().map(|m| std::fs::read_to_string(m).unwrap()).collect();
     let edits: [(&str, Value); 7] = [
         ("name", json!("renamed")),
