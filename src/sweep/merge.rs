@@ -12,7 +12,9 @@
 
 use super::dataset::{flat_columns, fnv1a64, fnv_text, hash, Header, FNV_OFFSET};
 use super::journal::{record_head, Journal};
-use super::output::{hash_open, legacy_manifest_of, manifest_path, remove_manifest, write_atomic, write_atomic_with, Format, Manifest};
+use super::output::{
+    hash_open, legacy_manifest_of, legacy_manifest_path, manifest_path, remove_manifest, write_atomic, write_atomic_with, Format, Manifest,
+};
 use super::spec::Sweep;
 use super::target::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
 use crate::error::{Error, Result};
@@ -39,6 +41,10 @@ struct Given {
 }
 
 fn read_manifest(path: &Path) -> Result<Given> {
+    // A FIFO or device at a manifest's name would block or never end: regular files only.
+    if !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+        return Err(Error::invalid(path.display().to_string(), "not a regular file", "a shard's manifest must be a regular file"));
+    }
     let text = crate::model::read_bounded(path)?;
     let manifest = crate::model::parse_json(&text, &path.display().to_string())?;
     let raw = crate::model::parse_json(&text, &path.display().to_string())?;
@@ -57,9 +63,20 @@ fn manifest_of_data(p: &Path) -> Result<PathBuf> {
     })
 }
 
+/// How a manifest was found, which says which data file it must describe.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+enum Found {
+    /// Named on the command line: it says which data file it describes.
+    Given,
+    /// In a folder: it must carry its data file's manifest name (new or legacy).
+    Scanned,
+    /// Beside the data file named on the command line (this name): it must describe that file.
+    For(std::ffi::OsString),
+}
+
 /// The manifests named by `inputs`: folders (every `*.manifest.json` in them), manifests, or data
-/// files (their manifest beside them).
-fn manifests(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+/// files (their manifest beside them), each with how it was found.
+fn manifests(inputs: &[PathBuf]) -> Result<Vec<(PathBuf, Found)>> {
     let mut out = Vec::new();
     for p in inputs {
         if p.is_dir() {
@@ -69,19 +86,41 @@ fn manifests(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 .filter(|f| f.file_name().is_some_and(|n| n.to_string_lossy().ends_with(".manifest.json")))
                 .collect();
             found.sort();
-            out.extend(found);
+            out.extend(found.into_iter().map(|f| (f, Found::Scanned)));
         } else if p.to_string_lossy().ends_with(".manifest.json") {
-            out.push(p.clone());
+            out.push((p.clone(), Found::Given));
         } else {
-            out.push(manifest_of_data(p)?);
+            out.push((manifest_of_data(p)?, Found::For(p.file_name().unwrap_or_default().to_os_string())));
         }
     }
     out.sort();
-    out.dedup();
+    out.dedup_by(|a, b| a.0 == b.0);
     if out.is_empty() {
         return Err(Error::invalid("INPUTS", format!("{inputs:?}"), "no shard manifests (*.manifest.json) found"));
     }
     Ok(out)
+}
+
+/// Refuse a manifest that does not describe the data file it was found for: one beside a named
+/// data file must name that file, one found in a folder must carry its data file's name.
+fn check_found(g: &Given, found: &Found) -> Result<()> {
+    let data = g.path.with_file_name(&g.manifest.data_file);
+    let own = g.path.file_name() == manifest_path(&data).file_name()
+        || legacy_manifest_path(&data).is_some_and(|l| l.file_name() == g.path.file_name());
+    let refuse = |why: String| Error::invalid(g.path.display().to_string(), format!("data_file {}", g.manifest.data_file), why);
+    match found {
+        Found::Given => Ok(()),
+        Found::Scanned if own => Ok(()),
+        Found::Scanned => Err(refuse(format!(
+            "is not named for its data file ({}): give it by name if it is the shard's manifest",
+            manifest_path(&data).file_name().unwrap_or_default().to_string_lossy()
+        ))),
+        Found::For(name) if data.file_name() == Some(name.as_os_str()) => Ok(()),
+        Found::For(name) => Err(refuse(format!(
+            "is the manifest beside {} but describes another data file: the file named is not a finished shard",
+            name.to_string_lossy()
+        ))),
+    }
 }
 
 /// Drop, of two manifests naming one data file, the legacy-named one (a folder of an older
@@ -127,6 +166,9 @@ fn check_records_in(f: &std::fs::File, data: &Path, first: usize, end: usize) ->
     Ok((fnv_text(h), super::dataset::status_counts_of(&counts)))
 }
 
+/// Linux's `O_NONBLOCK` (the same on x86-64 and AArch64).
+const O_NONBLOCK: i32 = 0o4000;
+
 /// A shard's data file, opened once: checked, then copied, through this descriptor.
 struct Data {
     path: PathBuf,
@@ -138,7 +180,10 @@ struct Data {
 fn check_data(p: &Path, m: &Manifest) -> Result<(Data, BTreeMap<String, usize>)> {
     let path = p.with_file_name(&m.data_file);
     let bad = |why: String| Error::invalid(path.display().to_string(), &m.data_file, why);
-    let file = match std::fs::File::open(&path) {
+    // O_NONBLOCK: a FIFO at the data file's name is opened without waiting for a writer, then
+    // refused as not a regular file.
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = match std::fs::OpenOptions::new().read(true).custom_flags(O_NONBLOCK).open(&path) {
         Ok(f) if f.metadata().is_ok_and(|x| x.is_file()) => f,
         _ => return Err(bad("the shard's data file is missing (or not a regular file)".into())),
     };
@@ -277,17 +322,19 @@ fn expected(sweep: &Sweep, m: &Manifest, data: &Path) -> Result<Manifest> {
 fn check_recomputed(sweep: &Sweep, g: &Given) -> Result<()> {
     let m = &g.manifest;
     let want = serde_json::to_value(expected(sweep, m, &g.path.with_file_name(&m.data_file))?).unwrap_or_default();
-    let (Some(want), Some(got)) = (want.as_object(), g.raw.as_object()) else {
-        return Err(Error::invalid(g.path.display().to_string(), "manifest", "must be a JSON object"));
-    };
+    // Values compared as parsed (`0` and `0.0` are one number); keys as written.
+    let parsed = serde_json::to_value(m).unwrap_or_default();
     let field = g.path.display().to_string();
-    if let Some(k) = got.keys().find(|k| !want.contains_key(*k)) {
+    if let Some(k) = unknown_key(&g.raw, &parsed, "") {
         return Err(Error::invalid(
             format!("{field}: {k}"),
             "an unknown field",
             "a damaged manifest: merge reads only the fields rotorsweep writes",
         ));
     }
+    let (Some(want), Some(got)) = (want.as_object(), parsed.as_object()) else {
+        return Err(Error::invalid(g.path.display().to_string(), "manifest", "must be a JSON object"));
+    };
     if let Some((k, v)) = want.iter().find(|(k, v)| got.get(*k) != Some(v)) {
         let shown = got.get(k).map(|x| x.to_string()).unwrap_or_else(|| "missing".into());
         let shown: String = shown.chars().take(80).collect();
@@ -305,17 +352,36 @@ fn check_recomputed(sweep: &Sweep, g: &Given) -> Result<()> {
     Ok(())
 }
 
+/// The first key of `raw` (as written) that its parse `parsed` does not hold, at any depth, as a
+/// JSON path; a `null` the parse leaves out (an absent optional field) is not one.
+fn unknown_key(raw: &serde_json::Value, parsed: &serde_json::Value, at: &str) -> Option<String> {
+    use serde_json::Value;
+    match (raw, parsed) {
+        (Value::Object(r), Value::Object(p)) => r.iter().find_map(|(k, v)| {
+            let path = if at.is_empty() { k.clone() } else { format!("{at}.{k}") };
+            match p.get(k) {
+                Some(pv) => unknown_key(v, pv, &path),
+                None if v.is_null() => None,
+                None => Some(path),
+            }
+        }),
+        (Value::Array(r), Value::Array(p)) => r.iter().zip(p).enumerate().find_map(|(i, (a, b))| unknown_key(a, b, &format!("{at}[{i}]"))),
+        _ => None,
+    }
+}
+
 /// The shards of `inputs` for the output `out`, read, each checked on its own and against what
 /// its sweep and model make, all of one run, every shard once: in shard order, with the sweep.
 fn checked_shards(inputs: &[PathBuf], out: &Path, target: &Target) -> Result<(Vec<Given>, Sweep)> {
     let out_manifest = manifest_path(out);
     let mut shards: Vec<Given> = Vec::new();
-    for p in manifests(inputs)? {
+    for (p, found) in manifests(inputs)? {
         // The output's own manifest, from an earlier merge into the same folder, is not an input.
         let g = read_manifest(&p)?;
         if g.manifest.run.shard.is_none() && matches!(target, Target::File(_)) && super::target::same_file(&p, &out_manifest) {
             continue;
         }
+        check_found(&g, &found)?;
         shards.push(g);
     }
     drop_legacy_twins(&mut shards);
@@ -419,6 +485,14 @@ fn join(data: &[Data], order: &[Given], w: &mut dyn Write, changed: &mut Option<
     w.flush()
 }
 
+/// The first shard whose bytes are no longer its manifest's (or that cannot be read again).
+fn first_changed<'a>(data: &'a [Data], order: &[Given]) -> Option<&'a Data> {
+    data.iter()
+        .zip(order)
+        .find(|(d, g)| hash_open(&d.file, &mut std::io::sink()).ok().as_deref() != Some(g.manifest.data_hash.as_str()))
+        .map(|(d, _)| d)
+}
+
 /// The refusal of a shard changed after its check.
 fn changed_error(d: &Data) -> Error {
     Error::invalid(
@@ -435,12 +509,13 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     if out.to_string_lossy().ends_with(".manifest.json") {
         return Err(Error::invalid("--out", out.display(), "names a manifest: give the merged data file (NAME.jsonl)"));
     }
-    let listed = manifests(inputs)?;
-    let mut read: Vec<PathBuf> = listed.clone();
-    for p in &listed {
-        if let Ok(g) = read_manifest(p) {
+    // Everything merge reads: the inputs as named, the manifests, the data files they name.
+    let mut read: Vec<PathBuf> = inputs.iter().filter(|p| !p.is_dir()).cloned().collect();
+    for (p, _) in manifests(inputs)? {
+        if let Ok(g) = read_manifest(&p) {
             read.push(p.with_file_name(&g.manifest.data_file));
         }
+        read.push(p);
     }
     let outputs = match &target {
         Target::File(_) => {
@@ -498,14 +573,19 @@ fn install(sweep: &Sweep, m0: &Manifest, order: &[Given], data: &[Data], j: &Jou
     let r = &m0.run;
     let points = 0..r.points;
     let mut merged = super::output::manifest(sweep, m0.format, out, None, points, &r.backend, &r.adapter, r.precision, j)?;
-    remove_manifest(out)?;
+    // The old manifest goes once the new data is written and synced, just before its rename: a
+    // failure before that leaves the old output whole.
     merged.data_hash = if m0.format == Format::Parquet {
         let sources: Vec<super::parquet::Source> = data
             .iter()
             .zip(order)
             .map(|(d, g)| super::parquet::Source { path: &d.path, file: &d.file, hash: &g.manifest.data_hash })
             .collect();
-        super::parquet::merge_files(&sources, &merged, out)?
+        match super::parquet::merge_files(&sources, &merged, out, || remove_manifest(out)) {
+            Ok(h) => h,
+            // A shard changed in place may fail to decode before its hash is checked again.
+            Err(e) => return Err(first_changed(data, order).map(changed_error).unwrap_or(e)),
+        }
     } else {
         let (mut data_hash, mut changed) = (String::new(), None);
         let written = write_atomic_with(
@@ -513,7 +593,7 @@ fn install(sweep: &Sweep, m0: &Manifest, order: &[Given], data: &[Data], j: &Jou
             |w| join(data, order, w, &mut changed),
             |tmp| {
                 data_hash = super::output::file_hash(tmp)?;
-                Ok(())
+                remove_manifest(out)
             },
         );
         if let Some(k) = changed {

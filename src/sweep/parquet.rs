@@ -578,8 +578,9 @@ pub struct Source<'a> {
 /// writes, where the shards split at chunk boundaries), the schema `m.columns`', `m` stored in
 /// the file. The ids are checked again to run on from shard to shard, and each shard's bytes are
 /// hashed again after they were copied: a shard changed in place meanwhile fails the merge before
-/// the output is renamed in. Returns the FNV-1a 64 hash of the merged file's bytes.
-pub fn merge_files(shards: &[Source], m: &Manifest, out: &Path) -> Result<String> {
+/// the output is renamed in. `before_rename` runs last, the merged file written and synced but
+/// not yet in place. Returns the FNV-1a 64 hash of the merged file's bytes.
+pub fn merge_files(shards: &[Source], m: &Manifest, out: &Path, before_rename: impl FnOnce() -> Result<()>) -> Result<String> {
     let schema = schema(&m.columns)?;
     let props = properties(manifest_text(m)?);
     write_atomic_parquet(out, |f| {
@@ -624,7 +625,7 @@ pub fn merge_files(shards: &[Source], m: &Manifest, out: &Path) -> Result<String
                 ));
             }
         }
-        Ok(())
+        before_rename()
     })
 }
 

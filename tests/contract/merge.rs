@@ -175,3 +175,68 @@ fn shards_with_hidden_names_merge() {
     ok(&d, &["merge", "f", "--out", "h2.jsonl"]);
     assert_eq!(std::fs::read(d.join("h2.jsonl")).unwrap(), std::fs::read(d.join("whole.jsonl")).unwrap());
 }
+
+/// Found by the probe after the fixes: a data file named on the command line is merged only
+/// when its own manifest describes it (not a copy of another shard's), a manifest in a folder
+/// only under its data file's name, and an input named like a temporary of the output survives.
+#[test]
+fn merge_merges_the_files_it_is_given_and_never_deletes_them() {
+    let d = scratch("merge-named");
+    let s = shards(&d, "jsonl");
+    std::fs::copy(d.join(&s[1]), d.join("x.jsonl")).unwrap();
+    std::fs::write(d.join("x.jsonl"), b"{\"id\":4}\n").unwrap();
+    std::fs::copy(d.join(format!("{}.manifest.json", s[1])), d.join("x.jsonl.manifest.json")).unwrap();
+    let err = refused(&d, &["merge", &s[0], "x.jsonl", "--out", "m.jsonl"], "x.jsonl");
+    assert!(err.contains("describes another data file"), "{err}");
+    // An input named like a dead writer's temporary of the output.
+    let tmp = ".m.jsonl.tmp-999999999";
+    std::fs::copy(d.join(&s[0]), d.join(tmp)).unwrap();
+    std::fs::copy(d.join(format!("{}.manifest.json", s[0])), d.join(format!("{tmp}.manifest.json"))).unwrap();
+    refused(&d, &["merge", tmp, &s[1], "--out", "m.jsonl"], "describes another data file");
+    assert!(d.join(tmp).exists(), "an input was deleted");
+    // A folder holding a shard's manifest under another name: refused, naming it.
+    let f = d.join("f");
+    std::fs::create_dir(&f).unwrap();
+    for n in &s {
+        std::fs::copy(d.join(n), f.join(n)).unwrap();
+    }
+    std::fs::copy(d.join(format!("{}.manifest.json", s[0])), f.join(format!("{}.manifest.json", s[0]))).unwrap();
+    std::fs::copy(d.join(format!("{}.manifest.json", s[1])), f.join("other.manifest.json")).unwrap();
+    refused(&d, &["merge", "f", "--out", "m.jsonl"], "other.manifest.json");
+    assert!(!d.join("m.jsonl").exists());
+}
+
+/// Found by the probe after the fixes: a FIFO at a shard's data or manifest name is refused
+/// (exit 2), never waited on; a failed merge (a file size limit) leaves the old output and its
+/// manifest as they were; numbers equal as values (`0` and `0.0`) are one number.
+#[test]
+fn merge_refuses_fifos_keeps_the_old_output_on_failure_and_compares_values() {
+    let d = scratch("merge-fifo");
+    let s = shards(&d, "jsonl");
+    ok(&d, &["merge", &s[0], &s[1], "--out", "m.jsonl"]);
+    let before = [std::fs::read(d.join("m.jsonl")).unwrap(), std::fs::read(d.join("m.jsonl.manifest.json")).unwrap()];
+    let cmd =
+        format!("trap '' XFSZ; ulimit -f 2; exec {} merge {} {} --out m.jsonl", crate::common::rotorsweep_bin().display(), s[0], s[1]);
+    let o = Command::new("sh").current_dir(&d).args(["-c", &cmd]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!([std::fs::read(d.join("m.jsonl")).unwrap(), std::fs::read(d.join("m.jsonl.manifest.json")).unwrap()], before);
+    // Numbers rewritten as a reformatter writes them (0.0 as 0) are the same numbers.
+    let m0 = d.join(format!("{}.manifest.json", s[0]));
+    let text = std::fs::read_to_string(&m0).unwrap();
+    std::fs::write(&m0, text.replace(": 0.0,\n", ": 0,\n").replace(": 0.0\n", ": 0\n")).unwrap();
+    assert_ne!(std::fs::read_to_string(&m0).unwrap(), text, "the manifest holds a 0.0");
+    ok(&d, &["merge", &s[0], &s[1], "--out", "m2.jsonl"]);
+    // A FIFO as a shard's data file, then as its manifest.
+    let p1 = d.join(&s[1]);
+    std::fs::rename(&p1, d.join("keep")).unwrap();
+    assert!(Command::new("mkfifo").arg(&p1).status().unwrap().success());
+    let t0 = std::time::Instant::now();
+    refused(&d, &["merge", &s[0], &s[1], "--out", "m3.jsonl"], "not a regular file");
+    std::fs::remove_file(&p1).unwrap();
+    std::fs::rename(d.join("keep"), &p1).unwrap();
+    let man1 = d.join(format!("{}.manifest.json", s[1]));
+    std::fs::rename(&man1, d.join("keep")).unwrap();
+    assert!(Command::new("mkfifo").arg(&man1).status().unwrap().success());
+    refused(&d, &["merge", &d.display().to_string(), "--out", "m3.jsonl"], "regular file");
+    assert!(t0.elapsed().as_secs() < 30, "waited on a FIFO");
+}
