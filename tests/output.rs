@@ -199,12 +199,7 @@ fn a_second_run_on_the_same_output_is_refused_while_the_first_writes() {
 /// manifest matches its data (hash and record count); so does a legacy-named manifest
 /// (`NAME.manifest.json`, read for one release) that names it.
 fn consistent(dir: &Path, data: &str) -> Result<(), String> {
-    let legacy = dir.join(format!("{}.manifest.json", data.trim_end_matches(".jsonl")));
-    for m in [dir.join(format!("{data}.manifest.json")), legacy] {
-        if !m.exists() || manifest(&m)["data_file"] != data {
-            continue;
-        }
-        let man = manifest(&m);
+    for man in crate::common::manifests_of(dir, data) {
         let p = dir.join(data);
         let hash = file_hash(&p).map_err(|e| format!("manifest without data: {e}"))?;
         let lines = std::fs::read(&p).unwrap().iter().filter(|&&b| b == b'\n').count();

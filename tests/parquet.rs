@@ -77,7 +77,7 @@ fn manifest(p: &Path) -> Value {
 }
 
 /// The Arrow type a manifest kind names, written out here (not the writer's own mapping).
-fn expected_type(kind: &str) -> DataType {
+pub fn expected_type(kind: &str) -> DataType {
     let scalar = |s: &str| match s {
         "int" => DataType::Int64,
         "float" => DataType::Float64,
@@ -97,7 +97,7 @@ fn expected_type(kind: &str) -> DataType {
 }
 
 /// Every record batch of a Parquet file, and its row-group sizes.
-fn read(p: &Path) -> (Vec<RecordBatch>, Vec<i64>, arrow_schema::SchemaRef) {
+pub fn read(p: &Path) -> (Vec<RecordBatch>, Vec<i64>, arrow_schema::SchemaRef) {
     let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(p).unwrap()).unwrap();
     let groups = b.metadata().row_groups().iter().map(|g| g.num_rows()).collect();
     let schema = b.schema().clone();
@@ -105,7 +105,7 @@ fn read(p: &Path) -> (Vec<RecordBatch>, Vec<i64>, arrow_schema::SchemaRef) {
 }
 
 /// Row `r` of the file's batches: (batch, row in it).
-fn locate(batches: &[RecordBatch], mut r: usize) -> (&RecordBatch, usize) {
+pub fn locate(batches: &[RecordBatch], mut r: usize) -> (&RecordBatch, usize) {
     for b in batches {
         if r < b.num_rows() {
             return (b, r);
@@ -116,7 +116,7 @@ fn locate(batches: &[RecordBatch], mut r: usize) -> (&RecordBatch, usize) {
 }
 
 /// Compare one JSON value (`raw`, as written) with row `i` of `a`, by the column's kind.
-fn same_value(kind: &str, raw: &str, a: &dyn Array, i: usize) -> Result<(), String> {
+pub fn same_value(kind: &str, raw: &str, a: &dyn Array, i: usize) -> Result<(), String> {
     if raw == "null" {
         return if a.is_null(i) { Ok(()) } else { Err("null in JSON, a value in Parquet".into()) };
     }
@@ -159,7 +159,7 @@ fn same_value(kind: &str, raw: &str, a: &dyn Array, i: usize) -> Result<(), Stri
 
 /// The Parquet file `pq` holds exactly the records of the JSON Lines file `jsonl`, with the
 /// schema its manifest's columns say.
-fn assert_same_records(jsonl: &Path, pq: &Path, columns: &[Value]) {
+pub fn assert_same_records(jsonl: &Path, pq: &Path, columns: &[Value]) {
     let (batches, _, schema) = read(pq);
     assert_eq!(schema.fields().len(), columns.len(), "one field per column");
     for (f, c) in schema.fields().iter().zip(columns) {
@@ -341,12 +341,7 @@ fn sharded_runs_merge_into_the_unsharded_file() {
 /// A finished Parquet output in `dir` is either absent or its manifest matches its bytes and row
 /// count; so does a legacy-named manifest (`NAME.manifest.json`) that names it.
 fn consistent(dir: &Path, data: &str) -> Result<(), String> {
-    let legacy = dir.join(format!("{}.manifest.json", data.trim_end_matches(".parquet")));
-    for m in [dir.join(format!("{data}.manifest.json")), legacy] {
-        if !m.exists() || manifest(&m)["data_file"] != data {
-            continue;
-        }
-        let man = manifest(&m);
+    for man in crate::common::manifests_of(dir, data) {
         let p = dir.join(data);
         let hash = file_hash(&p).map_err(|e| format!("manifest without data: {e}"))?;
         let rows: i64 = read(&p).1.iter().sum();

@@ -229,7 +229,7 @@ impl Job<'_> {
     fn wrap(&self, j: &Journal) -> Result<(String, String)> {
         let h = header(self.sweep, self.o.shard, self.range.clone(), self.engine.name(), self.engine.describe(), self.precision, j);
         let head = serde_json::to_string(&h).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))?;
-        Ok((format!("{{\"header\":{head},\n\"records\":[\n"), "]}\n".to_string()))
+        Ok((["{\"header\":", &head, ",\n\"records\":[\n"].concat(), "]}\n".to_string()))
     }
 
     /// Write to a stream: JSON Lines chunk by chunk straight through; a JSON document through an

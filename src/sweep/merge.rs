@@ -372,13 +372,12 @@ fn unknown_key(raw: &serde_json::Value, parsed: &serde_json::Value, at: &str) ->
 
 /// The shards of `inputs` for the output `out`, read, each checked on its own and against what
 /// its sweep and model make, all of one run, every shard once: in shard order, with the sweep.
-fn checked_shards(inputs: &[PathBuf], out: &Path, target: &Target) -> Result<(Vec<Given>, Sweep)> {
+fn checked_shards(listed: Vec<(Given, Found)>, inputs: &[PathBuf], out: &Path, target: &Target) -> Result<(Vec<Given>, Sweep)> {
     let out_manifest = manifest_path(out);
     let mut shards: Vec<Given> = Vec::new();
-    for (p, found) in manifests(inputs)? {
+    for (g, found) in listed {
         // The output's own manifest, from an earlier merge into the same folder, is not an input.
-        let g = read_manifest(&p)?;
-        if g.manifest.run.shard.is_none() && matches!(target, Target::File(_)) && super::target::same_file(&p, &out_manifest) {
+        if g.manifest.run.shard.is_none() && matches!(target, Target::File(_)) && super::target::same_file(&g.path, &out_manifest) {
             continue;
         }
         check_found(&g, &found)?;
@@ -509,13 +508,12 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     if out.to_string_lossy().ends_with(".manifest.json") {
         return Err(Error::invalid("--out", out.display(), "names a manifest: give the merged data file (NAME.jsonl)"));
     }
+    let listed: Vec<(Given, Found)> = manifests(inputs)?.into_iter().map(|(p, f)| Ok((read_manifest(&p)?, f))).collect::<Result<_>>()?;
     // Everything merge reads: the inputs as named, the manifests, the data files they name.
     let mut read: Vec<PathBuf> = inputs.iter().filter(|p| !p.is_dir()).cloned().collect();
-    for (p, _) in manifests(inputs)? {
-        if let Ok(g) = read_manifest(&p) {
-            read.push(p.with_file_name(&g.manifest.data_file));
-        }
-        read.push(p);
+    for (g, _) in &listed {
+        read.push(g.path.with_file_name(&g.manifest.data_file));
+        read.push(g.path.clone());
     }
     let outputs = match &target {
         Target::File(_) => {
@@ -529,7 +527,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         Target::File(_) => Some(OutputLock::acquire("--out", out, &read)?),
         _ => None,
     };
-    let (order, sweep) = checked_shards(inputs, out, &target)?;
+    let (order, sweep) = checked_shards(listed, inputs, out, &target)?;
     let m0 = order[0].manifest.clone();
     check_out_format(out, &target, m0.format)?;
     let mut j = Journal::new("", 0);

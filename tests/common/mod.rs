@@ -101,3 +101,16 @@ pub fn rotorsweep_bin() -> std::path::PathBuf {
 pub fn repo_dir() -> std::path::PathBuf {
     std::env::var_os("ROTORSWEEP_REPO").map_or_else(|| env!("CARGO_MANIFEST_DIR").into(), Into::into)
 }
+
+/// The manifests in `dir` that describe the data file `data` (named `data` + `.manifest.json`, or
+/// the legacy `STEM.manifest.json` read for one release), as JSON, where their `data_file` is it.
+pub fn manifests_of(dir: &std::path::Path, data: &str) -> Vec<serde_json::Value> {
+    let stem = std::path::Path::new(data).file_stem().unwrap().to_string_lossy().to_string();
+    [format!("{data}.manifest.json"), format!("{stem}.manifest.json")]
+        .iter()
+        .map(|n| dir.join(n))
+        .filter(|m| m.exists())
+        .map(|m| serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(m).unwrap()).unwrap())
+        .filter(|m| m["data_file"] == data)
+        .collect()
+}

@@ -6,10 +6,7 @@
 //! partial file kept for `--resume`.
 
 use super::*;
-use ::parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use arrow_array::{Array, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, Int64Array, RecordBatch, StringArray};
-use serde_json::value::RawValue;
-use std::collections::HashMap;
+use arrow_array::Array;
 
 /// Two points of `model` (a model file name, or `default`) with `extra` merged into the sweep:
 /// short transients, 8-sample orbits, the second point diverged (eccentricity 0.1 m: null
@@ -37,58 +34,6 @@ fn model_with_cracks(dir: &Path, name: &str, n: usize) -> String {
     file
 }
 
-/// Every record batch of a Parquet file, and its row groups.
-fn batches(p: &Path) -> (Vec<RecordBatch>, usize) {
-    let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(p).unwrap()).unwrap();
-    let groups = b.metadata().num_row_groups();
-    (b.build().unwrap().map(|x| x.unwrap()).collect(), groups)
-}
-
-/// Row `r` of the batches: (batch, row in it).
-fn locate(batches: &[RecordBatch], mut r: usize) -> (&RecordBatch, usize) {
-    for b in batches {
-        if r < b.num_rows() {
-            return (b, r);
-        }
-        r -= b.num_rows();
-    }
-    panic!("row out of range");
-}
-
-/// One JSON value (`raw`, as written) against row `i` of `a`, by the column's kind (the approach
-/// of tests/parquet.rs: floats compared bit for bit with the JSON text parsed exactly).
-fn same_value(kind: &str, raw: &str, a: &dyn Array, i: usize) -> std::result::Result<(), String> {
-    if raw == "null" || a.is_null(i) {
-        return if raw == "null" && a.is_null(i) { Ok(()) } else { Err(format!("{raw} in JSON, null = {} in Parquet", a.is_null(i))) };
-    }
-    let scalar = |kind: &str, raw: &str, a: &dyn Array, i: usize| -> bool {
-        match kind {
-            "int" => a.as_any().downcast_ref::<Int64Array>().unwrap().value(i) == raw.parse::<i64>().unwrap(),
-            "float" => a.as_any().downcast_ref::<Float64Array>().unwrap().value(i).to_bits() == raw.parse::<f64>().unwrap().to_bits(),
-            "float32" => a.as_any().downcast_ref::<Float32Array>().unwrap().value(i).to_bits() == raw.parse::<f32>().unwrap().to_bits(),
-            "bool" => a.as_any().downcast_ref::<BooleanArray>().unwrap().value(i) == (raw == "true"),
-            "string" => a.as_any().downcast_ref::<StringArray>().unwrap().value(i) == serde_json::from_str::<String>(raw).unwrap(),
-            other => panic!("kind {other}"),
-        }
-    };
-    match kind.strip_prefix("list<") {
-        Some(rest) => {
-            let inner = rest.split_once('>').unwrap().0;
-            let v = a.as_any().downcast_ref::<FixedSizeListArray>().unwrap().value(i);
-            let items: Vec<&RawValue> = serde_json::from_str(raw).unwrap();
-            if items.len() != v.len() {
-                return Err(format!("{} items in JSON, {} in Parquet", items.len(), v.len()));
-            }
-            match items.iter().enumerate().find(|(k, item)| !scalar(inner, item.get(), v.as_ref(), *k)) {
-                Some((k, item)) => Err(format!("[{k}]: JSON {} differs", item.get())),
-                None => Ok(()),
-            }
-        }
-        None if scalar(kind, raw, a, i) => Ok(()),
-        None => Err(format!("JSON {raw} differs")),
-    }
-}
-
 /// Run `s` to JSON Lines and to Parquet in `dir`; the Parquet file holds the JSON Lines records
 /// value for value, every column of the manifest (named `tag` in failures). Returns the columns.
 fn same_as_json_lines(dir: &Path, tag: &str, s: &Value) -> Vec<Value> {
@@ -103,24 +48,19 @@ fn same_as_json_lines(dir: &Path, tag: &str, s: &Value) -> Vec<Value> {
     let columns = json_of(manifest)["columns"].as_array().unwrap().clone();
     let o = run_in(dir, &["run", &sweep, "--out", &pq, "-q", "--chunk-points", "1"], &[]);
     assert!(o.status.success(), "{tag}: --format parquet: {}", String::from_utf8_lossy(&o.stderr));
-    let (b, groups) = batches(&dir.join(&pq));
-    assert_eq!(groups, 2, "{tag}: one row group per chunk");
+    let (b, groups, _) = crate::parquet::read(&dir.join(&pq));
+    assert_eq!(groups.len(), 2, "{tag}: one row group per chunk");
     assert_eq!(b.iter().map(|b| b.num_rows()).sum::<usize>(), 2, "{tag}");
-    let text = std::fs::read_to_string(dir.join(&jl)).unwrap();
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), 2, "{tag}");
-    for (r, line) in lines.iter().enumerate() {
-        let fields: HashMap<String, &RawValue> = serde_json::from_str(line).unwrap();
-        assert_eq!(fields.len(), columns.len(), "{tag}");
-        let (batch, i) = locate(&b, r);
+    for batch in &b {
         assert_eq!(batch.num_columns(), columns.len(), "{tag}");
         for c in &columns {
-            let (name, kind) = (c["name"].as_str().unwrap(), c["type"].as_str().unwrap());
+            let name = c["name"].as_str().unwrap();
             let col = batch.column_by_name(name).unwrap_or_else(|| panic!("{tag}: no column {name}"));
             assert_eq!(col.len(), batch.num_rows(), "{tag}: {name} has every row");
-            same_value(kind, fields[name].get(), col.as_ref(), i).unwrap_or_else(|e| panic!("{tag}: record {r}, {name}: {e}"));
         }
     }
+    // Value for value, the schema with units and descriptions (tests/parquet.rs).
+    crate::parquet::assert_same_records(&dir.join(&jl), &dir.join(&pq), &columns);
     let names: Vec<&str> = columns.iter().map(|c| c["name"].as_str().unwrap()).collect();
     assert!(names.contains(&"crack_present") && names.contains(&"node_y_orbit"), "{tag}");
     columns
