@@ -5,11 +5,17 @@
 //! faster than the CPU backend computes. Run with `cargo bench --bench datasets`.
 
 use rayon::prelude::*;
+use rotorsweep::channels::channel_columns;
+use rotorsweep::dataset::hash::file_hash;
+use rotorsweep::dataset::journal::Journal;
+use rotorsweep::dataset::manifest::{Format, Manifest};
+use rotorsweep::dataset::merge::merge;
+use rotorsweep::dataset::names::manifest_path;
+use rotorsweep::dataset::records::{flat_line, LineShape};
+use rotorsweep::dataset::shard::Shard;
+use rotorsweep::engine::Engine;
 use rotorsweep::reduced::Precision;
-use rotorsweep::sweep::dataset::{channel_columns, flat_line, LineShape};
-use rotorsweep::sweep::merge::merge;
-use rotorsweep::sweep::output::{file_hash, manifest_path, Format, Journal, Manifest, Shard};
-use rotorsweep::sweep::run::{Engine, Runner};
+use rotorsweep::sweep::run::Runner;
 use rotorsweep::sweep::Sweep;
 use std::io::Write;
 use std::path::Path;
@@ -74,8 +80,9 @@ fn main() {
         drop(w);
         let mut j = Journal::new("", r.start);
         j.done = r.len();
-        let m = rotorsweep::sweep::output::manifest(&sweep, Format::Jsonl, &data, Some(sh), r.clone(), "cpu", "bench", Precision::F32, &j)
-            .unwrap();
+        let m =
+            rotorsweep::dataset::manifest::manifest(&sweep, Format::Jsonl, &data, Some(sh), r.clone(), "cpu", "bench", Precision::F32, &j)
+                .unwrap();
         let mut m = Manifest { data_hash: file_hash(&data).unwrap(), ..m };
         m.run.points = n;
         std::fs::write(manifest_path(&data), serde_json::to_string(&m).unwrap()).unwrap();

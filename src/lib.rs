@@ -30,9 +30,15 @@
 //! Axes: x along the shaft from the coupling end, y horizontal, z vertical (up). The shaft spins
 //! at `+ω` about `+x` (from `+y` toward `+z`). Every quantity is in SI units.
 
+pub mod atomic;
+pub mod channels;
 pub mod cli;
 pub mod crack;
+pub mod dataset;
+pub mod draws;
+pub mod engine;
 pub mod error;
+pub mod fault;
 pub mod gpu;
 pub mod identify;
 pub mod modal;
@@ -41,6 +47,7 @@ pub mod plot;
 pub mod quadrature;
 pub mod reduced;
 pub mod report;
+pub mod sensor;
 pub mod sim;
 pub mod spectrum;
 pub mod stdio;

@@ -1,8 +1,8 @@
 //! Pictures for rotordynamics engineers (plotters, PNG and SVG, with the embedded DejaVu Sans
 //! font: no system font or fontconfig needed): orbits, harmonic spectra, time histories.
 
+use crate::atomic::write_atomic_with;
 use crate::error::{Error, Result};
-use crate::sweep::output::write_atomic_with;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

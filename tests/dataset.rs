@@ -5,7 +5,7 @@
 //! any chunk size, shard split and thread count; merge round trip and its refusals; SIGKILL then
 //! `--resume`.
 
-use rotorsweep::sweep::sample::{
+use rotorsweep::draws::{
     normal_cdf, normal_quantile, owen_scramble, permute, sobol_bits, sobol_directions, Design, Distribution, Method, JOE_KUO, SOBOL_DIMS,
 };
 use rotorsweep::sweep::Sweep;
@@ -419,7 +419,7 @@ fn merge_refuses_missing_duplicate_foreign_and_damaged_shards() {
 
 #[test]
 fn shards_cover_the_sweep_and_come_from_slurm_variables() {
-    use rotorsweep::sweep::output::{shard_path, Shard};
+    use rotorsweep::dataset::shard::{shard_path, Shard};
     // Disjoint, contiguous, covering, for any count (also more shards than points).
     for (len, n) in [(7usize, 3usize), (4, 8), (1000, 7), (1001, 64)] {
         let mut next = 0;

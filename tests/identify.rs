@@ -7,12 +7,12 @@
 //! before any run with nothing written.
 
 use num_complex::Complex64;
+use rotorsweep::engine::Engine;
 use rotorsweep::identify::fit::chi2_quantile;
 use rotorsweep::identify::measured::{Channel, Gains, Measured, Speed, ORDERS};
 use rotorsweep::identify::{Candidate, Forward, Prior, PriorSpec};
 use rotorsweep::model::Rotor;
 use rotorsweep::reduced::Precision;
-use rotorsweep::sweep::run::Engine;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -6,8 +6,8 @@
 //! summary equal to what the records hold.
 
 use rotorsweep::reduced::run::ChannelHarmonics;
+use rotorsweep::sensor::{effective_rms, measure, noise_floor, normal, SensorSpec};
 use rotorsweep::spectrum::{harmonics, Harmonic};
-use rotorsweep::sweep::sensor::{effective_rms, measure, noise_floor, normal, SensorSpec};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -368,7 +368,7 @@ fn healthy_records_show_the_documented_noise_floor() {
     let out = dir.join("h.jsonl");
     run(&[f.as_os_str(), "--backend".as_ref(), "cpu".as_ref(), "--out".as_ref(), out.as_os_str()]);
     let recs = records(&out);
-    let probe = rotorsweep::sweep::sensor::PROBE_DEFAULT;
+    let probe = rotorsweep::sensor::PROBE_DEFAULT;
     let floor = noise_floor(&probe, 256 * 2);
     for k in [2usize, 3] {
         for ch in ["amb0_y", "amb0_z", "amb1_y", "amb1_z"] {

@@ -5,7 +5,7 @@
 //! to an uninterrupted run; `--resume` and `merge` check every file they are given; a closed
 //! pipe ends quietly. One test per defect found, then a generated kill test.
 
-use rotorsweep::sweep::output::file_hash;
+use rotorsweep::dataset::hash::file_hash;
 use serde_json::{json, Value};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};

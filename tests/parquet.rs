@@ -7,7 +7,7 @@
 use arrow_array::{Array, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_schema::DataType;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use rotorsweep::sweep::output::file_hash;
+use rotorsweep::dataset::hash::file_hash;
 use serde_json::value::RawValue;
 use serde_json::{json, Value};
 use std::collections::{BTreeSet, HashMap};
@@ -225,8 +225,8 @@ fn the_manifest_is_stored_in_the_file_without_what_describes_one_execution() {
     let f = std::fs::File::open(d.join("o.parquet")).unwrap();
     let b = ParquetRecordBatchReaderBuilder::try_new(f).unwrap();
     let kv = b.metadata().file_metadata().key_value_metadata().unwrap();
-    let text = kv.iter().find(|k| k.key == rotorsweep::sweep::parquet::MANIFEST_KEY).unwrap().value.clone().unwrap();
-    assert_eq!(rotorsweep::sweep::parquet::MANIFEST_KEY, "rotorsweep.manifest");
+    let text = kv.iter().find(|k| k.key == rotorsweep::dataset::parquet::MANIFEST_KEY).unwrap().value.clone().unwrap();
+    assert_eq!(rotorsweep::dataset::parquet::MANIFEST_KEY, "rotorsweep.manifest");
     let mut stored: Value = serde_json::from_str(&text).unwrap();
     let mut side = manifest(&d.join("o.parquet.manifest.json"));
     assert_eq!(

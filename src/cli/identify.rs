@@ -3,12 +3,12 @@
 
 use super::sweep_run::{engine, BackendArg};
 use super::PrecisionArg;
+use crate::dataset::destination::{classify, open_stream, refuse_inputs, Target};
 use crate::error::{Error, Result};
 use crate::identify::measured::{self, Noise};
 use crate::identify::report::{render, report};
 use crate::identify::{search, Forward, Options, Prior, PriorSpec};
 use crate::reduced::Precision;
-use crate::sweep::target::{classify, open_stream, refuse_inputs, Target};
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -132,7 +132,7 @@ type Filter = Box<dyn Fn(&str) -> bool>;
 
 /// The channel filter of `--channels`.
 fn channel_filter(spec: &str, n_ambs: usize) -> Result<Filter> {
-    let all = crate::sweep::dataset::channel_columns(n_ambs);
+    let all = crate::channels::channel_columns(n_ambs);
     match spec {
         "amb" => Ok(Box::new(|c: &str| c.starts_with("amb"))),
         "all" => Ok(Box::new(|_: &str| true)),
@@ -223,7 +223,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     // A measurement given twice would count twice; clean values given twice with `--add-noise`
     // are two records, each drawn its own noise (a rig recorded twice).
     for (i, p) in a.measured.iter().enumerate() {
-        match a.measured[..i].iter().find(|q| crate::sweep::target::same_file(p, q)) {
+        match a.measured[..i].iter().find(|q| crate::dataset::destination::same_file(p, q)) {
             Some(q) if a.add_noise.is_none() => {
                 return Err(Error::invalid(
                     "--measured",
@@ -277,7 +277,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
         }
         refuse_inputs("--plot", base, &pics, &inputs)?;
         if let Target::File(o) | Target::Stream(o) = &target {
-            if let Some(p) = pics.iter().find(|p| *p == o || crate::sweep::target::same_file(p, o)) {
+            if let Some(p) = pics.iter().find(|p| *p == o || crate::dataset::destination::same_file(p, o)) {
                 return Err(Error::invalid(
                     "--plot",
                     base.display(),
@@ -316,7 +316,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
             .fit
             .iter()
             .map(|f| crate::plot::FitPanel {
-                label: format!("{} at {} rad/s [{}]", f.column, f.speed_rad_s, crate::sweep::dataset::channel_unit(&f.column)),
+                label: format!("{} at {} rad/s [{}]", f.column, f.speed_rad_s, crate::channels::channel_unit(&f.column)),
                 measured: f.measured_amp.clone(),
                 fitted: f.fitted_amp.clone(),
                 sigma: f.sigma.clone(),
@@ -331,7 +331,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
             use std::io::Write;
             open_stream("--out", p)?.write_all(text.as_bytes()).map_err(Error::sink(p))?;
         }
-        Target::File(p) => crate::sweep::output::write_atomic(p, &text)?,
+        Target::File(p) => crate::atomic::write_atomic(p, &text)?,
     }
     // `--out -` is standard output: the JSON goes there, as with `--json`.
     if a.json || target == Target::Stdout && a.out.is_some() {

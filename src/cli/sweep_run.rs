@@ -4,13 +4,14 @@
 //! dataset.
 
 use super::PrecisionArg;
+use crate::dataset::job::{run_job, JobOptions};
+use crate::dataset::manifest::Format;
+use crate::dataset::shard::Shard;
+use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::gpu::ensemble::{validated_path, GpuOptions};
 use crate::gpu::GpuContext;
 use crate::reduced::Precision;
-use crate::sweep::job::{run_job, JobOptions};
-use crate::sweep::output::{Format, Shard};
-use crate::sweep::run::Engine;
 use crate::sweep::Sweep;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -108,7 +109,7 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     if !(1..=1024).contains(&a.workgroup) {
         return Err(Error::invalid("--workgroup", a.workgroup, "must be in 1..=1024"));
     }
-    let target = crate::sweep::target::classify("--out", a.out.as_deref())?;
+    let target = crate::dataset::destination::classify("--out", a.out.as_deref())?;
     let format = match (a.format, &a.out) {
         (Some(FormatArg::Json), _) => Format::Json,
         (Some(FormatArg::Jsonl), _) => Format::Jsonl,
@@ -117,7 +118,7 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
         (None, Some(o)) if o.extension().is_some_and(|e| e == "parquet") => Format::Parquet,
         (None, _) => Format::Json,
     };
-    crate::sweep::job::refuse_parquet_stream(format, &target)?;
+    crate::dataset::job::refuse_parquet_stream(format, &target)?;
     let shard = match &a.shard {
         Some(s) => Some(Shard::parse(s)?),
         None => Shard::from_slurm(|k| std::env::var(k).ok())?,
@@ -139,7 +140,7 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     }
     let chunk_points = match a.chunk_points {
         Some(n) if n < 1 => {
-            return Err(Error::invalid("--chunk-points", n, format!("must be in 1..={}", crate::sweep::job::MAX_CHUNK_POINTS)))
+            return Err(Error::invalid("--chunk-points", n, format!("must be in 1..={}", crate::dataset::job::MAX_CHUNK_POINTS)))
         }
         n => n.map(|n| n as usize),
     };
@@ -187,7 +188,7 @@ pub struct MergeArgs {
 
 /// `rotorsweep merge`.
 pub fn merge(a: &MergeArgs) -> Result<()> {
-    let s = crate::sweep::merge::merge(&a.inputs, &a.out)?;
+    let s = crate::dataset::merge::merge(&a.inputs, &a.out)?;
     crate::note!(
         "{} shards, {} records -> {}: {}",
         s.shards,
@@ -215,7 +216,7 @@ pub struct PointsArgs {
 /// (the same columns as the dataset's, without results), streamed to standard output, a device
 /// or a FIFO, or written atomically to a file under its lock.
 pub fn points(a: &PointsArgs) -> Result<()> {
-    use crate::sweep::target::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
+    use crate::dataset::destination::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
     use std::io::Write;
     let sweep = Sweep::from_file(&a.sweep)?;
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
@@ -225,7 +226,7 @@ pub fn points(a: &PointsArgs) -> Result<()> {
     let write = |w: &mut dyn Write| -> std::io::Result<()> {
         let mut w = std::io::BufWriter::new(w);
         for id in range.clone() {
-            w.write_all(crate::sweep::dataset::params_line(id, &sweep.params(id), slots, sweep.splits.of(id)).as_bytes())?;
+            w.write_all(crate::dataset::records::params_line(id, &sweep.params(id), slots, sweep.splits.of(id)).as_bytes())?;
             w.write_all(b"\n")?;
         }
         w.flush()
@@ -237,14 +238,14 @@ pub fn points(a: &PointsArgs) -> Result<()> {
             write(&mut open_stream("--out", &p)?).map_err(Error::sink(&p))
         }
         Target::File(out) => {
-            let manifest = crate::sweep::output::manifest_path(&out);
+            let manifest = crate::dataset::names::manifest_path(&out);
             let mut outputs = vec![out.clone(), lock_path(&out), manifest];
-            outputs.extend(crate::sweep::output::legacy_manifest_of(&out));
+            outputs.extend(crate::dataset::names::legacy_manifest_of(&out));
             refuse_inputs("--out", &out, &outputs, &sweep.inputs)?;
             let _lock = OutputLock::acquire("--out", &out, &sweep.inputs)?;
             // A dataset's manifest beside the name no longer describes the file: it goes first.
-            crate::sweep::output::remove_manifest(&out)?;
-            crate::sweep::output::write_atomic_with(&out, |w| write(w), |_| Ok(())).map_err(|e| match e {
+            crate::dataset::manifest::remove_manifest(&out)?;
+            crate::atomic::write_atomic_with(&out, |w| write(w), |_| Ok(())).map_err(|e| match e {
                 Error::Io { cause, .. } => Error::invalid("--out", out.display(), format!("cannot be written: {cause}")),
                 other => other,
             })

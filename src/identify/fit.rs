@@ -375,7 +375,7 @@ pub fn noise_margin(cracks: usize, discs: usize, scales: usize) -> f64 {
 /// relative error below 1 % for k ≥ 3, and below 3 % at k = 1 for p = 0.95).
 pub fn chi2_quantile(p: f64, k: usize) -> f64 {
     let k = k.max(1) as f64;
-    let z = crate::sweep::sample::normal_quantile(p);
+    let z = crate::draws::normal_quantile(p);
     let a = 2.0 / (9.0 * k);
     k * (1.0 - a + z * a.sqrt()).powi(3)
 }

@@ -9,6 +9,8 @@
 
 use super::measured::{Measured, ORDERS};
 use super::prior::Prior;
+use crate::channels::channel_columns;
+use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::gpu::ensemble::{advance_gpu, GpuReal};
 use crate::model::spec::CrackSpec;
@@ -21,8 +23,6 @@ use crate::reduced::run::DEFAULT_CHUNK;
 use crate::reduced::Precision;
 use crate::sim::crack::CrackMode;
 use crate::sim::steady::RunStatus;
-use crate::sweep::dataset::channel_columns;
-use crate::sweep::run::Engine;
 use num_complex::Complex64;
 use rayon::prelude::*;
 use std::collections::HashMap;

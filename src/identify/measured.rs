@@ -15,10 +15,10 @@
 //! 0X is read but not fitted: it carries the sensors' offsets (5 µm for a probe, 5 mA for a
 //! current sensor by default), which no rotor parameter explains.
 
+use crate::channels::channel_columns;
 use crate::error::{Error, Result};
 use crate::reduced::kernel::MAX_AMBS;
-use crate::sweep::dataset::channel_columns;
-use crate::sweep::sensor::{effective_rms, Sensors, SensorsSpec};
+use crate::sensor::{effective_rms, Sensors, SensorsSpec};
 use num_complex::Complex64;
 use serde::Deserialize;
 use serde_json::Value;
@@ -93,7 +93,7 @@ fn weighted(sigma: &[f64]) -> bool {
 /// How the noise of inputs that carry none is set (`--noise`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Noise {
-    /// The default sensor model of the datasets (`sweep::sensor`): σ_k = σ_eff √(2/N) with N the
+    /// The default sensor model of the datasets (`crate::sensor`): σ_k = σ_eff √(2/N) with N the
     /// samples of the record (steps per revolution × recorded revolutions).
     Sensors,
     /// A fraction of each channel's 1X amplitude (the same σ for every order of the channel).
@@ -156,8 +156,8 @@ fn harmonics_of(amp: &[f64], phase: &[f64]) -> Vec<Complex64> {
 }
 
 /// The datasets' default sensor of a channel.
-fn default_sensor(column: &str) -> crate::sweep::sensor::SensorSpec {
-    *Sensors::new(&SensorsSpec::default(), 0).expect("the default sensors are valid").of(column)
+fn default_sensor(column: &str) -> crate::sensor::SensorSpec {
+    *Sensors::new(&SensorsSpec::default(), 0).expect("the default sensors are valid").of(crate::channels::ChannelKind::of(column))
 }
 
 /// The noise σ_k of a channel without one, from `noise` (`samples`: N of the record).
@@ -198,7 +198,7 @@ fn bad(field: impl Into<String>, value: impl ToString, why: &str) -> Error {
 /// rig's largest coil current), 2π rad. Above it a value is a unit or typing error, not a
 /// measurement.
 fn max_amplitude(column: &str) -> f64 {
-    match crate::sweep::dataset::channel_unit(column) {
+    match crate::channels::channel_unit(column) {
         "A" => 100.0,
         "rad" => std::f64::consts::TAU,
         _ => 0.01,
@@ -209,7 +209,7 @@ fn max_amplitude(column: &str) -> f64 {
 /// the error): finite, at most [`max_amplitude`] in size, and ≥ 0 from 1X on (a phase carries
 /// their sign; 0X is the signed mean, e.g. a journal's static sag under gravity).
 fn check_amplitude(field: impl FnOnce() -> String, column: &str, k: usize, a: f64) -> Result<()> {
-    let (max, unit) = (max_amplitude(column), crate::sweep::dataset::channel_unit(column));
+    let (max, unit) = (max_amplitude(column), crate::channels::channel_unit(column));
     if a.is_finite() && a.abs() <= max && (k == 0 || a >= 0.0) {
         return Ok(());
     }
@@ -622,12 +622,12 @@ impl Measured {
                 let ch_id = (i * 64 + c) as u64;
                 let (gain_id, std) = if shared { (index[i][c] as u64, first_std[index[i][c]]) } else { (ch_id, ch.gain_std) };
                 // Slot 0 (no harmonic uses it: kX takes 2k and 2k + 1).
-                let gain = 1.0 + std * crate::sweep::sensor::normal(seed, 0x1de_0000, gain_id, 0);
+                let gain = 1.0 + std * crate::sensor::normal(seed, 0x1de_0000, gain_id, 0);
                 for k in 1..ORDERS {
                     ch.harmonics[k] *= gain;
                     let slot = 2 * k as u64;
-                    let re = ch.sigma[k] * crate::sweep::sensor::normal(seed, 0x1de_0000, ch_id, slot);
-                    let im = ch.sigma[k] * crate::sweep::sensor::normal(seed, 0x1de_0000, ch_id, slot + 1);
+                    let re = ch.sigma[k] * crate::sensor::normal(seed, 0x1de_0000, ch_id, slot);
+                    let im = ch.sigma[k] * crate::sensor::normal(seed, 0x1de_0000, ch_id, slot + 1);
                     ch.harmonics[k] += Complex64::new(re, im);
                 }
             }

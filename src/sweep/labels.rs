@@ -3,9 +3,9 @@
 //! sharding, resume and merge), and the manifest's label summary (class and split counts, the
 //! range of every label) — a pure function of the sweep and the ids, so shards combine exactly.
 
-use super::sample::uniform;
-use super::spec::Params;
+use crate::draws::uniform;
 use crate::error::{Error, Result};
+use crate::sweep::point::Params;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -159,20 +159,4 @@ impl LabelSummary {
             e[1] = e[1].max(r[1]);
         }
     }
-}
-
-/// The label summary of the points `range` of `sweep` (computed from the design, in parallel;
-/// exact whatever the partition, since counts add and ranges are min/max).
-pub fn summary(sweep: &super::Sweep, range: std::ops::Range<usize>) -> LabelSummary {
-    use rayon::prelude::*;
-    range
-        .into_par_iter()
-        .fold(LabelSummary::new, |mut s, id| {
-            s.add(&sweep.params(id), sweep.splits.of(id));
-            s
-        })
-        .reduce(LabelSummary::new, |mut a, b| {
-            a.join(&b);
-            a
-        })
 }

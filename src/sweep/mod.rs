@@ -1,23 +1,14 @@
-//! Sweeps: the sweep file ([`spec`]) with a grid or a sampled design ([`sampled`], drawn by the
-//! counter-based designs of [`sample`]), with targets and splits ([`labels`]) and a sensor model
-//! ([`sensor`]), running its points as reduced-model ensembles on the GPU
-//! or CPU backend ([`run`]), the records and manifests they make ([`dataset`]), streamed to
-//! sharded, resumable files ([`output`], [`journal`]; Parquet by [`parquet`]) or streams, to a checked and locked
-//! [`target`], and joined by [`merge`]; [`fault`] injects crashes for the writers' tests.
+//! Sweeps: the design and its running. The sweep file ([`spec`], `sweeps/README.md`) with a
+//! [`grid`] or a sampled design ([`sample_spec`], drawn by [`crate::draws`]), one [`point`] at a
+//! time, with targets and splits ([`labels`]), run as reduced-model ensembles on the GPU or CPU
+//! backend ([`run`]) into records; [`crate::dataset`] writes them.
 
-pub mod dataset;
-pub mod fault;
-pub mod job;
-pub mod journal;
+pub mod grid;
 pub mod labels;
-pub mod merge;
-pub mod output;
-pub mod parquet;
+pub mod point;
 pub mod run;
-pub mod sample;
-pub mod sampled;
-pub mod sensor;
+pub mod sample_spec;
 pub mod spec;
-pub mod target;
 
-pub use spec::{CrackParams, Params, Sweep, SweepSpec};
+pub use point::{CrackParams, Params};
+pub use spec::{Sweep, SweepSpec};

@@ -4,11 +4,12 @@
 //! point's record depends only on the point (not on the chunk, the group, the batch, the thread
 //! count or the backend's chunking).
 
-use super::dataset::{channel_columns, has_orbit, ChannelFeatures, Record};
-use super::spec::{BasisSetting, Params, Sweep};
+use super::spec::{BasisSetting, Sweep};
+use crate::channels::{channel_columns, has_orbit};
+use crate::dataset::records::{ChannelFeatures, Record};
+use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::gpu::ensemble::{advance_gpu, GpuOptions, GpuReal};
-use crate::gpu::GpuContext;
+use crate::gpu::ensemble::{advance_gpu, GpuReal};
 use crate::reduced::basis::{build, Basis, Truncation};
 use crate::reduced::ensemble::Ensemble;
 use crate::reduced::kernel::ORBIT_POINTS;
@@ -19,6 +20,7 @@ use crate::reduced::{Precision, ReducedRun};
 use crate::report::add_reduced_orbits;
 use crate::report::reduced_positions;
 use crate::sim::steady::RunStatus;
+use crate::sweep::point::Params;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -26,32 +28,6 @@ use std::time::Instant;
 
 /// Most points prepared and advanced at once.
 pub const BLOCK: usize = 16_384;
-
-/// Where the ensembles run.
-pub enum Engine {
-    /// rayon over the CPU kernel.
-    Cpu,
-    /// A GPU adapter.
-    Gpu(Box<GpuContext>, GpuOptions),
-}
-
-impl Engine {
-    /// "cpu" or "gpu".
-    pub fn name(&self) -> &'static str {
-        match self {
-            Engine::Cpu => "cpu",
-            Engine::Gpu(..) => "gpu",
-        }
-    }
-
-    /// The adapter's description, or the CPU's threads.
-    pub fn describe(&self) -> String {
-        match self {
-            Engine::Cpu => format!("cpu ({} threads)", rayon::current_num_threads()),
-            Engine::Gpu(ctx, _) => ctx.describe(),
-        }
-    }
-}
 
 /// What running the points reports besides the records.
 #[derive(Debug, Clone, Default)]
@@ -200,7 +176,7 @@ fn features(run: &ReducedRun, columns: &[String], points: usize) -> Vec<ChannelF
 pub fn record(sweep: &Sweep, id: usize, params: Params, rotor: &crate::model::Rotor, run: &ReducedRun) -> Record {
     let columns = channel_columns(rotor.spec.ambs.len());
     let points = sweep.spec.run.orbit_points;
-    let measured = sweep.sensors.as_ref().map(|s| crate::sweep::sensor::measure_run(run, s, &columns, id));
+    let measured = sweep.sensors.as_ref().map(|s| crate::sensor::measure_run(run, s, &columns, id));
     let clean = if sweep.sensors.as_ref().is_some_and(|s| s.clean_columns) { features(run, &columns, points) } else { Vec::new() };
     let run = measured.as_ref().unwrap_or(run);
     let mut status = run.status();

@@ -3,16 +3,16 @@
 //! with unknown fields refused, then validated with the JSON path of the offending field named in
 //! the error. Points are never held in memory: [`Sweep::params`] computes point `id` alone.
 
+use super::grid::{grid_axes, Axes};
+use super::labels::LabelSummary;
+use super::point::{bad, Params};
 use crate::error::{Error, Result};
-use crate::model::limits::MIN_SIMULATION_SPEED;
-use crate::model::{parse_json, psi, read_bounded, Rotor, DEFAULT_RIG_JSON};
+use crate::model::{parse_json, read_bounded, Rotor, DEFAULT_RIG_JSON};
 use crate::reduced::basis::{MAX_MODES, MAX_STEPS_PER_REV, MIN_STEPS_PER_REV};
+use crate::sensor::Sensors;
 use crate::sim::crack::CrackMode;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-/// Most points one sweep file may expand to (runs stream: memory does not grow with the count).
-pub const MAX_POINTS: usize = 1_000_000_000;
 
 /// A sweep as written in the file.
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -38,10 +38,10 @@ pub struct SweepSpec {
     pub grid: Option<GridSpec>,
     /// A sampled design (random, Latin hypercube or Sobol', with classes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sample: Option<super::sampled::SampleSpec>,
+    pub sample: Option<super::sample_spec::SampleSpec>,
     /// The sensor model (absent: the clean simulator values).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sensors: Option<super::sensor::SensorsSpec>,
+    pub sensors: Option<crate::sensor::SensorsSpec>,
     /// Fractions of the train / validation / test splits (absent: 80 / 10 / 10).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub splits: Option<super::labels::SplitsSpec>,
@@ -143,61 +143,26 @@ pub struct GridSpec {
     pub gravity_scale: Option<serde_json::Value>,
 }
 
-/// One crack of a point (labels for crack-detection datasets).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CrackParams {
-    /// Element number, 1-based (element e joins nodes e−1 and e).
-    pub element: usize,
-    /// Distance of the crack section from the element's first node [m].
-    pub position_m: f64,
-    /// Axial coordinate of the crack section from node 0 [m].
-    pub z_m: f64,
-    /// Depth a [m].
-    pub depth_m: f64,
-    /// a/D with D the element's diameter [-].
-    pub a_over_d: f64,
-    /// Rotor-fixed angle of the crack's mouth from the keyphasor mark [rad] (CR2: CR1's + ψ).
-    pub angle_rad: f64,
-}
-
-/// One point's parameters (every parameter, swept or not: a flat record for datasets).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Params {
-    /// Cracks in this point's rotor (0: healthy, 1, 2).
-    pub n_cracks: usize,
-    /// ψ [deg] (absent for points with fewer than two cracks).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub psi_deg: Option<f64>,
-    /// The cracks, CR1 first.
-    pub cracks: Vec<CrackParams>,
-    /// Disc eccentricities [m].
-    pub eccentricity_m: Vec<f64>,
-    /// Disc eccentricity angles [rad] (rotor-fixed, from the keyphasor mark).
-    pub eccentricity_angle_rad: Vec<f64>,
-    /// P gain scale [-].
-    pub p_scale: f64,
-    /// D gain scale [-].
-    pub d_scale: f64,
-    /// Speed [rad/s].
-    pub speed_rad_s: f64,
-    /// Static load: gravity as a multiple of the model's [-].
-    pub gravity_scale: f64,
-}
-
-impl Params {
-    /// Crack depths [m].
-    pub fn depth_m(&self) -> Vec<f64> {
-        self.cracks.iter().map(|c| c.depth_m).collect()
-    }
-}
-
 /// How the points are made.
 #[derive(Debug, Clone)]
 pub enum Design {
     /// The grid's axes.
     Grid(Axes),
     /// A sampled design.
-    Sample(Box<super::sampled::Sampled>),
+    Sample(Box<super::sample_spec::Sampled>),
+}
+
+impl SweepSpec {
+    /// The seed of the sweep's draws: `sample.seed`, 0 for a grid (the default seed of the
+    /// sensors and the splits).
+    pub fn seed(&self) -> u64 {
+        self.sample.as_ref().map(|s| s.seed).unwrap_or(0)
+    }
+
+    /// The validated sensor model of the `sensors` section (None: clean values).
+    pub fn sensors(&self) -> Result<Option<Sensors>> {
+        self.sensors.as_ref().map(|s| Sensors::new(s, self.seed())).transpose()
+    }
 }
 
 /// A validated sweep: the model as run, the axes' values, and the points' count.
@@ -214,133 +179,9 @@ pub struct Sweep {
     /// The files it was read from (the sweep file, the model file): no output may be one of them.
     pub inputs: Vec<PathBuf>,
     /// The sensor model (None: clean values).
-    pub sensors: Option<super::sensor::Sensors>,
+    pub sensors: Option<crate::sensor::Sensors>,
     /// The split assignment.
     pub splits: super::labels::Splits,
-}
-
-/// The values of every axis (a one-value axis for what is not swept).
-#[derive(Debug, Clone)]
-pub struct Axes {
-    /// ψ [deg] (empty: the model has fewer than two cracks).
-    pub psi_deg: Vec<f64>,
-    /// Per crack.
-    pub depth_m: Vec<Vec<f64>>,
-    /// Per disc.
-    pub eccentricity_m: Vec<Vec<f64>>,
-    /// P scale.
-    pub p_scale: Vec<f64>,
-    /// D scale.
-    pub d_scale: Vec<f64>,
-    /// Speed.
-    pub speed_rad_s: Vec<f64>,
-    /// Gravity scale (the slowest axis).
-    pub gravity_scale: Vec<f64>,
-}
-
-pub(crate) fn bad(field: &str, value: impl ToString, allowed: impl Into<String>) -> Error {
-    Error::invalid(field, value, allowed)
-}
-
-/// Most values one axis may have.
-const MAX_AXIS: usize = 100_000;
-
-/// The values of an axis: a list, or a range with `step` or `count`.
-fn axis(field: &str, v: &serde_json::Value) -> Result<Vec<f64>> {
-    use serde_json::Value;
-    let num =
-        |f: &str, x: &Value| -> Result<f64> { x.as_f64().filter(|x| x.is_finite()).ok_or_else(|| bad(f, x, "must be a finite number")) };
-    let vals = match v {
-        Value::Array(a) => a.iter().enumerate().map(|(i, x)| num(&format!("{field}[{i}]"), x)).collect::<Result<Vec<_>>>()?,
-        Value::Object(o) => {
-            for k in o.keys() {
-                if !["from", "to", "step", "count"].contains(&k.as_str()) {
-                    return Err(bad(&format!("{field}.{k}"), k, "unknown field: a range has from, to and step or count"));
-                }
-            }
-            let get = |k: &str| o.get(k).map(|x| num(&format!("{field}.{k}"), x)).transpose();
-            let (Some(from), Some(to)) = (get("from")?, get("to")?) else {
-                return Err(bad(field, v, "a range needs from and to (and step or count)"));
-            };
-            match (get("step")?, o.get("count")) {
-                (Some(step), None) => {
-                    if to < from {
-                        return Err(bad(&format!("{field}.to"), to, format!("must be >= from ({from}) in a step range")));
-                    }
-                    if step <= 0.0 {
-                        return Err(bad(&format!("{field}.step"), step, "must be > 0"));
-                    }
-                    // from, from + step, … up to `to`, the last kept when within a relative 1e-9
-                    // of `to` (0.1…0.3 by 0.1 ends at 0.3, not 0.30000000000000004).
-                    let k = (to - from) / step;
-                    let n = (k * (1.0 + 1e-9) + 1e-9).floor() + 1.0;
-                    if !(n.is_finite() && n <= MAX_AXIS as f64) {
-                        let n = if n < 1e15 { format!("{n}") } else { format!("{n:.3e}") };
-                        return Err(bad(
-                            &format!("{field}.step"),
-                            format!("{step:e}"),
-                            format!("gives {n} values from {from:e} to {to:e}: at most {MAX_AXIS}"),
-                        ));
-                    }
-                    let n = n as usize;
-                    let snap = 1e-9 * to.abs().max(step);
-                    (0..n)
-                        .map(|i| {
-                            let x = from + step * i as f64;
-                            if (x - to).abs() <= snap || x > to {
-                                to
-                            } else {
-                                x
-                            }
-                        })
-                        .collect()
-                }
-                (None, Some(c)) => {
-                    let n = c
-                        .as_u64()
-                        .filter(|&n| (1..=MAX_AXIS as u64).contains(&n))
-                        .ok_or_else(|| bad(&format!("{field}.count"), c, format!("must be an integer in 1..={MAX_AXIS}")))?
-                        as usize;
-                    if n == 1 {
-                        vec![from]
-                    } else {
-                        // Both ends exactly as written; between them never past either end.
-                        let (lo, hi) = (from.min(to), from.max(to));
-                        (0..n)
-                            .map(|i| if i == n - 1 { to } else { (from + (to - from) * i as f64 / (n - 1) as f64).clamp(lo, hi) })
-                            .collect()
-                    }
-                }
-                _ => return Err(bad(field, v, "a range needs exactly one of step and count")),
-            }
-        }
-        other => return Err(bad(field, other, "must be a list of numbers or a range {\"from\", \"to\", \"step\" | \"count\"}")),
-    };
-    if vals.is_empty() {
-        return Err(bad(field, "[]", "must have at least one value"));
-    }
-    if vals.len() > MAX_AXIS {
-        return Err(bad(field, vals.len(), format!("at most {MAX_AXIS} values")));
-    }
-    Ok(vals)
-}
-
-pub(crate) fn check_range(field: &str, vals: &[f64], lo: f64, hi: f64, open_lo: bool, unit: &str) -> Result<()> {
-    for (i, &x) in vals.iter().enumerate() {
-        let ok = if open_lo { x > lo } else { x >= lo } && x <= hi;
-        if !ok {
-            let l = if open_lo { "(" } else { "[" };
-            return Err(bad(&format!("{field}[{i}]"), x, format!("must be in {l}{lo}, {hi}] {unit}")));
-        }
-    }
-    Ok(())
-}
-
-/// Why a P-gain scale below `floor` ([`Rotor::p_scale_floor`]) is refused.
-pub(crate) fn p_scale_rule(floor: f64) -> String {
-    format!(
-        "must be >= {floor:.6}: below it an AMB's closed-loop stiffness k_i P - k_s is not clearly positive (the rule of ambs[i].p_gain), so the rotor falls onto the magnet"
-    )
 }
 
 /// RFC 7386 JSON merge patch.
@@ -361,110 +202,6 @@ fn merge_patch(target: &mut serde_json::Value, patch: &serde_json::Value) {
     } else {
         *target = patch.clone();
     }
-}
-
-/// The axes of a grid on `rotor` (validated).
-fn grid_axes(rotor: &Rotor, g: &GridSpec) -> Result<Axes> {
-    let s = &rotor.spec;
-    let psi_deg = match &g.psi_deg {
-        Some(v) => {
-            if s.cracks.len() < 2 {
-                return Err(bad("grid.psi_deg", v, format!("needs a model with two cracks (this one has {})", s.cracks.len())));
-            }
-            let a = axis("grid.psi_deg", v)?;
-            for (i, &x) in a.iter().enumerate() {
-                psi::check(format!("grid.psi_deg[{i}]"), x)?;
-            }
-            a
-        }
-        None => crate::report::psi_of(rotor).into_iter().collect(),
-    };
-    let depth_m = match &g.depth_m {
-        Some(list) => {
-            if list.len() != s.cracks.len() {
-                return Err(bad("grid.depth_m", list.len(), format!("must have one axis per crack of the model ({})", s.cracks.len())));
-            }
-            let mut out = Vec::new();
-            for (k, v) in list.iter().enumerate() {
-                let f = format!("grid.depth_m[{k}]");
-                let a = axis(&f, v)?;
-                let half = 0.5 * rotor.element_diameter[s.cracks[k].element - 1];
-                check_range(&f, &a, 0.0, half, true, "m (0 < depth <= half the shaft diameter, a/D <= 0.5)")?;
-                out.push(a);
-            }
-            out
-        }
-        None => s.cracks.iter().map(|c| vec![c.depth]).collect(),
-    };
-    let eccentricity_m = match &g.eccentricity_m {
-        Some(list) => {
-            if list.len() != s.discs.len() {
-                return Err(bad(
-                    "grid.eccentricity_m",
-                    list.len(),
-                    format!("must have one axis per disc of the model ({})", s.discs.len()),
-                ));
-            }
-            let mut out = Vec::new();
-            for (d, v) in list.iter().enumerate() {
-                let f = format!("grid.eccentricity_m[{d}]");
-                let a = axis(&f, v)?;
-                check_range(&f, &a, 0.0, 0.1, false, "m")?;
-                out.push(a);
-            }
-            out
-        }
-        None => s.discs.iter().map(|d| vec![d.eccentricity]).collect(),
-    };
-    let scale = |f: &str, v: &Option<serde_json::Value>| -> Result<Vec<f64>> {
-        match v {
-            Some(v) => {
-                let a = axis(f, v)?;
-                check_range(f, &a, 0.1, 10.0, false, "(a scale of the model's gain)")?;
-                Ok(a)
-            }
-            None => Ok(vec![1.0]),
-        }
-    };
-    let p_scale = scale("grid.p_scale", &g.p_scale)?;
-    let floor = rotor.p_scale_floor();
-    if let Some((i, &x)) = p_scale.iter().enumerate().find(|(_, &x)| x < floor) {
-        return Err(bad(&format!("grid.p_scale[{i}]"), x, p_scale_rule(floor)));
-    }
-    let d_scale = scale("grid.d_scale", &g.d_scale)?;
-    let speed_rad_s = match &g.speed_rad_s {
-        Some(v) => {
-            let a = axis("grid.speed_rad_s", v)?;
-            check_range("grid.speed_rad_s", &a, MIN_SIMULATION_SPEED, 1e5, false, "rad/s")?;
-            if a.len() > 1000 {
-                return Err(bad("grid.speed_rad_s", a.len(), "at most 1000 speeds (each builds a reduced basis)"));
-            }
-            a
-        }
-        None => {
-            if s.speed < MIN_SIMULATION_SPEED {
-                return Err(bad("speed", s.speed, format!("the model's speed must be >= {MIN_SIMULATION_SPEED} rad/s to simulate")));
-            }
-            vec![s.speed]
-        }
-    };
-    let gravity_scale = match &g.gravity_scale {
-        Some(v) => {
-            let a = axis("grid.gravity_scale", v)?;
-            check_range("grid.gravity_scale", &a, 0.0, 10.0, false, "(a multiple of the model's gravity)")?;
-            if a.len() > 1000 {
-                return Err(bad("grid.gravity_scale", a.len(), "at most 1000 values (each builds a reduced basis)"));
-            }
-            a
-        }
-        None => vec![1.0],
-    };
-    let axes = Axes { psi_deg, depth_m, eccentricity_m, p_scale, d_scale, speed_rad_s, gravity_scale };
-    let n = axes.count();
-    if n > MAX_POINTS as u128 {
-        return Err(bad("grid", n, format!("expands to more than {MAX_POINTS} points")));
-    }
-    Ok(axes)
 }
 
 /// A setting a reduced basis is built for, with the JSON paths of the sweep file that set it.
@@ -578,13 +315,12 @@ impl Sweep {
         }
         let design = match (&spec.grid, &spec.sample) {
             (Some(g), None) => Design::Grid(grid_axes(&rotor, g)?),
-            (None, Some(sm)) => Design::Sample(Box::new(super::sampled::Sampled::new(&rotor, sm)?)),
+            (None, Some(sm)) => Design::Sample(Box::new(super::sample_spec::Sampled::new(&rotor, sm)?)),
             (Some(_), Some(_)) => return Err(bad("sample", "given with grid", "give exactly one of grid and sample")),
             (None, None) => return Err(bad("grid", "missing", "give a grid or a sample")),
         };
-        let seed = spec.sample.as_ref().map(|s| s.seed).unwrap_or(0);
-        let sensors = spec.sensors.as_ref().map(|s| super::sensor::Sensors::new(s, seed)).transpose()?;
-        let splits = super::labels::Splits::new(spec.splits.as_ref().unwrap_or(&super::labels::DEFAULT_SPLITS), seed)?;
+        let sensors = spec.sensors()?;
+        let splits = super::labels::Splits::new(spec.splits.as_ref().unwrap_or(&super::labels::DEFAULT_SPLITS), spec.seed())?;
         Ok(Sweep { spec, rotor, design, node, inputs, sensors, splits })
     }
 
@@ -642,6 +378,22 @@ impl Sweep {
         out
     }
 
+    /// The label summary of the points `range` (computed from the design, in parallel; exact
+    /// whatever the partition, since counts add and ranges are min/max).
+    pub fn label_summary(&self, range: std::ops::Range<usize>) -> LabelSummary {
+        use rayon::prelude::*;
+        range
+            .into_par_iter()
+            .fold(LabelSummary::new, |mut s, id| {
+                s.add(&self.params(id), self.splits.of(id));
+                s
+            })
+            .reduce(LabelSummary::new, |mut a, b| {
+                a.join(&b);
+                a
+            })
+    }
+
     /// True when the sweep has no point (never: every axis has a value, a sample at least one).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
@@ -685,66 +437,5 @@ impl Sweep {
             a.d_gain *= p.d_scale;
         }
         Rotor::new(spec)
-    }
-}
-
-/// The labels of crack `k` of `rotor` with its depth, angle, element and position replaced.
-pub fn crack_params(rotor: &Rotor, element: usize, position_m: f64, depth_m: f64, angle_rad: f64) -> CrackParams {
-    let d = rotor.element_diameter[element - 1];
-    CrackParams { element, position_m, z_m: rotor.node_x[element - 1] + position_m, depth_m, a_over_d: depth_m / d, angle_rad }
-}
-
-impl Axes {
-    /// The parameters of grid point `id` on `rotor` (the sweep's model).
-    pub fn params(&self, rotor: &Rotor, id: usize) -> Params {
-        let a = self;
-        // The gravity scale is the slowest axis (first), so grids without it keep their ids.
-        let mut sizes: Vec<usize> = vec![a.gravity_scale.len(), a.speed_rad_s.len(), a.p_scale.len(), a.d_scale.len()];
-        sizes.extend(a.depth_m.iter().map(Vec::len));
-        sizes.extend(a.eccentricity_m.iter().map(Vec::len));
-        sizes.push(a.psi_deg.len().max(1));
-        let mut idx = vec![0; sizes.len()];
-        let mut r = id;
-        for k in (0..sizes.len()).rev() {
-            idx[k] = r % sizes[k];
-            r /= sizes[k];
-        }
-        let nc = a.depth_m.len();
-        let s = &rotor.spec;
-        let psi_deg = a.psi_deg.get(idx[sizes.len() - 1]).copied();
-        let cracks = s
-            .cracks
-            .iter()
-            .enumerate()
-            .map(|(k, c)| {
-                let angle = match (k, psi_deg) {
-                    (1, Some(psi)) => psi::cr2_angle(s.cracks[0].angle, psi),
-                    _ => c.angle,
-                };
-                crack_params(rotor, c.element, c.position, a.depth_m[k][idx[4 + k]], angle)
-            })
-            .collect();
-        Params {
-            n_cracks: s.cracks.len(),
-            psi_deg,
-            cracks,
-            eccentricity_m: a.eccentricity_m.iter().enumerate().map(|(d, v)| v[idx[4 + nc + d]]).collect(),
-            eccentricity_angle_rad: s.discs.iter().map(|d| d.eccentricity_angle).collect(),
-            p_scale: a.p_scale[idx[2]],
-            d_scale: a.d_scale[idx[3]],
-            speed_rad_s: a.speed_rad_s[idx[1]],
-            gravity_scale: a.gravity_scale[idx[0]],
-        }
-    }
-
-    /// Number of points of the grid.
-    pub fn count(&self) -> u128 {
-        let mut n: u128 =
-            (self.gravity_scale.len() * self.speed_rad_s.len() * self.p_scale.len() * self.d_scale.len() * self.psi_deg.len().max(1))
-                as u128;
-        for v in self.depth_m.iter().chain(&self.eccentricity_m) {
-            n = n.saturating_mul(v.len() as u128);
-        }
-        n
     }
 }

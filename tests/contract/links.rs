@@ -3,7 +3,7 @@
 //! call damaged (14).
 
 use super::*;
-use rotorsweep::sweep::dataset::{fnv1a64, fnv_text, FNV_OFFSET};
+use rotorsweep::dataset::hash::{fnv1a64, fnv_text, FNV_OFFSET};
 
 /// Defect 5: a user's file hard-linked at `.NAME.lock` or `.NAME.partial` keeps its bytes
 /// through `run`, `points` and `merge`; a file there that is not a lock is refused.

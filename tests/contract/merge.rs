@@ -3,7 +3,7 @@
 //! (13), and joins shards with hidden names (15).
 
 use super::*;
-use rotorsweep::sweep::output::file_hash;
+use rotorsweep::dataset::hash::file_hash;
 
 /// Two shards and the whole run of the fast sweep in `d`, as `NAME.EXT` (`s-0000K-of-00002.EXT`,
 /// `whole.EXT`); the shards' names.

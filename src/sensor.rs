@@ -10,14 +10,15 @@
 //!   complex kX (k ≥ 1) of (1 + g) X_k plus independent N(0, 2σ_eff²/N) parts, and a mean of
 //!   (1 + g) m + o plus N(0, σ_eff²/N). The quantizer counts as white noise only when the noise
 //!   dithers it (σ ≥ Δ/2): settings below that are refused (a sub-step harmonic would vanish,
-//!   which no Gaussian model shows). `tests/sensor.rs` checks the route against sampling a noisy,
+//!   which no Gaussian model shows). `tests/measured.rs` checks the route against sampling a noisy,
 //!   quantized signal and taking its DFT over 10 000 seeds.
 //! - peak-to-peak and orbits per sample: the last revolution is rebuilt from 0X…8X at the steps
 //!   per revolution, measured sample by sample (gain, offset, noise, quantizer), and its
 //!   peak-to-peak's growth over the clean rebuilt one is added to the kernel's peak-to-peak; orbit
 //!   samples are the same measured samples, the clean orbit value in place of the rebuilt one.
 
-use super::sample::{hash3, mix64, uniform};
+use crate::channels::ChannelKind;
+use crate::draws::{hash3, mix64, uniform};
 use crate::error::{Error, Result};
 use crate::reduced::run::{ChannelHarmonics, ReducedRun};
 use serde::{Deserialize, Serialize};
@@ -72,19 +73,6 @@ pub struct SensorsSpec {
     /// Torsion at `run.node` (`node_torsion`, rad; default: clean — no torsional sensor is modelled).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torsion: Option<SensorSpec>,
-}
-
-/// The kind of a channel column, by name.
-pub fn kind_of(column: &str) -> &'static str {
-    if column.contains("current") {
-        "current"
-    } else if column == "node_torsion" {
-        "torsion"
-    } else if column.starts_with("node_") {
-        "node_probe"
-    } else {
-        "amb_probe"
-    }
 }
 
 /// Validated sensors of a sweep.
@@ -144,13 +132,13 @@ impl Sensors {
         Ok(s)
     }
 
-    /// The sensor of a channel column.
-    pub fn of(&self, column: &str) -> &SensorSpec {
-        match kind_of(column) {
-            "current" => &self.current,
-            "torsion" => &self.torsion,
-            "node_probe" => &self.node_probe,
-            _ => &self.amb_probe,
+    /// The sensor of a channel of kind `kind`.
+    pub fn of(&self, kind: ChannelKind) -> &SensorSpec {
+        match kind {
+            ChannelKind::Current => &self.current,
+            ChannelKind::Torsion => &self.torsion,
+            ChannelKind::NodeProbe => &self.node_probe,
+            ChannelKind::AmbProbe => &self.amb_probe,
         }
     }
 }
@@ -250,7 +238,7 @@ pub fn measure_run(run: &ReducedRun, sensors: &Sensors, columns: &[String], id: 
     let nd = run.displacement.len();
     for (c, name) in columns.iter().enumerate() {
         let ch = if c < nd { &mut out.displacement[c] } else { &mut out.current[c - nd] };
-        *ch = measure(ch, sensors.of(name), sensors.seed, id as u64, c as u64, run.steps_per_rev, run.record_revs);
+        *ch = measure(ch, sensors.of(ChannelKind::of(name)), sensors.seed, id as u64, c as u64, run.steps_per_rev, run.record_revs);
     }
     out
 }

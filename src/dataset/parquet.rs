@@ -7,9 +7,13 @@
 //! checks `--resume` and `merge` make on a finished Parquet file, and the merge of Parquet shards
 //! row group by row group. The output contract is in `sweeps/README.md`.
 
-use super::dataset::{fnv1a64, fnv_text, probe_lines, status_counts_of, Column, FNV_OFFSET};
 use super::journal::Journal;
-use super::output::{create_temporary, file_hash, rename_into, temporary_path, Manifest};
+use super::manifest::Manifest;
+use super::records::{probe_lines, status_counts_of};
+use crate::atomic::{create_temporary, rename_into, temporary_path};
+use crate::dataset::columns::Column;
+use crate::dataset::hash::file_hash;
+use crate::dataset::hash::{fnv1a64, fnv_text, FNV_OFFSET};
 use crate::error::{Error, Result};
 use arrow_array::{Array, ArrayRef, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_buffer::NullBuffer;
@@ -361,8 +365,8 @@ pub fn write_from_jsonl(partial: &Path, j: &Journal, m: &Manifest, rows_per_grou
 /// `first_id` with every feature, and diverged) are converted in memory with the manifest's
 /// columns. A column kind the writer does not know, a line that is not the columns, or a row
 /// group it cannot build is refused here (naming `--format`), not after every point is computed.
-pub fn precheck(sweep: &super::Sweep, precision: crate::reduced::Precision, first_id: usize) -> Result<()> {
-    let columns = super::dataset::flat_columns(&sweep.spec, &sweep.rotor.spec, sweep.node, precision);
+pub fn precheck(sweep: &crate::sweep::Sweep, precision: crate::reduced::Precision, first_id: usize) -> Result<()> {
+    let columns = crate::dataset::columns::flat_columns(&sweep.spec, sweep.sensors.as_ref(), &sweep.rotor.spec, sweep.node, precision);
     let text = probe_lines(sweep, first_id, precision).iter().map(|l| format!("{l}\n")).collect::<String>();
     let probe = Path::new("<the records' shape>");
     let props = properties(String::new());
@@ -484,7 +488,7 @@ pub fn check_file(data: &Path, m: &Manifest) -> Result<BTreeMap<String, usize>> 
 /// [`check_file`] on the open file `f` of `data` (read through this descriptor only).
 pub fn check_open(f: &std::fs::File, data: &Path, m: &Manifest) -> Result<BTreeMap<String, usize>> {
     let bad = |why: String| Error::invalid(data.display().to_string(), &m.data_file, why);
-    if super::output::hash_open(f, &mut std::io::sink()).map_err(Error::io(data))? != m.data_hash {
+    if crate::dataset::hash::hash_open(f, &mut std::io::sink()).map_err(Error::io(data))? != m.data_hash {
         return Err(bad("its bytes do not match its manifest's data_hash (truncated or changed)".into()));
     }
     let f = f.try_clone().map_err(Error::io(data))?;
@@ -617,7 +621,7 @@ pub fn merge_files(shards: &[Source], m: &Manifest, out: &Path, before_rename: i
         let buf = w.into_inner().map_err(write_error(out))?;
         buf.into_inner().map_err(|e| Error::io(out)(e.into_error()))?.flush().map_err(Error::io(out))?;
         for s in shards {
-            if super::output::hash_open(s.file, &mut std::io::sink()).map_err(Error::io(s.path))? != s.hash {
+            if crate::dataset::hash::hash_open(s.file, &mut std::io::sink()).map_err(Error::io(s.path))? != s.hash {
                 return Err(Error::invalid(
                     s.path.display().to_string(),
                     "its bytes",

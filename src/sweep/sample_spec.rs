@@ -4,12 +4,12 @@
 //! Sample `id` is a pure function of (seed, id) ([`super::sample`]); validation names the JSON
 //! path of the offending field.
 
-use super::sample::{Design, Distribution, Method, SOBOL_DIMS};
-use super::spec::{bad, crack_params, CrackParams, Params, MAX_POINTS};
+use crate::draws::{Design, Distribution, Method, SOBOL_DIMS};
 use crate::error::Result;
 use crate::model::limits::MIN_SIMULATION_SPEED;
 use crate::model::psi::{self, PSI_DEG};
 use crate::model::Rotor;
+use crate::sweep::point::{bad, crack_params, p_scale_rule, CrackParams, Params, MAX_POINTS};
 use serde::{Deserialize, Serialize};
 
 /// The `sample` section as written.
@@ -189,181 +189,221 @@ fn per<'a>(field: &str, list: &'a Option<Vec<Distribution>>, n: usize, what: &st
     }
 }
 
+/// The checked class proportions of `sample.classes` on a model of `nc` cracks: the cumulative
+/// thresholds [healthy, healthy + one crack], normalised so that a class of proportion 0 is
+/// never drawn (x / x is exactly 1).
+fn check_classes(c: &Classes, nc: usize) -> Result<[f64; 2]> {
+    for (name, v) in [("healthy", c.healthy), ("one_crack", c.one_crack), ("two_cracks", c.two_cracks)] {
+        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+            return Err(bad(&format!("sample.classes.{name}"), v, "must be a proportion in [0, 1]"));
+        }
+    }
+    let sum = c.healthy + c.one_crack + c.two_cracks;
+    if (sum - 1.0).abs() > 1e-9 {
+        return Err(bad("sample.classes", sum, "the proportions must sum to 1"));
+    }
+    if c.one_crack > 0.0 && nc < 1 {
+        return Err(bad("sample.classes.one_crack", c.one_crack, "needs a model with at least one crack"));
+    }
+    if c.two_cracks > 0.0 && nc < 2 {
+        return Err(bad("sample.classes.two_cracks", c.two_cracks, format!("needs a model with two cracks (this one has {nc})")));
+    }
+    Ok([c.healthy / sum, (c.healthy + c.one_crack) / sum])
+}
+
+/// The most cracks a point of `spec` can have on a model of `nc` cracks.
+fn max_cracks(spec: &SampleSpec, nc: usize) -> usize {
+    match &spec.classes {
+        Some(c) if c.two_cracks > 0.0 => 2,
+        Some(c) if c.one_crack > 0.0 => 1,
+        Some(_) => 0,
+        None => nc,
+    }
+}
+
+/// One optional distribution per crack or disc.
+type PerItem<'a> = Vec<Option<&'a Distribution>>;
+
+/// The checked `crack_element` distributions and the element range each crack can reach.
+fn check_elements<'a>(rotor: &Rotor, p: &'a SampleParams, max_cracks: usize) -> Result<(PerItem<'a>, Vec<(usize, usize)>)> {
+    let (s, n_el) = (&rotor.spec, rotor.n_elements());
+    let nc = s.cracks.len();
+    let el = per("sample.params.crack_element", &p.crack_element, nc, "crack")?;
+    let mut reach: Vec<(usize, usize)> = Vec::new();
+    for (k, e) in el.iter().enumerate() {
+        let f = format!("sample.params.crack_element[{k}]");
+        match e {
+            Some(Distribution::Integers([a, b])) => {
+                if !(*a >= 1 && *b <= n_el as i64 && a <= b) {
+                    return Err(bad(&f, format!("[{a}, {b}]"), format!("must be element numbers lo <= hi in 1..={n_el} (1-based)")));
+                }
+                reach.push((*a as usize, *b as usize));
+            }
+            Some(_) => return Err(bad(&f, "not integers", "must be {\"integers\": [lo, hi]} (element numbers, 1-based)")),
+            None => reach.push((s.cracks[k].element, s.cracks[k].element)),
+        }
+    }
+    if nc >= 2 && max_cracks >= 2 && reach[0].0 == reach[0].1 && reach[1].0 == reach[1].1 && reach[0].0 == reach[1].0 {
+        return Err(bad(
+            "sample.params.crack_element[1]",
+            reach[1].0,
+            "both cracks would always share one element (one crack per element)",
+        ));
+    }
+    Ok((el, reach))
+}
+
+/// The checked depth distributions (`depth_m`, or `a_over_d` when `ratio`), each within half the
+/// thinnest element its crack can reach (`reach`).
+fn check_depths<'a>(rotor: &Rotor, p: &'a SampleParams, reach: &[(usize, usize)], ratio: bool) -> Result<Vec<Option<&'a Distribution>>> {
+    let s = &rotor.spec;
+    let dmin = |k: usize| (reach[k].0..=reach[k].1).map(|e| rotor.element_diameter[e - 1]).fold(f64::INFINITY, f64::min);
+    let mut depth = Vec::new();
+    let list = if ratio { &p.a_over_d } else { &p.depth_m };
+    let name = if ratio { "a_over_d" } else { "depth_m" };
+    for (k, d) in per(&format!("sample.params.{name}"), list, s.cracks.len(), "crack")?.into_iter().enumerate() {
+        let f = format!("sample.params.{name}[{k}]");
+        match d {
+            Some(d) if ratio => check_dist(&f, d, 0.0, 0.5, true, "(a/D; the strip model is valid to 0.5)")?,
+            Some(d) => {
+                check_dist(&f, d, 0.0, 0.5 * dmin(k), true, "m (0 < depth <= half the smallest diameter the crack's elements have)")?
+            }
+            None if s.cracks[k].depth > 0.5 * dmin(k) => {
+                return Err(bad(
+                    &format!("sample.params.crack_element[{k}]"),
+                    format!("{:?}", reach[k]),
+                    format!(
+                        "reaches an element thinner than twice the model's depth {} m: sample depth_m or a_over_d too",
+                        s.cracks[k].depth
+                    ),
+                ))
+            }
+            None => {}
+        }
+        depth.push(d);
+    }
+    Ok(depth)
+}
+
+/// The checked per-entry distributions of `list` (one per `what` of the model, `n` of them),
+/// each within `lo..=hi` (`unit` in the error).
+fn check_each<'a>(
+    field: &str,
+    list: &'a Option<Vec<Distribution>>,
+    n: usize,
+    what: &str,
+    (lo, hi, unit): (f64, f64, &str),
+) -> Result<Vec<Option<&'a Distribution>>> {
+    let v = per(field, list, n, what)?;
+    for (i, d) in v.iter().enumerate() {
+        if let Some(d) = d {
+            check_dist(&format!("{field}[{i}]"), d, lo, hi, false, unit)?;
+        }
+    }
+    Ok(v)
+}
+
+/// The checked `crack_angle_deg` distributions (one entry or null per crack; CR2's excludes
+/// `psi_deg`).
+fn check_crack_angles(p: &SampleParams, nc: usize) -> Result<Vec<Option<&Distribution>>> {
+    let ca: Vec<Option<&Distribution>> = match &p.crack_angle_deg {
+        None => vec![None; nc],
+        Some(v) if v.len() != nc => {
+            return Err(bad(
+                "sample.params.crack_angle_deg",
+                v.len(),
+                format!("must have one entry (or null) per crack of the model ({nc})"),
+            ))
+        }
+        Some(v) => v.iter().map(Option::as_ref).collect(),
+    };
+    for (k, d) in ca.iter().enumerate() {
+        if let Some(d) = d {
+            let f = format!("sample.params.crack_angle_deg[{k}]");
+            check_dist(&f, d, -3600.0, 3600.0, false, "deg")?;
+            if k == 1 && p.psi_deg.is_some() {
+                return Err(bad(&f, "given with psi_deg", "CR2's angle is CR1's + psi_deg: give one of them (null here)"));
+            }
+        }
+    }
+    Ok(ca)
+}
+
+/// Check the operating point's distributions (gravity, gain scales above the model's P floor,
+/// speed) and `sample.basis_step`; the basis step.
+fn check_operating_point(rotor: &Rotor, spec: &SampleSpec) -> Result<f64> {
+    let (s, p) = (&rotor.spec, &spec.params);
+    let basis_step = spec.basis_step.unwrap_or(DEFAULT_BASIS_STEP);
+    if !(1e-4..=0.5).contains(&basis_step) {
+        return Err(bad("sample.basis_step", basis_step, "must be in [1e-4, 0.5] (relative spacing of the basis grid)"));
+    }
+    if let Some(d) = &p.gravity_scale {
+        check_dist("sample.params.gravity_scale", d, 0.0, 10.0, false, "(a multiple of the model's gravity)")?;
+    }
+    for (f, d) in [("sample.params.p_scale", &p.p_scale), ("sample.params.d_scale", &p.d_scale)] {
+        if let Some(d) = d {
+            check_dist(f, d, 0.1, 10.0, false, "(a scale of the model's gain)")?;
+        }
+    }
+    if let Some(d) = &p.p_scale {
+        let (lo, _) = d.bounds();
+        let floor = rotor.p_scale_floor();
+        if lo < floor {
+            return Err(bad("sample.params.p_scale", format!("lowest value {lo}"), p_scale_rule(floor)));
+        }
+    }
+    if let Some(d) = &p.speed_rad_s {
+        check_dist("sample.params.speed_rad_s", d, MIN_SIMULATION_SPEED, 1e5, false, "rad/s")?;
+    } else if s.speed < MIN_SIMULATION_SPEED {
+        return Err(bad("speed", s.speed, format!("the model's speed must be >= {MIN_SIMULATION_SPEED} rad/s to simulate")));
+    }
+    Ok(basis_step)
+}
+
 impl Sampled {
-    /// Validate `spec` against `rotor` (the sweep's model).
+    /// Validate `spec` against `rotor` (the sweep's model): every section checked in the file's
+    /// order, then each sampled distribution given its dimension of the design.
     pub fn new(rotor: &Rotor, spec: &SampleSpec) -> Result<Self> {
         let s = &rotor.spec;
-        let (nc, nd, n_el) = (s.cracks.len(), s.discs.len(), rotor.n_elements());
+        let (nc, nd) = (s.cracks.len(), s.discs.len());
         if !(1..=MAX_POINTS as u64).contains(&spec.count) {
             return Err(bad("sample.count", spec.count, format!("must be in 1..={MAX_POINTS}")));
         }
+        let classes = spec.classes.as_ref().map(|c| check_classes(c, nc)).transpose()?;
+        let max_cracks = max_cracks(spec, nc);
+        let p = &spec.params;
+        if let Some(d) = &p.psi_deg {
+            if max_cracks < 2 {
+                return Err(bad(
+                    "sample.params.psi_deg",
+                    "given",
+                    "needs points with two cracks (a model with two cracks, class two_cracks)",
+                ));
+            }
+            check_dist("sample.params.psi_deg", d, PSI_DEG.lo, PSI_DEG.hi, PSI_DEG.lo_open, PSI_DEG.unit)?;
+        }
+        if p.depth_m.is_some() && p.a_over_d.is_some() {
+            return Err(bad("sample.params.a_over_d", "given with depth_m", "give one of depth_m and a_over_d"));
+        }
+        // Elements first: the depth limits depend on the diameters they can reach.
+        let (el, reach) = check_elements(rotor, p, max_cracks)?;
+        let ratio = p.a_over_d.is_some();
+        let depth = check_depths(rotor, p, &reach, ratio)?;
+        let pos =
+            check_each("sample.params.crack_position", &p.crack_position, nc, "crack", (0.0, 1.0, "(a fraction of the element's length)"))?;
+        let ecc = check_each("sample.params.eccentricity_m", &p.eccentricity_m, nd, "disc", (0.0, 0.1, "m"))?;
+        let ea = check_each("sample.params.eccentricity_angle_deg", &p.eccentricity_angle_deg, nd, "disc", (-3600.0, 3600.0, "deg"))?;
+        let ca = check_crack_angles(p, nc)?;
+        let basis_step = check_operating_point(rotor, spec)?;
+        // The design's dimensions, in this order (new ones go last, so the draws of files
+        // without them stay as they were).
         let mut dims = 0usize;
         let mut take = |dist: &Distribution| {
             dims += 1;
             Dim { dist: dist.clone(), dim: dims - 1 }
         };
-        let classes = match &spec.classes {
-            None => None,
-            Some(c) => {
-                for (name, v) in [("healthy", c.healthy), ("one_crack", c.one_crack), ("two_cracks", c.two_cracks)] {
-                    if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
-                        return Err(bad(&format!("sample.classes.{name}"), v, "must be a proportion in [0, 1]"));
-                    }
-                }
-                let sum = c.healthy + c.one_crack + c.two_cracks;
-                if (sum - 1.0).abs() > 1e-9 {
-                    return Err(bad("sample.classes", sum, "the proportions must sum to 1"));
-                }
-                if c.one_crack > 0.0 && nc < 1 {
-                    return Err(bad("sample.classes.one_crack", c.one_crack, "needs a model with at least one crack"));
-                }
-                if c.two_cracks > 0.0 && nc < 2 {
-                    return Err(bad(
-                        "sample.classes.two_cracks",
-                        c.two_cracks,
-                        format!("needs a model with two cracks (this one has {nc})"),
-                    ));
-                }
-                let dim = take(&Distribution::Uniform([0.0, 1.0])).dim;
-                // Normalised, so that a class of proportion 0 is never drawn (x / x is exactly 1).
-                Some(([c.healthy / sum, (c.healthy + c.one_crack) / sum], dim))
-            }
-        };
-        let max_cracks = match &spec.classes {
-            Some(c) if c.two_cracks > 0.0 => 2,
-            Some(c) if c.one_crack > 0.0 => 1,
-            Some(_) => 0,
-            None => nc,
-        };
-        let p = &spec.params;
-        let psi = match &p.psi_deg {
-            Some(d) => {
-                if max_cracks < 2 {
-                    return Err(bad(
-                        "sample.params.psi_deg",
-                        "given",
-                        "needs points with two cracks (a model with two cracks, class two_cracks)",
-                    ));
-                }
-                check_dist("sample.params.psi_deg", d, PSI_DEG.lo, PSI_DEG.hi, PSI_DEG.lo_open, PSI_DEG.unit)?;
-                Some(take(d))
-            }
-            None => None,
-        };
-        if p.depth_m.is_some() && p.a_over_d.is_some() {
-            return Err(bad("sample.params.a_over_d", "given with depth_m", "give one of depth_m and a_over_d"));
-        }
-        // Elements first: the depth limits depend on the diameters they can reach.
-        let el = per("sample.params.crack_element", &p.crack_element, nc, "crack")?;
-        let mut reach: Vec<(usize, usize)> = Vec::new();
-        for (k, e) in el.iter().enumerate() {
-            let f = format!("sample.params.crack_element[{k}]");
-            match e {
-                Some(Distribution::Integers([a, b])) => {
-                    if !(*a >= 1 && *b <= n_el as i64 && a <= b) {
-                        return Err(bad(&f, format!("[{a}, {b}]"), format!("must be element numbers lo <= hi in 1..={n_el} (1-based)")));
-                    }
-                    reach.push((*a as usize, *b as usize));
-                }
-                Some(_) => return Err(bad(&f, "not integers", "must be {\"integers\": [lo, hi]} (element numbers, 1-based)")),
-                None => reach.push((s.cracks[k].element, s.cracks[k].element)),
-            }
-        }
-        if nc >= 2 && max_cracks >= 2 && reach[0].0 == reach[0].1 && reach[1].0 == reach[1].1 && reach[0].0 == reach[1].0 {
-            return Err(bad(
-                "sample.params.crack_element[1]",
-                reach[1].0,
-                "both cracks would always share one element (one crack per element)",
-            ));
-        }
-        let dmin = |k: usize| (reach[k].0..=reach[k].1).map(|e| rotor.element_diameter[e - 1]).fold(f64::INFINITY, f64::min);
-        let ratio = p.a_over_d.is_some();
-        let mut depth = Vec::new();
-        let list = if ratio { &p.a_over_d } else { &p.depth_m };
-        let name = if ratio { "a_over_d" } else { "depth_m" };
-        for (k, d) in per(&format!("sample.params.{name}"), list, nc, "crack")?.into_iter().enumerate() {
-            let f = format!("sample.params.{name}[{k}]");
-            match d {
-                Some(d) if ratio => check_dist(&f, d, 0.0, 0.5, true, "(a/D; the strip model is valid to 0.5)")?,
-                Some(d) => {
-                    check_dist(&f, d, 0.0, 0.5 * dmin(k), true, "m (0 < depth <= half the smallest diameter the crack's elements have)")?
-                }
-                None if s.cracks[k].depth > 0.5 * dmin(k) => {
-                    return Err(bad(
-                        &format!("sample.params.crack_element[{k}]"),
-                        format!("{:?}", reach[k]),
-                        format!(
-                            "reaches an element thinner than twice the model's depth {} m: sample depth_m or a_over_d too",
-                            s.cracks[k].depth
-                        ),
-                    ))
-                }
-                None => {}
-            }
-            depth.push(d);
-        }
-        let pos = per("sample.params.crack_position", &p.crack_position, nc, "crack")?;
-        for (k, d) in pos.iter().enumerate() {
-            if let Some(d) = d {
-                check_dist(&format!("sample.params.crack_position[{k}]"), d, 0.0, 1.0, false, "(a fraction of the element's length)")?;
-            }
-        }
-        let ecc = per("sample.params.eccentricity_m", &p.eccentricity_m, nd, "disc")?;
-        for (i, d) in ecc.iter().enumerate() {
-            if let Some(d) = d {
-                check_dist(&format!("sample.params.eccentricity_m[{i}]"), d, 0.0, 0.1, false, "m")?;
-            }
-        }
-        let ea = per("sample.params.eccentricity_angle_deg", &p.eccentricity_angle_deg, nd, "disc")?;
-        for (i, d) in ea.iter().enumerate() {
-            if let Some(d) = d {
-                check_dist(&format!("sample.params.eccentricity_angle_deg[{i}]"), d, -3600.0, 3600.0, false, "deg")?;
-            }
-        }
-        let ca: Vec<Option<&Distribution>> = match &p.crack_angle_deg {
-            None => vec![None; nc],
-            Some(v) if v.len() != nc => {
-                return Err(bad(
-                    "sample.params.crack_angle_deg",
-                    v.len(),
-                    format!("must have one entry (or null) per crack of the model ({nc})"),
-                ))
-            }
-            Some(v) => v.iter().map(Option::as_ref).collect(),
-        };
-        for (k, d) in ca.iter().enumerate() {
-            if let Some(d) = d {
-                let f = format!("sample.params.crack_angle_deg[{k}]");
-                check_dist(&f, d, -3600.0, 3600.0, false, "deg")?;
-                if k == 1 && p.psi_deg.is_some() {
-                    return Err(bad(&f, "given with psi_deg", "CR2's angle is CR1's + psi_deg: give one of them (null here)"));
-                }
-            }
-        }
-        let basis_step = spec.basis_step.unwrap_or(DEFAULT_BASIS_STEP);
-        if !(1e-4..=0.5).contains(&basis_step) {
-            return Err(bad("sample.basis_step", basis_step, "must be in [1e-4, 0.5] (relative spacing of the basis grid)"));
-        }
-        if let Some(d) = &p.gravity_scale {
-            check_dist("sample.params.gravity_scale", d, 0.0, 10.0, false, "(a multiple of the model's gravity)")?;
-        }
-        for (f, d) in [("sample.params.p_scale", &p.p_scale), ("sample.params.d_scale", &p.d_scale)] {
-            if let Some(d) = d {
-                check_dist(f, d, 0.1, 10.0, false, "(a scale of the model's gain)")?;
-            }
-        }
-        if let Some(d) = &p.p_scale {
-            let (lo, _) = d.bounds();
-            let floor = rotor.p_scale_floor();
-            if lo < floor {
-                return Err(bad("sample.params.p_scale", format!("lowest value {lo}"), super::spec::p_scale_rule(floor)));
-            }
-        }
-        if let Some(d) = &p.speed_rad_s {
-            check_dist("sample.params.speed_rad_s", d, MIN_SIMULATION_SPEED, 1e5, false, "rad/s")?;
-        } else if s.speed < MIN_SIMULATION_SPEED {
-            return Err(bad("speed", s.speed, format!("the model's speed must be >= {MIN_SIMULATION_SPEED} rad/s to simulate")));
-        }
+        let classes = classes.map(|c| (c, take(&Distribution::Uniform([0.0, 1.0])).dim));
+        let psi = p.psi_deg.as_ref().map(&mut take);
         let depth: Vec<Option<Dim>> = depth.into_iter().map(|d| d.map(&mut take)).collect();
         let element: Vec<Option<Dim>> = el.into_iter().map(|d| d.map(&mut take)).collect();
         let position: Vec<Option<Dim>> = pos.into_iter().map(|d| d.map(&mut take)).collect();
@@ -372,7 +412,6 @@ impl Sampled {
         let pd = p.p_scale.as_ref().map(&mut take);
         let dd = p.d_scale.as_ref().map(&mut take);
         let speed = p.speed_rad_s.as_ref().map(&mut take);
-        // New dimensions go last, so the draws of files without them stay as they were.
         let crack_angle: Vec<Option<Dim>> = ca.into_iter().map(|d| d.map(&mut take)).collect();
         let gravity = p.gravity_scale.as_ref().map(&mut take);
         if spec.method == Method::Sobol && dims > SOBOL_DIMS {
@@ -413,7 +452,7 @@ impl Sampled {
     /// highest value of the geometric grid continuous draws snap to.
     pub fn speed_checks(&self) -> Option<Vec<f64>> {
         self.speed.as_ref().map(|d| match &d.dist {
-            super::sample::Distribution::Choice(v) => v.clone(),
+            crate::draws::Distribution::Choice(v) => v.clone(),
             dist => extremes(dist, self.basis_step, true),
         })
     }

@@ -50,7 +50,7 @@ pub fn classify(flag: &str, out: Option<&Path>) -> Result<Target> {
         ));
     }
     let name = out.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
-    if super::output::is_companion_name(&name) {
+    if crate::dataset::names::is_companion_name(&name) {
         return Err(Error::invalid(flag, &shown, "is a writer's hidden partial file, journal, lock or temporary: give a data file name"));
     }
     if name.len() > MAX_NAME {
@@ -142,7 +142,7 @@ pub fn open_stream(flag: &str, p: &Path) -> Result<std::fs::File> {
 
 /// The lock file of an output: `.NAME.lock` beside it.
 pub fn lock_path(data: &Path) -> PathBuf {
-    super::output::companion(data, ".lock")
+    crate::atomic::companion(data, ".lock")
 }
 
 /// An exclusive lock on an output file, held while a run writes it (and its manifest, partial
@@ -241,8 +241,8 @@ fn alive(pid: u32) -> bool {
 /// its PID's process gone, and none of the command's `inputs`.
 fn remove_stale_temporaries(data: &Path, inputs: &[PathBuf]) {
     use std::os::unix::fs::MetadataExt;
-    let (partial, journal) = super::output::partial_paths(data);
-    let names: Vec<String> = [data.to_path_buf(), super::output::manifest_path(data), partial, journal]
+    let (partial, journal) = crate::dataset::names::partial_paths(data);
+    let names: Vec<String> = [data.to_path_buf(), crate::dataset::names::manifest_path(data), partial, journal]
         .iter()
         .filter_map(|p| p.file_name().map(|n| format!(".{}.tmp-", n.to_string_lossy())))
         .collect();

@@ -6,17 +6,21 @@
 //! sweep's size; the records do not depend on the chunk size. The order of the steps, and what a
 //! reader may trust at each, is the output contract of `sweeps/README.md`.
 
-use super::dataset::{channel_columns, flat_line, header, nested_line, LineShape};
+use super::destination::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
 use super::journal::{Journal, Partial};
-use super::output::{
-    file_hash, manifest, manifest_path, partial_paths, remove_manifest, rename_into, run_key, shard_path, write_atomic, write_atomic_with,
-    Format, Manifest, Shard,
-};
-use super::run::{Engine, Runner};
-use super::target::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
-use super::Sweep;
+use super::manifest::{manifest, remove_manifest, run_key, Format, Manifest};
+use super::records::{flat_line, nested_line, LineShape};
+use crate::atomic::{rename_into, write_atomic, write_atomic_with};
+use crate::channels::channel_columns;
+use crate::dataset::hash::file_hash;
+use crate::dataset::header::header;
+use crate::dataset::names::{manifest_path, partial_paths};
+use crate::dataset::shard::{shard_path, Shard};
+use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::reduced::Precision;
+use crate::sweep::run::Runner;
+use crate::sweep::Sweep;
 use rayon::prelude::*;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -92,8 +96,8 @@ fn complete_already(
     let m = manifest_path(data);
     let Ok(text) = crate::model::read_bounded(&m) else { return false };
     let Ok(man) = crate::model::parse_json::<Manifest>(&text, "manifest") else { return false };
-    let same = man.run.sweep_hash == super::dataset::hash(&sweep.spec)
-        && man.run.model_hash == super::dataset::hash(&sweep.rotor.spec)
+    let same = man.run.sweep_hash == crate::dataset::hash::hash(&sweep.spec)
+        && man.run.model_hash == crate::dataset::hash::hash(&sweep.rotor.spec)
         && man.run.backend == backend
         && man.run.precision == precision
         && man.format == o.format
@@ -102,15 +106,15 @@ fn complete_already(
         && man.run.end_id == range.end
         && man.records == range.len();
     let s = &sweep.rotor.spec;
-    let columns = super::dataset::flat_columns(&sweep.spec, s, sweep.node, precision);
+    let columns = crate::dataset::columns::flat_columns(&sweep.spec, sweep.sensors.as_ref(), s, sweep.node, precision);
     let tolerance = Some(crate::reduced::run::effective_tolerance(precision, sweep.spec.run.tolerance));
     let same = same && man.columns == columns && man.run.tolerance_applied == tolerance && man.run.points == sweep.len();
-    let same = same && man.labels == Some(super::labels::summary(sweep, range.clone()));
+    let same = same && man.labels == Some(sweep.label_summary(range.clone()));
     let counts = match man.format {
         Format::Parquet => super::parquet::check_file(data, &man).ok(),
         _ => super::merge::check_records(data, range.start, range.end).ok().filter(|(hash, _)| *hash == man.data_hash).map(|(_, c)| c),
     };
-    same && counts.is_some_and(|c| c == super::dataset::status_counts_of(&man.run.status_counts))
+    same && counts.is_some_and(|c| c == super::records::status_counts_of(&man.run.status_counts))
 }
 
 /// Refuse `--format parquet` to standard output, a device or a FIFO (exit 2, naming `--format`):
@@ -196,7 +200,7 @@ impl Job<'_> {
         JobSummary {
             data,
             points: self.range.len(),
-            status_counts: super::dataset::status_counts_of(&j.status_counts),
+            status_counts: super::records::status_counts_of(&j.status_counts),
             steps: j.steps,
             wall_s: j.wall_s,
             already_complete: false,
@@ -204,7 +208,7 @@ impl Job<'_> {
     }
 
     /// The records of `ids` as lines of the run's format, with their statuses.
-    fn lines(&mut self, ids: &[usize]) -> Result<(Vec<String>, Vec<&'static str>, super::run::RunInfo)> {
+    fn lines(&mut self, ids: &[usize]) -> Result<(Vec<String>, Vec<&'static str>, crate::sweep::run::RunInfo)> {
         let (records, info) = self.runner.run(ids)?;
         let s = &self.sweep.rotor.spec;
         let columns = channel_columns(s.ambs.len());
@@ -281,7 +285,7 @@ impl Job<'_> {
         let (partial, journal) = partial_paths(&data);
         let manifest_file = manifest_path(&data);
         let mut outputs = vec![data.clone(), partial.clone(), journal.clone(), lock_path(&data), manifest_file.clone()];
-        outputs.extend(super::output::legacy_manifest_of(&data));
+        outputs.extend(crate::dataset::names::legacy_manifest_of(&data));
         for p in &outputs[1..] {
             if std::fs::symlink_metadata(p).is_ok_and(|m| !m.is_file()) {
                 return Err(Error::invalid("--out", out.display(), format!("{} exists and is not a regular file: remove it", p.display())));

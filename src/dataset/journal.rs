@@ -5,8 +5,9 @@
 //! file: it checks the seal, the run, and re-reads the committed bytes (length, hash, one line a
 //! record, consecutive ids from the shard's first, the status counts) before it keeps any of them.
 
-use super::dataset::{fnv1a64, fnv_text, FNV_OFFSET};
-use super::output::{partial_paths, write_atomic};
+use crate::atomic::write_atomic;
+use crate::dataset::hash::{fnv1a64, fnv_text, FNV_OFFSET};
+use crate::dataset::names::partial_paths;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -111,7 +112,7 @@ impl Journal {
             ));
         }
         // The times a resumed run carries into its manifest pass merge's check of them.
-        super::output::check_times(j.wall_s, j.gpu_s, super::output::key_backend(key))
+        super::manifest::check_times(j.wall_s, j.gpu_s, super::manifest::key_backend(key))
             .map_err(|why| bad(format!("the journal's {why}")))?;
         Ok(j)
     }
@@ -241,7 +242,7 @@ impl Partial {
         }
         self.file.write_all(buf.as_bytes()).map_err(Error::io(&self.path))?;
         self.file.sync_data().map_err(Error::io(&self.path))?;
-        super::fault::point("append");
+        crate::fault::point("append");
         self.state = fnv1a64(self.state, buf.as_bytes());
         self.journal.tally(buf.len() as u64, statuses, steps, wall_s, gpu_s);
         self.journal.hash = fnv_text(self.state);
@@ -252,7 +253,7 @@ impl Partial {
     pub fn finish(self) -> Result<()> {
         drop(self.file);
         let _ = std::fs::remove_file(&self.path);
-        super::fault::point("unlink");
+        crate::fault::point("unlink");
         std::fs::remove_file(&self.journal_path).map_err(Error::io(&self.journal_path))
     }
 }
@@ -276,8 +277,8 @@ fn own_copy(path: &Path, bytes: u64) -> std::io::Result<std::fs::File> {
     if meta.is_file() && meta.nlink() == 1 {
         return std::fs::OpenOptions::new().read(true).write(true).open(path);
     }
-    let tmp = super::output::temporary_path(path);
-    let mut out = super::output::create_temporary(&tmp)?;
+    let tmp = crate::atomic::temporary_path(path);
+    let mut out = crate::atomic::create_temporary(&tmp)?;
     let copied = std::fs::File::open(path).and_then(|src| std::io::copy(&mut src.take(bytes), &mut out));
     let done = copied.and_then(|_| out.sync_all()).and_then(|_| std::fs::rename(&tmp, path));
     if done.is_err() {

@@ -10,14 +10,17 @@
 //! groups (byte-identical to the unsharded run's where the shards split at its chunk boundaries).
 //! Standard output (`--out -`), a device or a FIFO as `--out` gets JSON Lines data only.
 
-use super::dataset::{flat_columns, fnv1a64, fnv_text, hash, Header, FNV_OFFSET};
+use super::destination::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
 use super::journal::{record_head, Journal};
-use super::output::{
-    hash_open, legacy_manifest_of, legacy_manifest_path, manifest_path, remove_manifest, write_atomic, write_atomic_with, Format, Manifest,
-};
-use super::spec::Sweep;
-use super::target::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
+use super::manifest::{remove_manifest, Format, Manifest};
+use crate::atomic::{write_atomic, write_atomic_with};
+use crate::dataset::columns::flat_columns;
+use crate::dataset::hash::hash_open;
+use crate::dataset::hash::{fnv1a64, fnv_text, hash, FNV_OFFSET};
+use crate::dataset::header::Header;
+use crate::dataset::names::{legacy_manifest_of, legacy_manifest_path, manifest_path};
 use crate::error::{Error, Result};
+use crate::sweep::spec::Sweep;
 use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
@@ -163,7 +166,7 @@ fn check_records_in(f: &std::fs::File, data: &Path, first: usize, end: usize) ->
     if next != end {
         return Err(bad(format!("holds ids {first}..{next}")));
     }
-    Ok((fnv_text(h), super::dataset::status_counts_of(&counts)))
+    Ok((fnv_text(h), super::records::status_counts_of(&counts)))
 }
 
 /// Linux's `O_NONBLOCK` (the same on x86-64 and AArch64).
@@ -201,7 +204,7 @@ fn check_data(p: &Path, m: &Manifest) -> Result<(Data, BTreeMap<String, usize>)>
             }
         }
     };
-    if super::dataset::status_counts_of(&m.run.status_counts) != counts {
+    if super::records::status_counts_of(&m.run.status_counts) != counts {
         return Err(bad(format!("its records' statuses {counts:?} differ from its manifest's status_counts {:?}", m.run.status_counts)));
     }
     Ok((Data { path, file }, counts))
@@ -212,7 +215,7 @@ fn shared(m: &Manifest) -> String {
     let run = Header {
         adapter: String::new(),
         // The shard count is shared, the index is the shard's own.
-        shard: m.run.shard.map(|s| super::output::Shard { index: 0, count: s.count }),
+        shard: m.run.shard.map(|s| crate::dataset::shard::Shard { index: 0, count: s.count }),
         first_id: 0,
         end_id: 0,
         status_counts: BTreeMap::new(),
@@ -243,7 +246,7 @@ fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
         || df.contains('/')
         || df == "."
         || df == ".."
-        || super::output::is_companion_name(df)
+        || crate::dataset::names::is_companion_name(df)
         || df.ends_with(".manifest.json")
     {
         return Err(damaged("data_file", m.data_file.clone(), "must name a data file beside the manifest".into()));
@@ -264,7 +267,12 @@ fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
                 .1
         }
     };
-    let want = flat_columns(&m.run.sweep, s, node, m.run.precision);
+    let sensors = m
+        .run
+        .sweep
+        .sensors()
+        .map_err(|e| damaged("sweep.sensors", m.run.sweep_hash.clone(), format!("the sensors do not validate: {e}")))?;
+    let want = flat_columns(&m.run.sweep, sensors.as_ref(), s, node, m.run.precision);
     if m.columns != want {
         return Err(damaged(
             "columns",
@@ -275,7 +283,7 @@ fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
     let Some(sh) = m.run.shard else {
         return Err(Error::invalid(field, "no shard", "is a whole-sweep file, not a shard"));
     };
-    if !(1..=super::output::MAX_SHARDS).contains(&sh.count) || sh.index >= sh.count {
+    if !(1..=crate::dataset::shard::MAX_SHARDS).contains(&sh.count) || sh.index >= sh.count {
         return Err(damaged("shard", format!("{}/{}", sh.index, sh.count), "the shard must be K/N with K < N".into()));
     }
     let r = sh.range(m.run.points);
@@ -286,7 +294,7 @@ fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
             format!("shard {}/{} of {} points holds {} records", sh.index, sh.count, m.run.points, r.len()),
         ));
     }
-    if let Err(why) = super::output::check_times(m.run.wall_s, m.run.gpu_s, &m.run.backend) {
+    if let Err(why) = super::manifest::check_times(m.run.wall_s, m.run.gpu_s, &m.run.backend) {
         return Err(damaged("wall_s", format!("{} / gpu_s {:?}", m.run.wall_s, m.run.gpu_s), why));
     }
     if m.run.first_id != r.start || m.run.end_id != r.end {
@@ -314,7 +322,7 @@ fn expected(sweep: &Sweep, m: &Manifest, data: &Path) -> Result<Manifest> {
     j.gpu_s = m.run.gpu_s;
     j.hash = m.data_hash.clone();
     let r = &m.run;
-    super::output::manifest(sweep, m.format, data, r.shard, r.first_id..r.end_id, &r.backend, &r.adapter, r.precision, &j)
+    super::manifest::manifest(sweep, m.format, data, r.shard, r.first_id..r.end_id, &r.backend, &r.adapter, r.precision, &j)
 }
 
 /// Refuse a manifest with a field that is not what its sweep and model make (name, seed,
@@ -345,7 +353,7 @@ fn check_recomputed(sweep: &Sweep, g: &Given) -> Result<()> {
                 "a damaged manifest: its sweep and model make {} (rotorsweep {}, schema {})",
                 v.to_string().chars().take(80).collect::<String>(),
                 env!("CARGO_PKG_VERSION"),
-                super::dataset::SCHEMA_VERSION
+                crate::dataset::header::SCHEMA_VERSION
             ),
         ));
     }
@@ -377,7 +385,7 @@ fn checked_shards(listed: Vec<(Given, Found)>, inputs: &[PathBuf], out: &Path, t
     let mut shards: Vec<Given> = Vec::new();
     for (g, found) in listed {
         // The output's own manifest, from an earlier merge into the same folder, is not an input.
-        if g.manifest.run.shard.is_none() && matches!(target, Target::File(_)) && super::target::same_file(&g.path, &out_manifest) {
+        if g.manifest.run.shard.is_none() && matches!(target, Target::File(_)) && super::destination::same_file(&g.path, &out_manifest) {
             continue;
         }
         check_found(&g, &found)?;
@@ -544,7 +552,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
             *j.gpu_s.get_or_insert(0.0) += gs;
         }
     }
-    super::fault::pause("merge-checked");
+    crate::fault::pause("merge-checked");
     let summary = MergeSummary { shards: order.len(), records: m0.run.points, status_counts: j.status_counts.clone() };
     let mut changed = None;
     let streamed = match &target {
@@ -570,7 +578,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
 fn install(sweep: &Sweep, m0: &Manifest, order: &[Given], data: &[Data], j: &Journal, out: &Path) -> Result<()> {
     let r = &m0.run;
     let points = 0..r.points;
-    let mut merged = super::output::manifest(sweep, m0.format, out, None, points, &r.backend, &r.adapter, r.precision, j)?;
+    let mut merged = super::manifest::manifest(sweep, m0.format, out, None, points, &r.backend, &r.adapter, r.precision, j)?;
     // The old manifest goes once the new data is written and synced, just before its rename: a
     // failure before that leaves the old output whole.
     merged.data_hash = if m0.format == Format::Parquet {
@@ -590,7 +598,7 @@ fn install(sweep: &Sweep, m0: &Manifest, order: &[Given], data: &[Data], j: &Jou
             out,
             |w| join(data, order, w, &mut changed),
             |tmp| {
-                data_hash = super::output::file_hash(tmp)?;
+                data_hash = crate::dataset::hash::file_hash(tmp)?;
                 remove_manifest(out)
             },
         );
