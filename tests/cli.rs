@@ -1,10 +1,6 @@
 //! The binary end to end: JSON output, exit code 2 and a named field on bad input.
 
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
-}
+use crate::common::{bin, scratch, sweeps_dir};
 
 #[test]
 fn modes_json_reports_modes_and_critical_speeds() {
@@ -38,8 +34,7 @@ fn bad_input_exits_2_and_names_the_field() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--campbell"));
 
-    let dir = std::env::temp_dir().join(format!("rotorsweep-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("bad");
     let path = dir.join("bad.json");
     let mut v: serde_json::Value = serde_json::from_str(rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
     v["cracks"][0]["depth"] = 0.05.into();
@@ -134,12 +129,10 @@ fn simulate_json_reports_harmonics_and_flags() {
 fn paper_writes_summary_table_and_pictures() {
     // A short, coarse run (64 steps/rev asked, 256 used; 3 revs, flagged not steady) only to exercise the outputs:
     // written, each case marked `not_steady`, and exit code 3 because the results are flagged.
-    let dir = std::env::temp_dir().join(format!("rotorsweep-paper-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
     // An earlier output (with its marker) is replaced as a whole, and a staging folder left by a
     // killed run (PID 999999999 does not exist; it holds the marker, as every staging folder
     // does) is cleaned up.
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("paper");
     std::fs::write(dir.join(".rotorsweep-output"), "").unwrap();
     std::fs::write(dir.join("stale.csv"), "old").unwrap();
     let name = dir.file_name().unwrap().to_string_lossy().into_owned();
@@ -222,7 +215,7 @@ fn validate_checks_a_sweep_point_against_the_reduced_model_and_the_full_order() 
     // `validate` on one point of the smoke sweep, CPU backend in f32: the backend against the CPU
     // f64 reduced model (1X/2X ≤ 1e-3, the f32 mirror's bound), the reduced model against the full
     // order (≤ 1 of its allowance, currents included), all three `ok`; exit 0 when all pass.
-    let sweep = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/smoke.json");
+    let sweep = sweeps_dir().join("smoke.json");
     let out = bin().args(["validate", "--backend", "cpu", "--samples", "1", "--json"]).arg(&sweep).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -241,9 +234,7 @@ fn validate_never_passes_a_point_where_nothing_was_compared() {
     // 0.1 m of disc unbalance throws a journal onto the magnet in every model (issue 21): no
     // deviation exists, so the worst deviations are null, the text says NOT COMPARED and never
     // "passes", the reasons are named, and the exit is 3.
-    let d = std::env::temp_dir().join(format!("rotorsweep-cli-{}-validate-diverged", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
+    let d = scratch("validate-diverged");
     let sweep = d.join("k.json");
     let spec = serde_json::json!({
         "name": "diverged", "run": {"steps_per_rev": 256, "max_revs": 8, "record_revs": 1},
@@ -267,7 +258,8 @@ fn a_free_rotor_runs_in_modes_simulate_and_compare() {
     // `sweeps/free_rig.json` has no axial or torsional support: `modes` names its rigid-body
     // modes (0 Hz, flagged), the full order and the reduced model run it to steady state, and
     // `compare` finds them within the acceptance criterion (docs/REDUCED.md §5).
-    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/free_rig.json");
+    let model = sweeps_dir().join("free_rig.json");
+    let model = model.to_str().unwrap();
     let out = bin().args(["modes", "--json", "--model", model]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -313,8 +305,7 @@ fn compare_refuses_bad_reduced_options_before_the_full_order_and_never_passes_a_
     // A case both models stop on (0.1 m eccentricity of D2: a journal reaches the magnet within
     // a revolution): nothing is compared, so nothing passes: `worst_over_allowance` is null,
     // `not_compared` says why, exit 3; the text says so and leaks no Debug formatting.
-    let dir = std::env::temp_dir().join(format!("rotorsweep-cli-cmp-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("cmp");
     let path = dir.join("ecc.json");
     let mut v: serde_json::Value = serde_json::from_str(rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
     v["discs"][1]["eccentricity"] = 0.1.into();
@@ -342,8 +333,7 @@ fn simulate_raises_the_step_for_the_amb_loop_and_refuses_what_65536_steps_cannot
     // reached the magnet" at step 1 (h = 0.049 s against the 66.9 Hz AMB closed-loop mode). The
     // full order now raises the step (10 per period of that mode) and says so in `step_raised`:
     // one revolution at 16384 steps, flagged only as not steady (one revolution is a transient).
-    let dir = std::env::temp_dir().join(format!("rotorsweep-cli-step-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("step");
     let mut v: serde_json::Value = serde_json::from_str(rotorsweep::model::DEFAULT_RIG_JSON).unwrap();
     v["speed"] = 0.5.into();
     let slow = dir.join("slow.json");

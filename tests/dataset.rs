@@ -5,27 +5,12 @@
 //! any chunk size, shard split and thread count; merge round trip and its refusals; SIGKILL then
 //! `--resume`.
 
+use crate::common::{bin, scratch, sweeps_dir, write};
 use rotorsweep::draws::{
     normal_cdf, normal_quantile, owen_scramble, permute, sobol_bits, sobol_directions, Design, Distribution, Method, JOE_KUO, SOBOL_DIMS,
 };
 use rotorsweep::sweep::Sweep;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotorsweep-dataset-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn sweeps_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps")
-}
+use std::path::Path;
 
 /// A small sampled sweep that runs in well under a second per point: short transients (most
 /// points end `not_steady`, which is what the record says), all three classes, every sampled
@@ -50,12 +35,6 @@ fn tiny(count: usize, max_revs: usize) -> serde_json::Value {
             }
         }
     })
-}
-
-fn write(dir: &Path, name: &str, v: &serde_json::Value) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, serde_json::to_string_pretty(v).unwrap()).unwrap();
-    p
 }
 
 fn run_ok(args: &[&str], envs: &[(&str, &str)]) {

@@ -6,6 +6,7 @@
 //! controllers' gain scales fitted, the χ² quantiles against their table, and bad input refused
 //! before any run with nothing written.
 
+use crate::common::{bin, scratch};
 use num_complex::Complex64;
 use rotorsweep::engine::Engine;
 use rotorsweep::identify::fit::chi2_quantile;
@@ -15,18 +16,6 @@ use rotorsweep::model::Rotor;
 use rotorsweep::reduced::Precision;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(crate::common::rotorsweep_bin())
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotorsweep-identify-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// The default rig with `cracks` (element, a/D, angle [rad]) in place of its own.
 fn rig_with(dir: &Path, cracks: &[(usize, f64, f64)]) -> PathBuf {

@@ -5,32 +5,11 @@
 //! crack angles and snapped speeds, splits stable under sharding, and the manifest's label
 //! summary equal to what the records hold.
 
+use crate::common::{bin, scratch, write};
 use rotorsweep::reduced::run::ChannelHarmonics;
 use rotorsweep::sensor::{effective_rms, measure, noise_floor, normal, SensorSpec};
 use rotorsweep::spectrum::{harmonics, Harmonic};
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    let mut c = Command::new(crate::common::rotorsweep_bin());
-    if std::env::var_os("GALLIVM_PERF").is_none() {
-        c.env("GALLIVM_PERF", "nopt"); // see tests/gpu.rs: lavapipe compiles faster, same arithmetic
-    }
-    c
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotorsweep-measured-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn write(dir: &Path, name: &str, v: &serde_json::Value) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, serde_json::to_string_pretty(v).unwrap()).unwrap();
-    p
-}
+use std::path::Path;
 
 fn run(args: &[&std::ffi::OsStr]) {
     let out = bin().arg("run").args(args).arg("-q").output().unwrap();

@@ -5,69 +5,12 @@
 //! to an uninterrupted run; `--resume` and `merge` check every file they are given; a closed
 //! pipe ends quietly. One test per defect found, then a generated kill test.
 
+use crate::common::{bin, fast, kill_at_every_fault_point, manifest, names, refused, run_in, scratch, set, write};
 use rotorsweep::dataset::hash::file_hash;
 use serde_json::{json, Value};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotorsweep-out-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Eight points of the default rig in well under a second (short transients: the statuses are
-/// what they are; the I/O is under test).
-fn fast() -> Value {
-    json!({
-        "name": "fast",
-        "run": {"steps_per_rev": 256, "tolerance": 1e-3, "min_revs": 2, "max_revs": 4, "record_revs": 1},
-        "grid": {"psi_deg": {"from": 0, "to": 315, "step": 45}}
-    })
-}
-
-fn write(dir: &Path, name: &str, v: &Value) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, serde_json::to_string_pretty(v).unwrap()).unwrap();
-    p
-}
-
-fn run_in(dir: &Path, args: &[&str], envs: &[(&str, &str)]) -> Output {
-    let mut c = bin();
-    c.current_dir(dir).args(args);
-    for (k, v) in envs {
-        c.env(k, v);
-    }
-    c.output().unwrap()
-}
-
-/// Exit code 2, the message naming `what`.
-fn refused(dir: &Path, args: &[&str], what: &str) -> String {
-    let o = run_in(dir, args, &[]);
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert!(err.contains(what), "{args:?} must name {what}: {err}");
-    err
-}
-
-/// Every name in `dir` (hidden ones included).
-fn names(dir: &Path) -> BTreeSet<String> {
-    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect()
-}
-
-fn set(v: &[&str]) -> BTreeSet<String> {
-    v.iter().map(|s| s.to_string()).collect()
-}
-
-fn manifest(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-}
+use std::process::{Command, Stdio};
 
 #[test]
 fn no_writer_overwrites_its_inputs() {
@@ -216,8 +159,6 @@ fn a_run_killed_at_any_write_leaves_no_output_or_a_whole_one_and_resume_ends_byt
     write(&base, "k.json", &fast());
     let args = ["run", "k.json", "--out", "o.jsonl", "-q", "--chunk-points", "2"];
     assert!(run_in(&base, &args, &[]).status.success());
-    let reference = std::fs::read(base.join("o.jsonl")).unwrap();
-    let ref_manifest = manifest(&base.join("o.jsonl.manifest.json"));
     // An older output of another run at the same name: a kill must never pair its manifest with
     // the new data, or the new manifest with its data.
     let old = scratch("kill-old");
@@ -226,34 +167,9 @@ fn a_run_killed_at_any_write_leaves_no_output_or_a_whole_one_and_resume_ends_byt
     // ... described twice: by its manifest and by an older release's legacy-named one, which the
     // install removes too (first the manifest, then the legacy one, then the data is renamed in).
     std::fs::copy(old.join("o.jsonl.manifest.json"), old.join("o.manifest.json")).unwrap();
-    let mut killed = 0;
-    for point in ["append", "rename", "unlink"] {
-        for n in 1..=20 {
-            let d = scratch(&format!("kill-{point}-{n}"));
-            for f in ["k.json", "o.jsonl", "o.jsonl.manifest.json", "o.manifest.json"] {
-                std::fs::copy(old.join(f), d.join(f)).unwrap();
-            }
-            let fault = format!("{point}:{n}");
-            let o = run_in(&d, &args, &[("ROTORSWEEP_FAULT", &fault)]);
-            if o.status.success() {
-                // Past the last such point: the run finished.
-                assert_eq!(std::fs::read(d.join("o.jsonl")).unwrap(), reference, "{fault}");
-                assert!(n > 1, "{point} is never reached");
-                break;
-            }
-            killed += 1;
-            consistent(&d, "o.jsonl").unwrap_or_else(|e| panic!("after a kill at {fault}: {e}"));
-            let resumed = run_in(&d, &["run", "k.json", "--out", "o.jsonl", "-q", "--resume", "--chunk-points", "3"], &[]);
-            assert!(resumed.status.success(), "{fault}: {}", String::from_utf8_lossy(&resumed.stderr));
-            assert_eq!(std::fs::read(d.join("o.jsonl")).unwrap(), reference, "resumed after {fault}");
-            let m = manifest(&d.join("o.jsonl.manifest.json"));
-            for k in ["data_hash", "records", "status_counts", "precision", "sweep_hash"] {
-                assert_eq!(m[k], ref_manifest[k], "{k} after {fault}");
-            }
-            assert_eq!(names(&d), set(&["k.json", "o.jsonl", "o.jsonl.manifest.json"]), "leftovers after {fault} and --resume");
-            let _ = std::fs::remove_dir_all(&d);
-        }
-    }
+    let resume = ["run", "k.json", "--out", "o.jsonl", "-q", "--resume", "--chunk-points", "3"];
+    let keys = ["data_hash", "records", "status_counts", "precision", "sweep_hash"];
+    let killed = kill_at_every_fault_point(&base, &old, "o.jsonl", &args, &resume, &keys, consistent);
     // 4 chunk commits; 7 renames (journal 5 times, data, manifest); 3 unlinks (the old manifest,
     // the legacy one, the journal).
     assert_eq!(killed, 4 + 7 + 3);

@@ -4,26 +4,16 @@
 //! any write leaves no output or a whole one, and `--resume` ends byte-identical; the manifest is
 //! stored in the file; streams are refused; the same run gives the same bytes.
 
+use crate::common::{kill_at_every_fault_point, manifest, names, ok, refused, run_in, scratch, set, write};
 use arrow_array::{Array, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, Int64Array, RecordBatch, StringArray};
 use arrow_schema::DataType;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use rotorsweep::dataset::hash::file_hash;
 use serde_json::value::RawValue;
 use serde_json::{json, Value};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotorsweep-parquet-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::process::{Command, Stdio};
 
 /// Eight points in well under a second: short transients, 8-sample orbits (list columns), and
 /// half the points diverged (eccentricity 0.1 m: null features and orbits), two of each four
@@ -38,42 +28,8 @@ fn sweep() -> Value {
 
 fn setup(name: &str) -> PathBuf {
     let d = scratch(name);
-    std::fs::write(d.join("k.json"), serde_json::to_string_pretty(&sweep()).unwrap()).unwrap();
+    write(&d, "k.json", &sweep());
     d
-}
-
-fn run_in(dir: &Path, args: &[&str], envs: &[(&str, &str)]) -> Output {
-    let mut c = bin();
-    c.current_dir(dir).args(args);
-    for (k, v) in envs {
-        c.env(k, v);
-    }
-    c.output().unwrap()
-}
-
-fn ok(dir: &Path, args: &[&str]) {
-    let o = run_in(dir, args, &[]);
-    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
-}
-
-fn refused(dir: &Path, args: &[&str], what: &str) -> String {
-    let o = run_in(dir, args, &[]);
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert!(err.contains(what), "{args:?} must name {what}: {err}");
-    err
-}
-
-fn names(dir: &Path) -> BTreeSet<String> {
-    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect()
-}
-
-fn set(v: &[&str]) -> BTreeSet<String> {
-    v.iter().map(|s| s.to_string()).collect()
-}
-
-fn manifest(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
 /// The Arrow type a manifest kind names, written out here (not the writer's own mapping).
@@ -357,40 +313,14 @@ fn a_parquet_run_killed_at_any_write_resumes_byte_identical() {
     let base = setup("kill");
     let args = ["run", "k.json", "--out", "o.parquet", "-q", "--chunk-points", "2"];
     ok(&base, &args);
-    let reference = std::fs::read(base.join("o.parquet")).unwrap();
-    let ref_manifest = manifest(&base.join("o.parquet.manifest.json"));
     // An older output of another run at the same name.
     let old = setup("kill-old");
     ok(&old, &["run", "k.json", "--out", "o.parquet", "-q", "--precision", "f64"]);
     // ... described by its manifest and by an older release's legacy-named one too.
     std::fs::copy(old.join("o.parquet.manifest.json"), old.join("o.manifest.json")).unwrap();
-    let mut killed = 0;
-    for point in ["append", "rename", "unlink"] {
-        for n in 1..=20 {
-            let d = scratch(&format!("kill-{point}-{n}"));
-            for f in ["k.json", "o.parquet", "o.parquet.manifest.json", "o.manifest.json"] {
-                std::fs::copy(old.join(f), d.join(f)).unwrap();
-            }
-            let fault = format!("{point}:{n}");
-            let o = run_in(&d, &args, &[("ROTORSWEEP_FAULT", &fault)]);
-            if o.status.success() {
-                assert_eq!(std::fs::read(d.join("o.parquet")).unwrap(), reference, "{fault}");
-                assert!(n > 1, "{point} is never reached");
-                break;
-            }
-            killed += 1;
-            consistent(&d, "o.parquet").unwrap_or_else(|e| panic!("after a kill at {fault}: {e}"));
-            let resumed = run_in(&d, &["run", "k.json", "--out", "o.parquet", "-q", "--resume", "--chunk-points", "2"], &[]);
-            assert!(resumed.status.success(), "{fault}: {}", String::from_utf8_lossy(&resumed.stderr));
-            assert_eq!(std::fs::read(d.join("o.parquet")).unwrap(), reference, "resumed after {fault}");
-            let m = manifest(&d.join("o.parquet.manifest.json"));
-            for k in ["data_hash", "records", "status_counts", "precision", "sweep_hash", "format"] {
-                assert_eq!(m[k], ref_manifest[k], "{k} after {fault}");
-            }
-            assert_eq!(names(&d), set(&["k.json", "o.parquet", "o.parquet.manifest.json"]), "leftovers after {fault} and --resume");
-            let _ = std::fs::remove_dir_all(&d);
-        }
-    }
+    let resume = ["run", "k.json", "--out", "o.parquet", "-q", "--resume", "--chunk-points", "2"];
+    let keys = ["data_hash", "records", "status_counts", "precision", "sweep_hash", "format"];
+    let killed = kill_at_every_fault_point(&base, &old, "o.parquet", &args, &resume, &keys, consistent);
     // 4 chunk commits; 7 renames (journal 5 times, data, manifest); 3 unlinks (the old manifest,
     // the legacy one, the journal).
     assert_eq!(killed, 4 + 7 + 3);

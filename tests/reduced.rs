@@ -378,7 +378,7 @@ fn reduced_orbit_matches_the_full_order_orbit() {
     // The reduced orbit also carries its own 1X: the 64-sample DFT of the orbit equals the
     // recorded 1X amplitude to 1e-3 (one revolution against the average of four, steady to 1e-6).
     let run = |reduced: bool| -> serde_json::Value {
-        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
+        let mut c = crate::common::bin();
         c.args(["simulate", "--json", "--orbit"]);
         if reduced {
             c.args(["--reduced", "--precision", "f64"]);

@@ -3,20 +3,16 @@
 //! printed as if measured. One regression test per item of issue 8, then generated tests over
 //! hundreds of mutated model files and CLI values.
 
+use crate::common::{bin, rotorsweep_bin, scratch, sweeps_dir};
 use rotorsweep::model::{Rotor, DEFAULT_RIG_JSON};
 use serde_json::Value;
-use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
-}
 
 /// Run the binary with a 4 GiB address-space limit and a wall-clock limit (killed beyond it).
 fn run_bounded(args: &[String], limit: Duration) -> Output {
     let mut cmd = Command::new("sh");
-    cmd.arg("-c").arg("ulimit -v 4194304; exec \"$0\" \"$@\"").arg(env!("CARGO_BIN_EXE_rotorsweep")).args(args);
+    cmd.arg("-c").arg("ulimit -v 4194304; exec \"$0\" \"$@\"").arg(rotorsweep_bin()).args(args);
     let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     let t0 = Instant::now();
     loop {
@@ -30,13 +26,6 @@ fn run_bounded(args: &[String], limit: Duration) -> Output {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotorsweep-rel-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn rig() -> Value {
@@ -528,8 +517,7 @@ fn a_sweep_point_stopped_at_the_magnet_names_its_touchdown_bearing() {
     // reached the magnet") with `touchdown: [false, false]`; the full order names MB2. The kernel
     // now flags the AMB whose journal is at the magnet: the record says `[false, true]`.
     let dir = scratch("ecc-sweep");
-    let mut s: Value =
-        serde_json::from_str(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/smoke.json")).unwrap()).unwrap();
+    let mut s: Value = serde_json::from_str(&std::fs::read_to_string(sweeps_dir().join("smoke.json")).unwrap()).unwrap();
     s["grid"] = serde_json::json!({"eccentricity_m": [[0.1], [0.1]]});
     let sweep = dir.join("ecc.json");
     std::fs::write(&sweep, s.to_string()).unwrap();

@@ -5,7 +5,6 @@
 //! stopped by their PIDs at the end, also on failure. Compiled as ignored (a visible skip) where
 //! Slurm is missing unless `ROTORSWEEP_SLURM=require` (CI), which makes a missing Slurm a failure.
 
-use std::path::Path;
 use std::process::Command;
 
 #[test]
@@ -14,8 +13,8 @@ use std::process::Command;
     ignore = "no Slurm here (ROTORSWEEP_SLURM=off, not root, or slurmctld/slurmd/munged/sbatch missing); set ROTORSWEEP_SLURM=require to force"
 )]
 fn slurm_job_array_shards_merge_identical_and_a_killed_task_resumes() {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm/ci-test.sh");
-    let out = Command::new("bash").arg(&script).env("ROTORSWEEP", env!("CARGO_BIN_EXE_rotorsweep")).output().unwrap();
+    let script = crate::common::repo_dir().join("scripts/slurm/ci-test.sh");
+    let out = Command::new("bash").arg(&script).env("ROTORSWEEP", crate::common::rotorsweep_bin()).output().unwrap();
     let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success(), "ci-test.sh failed ({:?}):\n{so}\n{se}", out.status.code());
     assert!(so.contains("array of 3 shards + merge: identical to the unsharded run"), "{so}");

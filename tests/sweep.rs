@@ -3,28 +3,9 @@
 //! to end on the CPU backend (and on the GPU where there is one), identical on either backend to
 //! the same points run one by one through `simulate --reduced` (same kernel, same records).
 
+use crate::common::{bin, scratch, sweeps_dir};
 use rotorsweep::sweep::Sweep;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    let mut c = Command::new(crate::common::rotorsweep_bin());
-    if std::env::var_os("GALLIVM_PERF").is_none() {
-        c.env("GALLIVM_PERF", "nopt"); // see tests/gpu.rs: lavapipe compiles faster, same arithmetic
-    }
-    c
-}
-
-fn sweeps_dir() -> PathBuf {
-    crate::common::repo_dir().join("sweeps")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotorsweep-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::path::Path;
 
 #[test]
 fn every_sweep_file_parses_validates_and_expands() {

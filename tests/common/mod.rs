@@ -1,5 +1,16 @@
-//! Shared fixtures: programmatic test rotors, constrained eigen-solves, tolerances.
+//! Shared fixtures and the one test util of the integration binary: programmatic test rotors,
+//! constrained eigen-solves, tolerances, a fast sweep (here); the `rotorsweep` binary and running
+//! it (`binary`); scratch folders and JSON files (`files`); the kill-at-every-fault-point loop
+//! (`kill`).
 #![allow(dead_code)]
+
+mod binary;
+mod files;
+mod kill;
+
+pub use binary::{bin, ok, refused, repo_dir, rotorsweep_bin, run_in, sweeps_dir};
+pub use files::{manifest, manifests_of, names, scratch, set, write};
+pub use kill::kill_at_every_fault_point;
 
 use nalgebra::DMatrix;
 use rotorsweep::model::{MaterialSpec, Rotor, RotorSpec, SectionSpec};
@@ -86,31 +97,15 @@ pub fn case_options(p_scale: f64, d_scale: f64, tolerance: f64) -> rotorsweep::r
 /// `sweeps/free_rig.json`: the default rig without its axial and torsional supports (a free
 /// rotor, as ROSS builds them by default).
 pub fn free_rig() -> Rotor {
-    Rotor::from_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/free_rig.json")).expect("free_rig.json is valid")
+    Rotor::from_file(&sweeps_dir().join("free_rig.json")).expect("free_rig.json is valid")
 }
 
-/// The `rotorsweep` binary a test runs: `ROTORSWEEP_BIN` when set (a test binary carried to
-/// another machine beside its release binary, as `scripts/gpu-check.sh` does: cargo's path is
-/// compiled in and absent there), else the one cargo built with this test binary.
-pub fn rotorsweep_bin() -> std::path::PathBuf {
-    std::env::var_os("ROTORSWEEP_BIN").map_or_else(|| env!("CARGO_BIN_EXE_rotorsweep").into(), Into::into)
-}
-
-/// The folder holding the repository's `sweeps/` and `scripts/`: `ROTORSWEEP_REPO` when set (a
-/// carried test binary, `scripts/gpu-check.sh`), else the crate's root.
-pub fn repo_dir() -> std::path::PathBuf {
-    std::env::var_os("ROTORSWEEP_REPO").map_or_else(|| env!("CARGO_MANIFEST_DIR").into(), Into::into)
-}
-
-/// The manifests in `dir` that describe the data file `data` (named `data` + `.manifest.json`, or
-/// the legacy `STEM.manifest.json` read for one release), as JSON, where their `data_file` is it.
-pub fn manifests_of(dir: &std::path::Path, data: &str) -> Vec<serde_json::Value> {
-    let stem = std::path::Path::new(data).file_stem().unwrap().to_string_lossy().to_string();
-    [format!("{data}.manifest.json"), format!("{stem}.manifest.json")]
-        .iter()
-        .map(|n| dir.join(n))
-        .filter(|m| m.exists())
-        .map(|m| serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(m).unwrap()).unwrap())
-        .filter(|m| m["data_file"] == data)
-        .collect()
+/// Eight points of the default rig in well under a second (short transients: the statuses are
+/// what they are; the I/O is under test).
+pub fn fast() -> serde_json::Value {
+    serde_json::json!({
+        "name": "fast",
+        "run": {"steps_per_rev": 256, "tolerance": 1e-3, "min_revs": 2, "max_revs": 4, "record_revs": 1},
+        "grid": {"psi_deg": {"from": 0, "to": 315, "step": 45}}
+    })
 }

@@ -87,7 +87,7 @@ fn merge_copies_only_what_it_checked() {
                 .unwrap();
         });
         assert!(o.status.success(), "{ext}: {}", String::from_utf8_lossy(&o.stderr));
-        let m = json_of(&d.join(format!("{out}.manifest.json")));
+        let m = manifest(&d.join(format!("{out}.manifest.json")));
         assert_eq!(m["name"], "fast", "{ext}");
         assert_eq!(m["data_hash"].as_str().unwrap(), file_hash(&d.join(&out)).unwrap(), "{ext}");
         if ext == "jsonl" {

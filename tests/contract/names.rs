@@ -17,7 +17,7 @@ fn each_data_file_has_its_own_manifest() {
     ok(&d, &["run", "o8.json", "--out", "d.parquet", "-q"]);
     ok(&d, &["run", "s8.json", "--out", "d", "--format", "jsonl", "-q"]);
     let (mj, mp, mn) =
-        (json_of(&d.join("d.jsonl.manifest.json")), json_of(&d.join("d.parquet.manifest.json")), json_of(&d.join("d.manifest.json")));
+        (manifest(&d.join("d.jsonl.manifest.json")), manifest(&d.join("d.parquet.manifest.json")), manifest(&d.join("d.manifest.json")));
     assert_eq!((mj["data_file"].as_str(), mj["name"].as_str(), mj["records"].as_u64()), (Some("d.jsonl"), Some("fast"), Some(8)));
     assert_eq!((mp["data_file"].as_str(), mp["name"].as_str(), mp["records"].as_u64()), (Some("d.parquet"), Some("other"), Some(2)));
     assert_eq!(mn["data_file"].as_str(), Some("d"));
@@ -35,8 +35,8 @@ fn each_data_file_has_its_own_manifest() {
     }
     ok(&d, &["merge", "s-00000-of-00002.jsonl", "s-00001-of-00002.jsonl", "--out", "m.jsonl"]);
     ok(&d, &["merge", "s-00000-of-00002.parquet", "s-00001-of-00002.parquet", "--out", "m.parquet"]);
-    assert_eq!(json_of(&d.join("m.jsonl.manifest.json"))["name"], "fast");
-    assert_eq!(json_of(&d.join("m.parquet.manifest.json"))["name"], "other");
+    assert_eq!(manifest(&d.join("m.jsonl.manifest.json"))["name"], "fast");
+    assert_eq!(manifest(&d.join("m.parquet.manifest.json"))["name"], "other");
 }
 
 /// Defect 2, the legacy names: shards whose manifests carry an older release's name

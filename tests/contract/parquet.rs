@@ -26,7 +26,7 @@ fn sweep(model: &str, extra: Value) -> Value {
 
 /// The shipped model `name` (sweeps/NAME.json) with its cracks cut to the first `n`.
 fn model_with_cracks(dir: &Path, name: &str, n: usize) -> String {
-    let mut m = json_of(&crate::common::repo_dir().join("sweeps").join(format!("{name}.json")));
+    let mut m = manifest(&crate::common::repo_dir().join("sweeps").join(format!("{name}.json")));
     let cracks: Vec<Value> = m["cracks"].as_array().unwrap().iter().take(n).cloned().collect();
     m["cracks"] = Value::Array(cracks);
     let file = format!("{name}-{n}-cracks.json");
@@ -43,9 +43,9 @@ fn same_as_json_lines(dir: &Path, tag: &str, s: &Value) -> Vec<Value> {
     ok(dir, &["run", &sweep, "--out", &jl, "-q", "--chunk-points", "1"]);
     // The manifest keeps the data file's extension (`NAME.jsonl.manifest.json`), or has the
     // older name without it.
-    let manifest = [format!("{jl}.manifest.json"), format!("{tag}.manifest.json")].map(|n| dir.join(n));
-    let manifest = manifest.iter().find(|p| p.exists()).expect("a manifest");
-    let columns = json_of(manifest)["columns"].as_array().unwrap().clone();
+    let named = [format!("{jl}.manifest.json"), format!("{tag}.manifest.json")].map(|n| dir.join(n));
+    let found = named.iter().find(|p| p.exists()).expect("a manifest");
+    let columns = manifest(found)["columns"].as_array().unwrap().clone();
     let o = run_in(dir, &["run", &sweep, "--out", &pq, "-q", "--chunk-points", "1"], &[]);
     assert!(o.status.success(), "{tag}: --format parquet: {}", String::from_utf8_lossy(&o.stderr));
     let (b, groups, _) = crate::parquet::read(&dir.join(&pq));
