@@ -95,15 +95,20 @@ deadline=$((start + budget))
 failed=0
 summary=()
 
-# The GPU tests: `module::function` of every test gated on `rotorsweep_gpu_skip` in tests/*.rs
-# (the pack stores the list as gpu-tests.txt), without this check's own test (it would recurse).
+# The GPU tests: `module::function` of every test in tests/ whose first statement is the GPU skip
+# rule's `if crate::common::skip::gpu() {` (tests/common/skip.rs; the pack stores the list as
+# gpu-tests.txt), without this check's own test (it would recurse).
 gpu_tests() {
   if [ -f "$repo/gpu-tests.txt" ]; then
     grep -v '^\s*\(#\|$\)' "$repo/gpu-tests.txt"
   else
-    for f in "$repo"/tests/*.rs; do
-      awk -v m="$(basename "$f" .rs)" '/rotorsweep_gpu_skip/ { g = 1 }
-        g && match($0, /fn [A-Za-z0-9_]+/) { print m "::" substr($0, RSTART + 3, RLENGTH - 3); g = 0 }' "$f"
+    for f in "$repo"/tests/*.rs "$repo"/tests/*/*.rs; do
+      m=${f#"$repo"/tests/}
+      m=${m%.rs}
+      m=${m%/mod}
+      case "$m" in common | common/*) continue ;; esac
+      awk -v m="${m//\//::}" 'match($0, /^[ \t]*(pub[^ ]* )?fn [A-Za-z0-9_]+/) { n = substr($0, RSTART, RLENGTH); sub(/.*fn /, "", n) }
+        /^[ \t]*if crate::common::skip::gpu\(\) \{/ { print m "::" n }' "$f"
     done
   fi | grep -v '^gpu_check::'
 }
@@ -153,8 +158,9 @@ export ROTORSWEEP_BIN="$rs" ROTORSWEEP_REPO="$repo"
 secs() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
 
 # step NAME TIMEOUT_S CHECK COMMAND...: run COMMAND under `timeout` (cut to the budget left), time
-# it, and append its section to the report. CHECK is `rc` (exit 0 passes), `test` (exit 0 and
-# libtest's "1 passed": a filter that matched no test, or a test compiled as ignored, fails) or
+# it, and append its section to the report. CHECK is `rc` (exit 0 passes), `test` (exit 0,
+# libtest's "1 passed" and no `SKIPPED` line: a filter that matched no test fails, and so would a
+# skipped test, which libtest counts as passed; none skips here, under ROTORSWEEP_GPU=require) or
 # `fn` (COMMAND is a function of this script, run without a timeout).
 step() {
   local name="$1" limit="$2" check="$3"
@@ -185,6 +191,8 @@ step() {
     verdict="FAIL"
   elif [ "$check" = test ] && ! grep -q 'test result: ok. 1 passed' "$log"; then
     verdict="FAIL (no test ran: $(grep -o 'test result: .*' "$log" | head -1))"
+  elif [ "$check" = test ] && grep -q '^SKIPPED ' "$log"; then
+    verdict="FAIL ($(grep -m1 '^SKIPPED ' "$log" | cut -c1-200))"
   else
     verdict="PASS"
   fi

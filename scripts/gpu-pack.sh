@@ -3,13 +3,13 @@
 # toolchain (docs/GPU-CHECK.md): one folder, default target/gpu-pack (ignored by git; carry it).
 #
 # It builds (cargo, release profile) the `rotorsweep` binary, the integration-test binary
-# (`cargo test --release --no-run`, with ROTORSWEEP_GPU=require so that no GPU test is compiled
-# as ignored, as in CI) and the ensemble bench (`cargo bench --bench ensemble --no-run`), then
-# copies into the folder:
+# (`cargo test --release --no-run`; whether a GPU test skips is decided when it runs, and
+# gpu-check.sh runs them with ROTORSWEEP_GPU=require) and the ensemble bench (`cargo bench --bench
+# ensemble --no-run`), then copies into the folder:
 #   gpu-check.sh               this repository's scripts/gpu-check.sh
 #   bin/rotorsweep, bin/tests, bin/bench-ensemble   the three binaries (stripped when `strip` is there)
 #   sweeps/*.json              the sweep and model files (the tests and validate read them)
-#   gpu-tests.txt              the GPU tests (`module::function`, gated on rotorsweep_gpu_skip)
+#   gpu-tests.txt              the GPU tests (`module::function`, those calling common::skip::gpu)
 #   lib/                       this machine's Vulkan loader and libglvnd, used there only when
 #                              that machine has no libvulkan.so.1
 #   PACK.txt                   commit, build date, sizes and SHA-256 of the binaries
@@ -29,8 +29,6 @@ executable() {
 }
 
 echo "gpu-pack: building (release)" >&2
-# One value for all three builds: build.rs reruns when it changes, and the library with it.
-export ROTORSWEEP_GPU=require
 $cargo build --release
 tests=$($cargo test --release --no-run --message-format=json | executable integration)
 bench=$($cargo bench --bench ensemble --no-run --message-format=json | executable ensemble)
@@ -53,9 +51,15 @@ if command -v strip >/dev/null 2>&1; then
   strip "$dest"/bin/*
 fi
 cp sweeps/*.json "$dest/sweeps/"
-for f in tests/*.rs; do
-  awk -v m="$(basename "$f" .rs)" '/rotorsweep_gpu_skip/ { g = 1 }
-    g && match($0, /fn [A-Za-z0-9_]+/) { print m "::" substr($0, RSTART + 3, RLENGTH - 3); g = 0 }' "$f"
+# The GPU tests: every test whose first statement is `if crate::common::skip::gpu() {` (as
+# scripts/gpu-check.sh finds them), without gpu-check's own test.
+for f in tests/*.rs tests/*/*.rs; do
+  m=${f#tests/}
+  m=${m%.rs}
+  m=${m%/mod}
+  case "$m" in common | common/*) continue ;; esac
+  awk -v m="${m//\//::}" 'match($0, /^[ \t]*(pub[^ ]* )?fn [A-Za-z0-9_]+/) { n = substr($0, RSTART, RLENGTH); sub(/.*fn /, "", n) }
+    /^[ \t]*if crate::common::skip::gpu\(\) \{/ { print m "::" n }' "$f"
 done | grep -v '^gpu_check::' >"$dest/gpu-tests.txt"
 # The Vulkan loader and libglvnd of this machine (Debian's libvulkan1, libglvnd0, libegl1, ...),
 # for a machine whose driver is mounted without them.

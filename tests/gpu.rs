@@ -5,8 +5,7 @@
 //! for bit on a CPU adapter, for 64 random points through closure-line transitions, independent
 //! of workgroup size, chunk length, batch split and 2-D grids; the f64 kernel against the CPU f64
 //! reduced model. With `ROTORSWEEP_GPU=off`, or in `auto` on a Linux machine without any Vulkan
-//! driver, the device tests are compiled as ignored, so the skip is visible in the test summary
-//! (build.rs).
+//! driver, the device tests skip, each with a `SKIPPED` line on stderr (tests/common/skip.rs).
 
 use crate::common::case_options as options;
 use rotorsweep::gpu::ensemble::{advance_gpu, shader_path, GpuOptions, ShaderPath};
@@ -44,11 +43,10 @@ fn context() -> GpuContext {
 }
 
 #[test]
-#[cfg_attr(
-    rotorsweep_gpu_skip,
-    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
-)]
 fn smoke_kernel_matches_cpu() {
+    if crate::common::skip::gpu() {
+        return;
+    }
     let ctx = context();
     eprintln!("gpu smoke on {}", ctx.describe());
     let x: Vec<f32> = (0..1000).map(|i| (i as f32) * 0.37 - 150.0).collect();
@@ -434,11 +432,10 @@ where
 }
 
 #[test]
-#[cfg_attr(
-    rotorsweep_gpu_skip,
-    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
-)]
 fn reduced_kernel_matches_f32_mirror_and_is_invariant() {
+    if crate::common::skip::gpu() {
+        return;
+    }
     // 64 random points (ψ, depths a/D 0.05–0.35, unbalance, gains ±30 %), 2048 steps: 4
     // revolutions at 512 steps/rev, every crack breathing four times, its closure line moving
     // through open, partly open and closed. The GPU against the f32 mirror, bit for bit on lavapipe; and
@@ -523,11 +520,10 @@ fn worst_1x_2x(a: &rotorsweep::reduced::ReducedRun, b: &rotorsweep::reduced::Red
 }
 
 #[test]
-#[cfg_attr(
-    rotorsweep_gpu_skip,
-    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
-)]
 fn gpu_f32_and_f64_match_the_cpu_f64_reduced_model() {
+    if crate::common::skip::gpu() {
+        return;
+    }
     // 8 random points spanning ψ, depth and gains. On hardware: the steady state, 1X and 2X of
     // every displacement channel within 1e-3 relative of the CPU f64 reduced model (the f32
     // mirror's own deviation from f64 is ≤ 1e-3 on 1X/2X, tests/reduced.rs). On a bit-exact
@@ -583,11 +579,10 @@ fn gpu_f32_and_f64_match_the_cpu_f64_reduced_model() {
 }
 
 #[test]
-#[cfg_attr(
-    rotorsweep_gpu_skip,
-    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
-)]
 fn kernel_twins_agree_on_the_motion_floor_and_the_touchdown_at_the_magnet() {
+    if crate::common::skip::gpu() {
+        return;
+    }
     // Issue 21's two kernel branches, GPU against the f32 mirror (bit for bit on lavapipe): the
     // default rig without gravity at ψ = 90°, whose axial and torsional channels carry only
     // rounding (judged against the largest channel: `Real::MOTION_FLOOR`), and the same with

@@ -2,7 +2,7 @@
 //! binaries under test: this test binary, the `rotorsweep` cargo built with it, and the ensemble
 //! bench when one was built beside it (`cargo bench --no-run`; else `--bench none`). Its report
 //! must hold every step with its command, exit code and wall time, and every step must pass (on
-//! lavapipe in CI). Gated like the other GPU tests (`ROTORSWEEP_GPU`, build.rs).
+//! lavapipe in CI). Skipped like the other GPU tests (`ROTORSWEEP_GPU`, tests/common/skip.rs).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -30,11 +30,10 @@ fn bench_beside(test_bin: &Path) -> Option<PathBuf> {
 }
 
 #[test]
-#[cfg_attr(
-    rotorsweep_gpu_skip,
-    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
-)]
 fn gpu_check_quick_reports_every_step() {
+    if crate::common::skip::gpu() {
+        return;
+    }
     let test_bin = std::env::current_exe().unwrap();
     let bench = bench_beside(&test_bin);
     let out = std::env::temp_dir().join(format!("rotorsweep-gpu-check-{}", std::process::id()));

@@ -112,11 +112,10 @@ fn turning_every_rotor_fixed_angle_shifts_each_kx_phase_by_k_theta() {
 }
 
 #[test]
-#[cfg_attr(
-    rotorsweep_gpu_skip,
-    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
-)]
 fn keyphasor_phases_on_the_gpu_backend_are_the_cpu_mirrors() {
+    if crate::common::skip::gpu() {
+        return;
+    }
     // The GPU kernel is the CPU mirror bit for bit (tests/gpu.rs) on an exact adapter, so the
     // symmetry shown on the CPU holds there: checked here on the turned rotor's records, f32,
     // a short run (lavapipe is slow), byte-identical on both backends.

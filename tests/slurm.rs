@@ -2,17 +2,17 @@
 //! (munge, slurmctld, slurmd), submits `sweeps/smoke.json` as a job array of 3 shards with a
 //! dependent merge and checks the merged data byte-identical to the unsharded run; then kills a
 //! shard task mid-way (SIGKILL), resubmits, and checks the merge identical again. The daemons are
-//! stopped by their PIDs at the end, also on failure. Compiled as ignored (a visible skip) where
-//! Slurm is missing unless `ROTORSWEEP_SLURM=require` (CI), which makes a missing Slurm a failure.
+//! stopped by their PIDs at the end, also on failure. Skipped, with a `SKIPPED` line on stderr, where
+//! Slurm is missing unless `ROTORSWEEP_SLURM=require` (CI), which makes a missing Slurm a failure
+//! (tests/common/skip.rs).
 
 use std::process::Command;
 
 #[test]
-#[cfg_attr(
-    rotorsweep_slurm_skip,
-    ignore = "no Slurm here (ROTORSWEEP_SLURM=off, not root, or slurmctld/slurmd/munged/sbatch missing); set ROTORSWEEP_SLURM=require to force"
-)]
 fn slurm_job_array_shards_merge_identical_and_a_killed_task_resumes() {
+    if crate::common::skip::slurm() {
+        return;
+    }
     let script = crate::common::repo_dir().join("scripts/slurm/ci-test.sh");
     let out = Command::new("bash").arg(&script).env("ROTORSWEEP", crate::common::rotorsweep_bin()).output().unwrap();
     let (so, se) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));

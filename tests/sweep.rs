@@ -179,11 +179,10 @@ fn run_smoke_on_the_cpu_backend_matches_simulate_reduced() {
 }
 
 #[test]
-#[cfg_attr(
-    rotorsweep_gpu_skip,
-    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
-)]
 fn wgsl_kernel_refuses_unless_asked_for() {
+    if crate::common::skip::gpu() {
+        return;
+    }
     // A wrong result must never look right: the WGSL kernel (the path of adapters that cannot
     // load SPIR-V as it is; forced here with ROTORSWEEP_GPU_SHADER=wgsl) lets the driver contract
     // float operations and is not validated, so `--backend gpu` refuses it (exit 1, nothing
@@ -250,11 +249,10 @@ fn smoke_jsonl(backend: &str, precision: &str, dir: &Path) -> (Vec<String>, serd
 }
 
 #[test]
-#[cfg_attr(
-    rotorsweep_gpu_skip,
-    ignore = "no GPU adapter expected (ROTORSWEEP_GPU=off or no Vulkan driver); set ROTORSWEEP_GPU=require to force"
-)]
 fn run_smoke_on_the_gpu_backend_matches_the_cpu_backend() {
+    if crate::common::skip::gpu() {
+        return;
+    }
     // `run sweeps/smoke.json --backend gpu --format jsonl` end to end (8 points over ψ, CR1
     // depth and P gain, to steady state, with 16-sample orbits), f32 and f64: on a CPU adapter
     // running the exact-float SPIR-V (lavapipe) the dataset's record lines are the CPU backend's

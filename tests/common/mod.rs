@@ -1,12 +1,13 @@
 //! Shared fixtures and the one test util of the integration binary: programmatic test rotors,
 //! constrained eigen-solves, tolerances, a fast sweep (here); the `rotorsweep` binary and running
 //! it (`binary`); scratch folders and JSON files (`files`); the kill-at-every-fault-point loop
-//! (`kill`).
+//! (`kill`); the one rule that skips GPU and Slurm tests where there is no GPU or Slurm (`skip`).
 #![allow(dead_code)]
 
 mod binary;
 mod files;
 mod kill;
+pub mod skip;
 
 pub use binary::{bin, ok, refused, repo_dir, rotorsweep_bin, run_in, sweeps_dir};
 pub use files::{manifest, manifests_of, names, scratch, set, write};
