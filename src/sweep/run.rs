@@ -171,7 +171,7 @@ fn features(run: &ReducedRun, columns: &[String], points: usize) -> Vec<ChannelF
 
 /// A record from a finished run: the positions, or none (and status `diverged`) when the run
 /// diverged or any value is not finite (never NaN in a dataset). With a sensor model the
-/// positions and channels are what the sensors report (`sweep::sensor`), the clean values kept
+/// positions and channels are what the sensors report (`crate::sensor`), the clean values kept
 /// beside them when `sensors.clean_columns` asks for them.
 pub fn record(sweep: &Sweep, id: usize, params: Params, rotor: &crate::model::Rotor, run: &ReducedRun) -> Record {
     let columns = channel_columns(rotor.spec.ambs.len());

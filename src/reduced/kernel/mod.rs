@@ -46,7 +46,7 @@ pub use types::*;
 use crate::crack::table::POSITIONS;
 
 /// The mirror's own source, every file of this module: a run's resume key hashes it with the
-/// generated WGSL (`sweep::output::run_key`), so that a change of the Rust mirror alone (the CPU
+/// generated WGSL (`dataset::manifest::run_key`), so that a change of the Rust mirror alone (the CPU
 /// backend's kernel) does not continue a partial run made with the old one.
 pub const MIRROR_SOURCES: [&str; 9] = [
     include_str!("mod.rs"),
