@@ -2,29 +2,30 @@
 //!
 //! Rotors with breathing transverse cracks on active magnetic bearings (AMBs): the finite-element
 //! model of the seed paper (Ferfecki et al., "Numerical simulations of steady-state of two-crack
-//! rotor system supported by radial active magnetic bearings"), its modal analysis, crack mechanics and the
-//! full-order f64 reference simulation and the reduced (modal) model with its f32/f64 kernel mirror;
-//! the WGSL ensembles come next.
+//! rotor system supported by radial active magnetic bearings"), its modal analysis, crack
+//! mechanics, the full-order f64 reference simulation, the reduced (modal) model as a WGSL
+//! compute kernel with its bit-exact f32/f64 CPU mirror, sweeps run as ensembles into datasets,
+//! and `identify`, the inverse problem. `docs/README.md` is the map.
 //!
-//! Layout (imports flow one way: model → crack → sim → … → cli):
-//! - [`model`]: the model description (JSON, SI units), its validation, Euler–Bernoulli shaft
-//!   elements, discs, supports, AMB force law, global assembly (the one definition of the linear
-//!   damping and stiffness) and static equilibrium.
-//! - [`modal`]: undamped and damped (gyroscopic, AMB-linearized) eigenanalysis, Campbell table,
-//!   critical speeds and the modal report of the `modes` command.
-//! - [`crack`]: crack mechanics (Tada functions, Papadopoulos–Dimarogonas flexibility, closure
-//!   line, closure-line tables, the cracked element); it reads the model, never the reverse.
-//! - [`sim`]: the full-order f64 reference simulation (banded HHT-α with nonlinear AMBs and the
-//!   breathing-crack loop), steady state, frequency-domain unbalance response.
-//! - [`reduced`]: the reduced model: modes + residual flexibility, the cracks as massless opening
-//!   coordinates, the RK4 step written as the WGSL kernel will be (generic over f32/f64).
-//! - [`spectrum`]: harmonic amplitudes and phases of periodic records.
-//! - [`plot`]: PNG/SVG pictures (orbits, spectra, time histories).
-//! - [`quadrature`]: Gauss–Legendre rules.
-//! - [`gpu`]: the wgpu context and the adapter policy (`ROTORSWEEP_GPU`).
-//! - [`identify`]: the inverse problem: cracks and unbalance from measured AMB harmonics.
-//! - [`stdio`]: the standard streams handled as data: diagnostics that never panic, a closed
-//!   or failing standard output an error.
+//! Layout, by floor (each imports only from the floors below it):
+//! - the model and its mechanics: [`model`] (the model file, JSON in SI units, its validation,
+//!   shaft elements, discs, supports, the AMB force law, the assembly and statics), [`crack`]
+//!   (Tada functions, Papadopoulos–Dimarogonas flexibility, closure line, tables, the cracked
+//!   element), [`modal`] (eigenanalysis, Campbell table, critical speeds, `modes`' report).
+//! - the simulations: [`sim`] (the full-order f64 reference: banded HHT-α, nonlinear AMBs, the
+//!   breathing-crack loop, steady state), [`reduced`] (modes + residual flexibility, the cracks
+//!   as massless opening coordinates, the RK4 kernel's CPU mirror, generic over f32/f64),
+//!   [`gpu`] (the wgpu context, the adapter policy `ROTORSWEEP_GPU`, the WGSL ensembles).
+//! - the common ground floor of the sweep and `identify`: [`engine`] (CPU or GPU), [`channels`]
+//!   (the measured channels, their kinds and units), [`sensor`] (the sensor model), [`draws`]
+//!   (counter-based random draws, Sobol', LHS), [`atomic`] (atomic writes), [`fault`] (crash
+//!   injection for the writers' tests), [`report`] (the per-position harmonics every JSON output
+//!   writes), [`spectrum`], [`plot`], [`quadrature`], [`stdio`] (diagnostics that never panic, a
+//!   closed standard output an error), [`error`].
+//! - the sweep and the inverse problem, side by side: [`sweep`] (the design: the sweep file, its
+//!   points, grid or sampled, labels, running them as ensembles) with [`dataset`] (writing them
+//!   safely: records, columns, manifests, journals, shards, Parquet, merge), and [`identify`]
+//!   (cracks and unbalance from measured AMB harmonics).
 //! - [`cli`]: the subcommands behind the thin `rotorsweep` binary (the only place clap is used).
 //!
 //! Axes: x along the shaft from the coupling end, y horizontal, z vertical (up). The shaft spins
