@@ -55,6 +55,37 @@ impl Params {
     pub fn depth_m(&self) -> Vec<f64> {
         self.cracks.iter().map(|c| c.depth_m).collect()
     }
+
+    /// This point's rotor on `base`, the sweep's model: its speed, gravity scale, cracks (ψ,
+    /// depths, angles, places) and unbalance applied; the gain scales are applied by the caller
+    /// (the reduced model scales them per trajectory).
+    pub fn rotor(&self, base: &Rotor) -> Result<Rotor> {
+        let mut spec = base.spec.clone();
+        spec.speed = self.speed_rad_s;
+        spec.gravity *= self.gravity_scale;
+        spec.cracks.truncate(self.n_cracks);
+        for (c, cp) in spec.cracks.iter_mut().zip(&self.cracks) {
+            c.element = cp.element;
+            c.position = cp.position_m;
+            c.depth = cp.depth_m;
+            c.angle = cp.angle_rad;
+        }
+        for ((disc, &e), &a) in spec.discs.iter_mut().zip(&self.eccentricity_m).zip(&self.eccentricity_angle_rad) {
+            disc.eccentricity = e;
+            disc.eccentricity_angle = a;
+        }
+        Rotor::new(spec)
+    }
+
+    /// This point's rotor with the gain scales applied to its AMBs (the full order's input).
+    pub fn full_rotor(&self, base: &Rotor) -> Result<Rotor> {
+        let mut spec = self.rotor(base)?.spec;
+        for a in spec.ambs.iter_mut() {
+            a.p_gain *= self.p_scale;
+            a.d_gain *= self.d_scale;
+        }
+        Rotor::new(spec)
+    }
 }
 
 pub(crate) fn bad(field: &str, value: impl ToString, allowed: impl Into<String>) -> Error {

@@ -224,7 +224,7 @@ where
     let mut rotors = Vec::with_capacity(ids.len());
     let mut opts = Vec::with_capacity(ids.len());
     for p in params {
-        rotors.push(sweep.rotor_of(p)?);
+        rotors.push(p.rotor(&sweep.rotor)?);
         opts.push(CaseOptions { p_scale: p.p_scale, d_scale: p.d_scale, ..base.clone() });
     }
     let t0 = Instant::now();

@@ -409,33 +409,13 @@ impl Sweep {
         }
     }
 
-    /// The rotor of a point (its speed, cracks, ψ, depths and unbalance applied; gains by scale
-    /// are applied by the caller: the reduced model scales them per trajectory).
+    /// The rotor of point `p` on the sweep's model ([`Params::rotor`]).
     pub fn rotor_of(&self, p: &Params) -> Result<Rotor> {
-        let mut spec = self.rotor.spec.clone();
-        spec.speed = p.speed_rad_s;
-        spec.gravity *= p.gravity_scale;
-        spec.cracks.truncate(p.n_cracks);
-        for (c, cp) in spec.cracks.iter_mut().zip(&p.cracks) {
-            c.element = cp.element;
-            c.position = cp.position_m;
-            c.depth = cp.depth_m;
-            c.angle = cp.angle_rad;
-        }
-        for ((disc, &e), &a) in spec.discs.iter_mut().zip(&p.eccentricity_m).zip(&p.eccentricity_angle_rad) {
-            disc.eccentricity = e;
-            disc.eccentricity_angle = a;
-        }
-        Rotor::new(spec)
+        p.rotor(&self.rotor)
     }
 
-    /// The rotor of a point with the gain scales applied to its AMBs (the full order's input).
+    /// The rotor of point `p` with its gain scales applied ([`Params::full_rotor`]).
     pub fn full_rotor_of(&self, p: &Params) -> Result<Rotor> {
-        let mut spec = self.rotor_of(p)?.spec;
-        for a in spec.ambs.iter_mut() {
-            a.p_gain *= p.p_scale;
-            a.d_gain *= p.d_scale;
-        }
-        Rotor::new(spec)
+        p.full_rotor(&self.rotor)
     }
 }
