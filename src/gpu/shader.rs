@@ -12,12 +12,14 @@ use crate::reduced::kernel::*;
 use crate::reduced::Precision;
 
 /// The pieces, in the order they are concatenated (each one uses only the ones before it).
-pub const PIECES: [(&str, &str); 7] = [
+pub const PIECES: [(&str, &str); 9] = [
     ("types.wgsl", include_str!("../../shaders/reduced/types.wgsl")),
     ("amb.wgsl", include_str!("../../shaders/reduced/amb.wgsl")),
     ("closure.wgsl", include_str!("../../shaders/reduced/closure.wgsl")),
     ("flex.wgsl", include_str!("../../shaders/reduced/flex.wgsl")),
     ("linalg.wgsl", include_str!("../../shaders/reduced/linalg.wgsl")),
+    ("frame.wgsl", include_str!("../../shaders/reduced/frame.wgsl")),
+    ("local.wgsl", include_str!("../../shaders/reduced/local.wgsl")),
     ("stage.wgsl", include_str!("../../shaders/reduced/stage.wgsl")),
     ("advance.wgsl", include_str!("../../shaders/reduced/advance.wgsl")),
 ];

@@ -1,7 +1,7 @@
 //! The counted cost of one step ([`flops_per_step`], by part [`step_cost`]): no WGSL twin, it
-//! counts the loops of `stage.rs`, `closure.rs`, `flex.rs` and `advance.rs` (which the WGSL
-//! twins repeat loop for loop), with the data-dependent branches at the frequencies of
-//! [`Branches`].
+//! counts the loops of `frame.rs`, `local.rs`, `stage.rs`, `closure.rs`, `flex.rs` and
+//! `advance.rs` (which the WGSL twins repeat loop for loop), with the data-dependent branches at
+//! the frequencies of [`Branches`].
 
 use super::*;
 

@@ -18,9 +18,11 @@
 //! One Rust file per WGSL file of `shaders/reduced/`, in the order they are concatenated, each
 //! function beside its same-named twin (a device-less test checks that the names agree):
 //! `types.rs` (the host-shared structs, the layout and the bindings), `amb.rs`, `closure.rs`,
-//! `flex.rs`, `linalg.rs`, `stage.rs`, `advance.rs`. This file holds what the generated WGSL prelude
-//! is written from (`src/gpu/shader.rs`): the sizes, codes and constants, and [`Real`] (the
-//! prelude's `alias R` and `finite`). `cost.rs` counts the flops of the loops.
+//! `flex.rs`, `linalg.rs`, then one stage in three files: `frame.rs` (its angle part),
+//! `local.rs` (the local forces), `stage.rs` (the modal acceleration, the outputs, the stage);
+//! `advance.rs`. This file holds what the generated WGSL prelude is written from
+//! (`src/gpu/shader.rs`): the sizes, codes and constants, and [`Real`] (the prelude's `alias R`
+//! and `finite`). `cost.rs` counts the flops of the loops.
 //!
 //! Index loops on purpose: the code mirrors the WGSL kernel loop for loop. Negated comparisons on
 //! purpose: `!(x > 0)` is also true for NaN, which must take the failure branch.
@@ -30,7 +32,9 @@ mod amb;
 mod closure;
 mod cost;
 mod flex;
+mod frame;
 mod linalg;
+mod local;
 mod stage;
 mod types;
 
@@ -39,7 +43,9 @@ pub use amb::*;
 pub use closure::*;
 pub use cost::*;
 pub use flex::*;
+pub use frame::*;
 pub use linalg::*;
+pub use local::*;
 pub use stage::*;
 pub use types::*;
 
@@ -48,13 +54,15 @@ use crate::crack::table::POSITIONS;
 /// The mirror's own source, every file of this module: a run's resume key hashes it with the
 /// generated WGSL (`dataset::manifest::run_key`), so that a change of the Rust mirror alone (the CPU
 /// backend's kernel) does not continue a partial run made with the old one.
-pub const MIRROR_SOURCES: [&str; 9] = [
+pub const MIRROR_SOURCES: [&str; 11] = [
     include_str!("mod.rs"),
     include_str!("types.rs"),
     include_str!("amb.rs"),
     include_str!("closure.rs"),
     include_str!("flex.rs"),
     include_str!("linalg.rs"),
+    include_str!("frame.rs"),
+    include_str!("local.rs"),
     include_str!("stage.rs"),
     include_str!("advance.rs"),
     include_str!("cost.rs"),
