@@ -1,9 +1,9 @@
 // Host-shared structs of the reduced-model kernel: twin of `src/reduced/kernel/types.rs`. Every
 // struct mirrors a `#[repr(C)]` type there field for field (checked against naga's layout in
 // the tests); the bindings, `Control` and the offset functions (`crack_y`, `axis_phi`, `out_gc`,
-// `w_at`, …) are generated from the Rust definitions into the prelude (`src/gpu/shader.rs`); `R` is f32 or
-// f64 (the prelude's alias); every member is a scalar or an array of scalars, so the layouts
-// agree (no vec3).
+// `w_at`, …) are generated into the prelude (`src/gpu/shader.rs`) from the Rust definitions of
+// `src/reduced/kernel/layout.rs`; `R` is f32 or f64 (the prelude's alias); every member is a
+// scalar or an array of scalars, so the layouts agree (no vec3).
 
 struct Layout {
     nm: u32, ncr: u32, na: u32, nd: u32, nout: u32, steps_per_rev: u32, iterations: u32,

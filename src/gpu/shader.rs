@@ -130,7 +130,7 @@ fn block_fns<const N: usize>(s: &mut String, prefix: &str, index: &str, base: &s
     }
 }
 
-/// The offset functions of the shared buffer, from the block tables of `src/reduced/kernel/types.rs`
+/// The offset functions of the shared buffer, from the block tables of `src/reduced/kernel/layout.rs`
 /// (the twins of `Layout::crack`, `axis`, `out`, `w`, `v`).
 pub fn offsets() -> String {
     let mut s = String::new();
@@ -157,7 +157,7 @@ pub fn generated_functions() -> Vec<String> {
 /// The whole kernel source for a precision and workgroup size.
 pub fn source(precision: Precision, workgroup: u32) -> String {
     let mut s = prelude(precision, workgroup);
-    s.push_str("\n// ---- bindings and offsets (src/reduced/kernel/types.rs) ----\n");
+    s.push_str("\n// ---- bindings and offsets (src/reduced/kernel/layout.rs) ----\n");
     s.push_str(&bindings());
     s.push_str(&offsets());
     for (name, text) in PIECES {

@@ -17,12 +17,12 @@
 //!
 //! One Rust file per WGSL file of `shaders/reduced/`, in the order they are concatenated, each
 //! function beside its same-named twin (a device-less test checks that the names agree):
-//! `types.rs` (the host-shared structs, the layout and the bindings), `amb.rs`, `closure.rs`,
-//! `flex.rs`, `linalg.rs`, then one stage in three files: `frame.rs` (its angle part),
-//! `local.rs` (the local forces), `stage.rs` (the modal acceleration, the outputs, the stage);
-//! `advance.rs`. This file holds what the generated WGSL prelude is written from
-//! (`src/gpu/shader.rs`): the sizes, codes and constants, and [`Real`] (the prelude's `alias R`
-//! and `finite`). `cost.rs` counts the flops of the loops.
+//! `types.rs` (the host-shared structs), `amb.rs`, `closure.rs`, `flex.rs`, `linalg.rs`, then one
+//! stage in three files: `frame.rs` (its angle part), `local.rs` (the local forces), `stage.rs`
+//! (the modal acceleration, the outputs, the stage); `advance.rs`. This file and `layout.rs` hold
+//! what the generated WGSL prelude is written from (`src/gpu/shader.rs`): here the sizes, codes and
+//! constants, and [`Real`] (the prelude's `alias R` and `finite`); there the shared buffer's block
+//! tables, the bindings and `Control`. `cost.rs` counts the flops of the loops.
 //!
 //! Index loops on purpose: the code mirrors the WGSL kernel loop for loop. Negated comparisons on
 //! purpose: `!(x > 0)` is also true for NaN, which must take the failure branch.
@@ -33,6 +33,7 @@ mod closure;
 mod cost;
 mod flex;
 mod frame;
+mod layout;
 mod linalg;
 mod local;
 mod stage;
@@ -44,6 +45,7 @@ pub use closure::*;
 pub use cost::*;
 pub use flex::*;
 pub use frame::*;
+pub use layout::*;
 pub use linalg::*;
 pub use local::*;
 pub use stage::*;
@@ -54,9 +56,10 @@ use crate::crack::table::POSITIONS;
 /// The mirror's own source, every file of this module: a run's resume key hashes it with the
 /// generated WGSL (`dataset::manifest::run_key`), so that a change of the Rust mirror alone (the CPU
 /// backend's kernel) does not continue a partial run made with the old one.
-pub const MIRROR_SOURCES: [&str; 11] = [
+pub const MIRROR_SOURCES: [&str; 12] = [
     include_str!("mod.rs"),
     include_str!("types.rs"),
+    include_str!("layout.rs"),
     include_str!("amb.rs"),
     include_str!("closure.rs"),
     include_str!("flex.rs"),
