@@ -35,6 +35,10 @@ impl Policy {
     }
 }
 
+/// The compute pipelines of a context and their group-0 layouts, by (f64, workgroup size,
+/// exact-float SPIR-V).
+pub type Pipelines = std::collections::HashMap<(bool, u32, bool), (wgpu::ComputePipeline, wgpu::BindGroupLayout)>;
+
 /// An adapter, its device and queue.
 pub struct GpuContext {
     /// The adapter's description (name, backend, device type).
@@ -45,8 +49,8 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// The first device error not caught by an error scope, or the device-lost message.
     pub errors: Arc<Mutex<Option<String>>>,
-    /// Compute pipelines built so far, by (f64, workgroup size, exact-float SPIR-V).
-    pub pipelines: Mutex<std::collections::HashMap<(bool, u32, bool), crate::gpu::ensemble::Kernel>>,
+    /// Compute pipelines built so far (`super::pipeline::pipeline` builds them).
+    pub pipelines: Mutex<Pipelines>,
     /// The adapter's loop-pass limit per invocation, once measured ([`GpuContext::loop_limit`]).
     pub loop_limit: std::sync::OnceLock<Option<u32>>,
 }

@@ -16,10 +16,12 @@
 //! ran to their ends (`FAIL_LOOP_LIMIT`); a cut step is an error here, never a result.
 
 use super::context::GpuContext;
-use super::shader::{self, ENTRY};
+use super::pipeline::{pipeline, Kernel};
+pub use super::pipeline::{shader_path, ShaderPath, SHADER_ENV};
+use super::shader;
 use crate::error::{Error, Result};
 use crate::reduced::ensemble::Ensemble;
-use crate::reduced::kernel::{Access, Control, Real, State, StateInts, Traj, BINDINGS, FAIL_LOOP_LIMIT, PHASE_DONE};
+use crate::reduced::kernel::{Control, Real, State, StateInts, Traj, FAIL_LOOP_LIMIT, PHASE_DONE};
 use crate::reduced::Precision;
 use std::time::{Duration, Instant};
 use wgpu::util::DeviceExt;
@@ -137,154 +139,45 @@ fn staging(dev: &wgpu::Device, label: &str, size: u64) -> wgpu::Buffer {
     })
 }
 
-/// How the kernel is given to the driver.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ShaderPath {
-    /// naga's SPIR-V with `NoContraction` on every float operation, passed through
-    /// ([`crate::gpu::spirv`]): every operation rounds as the Rust mirror's does.
-    ExactSpirv,
-    /// The WGSL source through wgpu: the driver may contract or rewrite float expressions.
-    Wgsl,
-}
-
-/// Environment variable choosing the shader path: `exact` (default where the adapter has
-/// `PASSTHROUGH_SHADERS`, an error elsewhere) or `wgsl`.
-pub const SHADER_ENV: &str = "ROTORSWEEP_GPU_SHADER";
-
-/// The shader path for `ctx`: `ROTORSWEEP_GPU_SHADER` when set, else exact SPIR-V where the
-/// adapter loads SPIR-V as it is, else WGSL.
-pub fn shader_path(ctx: &GpuContext) -> Result<ShaderPath> {
-    match std::env::var(SHADER_ENV).as_deref() {
-        Err(_) | Ok("") => Ok(if ctx.has_passthrough() { ShaderPath::ExactSpirv } else { ShaderPath::Wgsl }),
-        Ok("wgsl") => Ok(ShaderPath::Wgsl),
-        Ok("exact") if ctx.has_passthrough() => Ok(ShaderPath::ExactSpirv),
-        Ok("exact") => Err(Error::Gpu(format!(
-            "{SHADER_ENV}=exact: {} does not load SPIR-V as it is (needs Vulkan with PASSTHROUGH_SHADERS)",
-            ctx.info.name
-        ))),
-        Ok(other) => Err(Error::invalid(SHADER_ENV, other, "must be exact or wgsl")),
-    }
-}
-
-/// A compiled kernel: its pipeline, its bind-group layout (explicit: a passed-through module has
-/// no reflection) and the shader path it was built from.
-#[derive(Debug, Clone)]
-pub struct Kernel {
-    /// The compute pipeline.
-    pub pipeline: wgpu::ComputePipeline,
-    /// Group 0's layout (from `kernel::BINDINGS`).
-    pub bind_layout: wgpu::BindGroupLayout,
-    /// How the kernel reached the driver.
-    pub path: ShaderPath,
-}
-
-/// The compute pipeline of a precision, workgroup size and shader path, built once per context
-/// (shader errors are returned, not panicked on).
-pub fn pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32, path: ShaderPath) -> Result<Kernel> {
-    let key = (precision == Precision::F64, workgroup, path == ShaderPath::ExactSpirv);
-    if let Some(p) = ctx.pipelines.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
-        return Ok(p.clone());
-    }
-    let p = build_pipeline(ctx, precision, workgroup, path)?;
-    ctx.pipelines.lock().unwrap_or_else(|p| p.into_inner()).insert(key, p.clone());
-    Ok(p)
-}
-
-/// Group 0 of the kernel, from [`BINDINGS`] (the declarations the prelude is generated from).
-fn bind_layout(dev: &wgpu::Device) -> wgpu::BindGroupLayout {
-    // A passed-through module has no reflection: the fixed-size bindings state their sizes here,
-    // so an undersized buffer is a validation error, not a read past its end.
-    let entries: Vec<wgpu::BindGroupLayoutEntry> = BINDINGS
-        .iter()
-        .enumerate()
-        .map(|(i, b)| {
-            let ty = match b.access {
-                Access::Read => wgpu::BufferBindingType::Storage { read_only: true },
-                Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
-                Access::Uniform => wgpu::BufferBindingType::Uniform,
-            };
-            wgpu::BindGroupLayoutEntry {
-                binding: i as u32,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty,
-                    has_dynamic_offset: false,
-                    min_binding_size: b.bytes.and_then(|n| std::num::NonZeroU64::new(n as u64)),
-                },
-                count: None,
-            }
-        })
-        .collect();
-    dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("reduced"), entries: &entries })
-}
-
-fn build_pipeline(ctx: &GpuContext, precision: Precision, workgroup: u32, path: ShaderPath) -> Result<Kernel> {
-    if precision == Precision::F64 && !ctx.has_f64() {
-        return Err(Error::Gpu(format!("{} has no SHADER_F64: run with --precision f32 or on the CPU backend", ctx.info.name)));
-    }
-    let lim = ctx.device.limits();
-    if workgroup == 0 || workgroup > lim.max_compute_workgroup_size_x || workgroup > lim.max_compute_invocations_per_workgroup {
-        return Err(Error::invalid("workgroup", workgroup, format!("must be in 1..={}", lim.max_compute_workgroup_size_x)));
-    }
-    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = match path {
-        ShaderPath::Wgsl => {
-            let src = shader::source(precision, workgroup);
-            let desc = wgpu::ShaderModuleDescriptor { label: Some("reduced"), source: wgpu::ShaderSource::Wgsl(src.into()) };
-            // Checked (bounds checks, loop bounding): a trajectory that goes wrong cannot read or
-            // write outside its buffers, and loops the compiler cannot count are not unrolled (on
-            // lavapipe the unchecked module compiles several times slower).
-            ctx.device.create_shader_module(desc)
-        }
-        ShaderPath::ExactSpirv => {
-            // The same checks, written by naga with wgpu's own Vulkan options (`spirv_of`).
-            let (words, _) = super::spirv::exact_kernel(precision, workgroup)?;
-            let entry = [wgpu::PassthroughShaderEntryPoint { name: ENTRY.into(), workgroup_size: (workgroup, 1, 1) }];
-            let desc = wgpu::ShaderModuleDescriptorPassthrough {
-                label: Some("reduced (exact SPIR-V)"),
-                entry_points: entry[..].into(),
-                spirv: Some(words.into()),
-                ..Default::default()
-            };
-            // SAFETY: the words are naga's SPIR-V of a module naga validated, with only
-            // `OpDecorate … NoContraction` added on float arithmetic results (valid SPIR-V); the
-            // explicit layout below matches the module's bindings (both from `kernel::BINDINGS`).
-            unsafe { ctx.device.create_shader_module_passthrough(desc) }
-        }
-    };
-    let bind = bind_layout(&ctx.device);
-    let layout = ctx.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("reduced"),
-        bind_group_layouts: &[Some(&bind)],
-        immediate_size: 0,
-    });
-    let pipe = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("reduced"),
-        layout: Some(&layout),
-        module: &module,
-        entry_point: Some(ENTRY),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    if let Some(e) = pollster::block_on(scope.pop()) {
-        return Err(Error::Gpu(format!("{}: the reduced kernel does not compile: {e}", ctx.info.name)));
-    }
-    ctx.check()?;
-    Ok(Kernel { pipeline: pipe, bind_layout: bind, path })
-}
-
-/// Advance every trajectory of `ens` to its end on the GPU.
+/// Advance every trajectory of `ens` to its end on the GPU: the pipeline, the batch size, the
+/// buffers every batch shares ([`Run::new`]), then each batch in turn ([`Run::batch`]).
 pub fn advance_gpu<T: GpuReal>(ctx: &GpuContext, ens: &mut Ensemble<T>, opt: &GpuOptions) -> Result<GpuStats>
 where
     Traj<T>: bytemuck::Pod,
     State<T>: bytemuck::Pod,
 {
     let path = validated_path(ctx)?;
-    let dev = &ctx.device;
     let kern = pipeline(ctx, T::PRECISION, opt.workgroup, path)?;
     let loop_limit = ctx.loop_limit()?;
-    let lim = dev.limits();
+    let (batch, max_dim) = batch_plan(ctx, ens, opt)?;
+    let run = Run::new(ctx, ens, opt, kern, loop_limit, max_dim);
+    let mut stats = GpuStats {
+        batches: 0,
+        batch_size: batch,
+        gpu_s: run.timestamps.as_ref().map(|_| 0.0),
+        loop_limit,
+        shader: Some(run.kern.path),
+        ..Default::default()
+    };
+    let mut chunk = opt.chunk_steps.unwrap_or(16).max(1);
+    let mut b0 = 0usize;
+    while b0 < ens.len() {
+        let b1 = (b0 + batch).min(ens.len());
+        stats.batches += 1;
+        run.batch(ens, b0, b1, &mut chunk, &mut stats)?;
+        b0 = b1;
+    }
+    Ok(stats)
+}
+
+/// Trajectories per batch (as many as one storage binding holds) and the workgroups per grid
+/// dimension; an error when the shared data or one trajectory exceeds the largest binding.
+fn batch_plan<T: GpuReal>(ctx: &GpuContext, ens: &Ensemble<T>, opt: &GpuOptions) -> Result<(usize, u32)>
+where
+    Traj<T>: bytemuck::Pod,
+    State<T>: bytemuck::Pod,
+{
+    let lim = ctx.device.limits();
     let adapter_bind = lim.max_storage_buffer_binding_size.min(lim.max_buffer_size);
     // The per-trajectory buffers may be capped below the adapter's limit (tests force batches).
     let max_bind = adapter_bind.min(opt.max_binding_bytes.unwrap_or(u64::MAX));
@@ -299,54 +192,102 @@ where
     }
     let batch = ((max_bind / per) as usize).clamp(1, ens.len().max(1));
     let max_dim = lim.max_compute_workgroups_per_dimension.min(opt.max_groups_per_dim.unwrap_or(u32::MAX)).max(1);
-    let lay_buf = storage(dev, "layout", bytemuck::bytes_of(&ens.shared.layout), wgpu::BufferUsages::empty());
-    let sh_buf = storage(dev, "shared", shared_bytes, wgpu::BufferUsages::empty());
-    let ctl_buf = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("control"),
-        size: std::mem::size_of::<Control>() as u64,
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let timestamps = dev.features().contains(wgpu::Features::TIMESTAMP_QUERY).then(|| {
-        let set = dev.create_query_set(&wgpu::QuerySetDescriptor { label: Some("timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 });
-        let resolve = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("timestamps resolve"),
-            size: 16,
-            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+    Ok((batch, max_dim))
+}
+
+/// The timestamp queries of one compute pass: the query set, its resolve buffer and the staging
+/// buffer it is read back through.
+struct Timestamps {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    stage: wgpu::Buffer,
+}
+
+/// What every batch of one [`advance_gpu`] call shares: the pipeline, the layout, shared-data and
+/// control buffers, the timestamp queries (where the adapter has them) and the settings.
+struct Run<'a> {
+    ctx: &'a GpuContext,
+    opt: &'a GpuOptions,
+    kern: Kernel,
+    loop_limit: Option<u32>,
+    max_dim: u32,
+    lay_buf: wgpu::Buffer,
+    sh_buf: wgpu::Buffer,
+    ctl_buf: wgpu::Buffer,
+    timestamps: Option<Timestamps>,
+    /// Nanoseconds per timestamp tick.
+    period: f64,
+    /// Steps per revolution (the adaptive chunk's cap is four revolutions).
+    n_rev: u32,
+    /// `ROTORSWEEP_GPU_TRACE`: one line per submission.
+    trace: bool,
+}
+
+impl<'a> Run<'a> {
+    /// Upload the layout and the shared data, create the control buffer and the timestamp queries.
+    fn new<T: GpuReal>(
+        ctx: &'a GpuContext,
+        ens: &Ensemble<T>,
+        opt: &'a GpuOptions,
+        kern: Kernel,
+        loop_limit: Option<u32>,
+        max_dim: u32,
+    ) -> Self
+    where
+        Traj<T>: bytemuck::Pod,
+        State<T>: bytemuck::Pod,
+    {
+        let dev = &ctx.device;
+        let lay_buf = storage(dev, "layout", bytemuck::bytes_of(&ens.shared.layout), wgpu::BufferUsages::empty());
+        let sh_buf = storage(dev, "shared", bytemuck::cast_slice(&ens.data), wgpu::BufferUsages::empty());
+        let ctl_buf = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("control"),
+            size: std::mem::size_of::<Control>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        (set, resolve, staging(dev, "timestamps staging", 16))
-    });
-    let period = ctx.queue.get_timestamp_period() as f64;
-    let mut stats = GpuStats {
-        batches: 0,
-        batch_size: batch,
-        gpu_s: timestamps.as_ref().map(|_| 0.0),
-        loop_limit,
-        shader: Some(kern.path),
-        ..Default::default()
-    };
-    let mut chunk = opt.chunk_steps.unwrap_or(16).max(1);
-    let n_rev = ens.shared.layout.steps_per_rev.max(1);
-    let trace = std::env::var_os("ROTORSWEEP_GPU_TRACE").is_some();
-    let mut b0 = 0usize;
-    while b0 < ens.len() {
-        let b1 = (b0 + batch).min(ens.len());
+        let timestamps = dev.features().contains(wgpu::Features::TIMESTAMP_QUERY).then(|| {
+            let set =
+                dev.create_query_set(&wgpu::QuerySetDescriptor { label: Some("timestamps"), ty: wgpu::QueryType::Timestamp, count: 2 });
+            let resolve = dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("timestamps resolve"),
+                size: 16,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            Timestamps { set, resolve, stage: staging(dev, "timestamps staging", 16) }
+        });
+        let period = ctx.queue.get_timestamp_period() as f64;
+        let n_rev = ens.shared.layout.steps_per_rev.max(1);
+        let trace = std::env::var_os("ROTORSWEEP_GPU_TRACE").is_some();
+        Run { ctx, opt, kern, loop_limit, max_dim, lay_buf, sh_buf, ctl_buf, timestamps, period, n_rev, trace }
+    }
+
+    /// Trajectories `b0..b1`: upload their buffers, submit chunks of steps until every one has
+    /// finished or `max_steps` are taken (each chunk's length adapted to `target_ms` unless fixed),
+    /// then read their state back into `ens`.
+    fn batch<T: GpuReal>(&self, ens: &mut Ensemble<T>, b0: usize, b1: usize, chunk: &mut u32, stats: &mut GpuStats) -> Result<()>
+    where
+        Traj<T>: bytemuck::Pod,
+        State<T>: bytemuck::Pod,
+    {
+        let (ctx, dev, opt) = (self.ctx, &self.ctx.device, self.opt);
         let n = (b1 - b0) as u32;
-        stats.batches += 1;
         let traj_buf = storage(dev, "traj", bytemuck::cast_slice(&ens.traj[b0..b1]), wgpu::BufferUsages::empty());
         let ints_buf = storage(dev, "traj ints", bytemuck::cast_slice(&ens.ints[b0..b1]), wgpu::BufferUsages::empty());
         let st_buf = storage(dev, "state", bytemuck::cast_slice(&ens.state[b0..b1]), wgpu::BufferUsages::COPY_SRC);
         let si_bytes: &[u8] = bytemuck::cast_slice(&ens.state_ints[b0..b1]);
         let si_buf = storage(dev, "state ints", si_bytes, wgpu::BufferUsages::COPY_SRC);
         let si_stage = staging(dev, "state ints staging", si_bytes.len() as u64);
+        let si_len = si_bytes.len() as u64;
         // In the order of BINDINGS: lay, sh, traj, tints, st, si, ctl.
-        let bufs = [&lay_buf, &sh_buf, &traj_buf, &ints_buf, &st_buf, &si_buf, &ctl_buf];
+        let bufs = [&self.lay_buf, &self.sh_buf, &traj_buf, &ints_buf, &st_buf, &si_buf, &self.ctl_buf];
         let entries: Vec<wgpu::BindGroupEntry> =
             bufs.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
         let bind =
-            dev.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("reduced"), layout: &kern.bind_layout, entries: &entries });
+            dev.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("reduced"), layout: &self.kern.bind_layout, entries: &entries });
         let groups = n.div_ceil(opt.workgroup);
+        let max_dim = self.max_dim;
         let (gx, gy) = if groups <= max_dim { (groups, 1) } else { (max_dim, groups.div_ceil(max_dim)) };
         if gy > max_dim {
             return Err(Error::Gpu(format!(
@@ -357,41 +298,8 @@ where
         let mut steps = 0u64;
         loop {
             // The last submission stops at `max_steps` exactly.
-            let this = (chunk as u64).min(ens.max_steps.saturating_sub(steps)).max(1) as u32;
-            let (per_dispatch, dispatches) = if loop_limit.is_some() { (1, this) } else { (this, 1) };
-            let ctl = Control { first: 0, count: n, n_steps: per_dispatch, row: gx * opt.workgroup };
-            ctx.queue.write_buffer(&ctl_buf, 0, bytemuck::bytes_of(&ctl));
-            let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("advance") });
-            {
-                let tw = timestamps.as_ref().map(|(set, _, _)| wgpu::ComputePassTimestampWrites {
-                    query_set: set,
-                    beginning_of_pass_write_index: Some(0),
-                    end_of_pass_write_index: Some(1),
-                });
-                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("advance"), timestamp_writes: tw });
-                pass.set_pipeline(&kern.pipeline);
-                pass.set_bind_group(0, &bind, &[]);
-                for _ in 0..dispatches {
-                    pass.dispatch_workgroups(gx, gy, 1);
-                }
-            }
-            stats.dispatches += dispatches as u64;
-            if let Some((set, resolve, ts_stage)) = &timestamps {
-                enc.resolve_query_set(set, 0..2, resolve, 0);
-                enc.copy_buffer_to_buffer(resolve, 0, ts_stage, 0, 16);
-            }
-            enc.copy_buffer_to_buffer(&si_buf, 0, &si_stage, 0, si_bytes.len() as u64);
-            let t0 = Instant::now();
-            ctx.queue.submit([enc.finish()]);
-            stats.submissions += 1;
-            let si_now: Vec<StateInts> = bytemuck::pod_collect_to_vec(&ctx.read(&si_stage, opt.timeout)?);
-            let dt = t0.elapsed().as_secs_f64() * 1e3;
-            if let Some((_, _, ts_stage)) = &timestamps {
-                let t: Vec<u64> = bytemuck::pod_collect_to_vec(&ctx.read(ts_stage, opt.timeout)?);
-                if t[1] > t[0] {
-                    *stats.gpu_s.get_or_insert(0.0) += (t[1] - t[0]) as f64 * period * 1e-9;
-                }
-            }
+            let this = (*chunk as u64).min(ens.max_steps.saturating_sub(steps)).max(1) as u32;
+            let (si_now, dt) = self.submit(&bind, (gx, gy), n, this, (&si_buf, &si_stage, si_len), stats)?;
             steps += this as u64;
             if let Some(i) = si_now.iter().position(|s| s.fail_code == FAIL_LOOP_LIMIT) {
                 return Err(Error::Gpu(format!(
@@ -400,10 +308,10 @@ where
                     ctx.info.name,
                     b0 + i,
                     si_now[i].fail_step + 1,
-                    loop_limit.map_or("a limited number of".to_string(), |l| l.to_string())
+                    self.loop_limit.map_or("a limited number of".to_string(), |l| l.to_string())
                 )));
             }
-            if trace {
+            if self.trace {
                 let done = si_now.iter().filter(|s| s.phase == PHASE_DONE).count();
                 let min_steps = si_now.iter().map(|s| s.steps).min().unwrap_or(0);
                 crate::note!("gpu batch {}: {this} steps in {dt:.1} ms, {done}/{n} done, fewest steps {min_steps}", stats.batches);
@@ -413,21 +321,88 @@ where
             }
             if opt.chunk_steps.is_none() {
                 let scale = (opt.target_ms / dt.max(1e-3)).clamp(0.5, 2.0);
-                chunk = ((chunk as f64 * scale) as u32).clamp(1, 4 * n_rev);
+                *chunk = ((*chunk as f64 * scale) as u32).clamp(1, 4 * self.n_rev);
             }
         }
-        // Read the state back.
+        self.read_back(ens, b0, b1, &st_buf, (&si_buf, &si_stage, si_len))
+    }
+
+    /// One submission of `this` steps of a batch of `n` trajectories on the grid `(gx, gy)`
+    /// (one dispatch per step where the adapter has a loop-pass limit); returns the integer
+    /// state read back through `si` (buffer, staging buffer, bytes) and the submission's wall time [ms].
+    fn submit(
+        &self,
+        bind: &wgpu::BindGroup,
+        (gx, gy): (u32, u32),
+        n: u32,
+        this: u32,
+        si: (&wgpu::Buffer, &wgpu::Buffer, u64),
+        stats: &mut GpuStats,
+    ) -> Result<(Vec<StateInts>, f64)> {
+        let (ctx, dev, opt) = (self.ctx, &self.ctx.device, self.opt);
+        let (si_buf, si_stage, si_len) = si;
+        let (per_dispatch, dispatches) = if self.loop_limit.is_some() { (1, this) } else { (this, 1) };
+        let ctl = Control { first: 0, count: n, n_steps: per_dispatch, row: gx * opt.workgroup };
+        ctx.queue.write_buffer(&self.ctl_buf, 0, bytemuck::bytes_of(&ctl));
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("advance") });
+        {
+            let tw = self.timestamps.as_ref().map(|ts| wgpu::ComputePassTimestampWrites {
+                query_set: &ts.set,
+                beginning_of_pass_write_index: Some(0),
+                end_of_pass_write_index: Some(1),
+            });
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("advance"), timestamp_writes: tw });
+            pass.set_pipeline(&self.kern.pipeline);
+            pass.set_bind_group(0, bind, &[]);
+            for _ in 0..dispatches {
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+        }
+        stats.dispatches += dispatches as u64;
+        if let Some(ts) = &self.timestamps {
+            enc.resolve_query_set(&ts.set, 0..2, &ts.resolve, 0);
+            enc.copy_buffer_to_buffer(&ts.resolve, 0, &ts.stage, 0, 16);
+        }
+        enc.copy_buffer_to_buffer(si_buf, 0, si_stage, 0, si_len);
+        let t0 = Instant::now();
+        ctx.queue.submit([enc.finish()]);
+        stats.submissions += 1;
+        let si_now: Vec<StateInts> = bytemuck::pod_collect_to_vec(&ctx.read(si_stage, opt.timeout)?);
+        let dt = t0.elapsed().as_secs_f64() * 1e3;
+        if let Some(ts) = &self.timestamps {
+            let t: Vec<u64> = bytemuck::pod_collect_to_vec(&ctx.read(&ts.stage, opt.timeout)?);
+            if t[1] > t[0] {
+                *stats.gpu_s.get_or_insert(0.0) += (t[1] - t[0]) as f64 * self.period * 1e-9;
+            }
+        }
+        Ok((si_now, dt))
+    }
+
+    /// Read the state of trajectories `b0..b1` back into `ens`.
+    fn read_back<T: GpuReal>(
+        &self,
+        ens: &mut Ensemble<T>,
+        b0: usize,
+        b1: usize,
+        st_buf: &wgpu::Buffer,
+        si: (&wgpu::Buffer, &wgpu::Buffer, u64),
+    ) -> Result<()>
+    where
+        Traj<T>: bytemuck::Pod,
+        State<T>: bytemuck::Pod,
+    {
+        let (ctx, dev, opt) = (self.ctx, &self.ctx.device, self.opt);
+        let (si_buf, si_stage, si_len) = si;
         let st_bytes = std::mem::size_of_val(&ens.state[b0..b1]) as u64;
         let st_stage = staging(dev, "state staging", st_bytes);
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
-        enc.copy_buffer_to_buffer(&st_buf, 0, &st_stage, 0, st_bytes);
-        enc.copy_buffer_to_buffer(&si_buf, 0, &si_stage, 0, si_bytes.len() as u64);
+        enc.copy_buffer_to_buffer(st_buf, 0, &st_stage, 0, st_bytes);
+        enc.copy_buffer_to_buffer(si_buf, 0, si_stage, 0, si_len);
         ctx.queue.submit([enc.finish()]);
         let st_now: Vec<State<T>> = bytemuck::pod_collect_to_vec(&ctx.read(&st_stage, opt.timeout)?);
-        let si_now: Vec<StateInts> = bytemuck::pod_collect_to_vec(&ctx.read(&si_stage, opt.timeout)?);
+        let si_now: Vec<StateInts> = bytemuck::pod_collect_to_vec(&ctx.read(si_stage, opt.timeout)?);
         ens.state[b0..b1].copy_from_slice(&st_now);
         ens.state_ints[b0..b1].copy_from_slice(&si_now);
-        b0 = b1;
+        Ok(())
     }
-    Ok(stats)
 }

@@ -1,10 +1,11 @@
 //! The GPU backend: adapter policy and device ([`context`]), the reduced-model kernel's WGSL
-//! source ([`shader`]) and its exact-float SPIR-V ([`spirv`]), the ensemble runner
-//! ([`ensemble`]), and the smoke kernel that checks an
+//! source ([`shader`]) and its exact-float SPIR-V ([`spirv`]), its compute pipeline
+//! ([`pipeline`]), the ensemble runner ([`ensemble`]), and the smoke kernel that checks an
 //! adapter computes what the CPU does.
 
 pub mod context;
 pub mod ensemble;
+pub mod pipeline;
 pub mod shader;
 pub mod spirv;
 
