@@ -362,21 +362,36 @@ pub fn prepare<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions) -> Resu
 /// The shared data of `rotor`'s geometry on `basis`, with the closure-line tables of the depth-grid
 /// indices `grid` (every depth the ensemble's trajectories need: [`grid_of`]). Cracks (element,
 /// position, count), discs and AMBs come from `rotor`; depths, angles, eccentricities and gain
-/// scales are per trajectory ([`point`]).
+/// scales are per trajectory ([`point`]). The buffer is written in layout order: the modal tables,
+/// each crack's block, the couplings W and V, the AMB axes, discs and outputs, the tables.
 pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -> Result<Shared> {
     let ncr = check_options(rotor, opt)?;
+    let qs = &basis.statics.q;
+    let (outputs, currents) = channels(rotor, opt.node);
+    let blocks = Blocks::new(basis, rotor, ncr);
+    let mut lay = layout_counts(basis, rotor, opt, ncr, outputs.len());
+    let mut sh: Vec<f64> = Vec::new();
+    modal_tables(&mut sh, &mut lay, basis);
+    blocks.cracks(&mut sh, &mut lay);
+    blocks.couplings(&mut sh, &mut lay);
+    blocks.rows(&mut sh, &mut lay, &outputs);
+    closure_tables(&mut sh, &mut lay, rotor, grid);
+    let ic_static = static_currents(basis, rotor, &blocks.axis_dofs);
+    let qs_out = outputs.iter().map(|(_, d)| qs[*d]).collect();
+    Ok(Shared { layout: lay, data: sh, grid: grid.to_vec(), outputs, currents, qs_out, ic_static })
+}
+
+/// Where the next part of the shared buffer starts.
+fn mark(sh: &[f64]) -> u32 {
+    sh.len() as u32
+}
+
+/// The layout's counts and run settings, and the slow modes ([`slow_modes`]); the offsets follow
+/// as the buffer is written.
+fn layout_counts(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, ncr: usize, nout: usize) -> Layout {
     let spec = &rotor.spec;
     let (nm, na, nd) = (basis.n_modes(), spec.ambs.len(), spec.discs.len());
     let n = basis.steps_per_rev;
-    let g = &basis.g;
-    let qs = &basis.statics.q;
-    let (outputs, currents) = channels(rotor, opt.node);
-    let nout = outputs.len();
-    let crack_dofs: Vec<[usize; 12]> = (0..ncr).map(|k| std::array::from_fn(|i| 6 * (spec.cracks[k].element - 1) + i)).collect();
-    let axis_dofs: Vec<usize> = spec.ambs.iter().flat_map(|a| [index(a.node, UY), index(a.node, UZ)]).collect();
-    let disc_dofs: Vec<usize> = spec.discs.iter().flat_map(|d| [index(d.node, UY), index(d.node, UZ)]).collect();
-    let ops: Vec<_> = (0..ncr).map(|k| crack_operators(rotor, k)).collect();
-
     let mut lay = Layout {
         nm: nm as u32,
         ncr: ncr as u32,
@@ -392,49 +407,87 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
         orbit_every: (n / ORBIT_POINTS) as u32,
         ..Default::default()
     };
-    let mut sh: Vec<f64> = Vec::new();
-    let mark = |sh: &Vec<f64>| sh.len() as u32;
     let slow = slow_modes(basis);
     for (i, m) in slow.iter().enumerate() {
         lay.slow[i] = *m as u32;
     }
     lay.n_slow = slow.len() as u32;
     lay.slow_revs = opt.periodic_starts as u32;
-    lay.o_kd = mark(&sh);
+    lay
+}
+
+/// M_r⁻¹K_r and M_r⁻¹C_r, the half-step angle tables and sin θ at the closure-line nodes.
+fn modal_tables(sh: &mut Vec<f64>, lay: &mut Layout, basis: &Basis) {
+    let nm = basis.n_modes();
+    let n = basis.steps_per_rev;
+    lay.o_kd = mark(sh);
     sh.extend((0..nm * nm).map(|x| basis.kd[(x / nm, x % nm)]));
-    lay.o_cd = mark(&sh);
+    lay.o_cd = mark(sh);
     sh.extend((0..nm * nm).map(|x| basis.cd[(x / nm, x % nm)]));
-    lay.o_cos = mark(&sh);
+    lay.o_cos = mark(sh);
     sh.extend((0..2 * n).map(|j| (TAU * j as f64 / (2 * n) as f64).cos()));
-    lay.o_sin = mark(&sh);
+    lay.o_sin = mark(sh);
     sh.extend((0..2 * n).map(|j| (TAU * j as f64 / (2 * n) as f64).sin()));
-    lay.o_csin = mark(&sh);
+    lay.o_csin = mark(sh);
     sh.extend((0..CLOSURE_NODES).map(|k| (-FRAC_PI_2 + PI * k as f64 / (CLOSURE_NODES - 1) as f64).sin()));
-    let parts = rotation_parts();
-    // L_cᵀ x P_aᵀ B for one row x of G (or G C_L G) at crack k's element DOFs, `x(i)`: 3 × 6.
-    let through = |k: usize, x: &dyn Fn(usize) -> f64| -> Vec<f64> {
+}
+
+/// What the crack, coupling and row blocks of the shared buffer are formed from: the basis, the
+/// rotation parts P_a, each crack's operators (B, H), the global DOFs of the cracked elements,
+/// the AMB axes and the disc axes, and G C_L G at the crack DOFs' columns.
+struct Blocks<'a> {
+    basis: &'a Basis,
+    parts: [SMatrix<f64, 12, 12>; 3],
+    ops: Vec<(SMatrix<f64, 12, 6>, SMatrix<f64, 6, 6>)>,
+    crack_dofs: Vec<[usize; 12]>,
+    axis_dofs: Vec<usize>,
+    disc_dofs: Vec<usize>,
+    /// G C_L G at the crack DOFs' columns (n_dof × 12 ncr): the first-order damping lag of the
+    /// residual motion, r = G F − G C_L G Ḟ (`docs/REDUCED.md` §3).
+    gcg: DMatrix<f64>,
+}
+
+impl<'a> Blocks<'a> {
+    fn new(basis: &'a Basis, rotor: &Rotor, ncr: usize) -> Self {
+        let spec = &rotor.spec;
+        let g = &basis.g;
+        let crack_dofs: Vec<[usize; 12]> = (0..ncr).map(|k| std::array::from_fn(|i| 6 * (spec.cracks[k].element - 1) + i)).collect();
+        let axis_dofs: Vec<usize> = spec.ambs.iter().flat_map(|a| [index(a.node, UY), index(a.node, UZ)]).collect();
+        let disc_dofs: Vec<usize> = spec.discs.iter().flat_map(|d| [index(d.node, UY), index(d.node, UZ)]).collect();
+        let ops: Vec<_> = (0..ncr).map(|k| crack_operators(rotor, k)).collect();
+        let cdofs: Vec<usize> = crack_dofs.iter().flatten().copied().collect();
+        let g_cols = DMatrix::from_fn(g.nrows(), cdofs.len(), |i, j| g[(i, cdofs[j])]);
+        let gcg = g * (&basis.c_l * &g_cols);
+        Blocks { basis, parts: rotation_parts(), ops, crack_dofs, axis_dofs, disc_dofs, gcg }
+    }
+
+    /// L_cᵀ x P_aᵀ B for one row x of G (or G C_L G) at crack k's element DOFs, `x(i)`: 3 × 6.
+    fn through(&self, k: usize, x: &dyn Fn(usize) -> f64) -> Vec<f64> {
         let mut out = Vec::new();
-        for pa in &parts {
-            let pb = pa.transpose() * ops[k].0;
+        for pa in &self.parts {
+            let pb = pa.transpose() * self.ops[k].0;
             for jj in 0..6 {
                 out.push((0..12).map(|i| x(i) * pb[(i, jj)]).sum());
             }
         }
         out
-    };
-    // B_kᵀ P_a X_kl P_bᵀ B_l for every crack pair and pair of rotation parts, X_kl the 12×12
-    // block `x(k, l, i, j)` at the two elements' DOFs (W from G, V from G C_L G). With `fold`, a
-    // diagonal pair's nine blocks are stored as the five that `kernel::coupling` weighs by 1,
-    // cos φ, sin φ, cos 2φ, sin 2φ (t_a t_b with t = (1, cos φ, sin φ)): D0 = W00 + (W11 +
-    // W22)/2, D1 = W01 + W10, D2 = W02 + W20, D3 = (W11 − W22)/2, D4 = (W12 + W21)/2 in the
-    // slots (0, 0), (0, 1), (0, 2), (1, 0), (1, 1), the other four zero.
-    let pair_blocks = |sh: &mut Vec<f64>, fold: bool, x: &dyn Fn(usize, usize, usize, usize) -> f64| {
+    }
+
+    /// B_kᵀ P_a X_kl P_bᵀ B_l for every crack pair and pair of rotation parts, X_kl the 12×12
+    /// block `x(k, l, i, j)` at the two elements' DOFs (W from G, V from G C_L G). With `fold`, a
+    /// diagonal pair's nine blocks are stored as the five that `kernel::coupling` weighs by 1,
+    /// cos φ, sin φ, cos 2φ, sin 2φ (t_a t_b with t = (1, cos φ, sin φ)): D0 = W00 + (W11 +
+    /// W22)/2, D1 = W01 + W10, D2 = W02 + W20, D3 = (W11 − W22)/2, D4 = (W12 + W21)/2 in the
+    /// slots (0, 0), (0, 1), (0, 2), (1, 0), (1, 1), the other four zero.
+    fn pair_blocks(&self, sh: &mut Vec<f64>, fold: bool, x: &dyn Fn(usize, usize, usize, usize) -> f64) {
+        let (parts, ops) = (&self.parts, &self.ops);
+        let ncr = ops.len();
         for k in 0..ncr {
             for l in 0..ncr {
                 let xkl = SMatrix::<f64, 12, 12>::from_fn(|i, j| x(k, l, i, j));
                 let mut blocks = Vec::with_capacity(9);
-                for pa in &parts {
-                    for pb in &parts {
+                for pa in parts {
+                    for pb in parts {
                         blocks.push(ops[k].0.transpose() * pa * xkl * pb.transpose() * ops[l].0);
                     }
                 }
@@ -458,84 +511,108 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
                 }
             }
         }
-    };
-    // G C_L G at the crack DOFs' columns (n_dof × 12 ncr): the first-order damping lag of the
-    // residual motion, r = G F − G C_L G Ḟ (`docs/REDUCED.md` §3).
-    let cdofs: Vec<usize> = crack_dofs.iter().flatten().copied().collect();
-    let g_cols = DMatrix::from_fn(g.nrows(), cdofs.len(), |i, j| g[(i, cdofs[j])]);
-    let gcg = g * (&basis.c_l * &g_cols);
-    for k in 0..ncr {
-        lay.o_crack[k] = mark(&sh);
-        let (b, h) = &ops[k];
-        let dofs = &crack_dofs[k];
-        let bt: Vec<SMatrix<f64, 6, 12>> = parts.iter().map(|pa| b.transpose() * pa).collect();
-        // Bᵀ P_a X for X = Φ_c, q_s, G_cU, G_cA (12-row blocks at the element DOFs).
-        let left = |sh: &mut Vec<f64>, cols: usize, x: &dyn Fn(usize, usize) -> f64| {
-            for m in &bt {
-                for i in 0..6 {
-                    for c in 0..cols {
-                        sh.push((0..12).map(|r| m[(i, r)] * x(dofs[r], c)).sum());
+    }
+
+    /// Each crack's block ([`kernel::CRACK_BLOCK`]): Bᵀ P_a X for X = Φ_c, q_s, G_cU, G_cA, then
+    /// Ψ_cᵀ P_aᵀ B, (Ψᵀ C_L G)_c P_aᵀ B and H.
+    fn cracks(&self, sh: &mut Vec<f64>, lay: &mut Layout) {
+        let basis = self.basis;
+        let (g, qs) = (&basis.g, &basis.statics.q);
+        let (nm, na, nd) = (basis.n_modes(), self.axis_dofs.len() / 2, self.disc_dofs.len() / 2);
+        let (disc_dofs, axis_dofs) = (&self.disc_dofs, &self.axis_dofs);
+        for k in 0..self.ops.len() {
+            lay.o_crack[k] = mark(sh);
+            let (b, h) = &self.ops[k];
+            let dofs = &self.crack_dofs[k];
+            let bt: Vec<SMatrix<f64, 6, 12>> = self.parts.iter().map(|pa| b.transpose() * pa).collect();
+            // Bᵀ P_a X for X = Φ_c, q_s, G_cU, G_cA (12-row blocks at the element DOFs).
+            let left = |sh: &mut Vec<f64>, cols: usize, x: &dyn Fn(usize, usize) -> f64| {
+                for m in &bt {
+                    for i in 0..6 {
+                        for c in 0..cols {
+                            sh.push((0..12).map(|r| m[(i, r)] * x(dofs[r], c)).sum());
+                        }
+                    }
+                }
+            };
+            left(sh, nm, &|d, m| basis.phi[(d, m)]);
+            left(sh, 1, &|d, _| qs[d]);
+            left(sh, 2 * nd, &|d, u| g[(d, disc_dofs[u])]);
+            left(sh, 2 * na, &|d, a| g[(d, axis_dofs[a])]);
+            // Ψ_cᵀ P_aᵀ B and (Ψᵀ C_L G)_c P_aᵀ B (nm × 6 each).
+            for src in [&basis.psi_basis.transpose(), &basis.psi_basis_cg] {
+                for pa in &self.parts {
+                    let pb = pa.transpose() * b;
+                    for m in 0..nm {
+                        for jj in 0..6 {
+                            sh.push((0..12).map(|i| src[(m, dofs[i])] * pb[(i, jj)]).sum());
+                        }
                     }
                 }
             }
-        };
-        left(&mut sh, nm, &|d, m| basis.phi[(d, m)]);
-        left(&mut sh, 1, &|d, _| qs[d]);
-        left(&mut sh, 2 * nd, &|d, u| g[(d, disc_dofs[u])]);
-        left(&mut sh, 2 * na, &|d, a| g[(d, axis_dofs[a])]);
-        // Ψ_cᵀ P_aᵀ B and (Ψᵀ C_L G)_c P_aᵀ B (nm × 6 each).
-        for src in [&basis.psi_basis.transpose(), &basis.psi_basis_cg] {
-            for pa in &parts {
-                let pb = pa.transpose() * b;
-                for m in 0..nm {
-                    for jj in 0..6 {
-                        sh.push((0..12).map(|i| src[(m, dofs[i])] * pb[(i, jj)]).sum());
-                    }
-                }
+            sh.extend((0..36).map(|x| h[(x / 6, x % 6)]));
+            debug_assert_eq!(sh.len() - lay.o_crack[k] as usize, lay.crack_stride());
+        }
+    }
+
+    /// The crack–crack couplings W (from G, diagonal pairs folded) and V (from G C_L G).
+    fn couplings(&self, sh: &mut Vec<f64>, lay: &mut Layout) {
+        let (g, gcg, crack_dofs) = (&self.basis.g, &self.gcg, &self.crack_dofs);
+        lay.o_w = mark(sh);
+        self.pair_blocks(sh, true, &|k, l, i, j| g[(crack_dofs[k][i], crack_dofs[l][j])]);
+        lay.o_v = mark(sh);
+        self.pair_blocks(sh, false, &|k, l, i, j| gcg[(crack_dofs[k][i], 12 * l + j)]);
+    }
+
+    /// The basis rows of the AMB axes ([`kernel::AXIS_BLOCK`]), the disc axes (Ψ rows, then
+    /// Ψᵀ C_L G at the disc axes) and the output channels ([`kernel::OUT_BLOCK`]).
+    fn rows(&self, sh: &mut Vec<f64>, lay: &mut Layout, outputs: &[(String, usize)]) {
+        let basis = self.basis;
+        let (g, gcg, crack_dofs) = (&basis.g, &self.gcg, &self.crack_dofs);
+        let (disc_dofs, axis_dofs) = (&self.disc_dofs, &self.axis_dofs);
+        let (nm, ncr) = (basis.n_modes(), self.ops.len());
+        lay.o_axis = mark(sh);
+        for &da in axis_dofs {
+            sh.extend((0..nm).map(|m| basis.phi[(da, m)]));
+            sh.extend((0..nm).map(|m| basis.psi_basis[(da, m)]));
+            sh.extend(disc_dofs.iter().map(|&u| g[(da, u)]));
+            sh.extend(axis_dofs.iter().map(|&b| g[(da, b)]));
+            for k in 0..ncr {
+                sh.extend(self.through(k, &|i| g[(da, crack_dofs[k][i])]));
+            }
+            for k in 0..ncr {
+                sh.extend(self.through(k, &|i| gcg[(da, 12 * k + i)]));
             }
         }
-        sh.extend((0..36).map(|x| h[(x / 6, x % 6)]));
-        debug_assert_eq!(sh.len() - lay.o_crack[k] as usize, lay.crack_stride());
-    }
-    lay.o_w = mark(&sh);
-    pair_blocks(&mut sh, true, &|k, l, i, j| g[(crack_dofs[k][i], crack_dofs[l][j])]);
-    lay.o_v = mark(&sh);
-    pair_blocks(&mut sh, false, &|k, l, i, j| gcg[(crack_dofs[k][i], 12 * l + j)]);
-    lay.o_axis = mark(&sh);
-    for &da in &axis_dofs {
-        sh.extend((0..nm).map(|m| basis.phi[(da, m)]));
-        sh.extend((0..nm).map(|m| basis.psi_basis[(da, m)]));
-        sh.extend(disc_dofs.iter().map(|&u| g[(da, u)]));
-        sh.extend(axis_dofs.iter().map(|&b| g[(da, b)]));
-        for k in 0..ncr {
-            sh.extend(through(k, &|i| g[(da, crack_dofs[k][i])]));
+        lay.o_disc = mark(sh);
+        for &du in disc_dofs {
+            sh.extend((0..nm).map(|m| basis.psi_basis[(du, m)]));
         }
-        for k in 0..ncr {
-            sh.extend(through(k, &|i| gcg[(da, 12 * k + i)]));
+        lay.o_du = mark(sh);
+        for m in 0..nm {
+            sh.extend(disc_dofs.iter().map(|&u| basis.psi_basis_cg[(m, u)]));
         }
-    }
-    lay.o_disc = mark(&sh);
-    for &du in &disc_dofs {
-        sh.extend((0..nm).map(|m| basis.psi_basis[(du, m)]));
-    }
-    lay.o_du = mark(&sh);
-    for m in 0..nm {
-        sh.extend(disc_dofs.iter().map(|&u| basis.psi_basis_cg[(m, u)]));
-    }
-    lay.o_out = mark(&sh);
-    for (_, d) in &outputs {
-        sh.extend((0..nm).map(|m| basis.phi[(*d, m)]));
-        sh.extend(disc_dofs.iter().map(|&u| g[(*d, u)]));
-        sh.extend(axis_dofs.iter().map(|&b| g[(*d, b)]));
-        for k in 0..ncr {
-            sh.extend(through(k, &|i| g[(*d, crack_dofs[k][i])]));
-        }
-        for k in 0..ncr {
-            sh.extend(through(k, &|i| gcg[(*d, 12 * k + i)]));
+        lay.o_out = mark(sh);
+        for (_, d) in outputs {
+            sh.extend((0..nm).map(|m| basis.phi[(*d, m)]));
+            sh.extend(disc_dofs.iter().map(|&u| g[(*d, u)]));
+            sh.extend(axis_dofs.iter().map(|&b| g[(*d, b)]));
+            for k in 0..ncr {
+                sh.extend(self.through(k, &|i| g[(*d, crack_dofs[k][i])]));
+            }
+            for k in 0..ncr {
+                sh.extend(self.through(k, &|i| gcg[(*d, 12 * k + i)]));
+            }
         }
     }
-    // Closure-line tables of the grid depths in use.
-    lay.o_tab = mark(&sh);
+}
+
+/// Closure-line tables of the grid depths in use: per depth, the cumulative table G and its
+/// density w at every table position, the kept entries (`kernel::FLEX_ENTRIES`) in
+/// `kernel::flex_entry` order.
+fn closure_tables(sh: &mut Vec<f64>, lay: &mut Layout, rotor: &Rotor, grid: &[usize]) {
+    let spec = &rotor.spec;
+    lay.o_tab = mark(sh);
     let nu = spec.material.poisson_ratio;
     for &gi in grid {
         let t = CrackTable::new((gi + 1) as f64 * DEPTH_STEP, nu, spec.crack_constants);
@@ -552,16 +629,21 @@ pub fn shared(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, grid: &[usize]) -
             }
         }
     }
+}
+
+/// The static control current i_s = i_c0 − P x_s of each AMB axis (`axis_dofs`: their global
+/// DOFs, y and z per AMB).
+fn static_currents(basis: &Basis, rotor: &Rotor, axis_dofs: &[usize]) -> Vec<f64> {
     let st = &basis.statics;
+    let qs = &st.q;
     let mut ic_static = Vec::new();
-    for (i, _) in spec.ambs.iter().enumerate() {
+    for (i, _) in rotor.spec.ambs.iter().enumerate() {
         for ax in 0..2 {
             let ic0 = [st.current_y[i], st.current_z[i]][ax];
             ic_static.push(ic0 - basis.laws[i].p * qs[axis_dofs[2 * i + ax]]);
         }
     }
-    let qs_out = outputs.iter().map(|(_, d)| qs[*d]).collect();
-    Ok(Shared { layout: lay, data: sh, grid: grid.to_vec(), outputs, currents, qs_out, ic_static })
+    ic_static
 }
 
 /// Per-trajectory parameters and initial state of `rotor` (its crack depths and angles, disc
@@ -585,8 +667,20 @@ pub fn point<T: Real>(
     if na != lay.na as usize || nd != lay.nd as usize || nm != lay.nm as usize {
         return Err(Error::invalid("model", spec.name.clone(), "every point of an ensemble needs the same discs, AMBs and basis"));
     }
-    let qs = &basis.statics.q;
     let axis_dofs: Vec<usize> = spec.ambs.iter().flat_map(|a| [index(a.node, UY), index(a.node, UZ)]).collect();
+    let (traj, ints) = trajectory(basis, rotor, opt, sh, &axis_dofs)?;
+    let (state, state_ints) = initial_state(basis, rotor, &lay, shared_t, &traj, &ints)?;
+    Ok((traj, ints, state, state_ints))
+}
+
+/// The parameters of one trajectory ([`point`]): its cracks (angles, depth-interpolation weights
+/// and table slots in `sh`'s grid, the K_I sign's geometry), disc unbalance, AMB axes with `opt`'s
+/// gain scales (`axis_dofs`: their global DOFs), and the slow modes' restart matrices.
+fn trajectory<T: Real>(basis: &Basis, rotor: &Rotor, opt: &CaseOptions, sh: &Shared, axis_dofs: &[usize]) -> Result<(Traj<T>, TrajInts)> {
+    let lay = sh.layout;
+    let spec = &rotor.spec;
+    let (ncr, na) = (lay.ncr as usize, spec.ambs.len());
+    let qs = &basis.statics.q;
     let mut ints = TrajInts::default();
     let mut traj = Traj {
         h: T::of(basis.h),
@@ -683,9 +777,22 @@ pub fn point<T: Real>(
     for (r, x) in traj.restart.iter_mut().zip(restart_matrices(basis, &slow, &gains)) {
         *r = T::of(x);
     }
+    Ok((traj, ints))
+}
 
-    // Initial state: linear steady unbalance response of the uncracked reduced model,
-    // (Kd − ω² I + iω Cd) H = Ψᵀ F̂, η = Re H, η̇ = Re(iω H).
+/// The initial state of a trajectory ([`point`]): the linear steady unbalance response of the
+/// uncracked reduced model, (Kd − ω² I + iω Cd) H = Ψᵀ F̂, η = Re H, η̇ = Re(iω H), every crack
+/// fully open, then the local forces settled at t = 0 (`kernel::settle`).
+fn initial_state<T: Real>(
+    basis: &Basis,
+    rotor: &Rotor,
+    lay: &Layout,
+    shared_t: &[T],
+    traj: &Traj<T>,
+    ints: &TrajInts,
+) -> Result<(State<T>, StateInts)> {
+    let spec = &rotor.spec;
+    let (nm, ncr) = (lay.nm as usize, lay.ncr as usize);
     let w = basis.omega;
     let a = DMatrix::from_fn(nm, nm, |i, j| Complex64::new(basis.kd[(i, j)] - if i == j { w * w } else { 0.0 }, w * basis.cd[(i, j)]));
     let mut f = nalgebra::DVector::from_element(nm, Complex64::new(0.0, 0.0));
@@ -707,8 +814,8 @@ pub fn point<T: Real>(
         state_ints.nint[k] = 1;
         state.open[k] = [T::ZERO, T::of((POSITIONS - 1) as f64), T::ZERO, T::ZERO];
         state.cf[k] =
-            kernel::crack_flexibility(&lay, shared_t, &traj.crack[k], &ints.slots[k], &mut kernel::Segments::empty(), k, 1, &state.open[k]);
+            kernel::crack_flexibility(lay, shared_t, &traj.crack[k], &ints.slots[k], &mut kernel::Segments::empty(), k, 1, &state.open[k]);
     }
-    kernel::settle(&lay, shared_t, &traj, &ints, &mut state, &mut state_ints, SETTLE_ITERATIONS);
-    Ok((traj, ints, state, state_ints))
+    kernel::settle(lay, shared_t, traj, ints, &mut state, &mut state_ints, SETTLE_ITERATIONS);
+    Ok((state, state_ints))
 }
