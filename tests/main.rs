@@ -20,6 +20,9 @@ mod sim;
 /// GPU backend: naga validation and layouts; the reduced kernel against its f32 mirror (lavapipe in CI).
 mod gpu;
 
+/// The reduced kernel without a device: naga validation, same-named twins, generated offsets, layouts, exact SPIR-V.
+mod kernel;
+
 /// `scripts/gpu-check.sh --quick` (the one-call hardware check) on the binaries under test.
 mod gpu_check;
 
