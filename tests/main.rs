@@ -17,7 +17,7 @@ mod crack;
 /// Full-order reference simulation.
 mod sim;
 
-/// GPU backend: naga validation and layouts; the reduced kernel against its f32 mirror (lavapipe in CI).
+/// GPU backend: the reduced kernel on an adapter against its f32 mirror, bit for bit (lavapipe in CI).
 mod gpu;
 
 /// The reduced kernel without a device: naga validation, same-named twins, generated offsets, layouts, exact SPIR-V.
