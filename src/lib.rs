@@ -18,14 +18,19 @@
 //!   [`gpu`] (the wgpu context, the adapter policy `ROTORSWEEP_GPU`, the WGSL ensembles).
 //! - the common ground floor of the sweep and `identify`: [`engine`] (CPU or GPU), [`channels`]
 //!   (the measured channels, their kinds and units), [`sensor`] (the sensor model), [`draws`]
-//!   (counter-based random draws, Sobol', LHS), [`atomic`] (atomic writes), [`fault`] (crash
-//!   injection for the writers' tests), [`report`] (the per-position harmonics every JSON output
-//!   writes), [`spectrum`], [`plot`], [`quadrature`], [`stdio`] (diagnostics that never panic, a
-//!   closed standard output an error), [`error`].
+//!   (counter-based random draws, Sobol', LHS), [`atomic`] (atomic writes), [`staged_dir`] (an
+//!   output folder written complete or not at all), [`fault`] (crash injection for the writers'
+//!   tests), [`report`] (what a run reports: harmonics per position, the `simulate --json`
+//!   document of one case, written and read back, and its making from a run), [`spectrum`],
+//!   [`plot`], [`quadrature`], [`stdio`] (diagnostics that never panic, a closed standard output
+//!   an error), [`error`].
 //! - the sweep and the inverse problem, side by side: [`sweep`] (the design: the sweep file, its
 //!   points, grid or sampled, labels, running them as ensembles) with [`dataset`] (writing them
 //!   safely: records, columns, manifests, journals, shards, Parquet, merge), and [`identify`]
 //!   (cracks and unbalance from measured AMB harmonics).
+//! - the studies: [`compare`] (the reduced model against the full order on one case: deviations
+//!   and the acceptance criterion of `compare` and `validate`), [`paper`] (the seed paper's study,
+//!   ψ = 0°, 90°, 180°, 270°: cases, table, CSV, pictures).
 //! - [`cli`]: the subcommands behind the thin `rotorsweep` binary (the only place clap is used).
 //!
 //! Axes: x along the shaft from the coupling end, y horizontal, z vertical (up). The shaft spins
@@ -34,6 +39,7 @@
 pub mod atomic;
 pub mod channels;
 pub mod cli;
+pub mod compare;
 pub mod crack;
 pub mod dataset;
 pub mod draws;
@@ -44,6 +50,7 @@ pub mod gpu;
 pub mod identify;
 pub mod modal;
 pub mod model;
+pub mod paper;
 pub mod plot;
 pub mod quadrature;
 pub mod reduced;
@@ -51,6 +58,7 @@ pub mod report;
 pub mod sensor;
 pub mod sim;
 pub mod spectrum;
+pub mod staged_dir;
 pub mod stdio;
 pub mod sweep;
 

@@ -7,10 +7,10 @@
 
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Amplitude and phase of one harmonic.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct Harmonic {
     /// Order k (kX).
     pub order: usize,

@@ -7,7 +7,6 @@ pub mod compare;
 pub mod crack;
 pub mod identify;
 pub mod modes;
-pub mod output;
 pub mod paper;
 pub mod simulate;
 pub mod sweep_run;

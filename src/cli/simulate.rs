@@ -1,27 +1,18 @@
 //! `rotorsweep simulate`: one full-order steady-state run, with the harmonics 0X…8X of the
 //! horizontal, vertical, axial and torsional motion at a node (default D2) and at both AMB sensors.
+//! The arguments and their conversion into run options; the case and its document are the
+//! library's ([`crate::report`]).
 
 use super::{emit, load_model};
 use crate::error::{Error, Result};
-use crate::model::dof::{index, TX, UX, UY, UZ};
-use crate::model::{limits, Rotor};
+use crate::model::limits;
 use crate::reduced::prepare::CaseOptions;
-use crate::reduced::{Precision, ReducedOptions, ReducedRun, Truncation};
-pub use crate::report::{psi_of, reduced_positions, ControlCurrent, Orbit, PositionHarmonics};
+use crate::reduced::{Precision, ReducedOptions, Truncation};
+use crate::report::{configure, render_case, run_case, run_reduced_case};
 use crate::sim::crack::CrackMode;
-use crate::sim::integrator::RunStats;
-use crate::sim::steady::{self, RunStatus, SteadyOptions, SteadyRun};
-use crate::spectrum::{harmonics, Harmonic};
+use crate::sim::steady::{self, SteadyOptions};
 use clap::Args;
-use serde::Serialize;
 use std::path::PathBuf;
-
-/// The phase convention written with every case.
-pub const PHASE_ORIGIN: &str =
-    "t = 0 at the first recorded sample, a whole revolution: shaft angle 0, CR1's mouth and the unbalance toward +z; x(t) = sum A_k cos(k w t + phase_k)";
-
-/// Highest harmonic order reported.
-pub const MAX_ORDER: usize = 8;
 
 /// `--crack-mode` values: the CLI's names for [`CrackMode`] (clap stays in `cli`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -264,326 +255,9 @@ impl ReducedArgs {
     }
 }
 
-/// What the reduced model adds to a case's record.
-#[derive(Debug, Clone, Serialize)]
-pub struct ReducedInfo {
-    /// Kernel precision.
-    pub precision: Precision,
-    /// Undamped frequencies of the kept modes [Hz].
-    pub mode_frequencies_hz: Vec<f64>,
-    /// A free rotor's rigid-body modes (`axial`, `torsional`), left out of the basis: no load of
-    /// the model acts along them, so they stay at rest (as in the full order). Empty otherwise.
-    pub rigid_body_modes: Vec<crate::model::rigid::RigidKind>,
-    /// Steady-state tolerance applied [-]: the requested one, raised in f32 to its rounding
-    /// floor of 1e-4 (`docs/REDUCED.md` §4).
-    pub tolerance: f64,
-    /// Local-force iterations per RK4 stage.
-    pub iterations_per_stage: usize,
-    /// Closure lines with more than two open intervals (merged).
-    pub closure_overflows: u64,
-    /// Wall time of the integration alone [s].
-    pub integrate_s: f64,
-}
-
 /// A float with surrounding spaces allowed (`--depths " 0.01 , 0.01 "`).
 pub fn parse_f64_trimmed(s: &str) -> std::result::Result<f64, String> {
     s.trim().parse().map_err(|_| format!("{s:?} is not a number (depths in m, comma-separated)"))
-}
-
-/// The last recorded revolution at `node` (the reduced model's decimated orbit is of the last
-/// recorded revolution too).
-fn orbit(run: &SteadyRun, node: usize) -> Orbit {
-    let (n, revs) = (run.samples_per_rev, run.revs.max(1));
-    let last = (revs - 1) * n..revs * n;
-    Orbit { y: signal(run, index(node, UY))[last.clone()].to_vec(), z: signal(run, index(node, UZ))[last].to_vec() }
-}
-
-/// Add the one-revolution orbits to every position of a report.
-pub fn add_orbits(report: &mut CaseReport, run: &SteadyRun) {
-    for p in &mut report.positions {
-        p.orbit = Some(orbit(run, p.node));
-    }
-}
-
-/// The result of one case.
-#[derive(Debug, Clone, Serialize)]
-pub struct CaseReport {
-    /// Model name.
-    pub model: String,
-    /// ψ [deg] in [0, 360) (angle of the second crack from the first); absent unless the model
-    /// has two cracks or more.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub psi_deg: Option<f64>,
-    /// Crack depths [m].
-    pub depths_m: Vec<f64>,
-    /// Crack mode.
-    pub crack_mode: CrackMode,
-    /// Speed [rad/s].
-    pub speed_rad_s: f64,
-    /// Time step [s].
-    pub time_step_s: f64,
-    /// Steps per revolution (= samples per revolution of the record).
-    pub steps_per_rev: usize,
-    /// The full order's step rule, present only when it raised the requested steps per
-    /// revolution (to resolve the fastest AMB closed-loop mode, `docs/SIMULATION.md`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub step_raised: Option<crate::sim::steady::StepRule>,
-    /// Recorded revolutions.
-    pub record_revs: usize,
-    /// Revolutions integrated before the record.
-    pub revs_to_steady: usize,
-    /// What the result is worth: `ok`, `not_steady`, `touchdown` or `diverged` (then
-    /// `positions` is empty: a stopped run has no record).
-    pub status: RunStatus,
-    /// Steady-state tolerance met.
-    pub steady: bool,
-    /// Last revolution-to-revolution change per monitored direction [-].
-    pub last_change: Vec<(String, f64)>,
-    /// Iteration counters and flags (touchdown, divergence).
-    pub stats: RunStats,
-    /// Mean Newton/crack iterations per step.
-    pub mean_iterations: f64,
-    /// Wall time [s].
-    pub wall_s: f64,
-    /// Phase convention.
-    pub phase_origin: &'static str,
-    /// Harmonics at the node and at the AMB sensors (empty when the run diverged).
-    pub positions: Vec<PositionHarmonics>,
-    /// The reduced model's settings (reduced runs only).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reduced: Option<ReducedInfo>,
-}
-
-impl CaseReport {
-    /// `Err(Error::Flagged)` (exit code 3) unless the status is `ok`.
-    pub fn flag(&self) -> Result<()> {
-        match self.status {
-            RunStatus::Ok => Ok(()),
-            st => Err(Error::Flagged(format!(
-                "{} (psi = {}): status {}{}{}",
-                self.model,
-                self.psi_deg.map(|p| format!("{p:.1} deg")).unwrap_or("-".into()),
-                st.as_str(),
-                self.stats.failure.as_deref().map(|f| format!(", {f}")).unwrap_or_default(),
-                if self.stats.touchdown { format!(", touchdown at {}", self.stats.touchdown_bearings.join(", ")) } else { String::new() },
-            ))),
-        }
-    }
-}
-
-/// Apply `--psi` and `--depths` to a rotor (re-validated).
-pub fn configure(rotor: &Rotor, psi_deg: Option<f64>, depths: Option<&[f64]>) -> Result<Rotor> {
-    let mut spec = rotor.spec.clone();
-    if let Some(psi) = psi_deg {
-        crate::model::psi::check("--psi", psi)?;
-        if spec.cracks.len() < 2 {
-            return Err(Error::invalid("--psi", psi, format!("needs a model with two cracks (this one has {})", spec.cracks.len())));
-        }
-        spec.cracks[1].angle = crate::model::psi::cr2_angle(spec.cracks[0].angle, psi);
-    }
-    if let Some(d) = depths {
-        if d.len() != spec.cracks.len() {
-            return Err(Error::invalid("--depths", format!("{d:?}"), format!("must list one depth [m] per crack ({})", spec.cracks.len())));
-        }
-        for (k, (c, &a)) in spec.cracks.iter_mut().zip(d).enumerate() {
-            let half = 0.5 * rotor.element_diameter[c.element - 1];
-            if !(a.is_finite() && a > 0.0 && a <= half) {
-                return Err(Error::invalid(
-                    "--depths",
-                    a,
-                    format!(
-                        "depth {} (crack {}, element {} (1-based)) must be in (0, {half}] m (half the shaft diameter)",
-                        k + 1,
-                        c.name,
-                        c.element
-                    ),
-                ));
-            }
-            c.depth = a;
-        }
-    }
-    Rotor::new(spec)
-}
-
-fn signal(run: &SteadyRun, dof: usize) -> Vec<f64> {
-    run.record.row(dof).iter().copied().collect()
-}
-
-/// Harmonics at `node` (with axial and torsion) and at every AMB.
-pub fn positions(rotor: &Rotor, run: &SteadyRun, node: usize) -> Vec<PositionHarmonics> {
-    let h = |d: usize| harmonics(&signal(run, d), run.revs, MAX_ORDER);
-    let name = rotor.node_name(node);
-    let mut out = vec![PositionHarmonics {
-        name,
-        node,
-        horizontal: h(index(node, UY)),
-        vertical: h(index(node, UZ)),
-        axial: Some(h(index(node, UX))),
-        torsional: Some(h(index(node, TX))),
-        control_current: None,
-        orbit: None,
-    }];
-    let current = |row: usize| -> Vec<Harmonic> {
-        let s: Vec<f64> = run.currents.row(row).iter().copied().collect();
-        harmonics(&s, run.revs, MAX_ORDER)
-    };
-    for (i, a) in rotor.spec.ambs.iter().enumerate() {
-        out.push(PositionHarmonics {
-            name: a.name.clone(),
-            node: a.node,
-            horizontal: h(index(a.node, UY)),
-            vertical: h(index(a.node, UZ)),
-            axial: None,
-            torsional: None,
-            control_current: Some(ControlCurrent { horizontal: current(2 * i), vertical: current(2 * i + 1) }),
-            orbit: None,
-        });
-    }
-    out
-}
-
-/// Run one case and summarize it.
-pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(CaseReport, SteadyRun)> {
-    if node >= rotor.n_nodes() {
-        return Err(Error::invalid("--node", node, format!("must be a node index in 0..={}", rotor.n_nodes() - 1)));
-    }
-    let run = steady::run(rotor, opt)?;
-    let psi = psi_of(rotor);
-    let report = CaseReport {
-        model: rotor.spec.name.clone(),
-        psi_deg: psi,
-        depths_m: rotor.spec.cracks.iter().map(|c| c.depth).collect(),
-        crack_mode: opt.step.crack_mode,
-        speed_rad_s: rotor.spec.speed,
-        time_step_s: run.dt,
-        steps_per_rev: run.samples_per_rev,
-        step_raised: (run.step_rule.steps_per_rev != run.step_rule.requested_steps_per_rev).then(|| run.step_rule.clone()),
-        record_revs: run.revs,
-        revs_to_steady: run.revs_to_steady,
-        status: run.status(),
-        steady: run.steady,
-        last_change: run.last_change.clone(),
-        stats: run.stats.clone(),
-        mean_iterations: run.stats.iterations as f64 / run.stats.steps.max(1) as f64,
-        wall_s: run.wall_s,
-        phase_origin: PHASE_ORIGIN,
-        positions: if run.status() == RunStatus::Diverged { Vec::new() } else { positions(rotor, &run, node) },
-        reduced: None,
-    };
-    Ok((report, run))
-}
-
-/// Run one case on the reduced model and summarize it in the full order's format.
-pub fn run_reduced_case(rotor: &Rotor, opt: &ReducedOptions) -> Result<(CaseReport, ReducedRun)> {
-    let run = crate::reduced::run::run(rotor, opt)?;
-    Ok((reduced_report(rotor, opt.case.crack_mode, opt.case.node, &run), run))
-}
-
-/// As [`run_reduced_case`] on a basis built beforehand (`compare` builds it first, so that a
-/// refusal of the basis, e.g. a `--cutoff-hz` below the lowest mode, comes before the full
-/// order); `t0` is when the basis build started (the reported wall time includes it).
-pub fn run_reduced_case_on(
-    rotor: &Rotor,
-    basis: &crate::reduced::Basis,
-    opt: &ReducedOptions,
-    t0: std::time::Instant,
-) -> Result<(CaseReport, ReducedRun)> {
-    let run = crate::reduced::run::run_on(rotor, basis, opt, t0)?;
-    Ok((reduced_report(rotor, opt.case.crack_mode, opt.case.node, &run), run))
-}
-
-/// A reduced run summarized in the full order's format.
-pub fn reduced_report(rotor: &Rotor, crack_mode: CrackMode, node: usize, run: &ReducedRun) -> CaseReport {
-    CaseReport {
-        model: rotor.spec.name.clone(),
-        psi_deg: psi_of(rotor),
-        depths_m: rotor.spec.cracks.iter().map(|c| c.depth).collect(),
-        crack_mode,
-        speed_rad_s: rotor.spec.speed,
-        time_step_s: run.h,
-        steps_per_rev: run.steps_per_rev,
-        step_raised: None,
-        record_revs: run.record_revs,
-        revs_to_steady: run.revs_to_steady,
-        status: run.status(),
-        steady: run.steady,
-        last_change: run.last_change.clone(),
-        stats: run.stats.clone(),
-        mean_iterations: run.stats.iterations as f64 / run.stats.steps.max(1) as f64,
-        wall_s: run.wall_s,
-        phase_origin: PHASE_ORIGIN,
-        positions: reduced_positions(rotor, node, run),
-        reduced: Some(ReducedInfo {
-            precision: run.precision,
-            mode_frequencies_hz: run.frequencies_hz.clone(),
-            rigid_body_modes: run.rigid_body_modes.clone(),
-            tolerance: run.tolerance,
-            iterations_per_stage: run.iterations,
-            closure_overflows: run.overflow,
-            integrate_s: run.integrate_s,
-        }),
-    }
-}
-
-/// Text table of one case.
-pub fn render_case(r: &CaseReport) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{}: psi = {}, depths {:?} m, {:?} cracks, {} steps/rev (h = {:.3e} s); steady after {} revs ({}), {} steps, {:.2} iterations/step (max {}), wall {:.2} s{}{}",
-        r.model,
-        r.psi_deg.map(|p| format!("{p:.1} deg")).unwrap_or("-".into()),
-        r.depths_m,
-        r.crack_mode,
-        r.steps_per_rev,
-        r.time_step_s,
-        r.revs_to_steady,
-        match (r.steady, &r.reduced) {
-            (true, Some(info)) => format!("tolerance {:e} met", info.tolerance),
-            (true, None) => "tolerance met".to_string(),
-            _ => "NOT steady".to_string(),
-        },
-        r.stats.steps,
-        r.mean_iterations,
-        r.stats.max_iterations_in_step,
-        r.wall_s,
-        if r.stats.touchdown { format!(", TOUCHDOWN at {}", r.stats.touchdown_bearings.join(", ")) } else { String::new() },
-        if r.stats.diverged { ", DIVERGED" } else { "" },
-    );
-    if let Some(rule) = &r.step_raised {
-        let _ = writeln!(
-            s,
-            "steps per revolution raised from {} to {}: 10 steps per period of the fastest AMB closed-loop mode ({:.1} Hz)",
-            rule.requested_steps_per_rev,
-            rule.steps_per_rev,
-            rule.amb_mode_hz.unwrap_or(0.0)
-        );
-    }
-    if r.positions.is_empty() {
-        let _ = writeln!(s, "no harmonics: the run DIVERGED ({})", r.stats.failure.as_deref().unwrap_or("stopped"));
-        return s;
-    }
-    if r.status != RunStatus::Ok {
-        let _ = writeln!(s, "WARNING: status {}: these harmonics are not those of a valid steady state", r.status.as_str());
-    }
-    let _ = writeln!(s, "harmonic amplitudes (0X = mean) [m, rad]:");
-    let hdr: Vec<String> = (0..=MAX_ORDER).map(|k| format!("{:>10}", format!("{k}X"))).collect();
-    let _ = writeln!(s, "{:>18} {}", "", hdr.join(""));
-    for p in &r.positions {
-        let mut rows = vec![("horizontal", &p.horizontal), ("vertical", &p.vertical)];
-        if let Some(a) = &p.axial {
-            rows.push(("axial", a));
-        }
-        if let Some(t) = &p.torsional {
-            rows.push(("torsion", t));
-        }
-        for (label, hs) in rows {
-            let v: Vec<String> = hs.iter().map(|h| format!("{:>10.3e}", h.amplitude)).collect();
-            let _ = writeln!(s, "{:>18} {}", format!("{} {label}", p.name), v.join(""));
-        }
-    }
-    s
 }
 
 /// `rotorsweep simulate`.
@@ -596,9 +270,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         let ro = a.model_reduction.options(&opt, node)?;
         let (mut report, run) = run_reduced_case(&rotor, &ro)?;
         if a.orbit {
-            // The reduced model keeps a decimated orbit: 64 samples of the last recorded revolution.
-            let orbits: Vec<Vec<f64>> = run.displacement.iter().map(|c| c.orbit.clone()).collect();
-            crate::report::add_reduced_orbits(&mut report.positions, &orbits);
+            report.add_reduced_orbits(&run);
         }
         emit(a.json, &report, render_case)?;
         return report.flag();
@@ -612,7 +284,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     }
     let (mut report, run) = run_case(&rotor, &opt, node)?;
     if a.orbit {
-        add_orbits(&mut report, &run);
+        report.add_orbits(&run);
     }
     emit(a.json, &report, render_case)?;
     report.flag()

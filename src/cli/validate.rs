@@ -4,13 +4,14 @@
 //! precision's rounding), and the CPU reduced model against the full order (the reduced model's
 //! acceptance criterion, `docs/REDUCED.md`).
 
-use super::compare::{nan_max, position_deviations, Deviation};
 use super::emit;
-use super::simulate::{run_case, PrecisionArg};
+use super::simulate::PrecisionArg;
 use super::sweep_run::{engine, BackendArg};
+use crate::compare::{nan_max, position_deviations, Deviation};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::reduced::Precision;
+use crate::report::run_case;
 use crate::sim::steady::SteadyOptions;
 use crate::sweep::run::run_points;
 use crate::sweep::{Params, Sweep};

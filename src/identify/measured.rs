@@ -18,7 +18,10 @@
 use crate::channels::channel_columns;
 use crate::error::{Error, Result};
 use crate::reduced::kernel::MAX_AMBS;
+use crate::report::CaseReport;
 use crate::sensor::{effective_rms, Sensors, SensorsSpec};
+use crate::sim::steady::RunStatus;
+use crate::spectrum::Harmonic;
 use num_complex::Complex64;
 use serde::Deserialize;
 use serde_json::Value;
@@ -230,12 +233,19 @@ fn check_speed(field: &str, w: f64) -> Result<()> {
     }
 }
 
-/// Parse the measured format (`what`: the file name, for errors).
-fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
-    let f: FileMeasured = serde_path_to_error::deserialize(v).map_err(|e| {
+/// Read the document `v` of `what` (the file name) as a `T`; an error names the file, the JSON
+/// path of the field that is missing or wrong and why (`m.json: speeds[0]`: missing field
+/// "channels").
+fn typed<T: serde::de::DeserializeOwned>(v: Value, what: &str) -> Result<T> {
+    serde_path_to_error::deserialize(v).map_err(|e| {
         let path = e.path().to_string();
         Error::invalid(format!("{what}: {path}"), "", e.into_inner().to_string())
-    })?;
+    })
+}
+
+/// Parse the measured format (`what`: the file name, for errors).
+fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
+    let f: FileMeasured = typed(v, what)?;
     if f.format != FORMAT {
         return Err(bad("format", &f.format, &format!("must be \"{FORMAT}\"")));
     }
@@ -290,29 +300,27 @@ fn parse_file(v: Value, what: &str) -> Result<Vec<Speed>> {
     Ok(speeds)
 }
 
-/// The harmonics list of a `simulate --json` position entry.
-/// Every order 0…8 exactly once, each amplitude checked as a measured one ([`check_amplitude`]).
-fn sim_list(v: &Value, at: &str, column: &str) -> Result<Vec<Complex64>> {
-    let list = v.as_array().ok_or_else(|| bad(at, "", "must be a list of harmonics"))?;
+/// The harmonics 0X…8X of one list of a `simulate --json` position (`at`: its JSON path, for
+/// errors; `None`: the list is absent). Every order 0…8 exactly once, each amplitude checked as a
+/// measured one ([`check_amplitude`]).
+fn sim_list(list: Option<&[Harmonic]>, at: &str, column: &str) -> Result<Vec<Complex64>> {
+    let list = list.ok_or_else(|| bad(at, "", "must be a list of harmonics"))?;
     let mut h = vec![Complex64::new(0.0, 0.0); ORDERS];
     let mut seen = [false; ORDERS];
     for (i, e) in list.iter().enumerate() {
-        let k = e["order"].as_u64().unwrap_or(u64::MAX) as usize;
-        let (a, p) = (e["amplitude"].as_f64(), e["phase"].as_f64());
-        match (a, p) {
-            (Some(a), Some(p)) if k < ORDERS && !seen[k] && p.is_finite() => {
-                check_amplitude(|| format!("{at}[{i}].amplitude"), column, k, a)?;
-                seen[k] = true;
-                h[k] = Complex64::from_polar(a, p);
-            }
-            _ => {
-                return Err(bad(
-                    format!("{at}[{i}]"),
-                    e.to_string(),
-                    "each harmonic needs an order 0…8 not given before, and a finite amplitude and phase",
-                ))
-            }
+        let k = e.order;
+        if !(k < ORDERS && !seen[k] && e.phase.is_finite()) {
+            // The entry as JSON for the message, through a `Value` (keys sorted).
+            let shown = serde_json::to_value(e).map(|v| v.to_string()).unwrap_or_default();
+            return Err(bad(
+                format!("{at}[{i}]"),
+                shown,
+                "each harmonic needs an order 0…8 not given before, and a finite amplitude and phase",
+            ));
         }
+        check_amplitude(|| format!("{at}[{i}].amplitude"), column, k, e.amplitude)?;
+        seen[k] = true;
+        h[k] = Complex64::from_polar(e.amplitude, e.phase);
     }
     if let Some(k) = seen.iter().position(|x| !x) {
         return Err(bad(at, format!("{} harmonics", list.len()), &format!("must give every order 0…8 once ({k}X is missing)")));
@@ -320,53 +328,62 @@ fn sim_list(v: &Value, at: &str, column: &str) -> Result<Vec<Complex64>> {
     Ok(h)
 }
 
-/// Parse a `simulate --json` document.
-fn parse_simulate(v: &Value, noise: Noise) -> Result<Vec<Speed>> {
-    let speed = v["speed_rad_s"].as_f64().ok_or_else(|| bad("speed_rad_s", "", "a simulate document has its speed"))?;
-    check_speed("speed_rad_s", speed)?;
-    if v["status"].as_str() != Some("ok") {
-        return Err(bad("status", v["status"].to_string(), "must be \"ok\": a run that is not steady or diverged is no measurement"));
+/// Parse a `simulate --json` document (`what`: the file name, for errors), read as the
+/// [`CaseReport`] `simulate` writes: a steady run's speed, its record's size (N = steps per
+/// revolution × recorded revolutions, for `--noise sensors`) and its positions, the node first
+/// (`node_*` columns), then each AMB (`amb{a}_*`, with its control current).
+fn parse_simulate(v: Value, what: &str, noise: Noise) -> Result<Vec<Speed>> {
+    let doc: CaseReport = typed(v, what)?;
+    check_speed("speed_rad_s", doc.speed_rad_s)?;
+    if doc.status != RunStatus::Ok {
+        return Err(bad(
+            "status",
+            format!("\"{}\"", doc.status.as_str()),
+            "must be \"ok\": a run that is not steady or diverged is no measurement",
+        ));
     }
     // The status is the summary; the flags behind it must agree (a document edited or cut).
-    for (field, value, want) in [
-        ("steady", &v["steady"], true),
-        ("stats.touchdown", &v["stats"]["touchdown"], false),
-        ("stats.diverged", &v["stats"]["diverged"], false),
-    ] {
-        if value.as_bool() != Some(want) {
+    for (field, value, want) in
+        [("steady", doc.steady, true), ("stats.touchdown", doc.stats.touchdown, false), ("stats.diverged", doc.stats.diverged, false)]
+    {
+        if value != want {
             return Err(bad(
                 field,
-                value.to_string(),
+                value,
                 &format!("must be {want}: a run that is not steady, touched down or diverged is no measurement"),
             ));
         }
     }
-    let samples = v["steps_per_rev"].as_u64().unwrap_or(512) as usize * v["record_revs"].as_u64().unwrap_or(4) as usize;
-    let pos = v["positions"].as_array().ok_or_else(|| bad("positions", "", "a simulate document lists positions"))?;
+    let samples = doc.steps_per_rev * doc.record_revs;
     let mut channels = Vec::new();
-    let mut push = |column: String, list: &Value, at: String| -> Result<()> {
-        let h = sim_list(list, &at, &column)?;
+    let mut push = |column: String, list: Option<&Vec<Harmonic>>, at: String| -> Result<()> {
+        let h = sim_list(list.map(Vec::as_slice), &at, &column)?;
         let sigma = sigma_of(&column, &h, noise, samples);
         let gain_std = gain_std_of(&column, noise);
         channels.push(Channel { column, harmonics: h, sigma, gain_std });
         Ok(())
     };
-    for (i, p) in pos.iter().enumerate() {
+    for (i, p) in doc.positions.iter().enumerate() {
         let at = format!("positions[{i}]");
         if i == 0 {
-            for (key, col) in [("horizontal", "node_y"), ("vertical", "node_z"), ("axial", "node_axial"), ("torsional", "node_torsion")] {
-                push(col.into(), &p[key], format!("{at}.{key}"))?;
+            for (key, col, list) in [
+                ("horizontal", "node_y", Some(&p.horizontal)),
+                ("vertical", "node_z", Some(&p.vertical)),
+                ("axial", "node_axial", p.axial.as_ref()),
+                ("torsional", "node_torsion", p.torsional.as_ref()),
+            ] {
+                push(col.into(), list, format!("{at}.{key}"))?;
             }
         } else {
             let a = i - 1;
-            push(format!("amb{a}_y"), &p["horizontal"], format!("{at}.horizontal"))?;
-            push(format!("amb{a}_z"), &p["vertical"], format!("{at}.vertical"))?;
-            let c = &p["control_current"];
-            push(format!("amb{a}_current_y"), &c["horizontal"], format!("{at}.control_current.horizontal"))?;
-            push(format!("amb{a}_current_z"), &c["vertical"], format!("{at}.control_current.vertical"))?;
+            let c = p.control_current.as_ref();
+            push(format!("amb{a}_y"), Some(&p.horizontal), format!("{at}.horizontal"))?;
+            push(format!("amb{a}_z"), Some(&p.vertical), format!("{at}.vertical"))?;
+            push(format!("amb{a}_current_y"), c.map(|c| &c.horizontal), format!("{at}.control_current.horizontal"))?;
+            push(format!("amb{a}_current_z"), c.map(|c| &c.vertical), format!("{at}.control_current.vertical"))?;
         }
     }
-    Ok(vec![Speed { speed_rad_s: speed, channels }])
+    Ok(vec![Speed { speed_rad_s: doc.speed_rad_s, channels }])
 }
 
 /// Parse one dataset record (a JSON Lines line of `rotorsweep run`: flat `{column}_amp` and
@@ -448,7 +465,7 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
             }
             (speeds, "measured")
         }
-        Some(v) if v.get("positions").is_some() => (parse_simulate(&v, need("simulate document")?)?, "simulate"),
+        Some(v) if v.get("positions").is_some() => (parse_simulate(v, what, need("simulate document")?)?, "simulate"),
         Some(v) if v.get("speed_rad_s").is_some() && v.get("status").is_some() => {
             (vec![parse_record(&v, 1, need("dataset record")?, samples)?], "dataset")
         }

@@ -23,10 +23,10 @@
 use super::dof::{index, TX, UX};
 use super::Rotor;
 use nalgebra::{DMatrix, DVector};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A free direction of the rotor.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RigidKind {
     /// No axial support: uniform translation along x.

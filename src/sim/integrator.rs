@@ -48,21 +48,30 @@ impl Default for StepOptions {
 }
 
 /// Counters and flags of a run.
-#[derive(Debug, Clone, Default, serde::Serialize)]
+///
+/// Read back (a `simulate --json` document, [`crate::report::CaseReport`]), the two flags must
+/// be given; the counters and the names default to 0 and empty when absent.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct RunStats {
     /// Steps taken.
+    #[serde(default)]
     pub steps: u64,
     /// Newton iterations in total.
+    #[serde(default)]
     pub iterations: u64,
     /// Largest number of iterations of one step.
+    #[serde(default)]
     pub max_iterations_in_step: usize,
     /// Steps that hit the iteration limit (accepted with the last iterate).
+    #[serde(default)]
     pub unconverged_steps: u64,
     /// Steps in which a crack's open region changed during the iterations.
+    #[serde(default)]
     pub crack_updates: u64,
     /// Touchdown: a journal reached its backup clearance.
     pub touchdown: bool,
     /// Names of the bearings that touched down.
+    #[serde(default)]
     pub touchdown_bearings: Vec<String>,
     /// The solution diverged (non-finite, a journal beyond the air gap, or a numerical failure);
     /// the run stopped.

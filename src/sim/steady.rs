@@ -41,7 +41,7 @@ impl Default for SteadyOptions {
 /// journal reached its backup clearance: the contact is not modelled, so the record after it is
 /// not physical), `NotSteady` (the tolerance was not met within the revolution limit: harmonics of
 /// a transient), `Ok`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RunStatus {
     /// Steady state reached, no touchdown.
@@ -172,7 +172,7 @@ pub const STEPS_PER_AMB_PERIOD: f64 = 10.0;
 pub const AMB_MODE_ENERGY: f64 = 0.5;
 
 /// The full order's step rule for one rotor at its speed.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepRule {
     /// Steps per revolution asked for.
     pub requested_steps_per_rev: usize,

@@ -1,14 +1,15 @@
-//! An output folder written all at once: the run writes into a fresh hidden sibling folder
-//! (`.NAME.partial-PID`), which replaces the target by rename only when everything is written.
-//! An interrupted run (even SIGKILL) therefore never leaves a target that mixes new and old files
-//! or looks finished; its staging folder is removed by the next run (its PID is gone). The target
-//! is checked before any computation: an existing file, a symbolic link (a rename would replace
-//! the link, not the folder it names), a mount point, a path under a file, or a non-empty folder
-//! without `--force` is refused at once (exit code 2), unless the folder is an earlier output of
-//! rotorsweep (it holds the marker file [`MARKER`]), which is replaced as a whole. Nothing the
-//! command reads is ever deleted: a target, or a stale staging folder, whose tree holds one of
-//! the inputs (by path, through links, or by device and inode) is refused. Every error of
-//! writing the output names the flag and the user's path, never the hidden staging folder.
+//! An output folder written all at once ([`StagedDir`], the folder of `paper --out`): the run
+//! writes into a fresh hidden sibling folder (`.NAME.partial-PID`), which replaces the target by
+//! rename only when everything is written. An interrupted run (even SIGKILL) therefore never
+//! leaves a target that mixes new and old files or looks finished; its staging folder is removed
+//! by the next run (its PID is gone). The target is checked before any computation: an existing
+//! file, a symbolic link (a rename would replace the link, not the folder it names), a mount
+//! point, a path under a file, or a non-empty folder without `--force` is refused at once (exit
+//! code 2), unless the folder is an earlier output of rotorsweep (it holds the marker file
+//! [`MARKER`]), which is replaced as a whole. Nothing the command reads is ever deleted: a
+//! target, or a stale staging folder, whose tree holds one of the inputs (by path, through
+//! links, or by device and inode) is refused. Every error of writing the output names the flag
+//! and the user's path, never the hidden staging folder.
 
 use crate::error::{Error, Result};
 use std::ffi::{OsStr, OsString};

@@ -1,14 +1,16 @@
 //! What a run reports per position, in the JSON `simulate --json` and the sweep records write:
-//! displacement harmonics (and, at AMBs of reduced runs, the control current), SI units.
+//! displacement harmonics (and, at AMB positions, the control current), SI units. The types
+//! read back as they are written (`Deserialize`: `identify` reads a `simulate --json` document,
+//! [`super::CaseReport`]).
 
 use crate::model::Rotor;
 use crate::reduced::ReducedRun;
 use crate::sim::steady::RunStatus;
 use crate::spectrum::Harmonic;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Control-current harmonics of an AMB [A]: the PD law's commanded current i_c.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControlCurrent {
     /// Horizontal (y) channel.
     pub horizontal: Vec<Harmonic>,
@@ -17,11 +19,16 @@ pub struct ControlCurrent {
 }
 
 /// Harmonics of one position.
-#[derive(Debug, Clone, Serialize)]
+///
+/// Read back, the name and the node may be absent (a document cut down to the harmonics, as
+/// `identify` needs them): they then read as `""` and 0.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PositionHarmonics {
     /// Position name (disc, bearing or `node N`).
+    #[serde(default)]
     pub name: String,
-    /// Node.
+    /// Node (0-based).
+    #[serde(default)]
     pub node: usize,
     /// Horizontal (y) displacement harmonics [m].
     pub horizontal: Vec<Harmonic>,
@@ -33,7 +40,7 @@ pub struct PositionHarmonics {
     /// Torsion angle harmonics [rad] (node only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torsional: Option<Vec<Harmonic>>,
-    /// Control-current harmonics [A] (AMB positions of reduced runs).
+    /// Control-current harmonics [A] (AMB positions, both models).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub control_current: Option<ControlCurrent>,
     /// The last recorded revolution of the orbit from shaft angle 0, when asked for (`--orbit`;
@@ -43,7 +50,7 @@ pub struct PositionHarmonics {
 }
 
 /// Orbit samples over one revolution, first sample at shaft angle 0 [m].
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Orbit {
     /// Horizontal displacement y [m].
     pub y: Vec<f64>,
