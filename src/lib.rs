@@ -31,14 +31,15 @@
 //! - the studies: [`compare`] (the reduced model against the full order on one case: deviations
 //!   and the acceptance criterion of `compare` and `validate`), [`paper`] (the seed paper's study,
 //!   ψ = 0°, 90°, 180°, 270°: cases, table, CSV, pictures).
-//! - [`cli`]: the subcommands behind the thin `rotorsweep` binary (the only place clap is used).
+//!
+//! The `rotorsweep` binary (`src/main.rs`) parses the command line in its private `cli` module
+//! (the only place clap is used) and calls this library.
 //!
 //! Axes: x along the shaft from the coupling end, y horizontal, z vertical (up). The shaft spins
 //! at `+ω` about `+x` (from `+y` toward `+z`). Every quantity is in SI units.
 
 pub mod atomic;
 pub mod channels;
-pub mod cli;
 pub mod compare;
 pub mod crack;
 pub mod dataset;

@@ -4,16 +4,18 @@
 //! Nothing here panics on the standard streams: the error message goes through
 //! [`rotorsweep::note!`], and when even it cannot be printed the exit code still says the error.
 
+mod cli;
+
 use clap::Parser;
 use rotorsweep::error::Error;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = match rotorsweep::cli::Cli::try_parse() {
+    let cli = match cli::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => return clap_exit(&e),
     };
-    match rotorsweep::cli::run(cli) {
+    match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => fail(e),
     }

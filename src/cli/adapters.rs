@@ -2,7 +2,7 @@
 //! and which one `run` would choose.
 
 use super::emit;
-use crate::error::Result;
+use rotorsweep::error::Result;
 use serde::Serialize;
 
 /// Arguments of `rotorsweep adapters`.
@@ -47,14 +47,14 @@ pub struct AdapterReport {
 
 /// `rotorsweep adapters`.
 pub fn run(a: &AdaptersArgs) -> Result<()> {
-    let chosen = crate::gpu::GpuContext::new().ok().flatten().map(|c| (c.info.name.clone(), c.info.backend));
-    let list: Vec<AdapterReport> = crate::gpu::context::adapters()
+    let chosen = rotorsweep::gpu::GpuContext::new().ok().flatten().map(|c| (c.info.name.clone(), c.info.backend));
+    let list: Vec<AdapterReport> = rotorsweep::gpu::context::adapters()
         .iter()
         .map(|ad| {
             let i = ad.get_info();
             let l = ad.limits();
             let f = ad.features();
-            let exact_kernel = crate::gpu::context::loads_spirv(&i, f);
+            let exact_kernel = rotorsweep::gpu::context::loads_spirv(&i, f);
             AdapterReport {
                 exact_kernel,
                 chosen: chosen.as_ref().is_some_and(|(n, b)| *n == i.name && *b == i.backend),

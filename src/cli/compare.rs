@@ -2,14 +2,14 @@
 //! deviation of every channel and harmonic (the reduced model's acceptance criterion of
 //! `docs/REDUCED.md`: 1X–4X within 2 %, or within 0.1 % of the channel's 1X where the harmonic is
 //! below 5 % of 1X). The arguments and their conversion; the comparison is the library's
-//! ([`crate::compare`]).
+//! ([`rotorsweep::compare`]).
 
 use super::simulate::{ReducedArgs, RunArgs};
 use super::{emit, load_model};
-use crate::compare::{render_comparison, Comparison};
-use crate::error::Result;
-use crate::report::{check_node, configure};
 use clap::Args;
+use rotorsweep::compare::{render_comparison, Comparison};
+use rotorsweep::error::Result;
+use rotorsweep::report::{check_node, configure};
 use std::path::PathBuf;
 
 /// Arguments of `rotorsweep compare` (those of `simulate`, less `--reduced` and `--orbit`).

@@ -2,12 +2,12 @@
 //! (its breathing cycle under a rotating constant moment).
 
 use super::{emit, Error};
-use crate::crack::breathing::{cycle, BreathingPoint};
-use crate::crack::flexibility::Mat6;
-use crate::crack::{CrackConstants, CrackSection};
-use crate::error::Result;
-use crate::model::limits;
 use clap::Args;
+use rotorsweep::crack::breathing::{cycle, BreathingPoint};
+use rotorsweep::crack::flexibility::Mat6;
+use rotorsweep::crack::{CrackConstants, CrackSection};
+use rotorsweep::error::Result;
+use rotorsweep::model::limits;
 use serde::Serialize;
 
 /// Section and material options shared by both commands.

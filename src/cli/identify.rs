@@ -3,13 +3,13 @@
 
 use super::sweep_run::{engine, BackendArg};
 use super::PrecisionArg;
-use crate::dataset::destination::{classify, open_stream, refuse_inputs, Target};
-use crate::error::{Error, Result};
-use crate::identify::measured::{self, Noise};
-use crate::identify::report::{render, report};
-use crate::identify::{search, Forward, Options, Prior, PriorSpec};
-use crate::reduced::Precision;
 use clap::Args;
+use rotorsweep::dataset::destination::{classify, open_stream, refuse_inputs, Target};
+use rotorsweep::error::{Error, Result};
+use rotorsweep::identify::measured::{self, Noise};
+use rotorsweep::identify::report::{render, report};
+use rotorsweep::identify::{search, Forward, Options, Prior, PriorSpec};
+use rotorsweep::reduced::Precision;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -98,7 +98,7 @@ pub struct IdentifyArgs {
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// Invocations per workgroup on the GPU.
-    #[arg(long, default_value_t = crate::gpu::shader::DEFAULT_WORKGROUP)]
+    #[arg(long, default_value_t = rotorsweep::gpu::shader::DEFAULT_WORKGROUP)]
     pub workgroup: u32,
 }
 
@@ -113,7 +113,7 @@ pub enum GainsArg {
 
 /// Read the input file `p` given by `flag`; a file that cannot be read is that flag's error.
 fn read_input(flag: &str, p: &std::path::Path) -> Result<String> {
-    crate::model::read_bounded(p).map_err(|e| match e {
+    rotorsweep::model::read_bounded(p).map_err(|e| match e {
         Error::Io { cause, .. } => Error::invalid(flag, p.display(), format!("cannot be read: {cause}")),
         e => e,
     })
@@ -132,7 +132,7 @@ type Filter = Box<dyn Fn(&str) -> bool>;
 
 /// The channel filter of `--channels`.
 fn channel_filter(spec: &str, n_ambs: usize) -> Result<Filter> {
-    let all = crate::channels::channel_columns(n_ambs);
+    let all = rotorsweep::channels::channel_columns(n_ambs);
     match spec {
         "amb" => Ok(Box::new(|c: &str| c.starts_with("amb"))),
         "all" => Ok(Box::new(|_: &str| true)),
@@ -168,8 +168,8 @@ struct Hypothesis {
 
 /// Parse and check `--hypotheses` (elements on the shaft, distinct, at most two cracks; a/D
 /// within the prior's range).
-fn hypotheses(text: &str, what: &str, rotor: &crate::model::Rotor, prior: &Prior) -> Result<Vec<crate::identify::Candidate>> {
-    let list: Vec<Hypothesis> = crate::model::parse_json(text, what)?;
+fn hypotheses(text: &str, what: &str, rotor: &rotorsweep::model::Rotor, prior: &Prior) -> Result<Vec<rotorsweep::identify::Candidate>> {
+    let list: Vec<Hypothesis> = rotorsweep::model::parse_json(text, what)?;
     let n = rotor.n_elements();
     let mut out = Vec::new();
     for (i, h) in list.iter().enumerate() {
@@ -196,14 +196,14 @@ fn hypotheses(text: &str, what: &str, rotor: &crate::model::Rotor, prior: &Prior
             if !c.angle_deg.is_finite() {
                 return Err(Error::invalid(at(&format!("cracks[{k}].angle_deg")), c.angle_deg, "must be finite"));
             }
-            cracks.push(crate::identify::CrackGuess {
+            cracks.push(rotorsweep::identify::CrackGuess {
                 element: c.element,
                 a_over_d: c.a_over_d,
-                angle: crate::identify::fit::wrap(c.angle_deg.to_radians()),
+                angle: rotorsweep::identify::fit::wrap(c.angle_deg.to_radians()),
             });
         }
         cracks.sort_by_key(|g| g.element);
-        out.push(crate::identify::Candidate::new(cracks, vec![num_complex::Complex64::new(0.0, 0.0); rotor.spec.discs.len()], prior));
+        out.push(rotorsweep::identify::Candidate::new(cracks, vec![num_complex::Complex64::new(0.0, 0.0); rotor.spec.discs.len()], prior));
     }
     Ok(out)
 }
@@ -223,7 +223,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     // A measurement given twice would count twice; clean values given twice with `--add-noise`
     // are two records, each drawn its own noise (a rig recorded twice).
     for (i, p) in a.measured.iter().enumerate() {
-        match a.measured[..i].iter().find(|q| crate::dataset::destination::same_file(p, q)) {
+        match a.measured[..i].iter().find(|q| rotorsweep::dataset::destination::same_file(p, q)) {
             Some(q) if a.add_noise.is_none() => {
                 return Err(Error::invalid(
                     "--measured",
@@ -238,7 +238,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
         }
     }
     let prior_spec: PriorSpec = match &a.prior {
-        Some(p) => crate::model::parse_json(&read_input("--prior", p)?, &p.display().to_string())?,
+        Some(p) => rotorsweep::model::parse_json(&read_input("--prior", p)?, &p.display().to_string())?,
         None => PriorSpec::default(),
     };
     let prior = Prior::new(&prior_spec, &rotor)?;
@@ -277,7 +277,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
         }
         refuse_inputs("--plot", base, &pics, &inputs)?;
         if let Target::File(o) | Target::Stream(o) = &target {
-            if let Some(p) = pics.iter().find(|p| *p == o || crate::dataset::destination::same_file(p, o)) {
+            if let Some(p) = pics.iter().find(|p| *p == o || rotorsweep::dataset::destination::same_file(p, o)) {
                 return Err(Error::invalid(
                     "--plot",
                     base.display(),
@@ -312,18 +312,18 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
     let r = report(&fw, &m, &prior, &rotor, &s, &eng.describe(), precision.as_str(), t0.elapsed().as_secs_f64());
     let text = serde_json::to_string_pretty(&r).map_err(|e| Error::Numerical(format!("cannot write JSON: {e}")))? + "\n";
     if let Some(base) = &a.plot {
-        let panels: Vec<crate::plot::FitPanel> = r
+        let panels: Vec<rotorsweep::plot::FitPanel> = r
             .fit
             .iter()
-            .map(|f| crate::plot::FitPanel {
-                label: format!("{} at {} rad/s [{}]", f.column, f.speed_rad_s, crate::channels::channel_unit(&f.column)),
+            .map(|f| rotorsweep::plot::FitPanel {
+                label: format!("{} at {} rad/s [{}]", f.column, f.speed_rad_s, rotorsweep::channels::channel_unit(&f.column)),
                 measured: f.measured_amp.clone(),
                 fitted: f.fitted_amp.clone(),
                 sigma: f.sigma.clone(),
             })
             .collect();
         let title = if r.healthy { "identify: healthy".to_string() } else { format!("identify: {} crack(s)", r.n_cracks) };
-        crate::plot::harmonic_fit(base, &title, &panels)?;
+        rotorsweep::plot::harmonic_fit(base, &title, &panels)?;
     }
     match &target {
         Target::Stdout => {}
@@ -331,7 +331,7 @@ pub fn run(a: &IdentifyArgs) -> Result<()> {
             use std::io::Write;
             open_stream("--out", p)?.write_all(text.as_bytes()).map_err(Error::sink(p))?;
         }
-        Target::File(p) => crate::atomic::write_atomic(p, &text)?,
+        Target::File(p) => rotorsweep::atomic::write_atomic(p, &text)?,
     }
     // `--out -` is standard output: the JSON goes there, as with `--json`.
     if a.json || target == Target::Stdout && a.out.is_some() {

@@ -14,9 +14,9 @@ pub mod validate;
 
 pub use simulate::PrecisionArg;
 
-use crate::error::{Error, Result};
-use crate::model::Rotor;
 use clap::{Parser, Subcommand};
+use rotorsweep::error::{Error, Result};
+use rotorsweep::model::Rotor;
 use std::path::PathBuf;
 
 /// Rotors with breathing cracks on active magnetic bearings.
@@ -71,7 +71,7 @@ pub enum Command {
 /// Run a parsed command line, writing results to stdout.
 pub fn run(cli: Cli) -> Result<()> {
     if let Some(hint) = stdout_hint(&cli.command) {
-        crate::stdio::require_stdout(hint)?;
+        rotorsweep::stdio::require_stdout(hint)?;
     }
     match cli.command {
         Command::Modes(a) => modes::run(&a),
@@ -131,11 +131,11 @@ pub fn emit<T: serde::Serialize>(json: bool, value: &T, render: impl FnOnce(&T) 
     }
 }
 
-/// Write `text` to standard output ([`crate::stdio::write_stdout`]): a reader that closed the
+/// Write `text` to standard output ([`rotorsweep::stdio::write_stdout`]): a reader that closed the
 /// pipe (`… | head`) ends the command quietly ([`Error::Closed`]), a closed standard output or
 /// another write error (`>/dev/full`) is exit code 1, never a panic.
 pub fn print_stdout(text: &str) -> Result<()> {
-    crate::stdio::write_stdout(text.as_bytes())
+    rotorsweep::stdio::write_stdout(text.as_bytes())
 }
 
 /// `FROM:TO:N`: N equally spaced speeds from FROM to TO [rad/s] (a clap value parser).
@@ -157,7 +157,7 @@ impl SpeedRange {
         let [from, to, n] = p.as_slice() else { return Err(bad()) };
         let (from, to, n): (f64, f64, usize) =
             (from.parse().map_err(|_| bad())?, to.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
-        if !(from >= 0.0 && to > from && crate::model::limits::SPEED.contains(to) && (2..=500).contains(&n)) {
+        if !(from >= 0.0 && to > from && rotorsweep::model::limits::SPEED.contains(to) && (2..=500).contains(&n)) {
             return Err(bad());
         }
         Ok(SpeedRange { from, to, n })

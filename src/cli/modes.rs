@@ -2,9 +2,9 @@
 //! operating point), critical speeds, and optionally a Campbell table, as text or JSON.
 
 use super::{emit, load_model, SpeedRange};
-use crate::error::Result;
-use crate::modal::{self, ModalReport, ModeKind};
 use clap::Args;
+use rotorsweep::error::Result;
+use rotorsweep::modal::{self, ModalReport, ModeKind};
 use std::path::PathBuf;
 
 /// Arguments of `rotorsweep modes`.

@@ -1,16 +1,16 @@
 //! `rotorsweep paper`: the seed paper's study on the default rig (ψ = 0°, 90°, 180°, 270°;
-//! [`crate::paper`]). The arguments, and their conversion: the output folder is checked before
+//! [`rotorsweep::paper`]). The arguments, and their conversion: the output folder is checked before
 //! computing (never a symbolic link, never a folder holding the `--model` file) and written
-//! through [`crate::staged_dir::StagedDir`]: complete or not at all, its errors naming `--out`. A
+//! through [`rotorsweep::staged_dir::StagedDir`]: complete or not at all, its errors naming `--out`. A
 //! flagged case (diverged, touchdown, not steady) is written with its status and makes the exit
 //! code 3.
 
 use super::simulate::RunArgs;
-use crate::error::Result;
-use crate::paper;
-use crate::report::CaseReport;
-use crate::staged_dir::StagedDir;
 use clap::Args;
+use rotorsweep::error::Result;
+use rotorsweep::paper;
+use rotorsweep::report::CaseReport;
+use rotorsweep::staged_dir::StagedDir;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rotorsweep paper`.

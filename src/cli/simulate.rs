@@ -1,17 +1,17 @@
 //! `rotorsweep simulate`: one full-order steady-state run, with the harmonics 0X…8X of the
 //! horizontal, vertical, axial and torsional motion at a node (default D2) and at both AMB sensors.
 //! The arguments and their conversion into run options; the case and its document are the
-//! library's ([`crate::report`]).
+//! library's ([`rotorsweep::report`]).
 
 use super::{emit, load_model};
-use crate::error::{Error, Result};
-use crate::model::limits;
-use crate::reduced::prepare::CaseOptions;
-use crate::reduced::{Precision, ReducedOptions, Truncation};
-use crate::report::{configure, render_case, run_case, run_reduced_case};
-use crate::sim::crack::CrackMode;
-use crate::sim::steady::{self, SteadyOptions};
 use clap::Args;
+use rotorsweep::error::{Error, Result};
+use rotorsweep::model::limits;
+use rotorsweep::reduced::prepare::CaseOptions;
+use rotorsweep::reduced::{Precision, ReducedOptions, Truncation};
+use rotorsweep::report::{configure, render_case, run_case, run_reduced_case};
+use rotorsweep::sim::crack::CrackMode;
+use rotorsweep::sim::steady::{self, SteadyOptions};
 use std::path::PathBuf;
 
 /// `--crack-mode` values: the CLI's names for [`CrackMode`] (clap stays in `cli`).
@@ -194,18 +194,18 @@ impl ReducedArgs {
     /// The reduced-model options for run settings `o` at `node`.
     pub fn options(&self, o: &SteadyOptions, node: usize) -> Result<ReducedOptions> {
         let n = o.step.steps_per_rev;
-        if n < crate::reduced::basis::MIN_STEPS_PER_REV {
+        if n < rotorsweep::reduced::basis::MIN_STEPS_PER_REV {
             return Err(Error::invalid(
                 "--steps-per-rev",
                 n,
-                format!("the reduced model needs at least {} steps per revolution", crate::reduced::basis::MIN_STEPS_PER_REV),
+                format!("the reduced model needs at least {} steps per revolution", rotorsweep::reduced::basis::MIN_STEPS_PER_REV),
             ));
         }
         // Every reduced option is checked here, before any computation (the basis, the full
         // order of `compare`): a refusal after seconds of work is a late refusal. The ranges are
         // those the basis and the kernel enforce (`reduced::basis`, `reduced::prepare`).
         if let Some(m) = self.modes {
-            let max = crate::reduced::basis::MAX_MODES;
+            let max = rotorsweep::reduced::basis::MAX_MODES;
             if !(1..=max).contains(&m) {
                 return Err(Error::invalid("--modes", m, format!("must be in 1..={max}")));
             }
@@ -221,7 +221,7 @@ impl ReducedArgs {
             }
         }
         if let Some(p) = self.periodic_starts {
-            let max = crate::reduced::prepare::MAX_PERIODIC_STARTS;
+            let max = rotorsweep::reduced::prepare::MAX_PERIODIC_STARTS;
             if p > max {
                 return Err(Error::invalid("--periodic-starts", p, format!("must be in 0..={max}")));
             }
@@ -240,7 +240,7 @@ impl ReducedArgs {
             },
             case: CaseOptions {
                 crack_mode: o.step.crack_mode,
-                iterations: self.crack_iterations.unwrap_or(crate::reduced::prepare::DEFAULT_ITERATIONS),
+                iterations: self.crack_iterations.unwrap_or(rotorsweep::reduced::prepare::DEFAULT_ITERATIONS),
                 tolerance: o.tolerance,
                 min_revs: o.min_revs,
                 max_revs: o.max_revs,
@@ -248,9 +248,9 @@ impl ReducedArgs {
                 p_scale: 1.0,
                 d_scale: 1.0,
                 node,
-                periodic_starts: self.periodic_starts.unwrap_or(crate::reduced::prepare::DEFAULT_PERIODIC_STARTS),
+                periodic_starts: self.periodic_starts.unwrap_or(rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS),
             },
-            chunk: crate::reduced::run::DEFAULT_CHUNK,
+            chunk: rotorsweep::reduced::run::DEFAULT_CHUNK,
         })
     }
 }

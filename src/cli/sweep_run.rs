@@ -4,16 +4,16 @@
 //! dataset.
 
 use super::PrecisionArg;
-use crate::dataset::job::{run_job, JobOptions};
-use crate::dataset::manifest::Format;
-use crate::dataset::shard::Shard;
-use crate::engine::Engine;
-use crate::error::{Error, Result};
-use crate::gpu::ensemble::{validated_path, GpuOptions};
-use crate::gpu::GpuContext;
-use crate::reduced::Precision;
-use crate::sweep::Sweep;
 use clap::{Args, ValueEnum};
+use rotorsweep::dataset::job::{run_job, JobOptions};
+use rotorsweep::dataset::manifest::Format;
+use rotorsweep::dataset::shard::Shard;
+use rotorsweep::engine::Engine;
+use rotorsweep::error::{Error, Result};
+use rotorsweep::gpu::ensemble::{validated_path, GpuOptions};
+use rotorsweep::gpu::GpuContext;
+use rotorsweep::reduced::Precision;
+use rotorsweep::sweep::Sweep;
 use std::path::PathBuf;
 
 /// `--backend` values.
@@ -63,7 +63,7 @@ pub struct RunSweepArgs {
     #[arg(long, short)]
     pub quiet: bool,
     /// Invocations per workgroup on the GPU (results do not depend on it).
-    #[arg(long, default_value_t = crate::gpu::shader::DEFAULT_WORKGROUP)]
+    #[arg(long, default_value_t = rotorsweep::gpu::shader::DEFAULT_WORKGROUP)]
     pub workgroup: u32,
 }
 
@@ -109,7 +109,7 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     if !(1..=1024).contains(&a.workgroup) {
         return Err(Error::invalid("--workgroup", a.workgroup, "must be in 1..=1024"));
     }
-    let target = crate::dataset::destination::classify("--out", a.out.as_deref())?;
+    let target = rotorsweep::dataset::destination::classify("--out", a.out.as_deref())?;
     let format = match (a.format, &a.out) {
         (Some(FormatArg::Json), _) => Format::Json,
         (Some(FormatArg::Jsonl), _) => Format::Jsonl,
@@ -118,7 +118,7 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
         (None, Some(o)) if o.extension().is_some_and(|e| e == "parquet") => Format::Parquet,
         (None, _) => Format::Json,
     };
-    crate::dataset::job::refuse_parquet_stream(format, &target)?;
+    rotorsweep::dataset::job::refuse_parquet_stream(format, &target)?;
     let shard = match &a.shard {
         Some(s) => Some(Shard::parse(s)?),
         None => Shard::from_slurm(|k| std::env::var(k).ok())?,
@@ -128,7 +128,7 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     let range = shard.map(|s| s.range(sweep.len())).unwrap_or(0..sweep.len());
     let which = shard.map(|s| format!(" (shard {}/{}: points {}..{})", s.index, s.count, range.start, range.end)).unwrap_or_default();
     if !a.quiet {
-        crate::note!(
+        rotorsweep::note!(
             "{}: {} of {} points{which} on {} ({}), {:?}",
             sweep.spec.name,
             range.len(),
@@ -140,7 +140,7 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     }
     let chunk_points = match a.chunk_points {
         Some(n) if n < 1 => {
-            return Err(Error::invalid("--chunk-points", n, format!("must be in 1..={}", crate::dataset::job::MAX_CHUNK_POINTS)))
+            return Err(Error::invalid("--chunk-points", n, format!("must be in 1..={}", rotorsweep::dataset::job::MAX_CHUNK_POINTS)))
         }
         n => n.map(|n| n as usize),
     };
@@ -150,12 +150,12 @@ pub fn run(a: &RunSweepArgs) -> Result<()> {
     let all_diverged = !s.already_complete && s.points > 0 && diverged == s.points;
     if !a.quiet || all_diverged {
         if s.already_complete {
-            crate::note!(
+            rotorsweep::note!(
                 "{} is complete already (its manifest matches this run): nothing to do",
                 s.data.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
             );
         } else {
-            crate::note!(
+            rotorsweep::note!(
                 "{} points in {:.2} s ({:.0} trajectory-steps/s): {}{}",
                 s.points,
                 s.wall_s,
@@ -188,8 +188,8 @@ pub struct MergeArgs {
 
 /// `rotorsweep merge`.
 pub fn merge(a: &MergeArgs) -> Result<()> {
-    let s = crate::dataset::merge::merge(&a.inputs, &a.out)?;
-    crate::note!(
+    let s = rotorsweep::dataset::merge::merge(&a.inputs, &a.out)?;
+    rotorsweep::note!(
         "{} shards, {} records -> {}: {}",
         s.shards,
         s.records,
@@ -216,7 +216,7 @@ pub struct PointsArgs {
 /// (the same columns as the dataset's, without results), streamed to standard output, a device
 /// or a FIFO, or written atomically to a file under its lock.
 pub fn points(a: &PointsArgs) -> Result<()> {
-    use crate::dataset::destination::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
+    use rotorsweep::dataset::destination::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
     use std::io::Write;
     let sweep = Sweep::from_file(&a.sweep)?;
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
@@ -226,7 +226,7 @@ pub fn points(a: &PointsArgs) -> Result<()> {
     let write = |w: &mut dyn Write| -> std::io::Result<()> {
         let mut w = std::io::BufWriter::new(w);
         for id in range.clone() {
-            w.write_all(crate::dataset::records::params_line(id, &sweep.params(id), slots, sweep.splits.of(id)).as_bytes())?;
+            w.write_all(rotorsweep::dataset::records::params_line(id, &sweep.params(id), slots, sweep.splits.of(id)).as_bytes())?;
             w.write_all(b"\n")?;
         }
         w.flush()
@@ -238,14 +238,14 @@ pub fn points(a: &PointsArgs) -> Result<()> {
             write(&mut open_stream("--out", &p)?).map_err(Error::sink(&p))
         }
         Target::File(out) => {
-            let manifest = crate::dataset::names::manifest_path(&out);
+            let manifest = rotorsweep::dataset::names::manifest_path(&out);
             let mut outputs = vec![out.clone(), lock_path(&out), manifest];
-            outputs.extend(crate::dataset::names::legacy_manifest_of(&out));
+            outputs.extend(rotorsweep::dataset::names::legacy_manifest_of(&out));
             refuse_inputs("--out", &out, &outputs, &sweep.inputs)?;
             let _lock = OutputLock::acquire("--out", &out, &sweep.inputs)?;
             // A dataset's manifest beside the name no longer describes the file: it goes first.
-            crate::dataset::manifest::remove_manifest(&out)?;
-            crate::atomic::write_atomic_with(&out, |w| write(w), |_| Ok(())).map_err(|e| match e {
+            rotorsweep::dataset::manifest::remove_manifest(&out)?;
+            rotorsweep::atomic::write_atomic_with(&out, |w| write(w), |_| Ok(())).map_err(|e| match e {
                 Error::Io { cause, .. } => Error::invalid("--out", out.display(), format!("cannot be written: {cause}")),
                 other => other,
             })

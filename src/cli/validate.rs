@@ -7,15 +7,15 @@
 use super::emit;
 use super::simulate::PrecisionArg;
 use super::sweep_run::{engine, BackendArg};
-use crate::compare::{nan_max, position_deviations, Deviation};
-use crate::engine::Engine;
-use crate::error::{Error, Result};
-use crate::reduced::Precision;
-use crate::report::run_case;
-use crate::sim::steady::SteadyOptions;
-use crate::sweep::run::run_points;
-use crate::sweep::{Params, Sweep};
 use clap::Args;
+use rotorsweep::compare::{nan_max, position_deviations, Deviation};
+use rotorsweep::engine::Engine;
+use rotorsweep::error::{Error, Result};
+use rotorsweep::reduced::Precision;
+use rotorsweep::report::run_case;
+use rotorsweep::sim::steady::SteadyOptions;
+use rotorsweep::sweep::run::run_points;
+use rotorsweep::sweep::{Params, Sweep};
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -104,9 +104,9 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
     let k = (a.samples as usize).min(n);
     let ids: Vec<usize> = if k == 1 { vec![0] } else { (0..k).map(|i| i * (n - 1) / (k - 1)).collect() };
     let precision: Precision = a.precision.into();
-    let eng = engine(a.backend, crate::gpu::shader::DEFAULT_WORKGROUP)?;
+    let eng = engine(a.backend, rotorsweep::gpu::shader::DEFAULT_WORKGROUP)?;
     let backend = format!("{} ({})", eng.name(), eng.describe());
-    crate::note!("validating {k} of {n} points on {backend}, {precision:?}, against the CPU f64 reduced model and the full order");
+    rotorsweep::note!("validating {k} of {n} points on {backend}, {precision:?}, against the CPU f64 reduced model and the full order");
     let r = &sweep.spec.run;
     let mut o = SteadyOptions::default();
     o.step.crack_mode = r.crack_mode;
@@ -118,7 +118,7 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
     // The sweep's own checks first, named by their JSON paths as `run` makes them (every basis
     // setting of the sweep, not only the points checked here: a gravity scale that saturates an
     // AMB is `grid.gravity_scale[j]`, not the model's AMB).
-    crate::sweep::run::Runner::new(&sweep, Precision::F64, &Engine::Cpu).precheck()?;
+    rotorsweep::sweep::run::Runner::new(&sweep, Precision::F64, &Engine::Cpu).precheck()?;
     // Every full-order refusal before any run (the step rule and the record size of each point).
     let rotors = ids.iter().map(|&id| full_order_checked(&sweep, id, &o)).collect::<Result<Vec<_>>>()?;
     let (under_test, _) = run_points(&sweep, &ids, precision, &eng)?;
@@ -164,18 +164,18 @@ fn precision_name(p: Precision) -> &'static str {
 
 /// The full-order rotor of point `id`, after the checks the full order makes before it runs
 /// (the step rule, the record's size), named in the sweep file's terms.
-fn full_order_checked(sweep: &Sweep, id: usize, o: &SteadyOptions) -> Result<crate::model::Rotor> {
+fn full_order_checked(sweep: &Sweep, id: usize, o: &SteadyOptions) -> Result<rotorsweep::model::Rotor> {
     let rotor = sweep.full_rotor_of(&sweep.params(id))?;
-    let asm = crate::model::assembly::Assembly::new(&rotor);
-    let st = crate::model::statics::equilibrium(&rotor, &asm)?;
-    let rule = crate::sim::steady::step_rule(&rotor, &asm, &st, o.step.steps_per_rev).map_err(|e| match e {
+    let asm = rotorsweep::model::assembly::Assembly::new(&rotor);
+    let st = rotorsweep::model::statics::equilibrium(&rotor, &asm)?;
+    let rule = rotorsweep::sim::steady::step_rule(&rotor, &asm, &st, o.step.steps_per_rev).map_err(|e| match e {
         Error::Invalid { value, allowed, .. } => {
             Error::Invalid { field: "run.steps_per_rev".into(), value, allowed: format!("{allowed} (validate's full order at point {id})") }
         }
         other => other,
     })?;
-    let bytes = crate::sim::steady::record_bytes(rotor.n_dof(), rule.steps_per_rev, o.record_revs);
-    if bytes > crate::sim::steady::MAX_RECORD_BYTES {
+    let bytes = rotorsweep::sim::steady::record_bytes(rotor.n_dof(), rule.steps_per_rev, o.record_revs);
+    if bytes > rotorsweep::sim::steady::MAX_RECORD_BYTES {
         return Err(Error::invalid(
             "run.record_revs",
             o.record_revs,
