@@ -6,9 +6,10 @@
 
 use rayon::prelude::*;
 use rotorsweep::channels::channel_columns;
+use rotorsweep::dataset::format::Format;
 use rotorsweep::dataset::hash::file_hash;
 use rotorsweep::dataset::journal::Journal;
-use rotorsweep::dataset::manifest::{Format, Manifest};
+use rotorsweep::dataset::manifest::Manifest;
 use rotorsweep::dataset::merge::merge;
 use rotorsweep::dataset::names::manifest_path;
 use rotorsweep::dataset::records::{flat_line, LineShape};

@@ -5,8 +5,8 @@
 
 use super::PrecisionArg;
 use clap::{Args, ValueEnum};
+use rotorsweep::dataset::format::Format;
 use rotorsweep::dataset::job::{run_job, JobOptions};
-use rotorsweep::dataset::manifest::Format;
 use rotorsweep::dataset::shard::Shard;
 use rotorsweep::engine::Engine;
 use rotorsweep::error::{Error, Result};

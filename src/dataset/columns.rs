@@ -1,11 +1,11 @@
 //! The column schema of a flat record, as the manifest lists it: every column's name, type, SI
 //! unit and description (where each channel is measured and by which sensor), in line order.
 
-use super::records::ORDERS;
 use crate::channels::{channel_columns, channel_location, channel_unit, has_orbit, ChannelKind};
 use crate::model::RotorSpec;
 use crate::reduced::Precision;
 use crate::sensor::{Sensors, CLEAN};
+use crate::sweep::record::ORDERS;
 use crate::sweep::SweepSpec;
 use serde::Serialize;
 

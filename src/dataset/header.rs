@@ -1,6 +1,7 @@
 //! What was run, on what, and how it went: the header of a `--format json` file and the part of a
 //! manifest that is not about the data file ([`Header`]), with the dataset layout's version.
 
+use super::format::SCHEMA_VERSION;
 use super::hash::hash;
 use super::records::status_counts_of;
 use crate::model::RotorSpec;
@@ -8,9 +9,6 @@ use crate::reduced::Precision;
 use crate::sweep::{Sweep, SweepSpec};
 use serde::Serialize;
 use std::collections::BTreeMap;
-
-/// Version of the dataset layout (bumped on any incompatible change).
-pub const SCHEMA_VERSION: u32 = 3;
 
 /// What was run, on what, and how it went: the header of a `--format json` file, and the part of
 /// a JSON Lines manifest that is not about the data file.

@@ -7,8 +7,10 @@
 //! reader may trust at each, is the output contract of `sweeps/README.md`.
 
 use super::destination::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
+use super::format::Format;
+use super::identity::run_key;
 use super::journal::{Journal, Partial};
-use super::manifest::{manifest, remove_manifest, run_key, Format, Manifest};
+use super::manifest::{manifest, remove_manifest, Manifest};
 use super::records::{flat_line, nested_line, LineShape};
 use crate::atomic::{rename_into, write_atomic, write_atomic_with};
 use crate::channels::channel_columns;

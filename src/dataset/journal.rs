@@ -112,7 +112,7 @@ impl Journal {
             ));
         }
         // The times a resumed run carries into its manifest pass merge's check of them.
-        super::manifest::check_times(j.wall_s, j.gpu_s, super::manifest::key_backend(key))
+        super::identity::check_times(j.wall_s, j.gpu_s, super::identity::key_backend(key))
             .map_err(|why| bad(format!("the journal's {why}")))?;
         Ok(j)
     }

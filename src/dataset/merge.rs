@@ -11,8 +11,9 @@
 //! Standard output (`--out -`), a device or a FIFO as `--out` gets JSON Lines data only.
 
 use super::destination::{classify, lock_path, open_stream, refuse_inputs, OutputLock, Target};
+use super::format::Format;
 use super::journal::{record_head, Journal};
-use super::manifest::{remove_manifest, Format, Manifest};
+use super::manifest::{remove_manifest, Manifest};
 use crate::atomic::{write_atomic, write_atomic_with};
 use crate::dataset::columns::flat_columns;
 use crate::dataset::hash::hash_open;
@@ -294,7 +295,7 @@ fn check_manifest(p: &Path, m: &Manifest) -> Result<()> {
             format!("shard {}/{} of {} points holds {} records", sh.index, sh.count, m.run.points, r.len()),
         ));
     }
-    if let Err(why) = super::manifest::check_times(m.run.wall_s, m.run.gpu_s, &m.run.backend) {
+    if let Err(why) = super::identity::check_times(m.run.wall_s, m.run.gpu_s, &m.run.backend) {
         return Err(damaged("wall_s", format!("{} / gpu_s {:?}", m.run.wall_s, m.run.gpu_s), why));
     }
     if m.run.first_id != r.start || m.run.end_id != r.end {
@@ -353,7 +354,7 @@ fn check_recomputed(sweep: &Sweep, g: &Given) -> Result<()> {
                 "a damaged manifest: its sweep and model make {} (rotorsweep {}, schema {})",
                 v.to_string().chars().take(80).collect::<String>(),
                 env!("CARGO_PKG_VERSION"),
-                crate::dataset::header::SCHEMA_VERSION
+                crate::dataset::format::SCHEMA_VERSION
             ),
         ));
     }

@@ -1,13 +1,42 @@
-//! The grid design: the axes of a sweep file's `grid` section (lists, or ranges with `step` or
+//! The grid design: a sweep file's `grid` section ([`GridSpec`]), its axes (lists, or ranges with `step` or
 //! `count`), checked with the JSON path of the offending value named, and grid point `id`
 //! computed alone from them (row-major, ψ fastest).
 
 use super::point::MAX_POINTS;
 use super::point::{bad, check_range, crack_params, p_scale_rule, Params};
-use super::spec::GridSpec;
 use crate::error::Result;
 use crate::model::limits::MIN_SIMULATION_SPEED;
 use crate::model::{psi, Rotor};
+use serde::{Deserialize, Serialize};
+
+/// The grid: each axis a list of values, `{"from", "to", "step"}` or `{"from", "to", "count"}`;
+/// an axis left out keeps the model's value.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    /// Angle ψ of the second crack from the first [deg], positive in the direction of rotation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub psi_deg: Option<serde_json::Value>,
+    /// Depth of each crack [m], one axis per crack (0 < a ≤ D/2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth_m: Option<Vec<serde_json::Value>>,
+    /// Unbalance eccentricity of each disc [m], one axis per disc (0…0.1 m, the model's limit).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eccentricity_m: Option<Vec<serde_json::Value>>,
+    /// Scale of every AMB's P gain [-] (0.1…10).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_scale: Option<serde_json::Value>,
+    /// Scale of every AMB's D gain [-] (0.1…10).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub d_scale: Option<serde_json::Value>,
+    /// Speed [rad/s] (each speed has its own reduced basis).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_rad_s: Option<serde_json::Value>,
+    /// Static load: gravity along −z as a multiple of the model's `gravity` [-] (0…10; each value
+    /// has its own reduced basis: the AMB operating point depends on it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_scale: Option<serde_json::Value>,
+}
 
 /// The values of every axis (a one-value axis for what is not swept).
 #[derive(Debug, Clone)]

@@ -4,9 +4,9 @@
 //! point's record depends only on the point (not on the chunk, the group, the batch, the thread
 //! count or the backend's chunking).
 
+use super::record::{ChannelFeatures, Record};
 use super::spec::{BasisSetting, Sweep};
 use crate::channels::{channel_columns, has_orbit};
-use crate::dataset::records::{ChannelFeatures, Record};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::gpu::ensemble::{advance_gpu, GpuReal};

@@ -54,7 +54,7 @@ pub use types::*;
 use crate::crack::table::POSITIONS;
 
 /// The mirror's own source, every file of this module: a run's resume key hashes it with the
-/// generated WGSL (`dataset::manifest::run_key`), so that a change of the Rust mirror alone (the CPU
+/// generated WGSL (the resume key of a dataset's journal), so that a change of the Rust mirror alone (the CPU
 /// backend's kernel) does not continue a partial run made with the old one.
 pub const MIRROR_SOURCES: [&str; 12] = [
     include_str!("mod.rs"),
