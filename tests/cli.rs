@@ -230,6 +230,39 @@ fn validate_checks_a_sweep_point_against_the_reduced_model_and_the_full_order() 
 }
 
 #[test]
+fn validate_checks_the_points_named_by_ids() {
+    // `--ids` picks points of a sweep by id (lists and inclusive ranges); a bad list is refused
+    // with exit 2 naming `--ids` and the rule before anything runs, and it cannot be given with
+    // `--samples` (clap's conflict, exit 2).
+    let sweep = sweeps_dir().join("smoke.json");
+    for (ids, why) in [
+        ("8", "in 0..8"),
+        ("3-1", "A <= B"),
+        ("1,1", "twice"),
+        ("2,0-3", "twice"),
+        ("x", "point ids"),
+        ("", "point ids"),
+        ("0-7,0-70", "in 0..8"),
+    ] {
+        let out = bin().args(["validate", "--backend", "cpu", "--ids", ids]).arg(&sweep).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "--ids {ids:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("`--ids`") && err.contains(why), "--ids {ids:?}: {err}");
+        assert!(out.stdout.is_empty(), "--ids {ids:?}: nothing computed");
+    }
+    let out = bin().args(["validate", "--ids", "1", "--samples", "2"]).arg(&sweep).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--samples"));
+    let out = bin().args(["validate", "--backend", "cpu", "--ids", "5", "--json"]).arg(&sweep).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let points = v["points"].as_array().unwrap();
+    assert_eq!(points.len(), 1);
+    assert_eq!(points[0]["id"], 5, "the point named, not the first");
+    assert_eq!(points[0]["status"], serde_json::json!(["ok", "ok", "ok"]));
+}
+
+#[test]
 fn validate_never_passes_a_point_where_nothing_was_compared() {
     // 0.1 m of disc unbalance throws a journal onto the magnet in every model (issue 21): no
     // deviation exists, so the worst deviations are null, the text says NOT COMPARED and never

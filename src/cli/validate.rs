@@ -27,6 +27,10 @@ pub struct ValidateArgs {
     /// Points checked, spread evenly over the sweep (the full order takes ~15 s each).
     #[arg(long, default_value_t = 3)]
     pub samples: i64,
+    /// The points to check instead, by id: a comma-separated list of ids and inclusive ranges
+    /// (`0,7,100-103`), at most 64 points, in the order given.
+    #[arg(long, conflicts_with = "samples")]
+    pub ids: Option<String>,
     /// Backend under test.
     #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
     pub backend: BackendArg,
@@ -91,6 +95,43 @@ fn one_x_floor(d: &[Deviation]) -> f64 {
         .fold(0.0, nan_max)
 }
 
+/// Most points one `validate` checks.
+const MAX_POINTS: usize = 64;
+
+/// The point ids of `--ids` (`0,7,100-103`: ids and inclusive ranges) in a sweep of `n` points,
+/// in the order given: each in `0..n`, none twice, at most [`MAX_POINTS`].
+fn point_ids(list: &str, n: usize) -> Result<Vec<usize>> {
+    let bad = |part: &str, why: String| Error::invalid("--ids", part, why);
+    let id = |part: &str, t: &str| -> Result<usize> {
+        let v: usize =
+            t.trim().parse().map_err(|_| bad(part, "must be point ids (integers >= 0) or ranges A-B, comma-separated".into()))?;
+        if v >= n {
+            return Err(bad(part, format!("must be point ids in 0..{n} (the sweep has {n} points)")));
+        }
+        Ok(v)
+    };
+    let mut ids: Vec<usize> = Vec::new();
+    for part in list.split(',') {
+        let (lo, hi) = match part.split_once('-') {
+            Some((a, b)) => (id(part, a)?, id(part, b)?),
+            None => (id(part, part)?, id(part, part)?),
+        };
+        if lo > hi {
+            return Err(bad(part, "a range A-B must have A <= B".into()));
+        }
+        if hi - lo >= MAX_POINTS || ids.len() + (hi - lo + 1) > MAX_POINTS {
+            return Err(bad(list, format!("at most {MAX_POINTS} points (the full order takes ~15 s each)")));
+        }
+        for v in lo..=hi {
+            if ids.contains(&v) {
+                return Err(bad(part, format!("names point {v} twice")));
+            }
+            ids.push(v);
+        }
+    }
+    Ok(ids)
+}
+
 /// `rotorsweep validate`.
 pub fn run(a: &ValidateArgs) -> Result<()> {
     let sweep = Sweep::from_file(&a.sweep)?;
@@ -98,11 +139,21 @@ pub fn run(a: &ValidateArgs) -> Result<()> {
     let mut sweep = sweep;
     sweep.sensors = None;
     let n = sweep.len();
-    if !(1..=64).contains(&a.samples) {
-        return Err(Error::invalid("--samples", a.samples, "must be in 1..=64"));
-    }
-    let k = (a.samples as usize).min(n);
-    let ids: Vec<usize> = if k == 1 { vec![0] } else { (0..k).map(|i| i * (n - 1) / (k - 1)).collect() };
+    let ids = match &a.ids {
+        Some(list) => point_ids(list, n)?,
+        None => {
+            if !(1..=MAX_POINTS as i64).contains(&a.samples) {
+                return Err(Error::invalid("--samples", a.samples, format!("must be in 1..={MAX_POINTS}")));
+            }
+            let k = (a.samples as usize).min(n);
+            if k == 1 {
+                vec![0]
+            } else {
+                (0..k).map(|i| i * (n - 1) / (k - 1)).collect()
+            }
+        }
+    };
+    let k = ids.len();
     let precision: Precision = a.precision.into();
     let eng = engine(a.backend, rotorsweep::gpu::shader::DEFAULT_WORKGROUP)?;
     let backend = format!("{} ({})", eng.name(), eng.describe());
