@@ -660,3 +660,35 @@ fn smoke_runs_end_to_end_as_json_lines() {
         }
     }
 }
+
+#[test]
+fn every_rotor_fixed_angle_is_written_in_one_turn() {
+    // Angles are labels an ML user bins and regresses: every `crack_angle_rad` of a present crack
+    // and every `eccentricity_angle_rad` lies in [0, 2π) (the shipped monte-carlo set draws CR1
+    // over a turn and adds ψ over another, which passed 2π before it was wrapped), and CR2 − CR1
+    // is still ψ modulo a turn (to rounding).
+    let out = bin().arg("points").arg(sweeps_dir().join("monte-carlo.json")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let tau = std::f64::consts::TAU;
+    let mut two = 0;
+    for line in String::from_utf8(out.stdout).unwrap().lines() {
+        let r: serde_json::Value = serde_json::from_str(line).unwrap();
+        let f = |k: &str| -> Vec<f64> { r[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+        let present: Vec<bool> = r["crack_present"].as_array().unwrap().iter().map(|x| x.as_bool().unwrap()).collect();
+        let angles = f("crack_angle_rad");
+        for (a, p) in angles.iter().zip(&present) {
+            assert!(!p || (0.0..tau).contains(a), "id {}: crack angle {a}", r["id"]);
+        }
+        for a in f("eccentricity_angle_rad") {
+            assert!((0.0..tau).contains(&a), "id {}: unbalance angle {a}", r["id"]);
+        }
+        if r["n_cracks"] == 2 {
+            two += 1;
+            let psi = r["psi_deg"].as_f64().unwrap();
+            let d = (angles[1] - angles[0]).rem_euclid(tau).to_degrees();
+            let off = (d - psi).abs().min(360.0 - (d - psi).abs());
+            assert!(off < 1e-9, "id {}: CR2 - CR1 = {d} deg against psi {psi}", r["id"]);
+        }
+    }
+    assert!(two > 100, "the set has two-crack points ({two})");
+}

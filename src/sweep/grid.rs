@@ -3,7 +3,7 @@
 //! computed alone from them (row-major, ψ fastest).
 
 use super::point::MAX_POINTS;
-use super::point::{bad, check_range, crack_params, p_scale_rule, Params};
+use super::point::{bad, check_range, crack_params, p_scale_rule, wrap_angle, Params};
 use crate::error::Result;
 use crate::model::limits::MIN_SIMULATION_SPEED;
 use crate::model::{psi, Rotor};
@@ -279,7 +279,7 @@ impl Axes {
             psi_deg,
             cracks,
             eccentricity_m: a.eccentricity_m.iter().enumerate().map(|(d, v)| v[idx[4 + nc + d]]).collect(),
-            eccentricity_angle_rad: s.discs.iter().map(|d| d.eccentricity_angle).collect(),
+            eccentricity_angle_rad: s.discs.iter().map(|d| wrap_angle(d.eccentricity_angle)).collect(),
             p_scale: a.p_scale[idx[2]],
             d_scale: a.d_scale[idx[3]],
             speed_rad_s: a.speed_rad_s[idx[1]],

@@ -22,7 +22,8 @@ pub struct CrackParams {
     pub depth_m: f64,
     /// a/D with D the element's diameter [-].
     pub a_over_d: f64,
-    /// Rotor-fixed angle of the crack's mouth from the keyphasor mark [rad] (CR2: CR1's + ψ).
+    /// Rotor-fixed angle of the crack's mouth from the keyphasor mark [rad], in [0, 2π) (CR2:
+    /// CR1's + ψ, wrapped).
     pub angle_rad: f64,
 }
 
@@ -38,7 +39,7 @@ pub struct Params {
     pub cracks: Vec<CrackParams>,
     /// Disc eccentricities [m].
     pub eccentricity_m: Vec<f64>,
-    /// Disc eccentricity angles [rad] (rotor-fixed, from the keyphasor mark).
+    /// Disc eccentricity angles [rad] (rotor-fixed, from the keyphasor mark), in [0, 2π).
     pub eccentricity_angle_rad: Vec<f64>,
     /// P gain scale [-].
     pub p_scale: f64,
@@ -110,8 +111,23 @@ pub(crate) fn p_scale_rule(floor: f64) -> String {
     )
 }
 
-/// The labels of crack `k` of `rotor` with its depth, angle, element and position replaced.
+/// The labels of crack `k` of `rotor` with its depth, angle (wrapped into [0, 2π)), element and
+/// position replaced.
 pub fn crack_params(rotor: &Rotor, element: usize, position_m: f64, depth_m: f64, angle_rad: f64) -> CrackParams {
     let d = rotor.element_diameter[element - 1];
+    let angle_rad = wrap_angle(angle_rad);
     CrackParams { element, position_m, z_m: rotor.node_x[element - 1] + position_m, depth_m, a_over_d: depth_m / d, angle_rad }
+}
+
+/// A rotor-fixed angle [rad] wrapped into [0, 2π): the same place on the shaft, one way of
+/// writing it (CR1 + ψ and drawn angles can pass a whole turn). An angle already in the range is
+/// returned bit for bit.
+pub fn wrap_angle(rad: f64) -> f64 {
+    let w = rad.rem_euclid(std::f64::consts::TAU);
+    // rem_euclid rounds a tiny negative angle up to 2π itself.
+    if w >= std::f64::consts::TAU {
+        0.0
+    } else {
+        w
+    }
 }

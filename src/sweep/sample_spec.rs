@@ -9,7 +9,7 @@ use crate::error::Result;
 use crate::model::limits::MIN_SIMULATION_SPEED;
 use crate::model::psi::{self, PSI_DEG};
 use crate::model::Rotor;
-use crate::sweep::point::{bad, crack_params, p_scale_rule, CrackParams, Params, MAX_POINTS};
+use crate::sweep::point::{bad, crack_params, p_scale_rule, wrap_angle, CrackParams, Params, MAX_POINTS};
 use serde::{Deserialize, Serialize};
 
 /// The `sample` section as written.
@@ -542,7 +542,7 @@ impl Sampled {
             cracks,
             eccentricity_m: (0..s.discs.len()).map(|d| val(&self.ecc[d]).unwrap_or(s.discs[d].eccentricity)).collect(),
             eccentricity_angle_rad: (0..s.discs.len())
-                .map(|d| val(&self.ecc_angle[d]).map(f64::to_radians).unwrap_or(s.discs[d].eccentricity_angle))
+                .map(|d| wrap_angle(val(&self.ecc_angle[d]).map(f64::to_radians).unwrap_or(s.discs[d].eccentricity_angle)))
                 .collect(),
             p_scale: val(&self.p).unwrap_or(1.0),
             d_scale: val(&self.d).unwrap_or(1.0),
