@@ -7,7 +7,8 @@
 //! driver, the device tests skip, each with a `SKIPPED` line on stderr (tests/common/skip.rs).
 
 use crate::common::case_options as options;
-use rotorsweep::gpu::ensemble::{advance_gpu, shader_path, GpuOptions, ShaderPath};
+use rotorsweep::gpu::ensemble::{advance_gpu, GpuOptions};
+use rotorsweep::gpu::pipeline::{shader_path, ShaderPath};
 use rotorsweep::gpu::{smoke_cpu, GpuContext, Policy};
 use rotorsweep::model::Rotor;
 use rotorsweep::reduced::basis::{build, Basis, Truncation};

@@ -119,7 +119,7 @@ fn point_ids(list: &str, n: usize) -> Result<Vec<usize>> {
         if lo > hi {
             return Err(bad(part, "a range A-B must have A <= B".into()));
         }
-        if hi - lo >= MAX_POINTS || ids.len() + (hi - lo + 1) > MAX_POINTS {
+        if ids.len() + (hi - lo + 1) > MAX_POINTS {
             return Err(bad(list, format!("at most {MAX_POINTS} points (the full order takes ~15 s each)")));
         }
         for v in lo..=hi {

@@ -6,7 +6,7 @@ use crate::model::RotorSpec;
 use crate::reduced::Precision;
 use crate::sensor::{Sensors, CLEAN};
 use crate::sweep::record::ORDERS;
-use crate::sweep::SweepSpec;
+use crate::sweep::{Sweep, SweepSpec};
 use serde::Serialize;
 
 /// One column of a flat record, for the manifest.
@@ -91,6 +91,12 @@ pub fn flat_columns(spec: &SweepSpec, sensors: Option<&Sensors>, model: &RotorSp
         }
     }
     v
+}
+
+/// The columns of the flat records of `sweep` with features of `precision` ([`flat_columns`] on
+/// its spec, sensors, model and node).
+pub fn sweep_columns(sweep: &Sweep, precision: Precision) -> Vec<Column> {
+    flat_columns(&sweep.spec, sweep.sensors.as_ref(), &sweep.rotor.spec, sweep.node, precision)
 }
 
 /// The parameter and label columns (from `n_cracks` to `gravity_scale`) of a model with `nc`

@@ -107,8 +107,7 @@ fn complete_already(
         && man.run.first_id == range.start
         && man.run.end_id == range.end
         && man.records == range.len();
-    let s = &sweep.rotor.spec;
-    let columns = crate::dataset::columns::flat_columns(&sweep.spec, sweep.sensors.as_ref(), s, sweep.node, precision);
+    let columns = super::columns::sweep_columns(sweep, precision);
     let tolerance = Some(crate::reduced::run::effective_tolerance(precision, sweep.spec.run.tolerance));
     let same = same && man.columns == columns && man.run.tolerance_applied == tolerance && man.run.points == sweep.len();
     let same = same && man.labels == Some(sweep.label_summary(range.clone()));

@@ -7,7 +7,7 @@ use super::format::Format;
 use super::journal::Journal;
 use super::names::{legacy_manifest_of, manifest_path};
 use super::shard::Shard;
-use crate::dataset::columns::{flat_columns, Column};
+use crate::dataset::columns::{sweep_columns, Column};
 use crate::dataset::header::{header, Header};
 use crate::error::{Error, Result};
 use crate::reduced::Precision;
@@ -67,7 +67,6 @@ pub fn manifest(
     precision: Precision,
     j: &Journal,
 ) -> Result<Manifest> {
-    let s = &sweep.rotor.spec;
     let sample = sweep.spec.sample.as_ref();
     Ok(Manifest {
         run: header(sweep, shard, range.clone(), backend, adapter.into(), precision, j),
@@ -77,7 +76,7 @@ pub fn manifest(
         records: range.len(),
         seed: sample.map(|x| x.seed),
         method: sample.map(|x| serde_json::to_value(x.method).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()),
-        columns: flat_columns(&sweep.spec, sweep.sensors.as_ref(), s, sweep.node, precision),
+        columns: sweep_columns(sweep, precision),
         labels: Some(sweep.label_summary(range)),
     })
 }

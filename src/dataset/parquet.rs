@@ -366,7 +366,7 @@ pub fn write_from_jsonl(partial: &Path, j: &Journal, m: &Manifest, rows_per_grou
 /// columns. A column kind the writer does not know, a line that is not the columns, or a row
 /// group it cannot build is refused here (naming `--format`), not after every point is computed.
 pub fn precheck(sweep: &crate::sweep::Sweep, precision: crate::reduced::Precision, first_id: usize) -> Result<()> {
-    let columns = crate::dataset::columns::flat_columns(&sweep.spec, sweep.sensors.as_ref(), &sweep.rotor.spec, sweep.node, precision);
+    let columns = super::columns::sweep_columns(sweep, precision);
     let text = probe_lines(sweep, first_id, precision).iter().map(|l| format!("{l}\n")).collect::<String>();
     let probe = Path::new("<the records' shape>");
     let props = properties(String::new());

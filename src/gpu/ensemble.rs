@@ -17,7 +17,7 @@
 
 use super::context::GpuContext;
 use super::pipeline::{pipeline, Kernel};
-pub use super::pipeline::{shader_path, ShaderPath, SHADER_ENV};
+use super::pipeline::{shader_path, ShaderPath};
 use super::shader;
 use crate::error::{Error, Result};
 use crate::reduced::ensemble::Ensemble;

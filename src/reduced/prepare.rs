@@ -10,7 +10,7 @@ use super::kernel::{
     self, Layout, Real, State, StateInts, Traj, TrajAxis, TrajCrack, TrajDisc, TrajInts, CLOSURE_NODES, MAX_AMBS, MAX_CRACKS, MAX_DISCS,
     ORBIT_POINTS, RESTART_FLOATS,
 };
-pub use super::restart::{restart_matrices, slow_modes, MIN_RESTART_GAP, SLOW_DECAY_PER_REV};
+use super::restart::{restart_matrices, slow_modes};
 use crate::crack::element::{cantilever_flexibility, equilibrium_matrix, frame_index, section_map};
 use crate::crack::table::{depth_scale, grid_weights, CrackTable, POSITIONS};
 use crate::crack::tada::{f1, f2};
