@@ -47,7 +47,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     check_node(&rotor, node)?;
     // Every refusal before the full order's seconds of work: the reduced options (ranges) here,
     // then the reduced basis and its run settings ([`Comparison::run`]).
-    let ro = a.model_reduction.options(&opt, node)?;
+    let ro = a.model_reduction.options(&opt, node, a.run.periodic_starts)?;
     let c = Comparison::run(&rotor, &opt, node, &ro)?;
     emit(a.json, &c, render_comparison)?;
     c.flag()

@@ -58,6 +58,11 @@ pub struct RunArgs {
     /// HHT-α parameter in [−1/3, 0].
     #[arg(long, default_value_t = -0.05, allow_hyphen_values = true)]
     pub hht_alpha: f64,
+    /// Transient revolutions that may end with a restart of the slow modes on their periodic
+    /// orbit (0…64; 0: off, the plain transient); default 64 on the full order
+    /// (docs/SIMULATION.md), 16 on the reduced model (docs/REDUCED.md §4).
+    #[arg(long)]
+    pub periodic_starts: Option<usize>,
 }
 
 impl RunArgs {
@@ -99,7 +104,12 @@ impl RunArgs {
         if !(-1.0 / 3.0..=0.0).contains(&self.hht_alpha) {
             return Err(Error::invalid("--hht-alpha", limits::num(self.hht_alpha), "must be in [-1/3, 0]"));
         }
+        let max = rotorsweep::sim::restart::MAX_PERIODIC_STARTS;
+        if let Some(p) = self.periodic_starts.filter(|p| *p > max) {
+            return Err(Error::invalid("--periodic-starts", p, format!("must be in 0..={max}")));
+        }
         let mut o = SteadyOptions::default();
+        o.periodic_starts = self.periodic_starts.unwrap_or(rotorsweep::sim::restart::FULL_ORDER_PERIODIC_STARTS);
         o.step.crack_mode = self.crack_mode.into();
         o.step.steps_per_rev = n;
         o.step.alpha = self.hht_alpha;
@@ -176,23 +186,16 @@ pub struct ReducedArgs {
     /// Local-force iterations per RK4 stage (1…64; default 2, enough: docs/REDUCED.md).
     #[arg(long)]
     pub crack_iterations: Option<usize>,
-    /// Transient revolutions that may end with a restart of the slow modes on their periodic
-    /// response (0…64; default 16; 0: off, the plain transient: docs/REDUCED.md §4).
-    #[arg(long)]
-    pub periodic_starts: Option<usize>,
 }
 
 impl ReducedArgs {
     fn given(&self) -> bool {
-        self.precision.is_some()
-            || self.modes.is_some()
-            || self.cutoff_hz.is_some()
-            || self.crack_iterations.is_some()
-            || self.periodic_starts.is_some()
+        self.precision.is_some() || self.modes.is_some() || self.cutoff_hz.is_some() || self.crack_iterations.is_some()
     }
 
-    /// The reduced-model options for run settings `o` at `node`.
-    pub fn options(&self, o: &SteadyOptions, node: usize) -> Result<ReducedOptions> {
+    /// The reduced-model options for run settings `o` at `node`, with `--periodic-starts` as
+    /// given (`None`: the reduced model's default).
+    pub fn options(&self, o: &SteadyOptions, node: usize, periodic_starts: Option<usize>) -> Result<ReducedOptions> {
         let n = o.step.steps_per_rev;
         if n < rotorsweep::reduced::basis::MIN_STEPS_PER_REV {
             return Err(Error::invalid(
@@ -220,12 +223,6 @@ impl ReducedArgs {
                 return Err(Error::invalid("--crack-iterations", k, "must be in 1..=64"));
             }
         }
-        if let Some(p) = self.periodic_starts {
-            let max = rotorsweep::reduced::prepare::MAX_PERIODIC_STARTS;
-            if p > max {
-                return Err(Error::invalid("--periodic-starts", p, format!("must be in 0..={max}")));
-            }
-        }
         let truncation = match (self.modes, self.cutoff_hz) {
             (Some(m), _) => Truncation::Modes(m),
             (None, Some(f)) => Truncation::CutoffHz(f),
@@ -248,7 +245,7 @@ impl ReducedArgs {
                 p_scale: 1.0,
                 d_scale: 1.0,
                 node,
-                periodic_starts: self.periodic_starts.unwrap_or(rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS),
+                periodic_starts: periodic_starts.unwrap_or(rotorsweep::reduced::prepare::DEFAULT_PERIODIC_STARTS),
             },
             chunk: rotorsweep::reduced::run::DEFAULT_CHUNK,
         })
@@ -267,7 +264,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     let opt = a.run.options(base.n_dof())?;
     let node = a.node.unwrap_or_else(|| rotor.response_point().1);
     if a.reduced {
-        let ro = a.model_reduction.options(&opt, node)?;
+        let ro = a.model_reduction.options(&opt, node, a.run.periodic_starts)?;
         let (mut report, run) = run_reduced_case(&rotor, &ro)?;
         if a.orbit {
             report.add_reduced_orbits(&run);

@@ -37,11 +37,9 @@ pub const DEFAULT_ITERATIONS: usize = 2;
 /// trajectory the previous one started, and the first also carries the fast modes' start
 /// transient), so a converged run stops restarting by itself. Measured on the default rig
 /// (tolerance 1e-6, revolutions to steady state): 6 at 18.1 and 100 rad/s, 11 at 500, 18 at
-/// 1000, where the iteration contracts slowest (`docs/REDUCED.md` §4): 16 leaves a margin.
+/// 1000, where the iteration contracts slowest (`docs/REDUCED.md` §4): 16 leaves a margin. At
+/// most `sim::restart::MAX_PERIODIC_STARTS`, the full order's limit too.
 pub const DEFAULT_PERIODIC_STARTS: usize = 16;
-
-/// Most periodic restarts a run may ask for.
-pub const MAX_PERIODIC_STARTS: usize = 64;
 
 /// Iterations of the initial settle at t = 0 (cold start from a fully open crack).
 pub const SETTLE_ITERATIONS: usize = 30;
@@ -240,8 +238,12 @@ fn check_options(rotor: &Rotor, opt: &CaseOptions) -> Result<usize> {
     if !(1..=64).contains(&opt.iterations) {
         return Err(Error::invalid("--crack-iterations", opt.iterations, "must be in 1..=64"));
     }
-    if opt.periodic_starts > MAX_PERIODIC_STARTS {
-        return Err(Error::invalid("--periodic-starts", opt.periodic_starts, format!("must be in 0..={MAX_PERIODIC_STARTS}")));
+    if opt.periodic_starts > crate::sim::restart::MAX_PERIODIC_STARTS {
+        return Err(Error::invalid(
+            "--periodic-starts",
+            opt.periodic_starts,
+            format!("must be in 0..={}", crate::sim::restart::MAX_PERIODIC_STARTS),
+        ));
     }
     for (name, v) in [("p_scale", opt.p_scale), ("d_scale", opt.d_scale)] {
         if !(v.is_finite() && (0.1..=10.0).contains(&v)) {

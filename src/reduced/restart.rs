@@ -5,19 +5,9 @@
 
 use super::basis::Basis;
 use super::kernel;
+use crate::sim::restart::{gap_from_one, revolution_map, MIN_RESTART_GAP, SLOW_DECAY_PER_REV};
 use nalgebra::DMatrix;
-use num_complex::Complex64;
 use std::f64::consts::TAU;
-
-/// A mode is slow when it decays by less than e^−3 per revolution (ζ ω_n T_rev < 3): it would
-/// carry the start's error for more than a few revolutions.
-pub const SLOW_DECAY_PER_REV: f64 = 3.0;
-
-/// Smallest distance |1 − λ| of a slow mode's one-revolution eigenvalues λ from 1: the periodic
-/// orbit (I − Φ)⁻¹ p amplifies the forcing's error by 1/|1 − λ| (a mode that neither decays nor
-/// turns in a revolution has no well-determined orbit). The rig's torsion mode at 1000 rad/s has
-/// |1 − λ| ≈ ω_n T_rev = 0.0087.
-pub const MIN_RESTART_GAP: f64 = 1e-3;
 
 /// The slow modes of `basis` (`kernel::periodic_start`): modes that decay by less than
 /// e^−[`SLOW_DECAY_PER_REV`] per revolution on their own (ζ ω_n T_rev = Cd_mm T_rev / 2), the
@@ -30,11 +20,9 @@ pub fn slow_modes(basis: &Basis) -> Vec<usize> {
         .filter_map(|m| {
             let (kk, cc) = (basis.kd[(m, m)], basis.cd[(m, m)]);
             let decay = 0.5 * cc * t_rev;
-            let own = rk4_revolution(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -kk, -cc]), basis.h, basis.steps_per_rev);
+            let own = revolution_map(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -kk, -cc]), basis.h, basis.steps_per_rev);
             // The eigenvalues λ of the 2 × 2 map: (I − Φ_m)⁻¹ amplifies by 1/|1 − λ|.
-            let (tr, det) = (own[(0, 0)] + own[(1, 1)], own.determinant());
-            let root = Complex64::new(tr * tr - 4.0 * det, 0.0).sqrt();
-            let gap = [(tr + root) / 2.0, (tr - root) / 2.0].iter().map(|l| (1.0 - l).norm()).fold(f64::INFINITY, f64::min);
+            let gap = gap_from_one(&own);
             (kk > 0.0 && decay < SLOW_DECAY_PER_REV && gap >= MIN_RESTART_GAP).then_some((decay, m))
         })
         .collect();
@@ -42,20 +30,6 @@ pub fn slow_modes(basis: &Basis) -> Vec<usize> {
     let mut modes: Vec<usize> = slow.into_iter().take(kernel::MAX_SLOW).map(|(_, m)| m).collect();
     modes.sort_unstable();
     modes
-}
-
-/// Φ = R(hA)^N, the RK4 map over one revolution of ẋ = A x (N = `steps` a power of two, as the
-/// kernel's steps per revolution are; R(z) = 1 + z + z²/2 + z³/6 + z⁴/24).
-fn rk4_revolution(a: &DMatrix<f64>, h: f64, steps: usize) -> DMatrix<f64> {
-    let z = a * h;
-    let z2 = &z * &z;
-    let mut phi = DMatrix::identity(a.nrows(), a.ncols()) + &z + &z2 / 2.0 + &z2 * &z / 6.0 + &z2 * &z2 / 24.0;
-    let mut n = 1;
-    while n < steps {
-        phi = &phi * &phi;
-        n *= 2;
-    }
-    phi
 }
 
 /// The restart matrices of the slow modes `slow` for one trajectory (`kernel::Traj::restart`):
@@ -84,7 +58,7 @@ pub fn restart_matrices(basis: &Basis, slow: &[usize], gains: &[(usize, f64, f64
             a[(2 * i + 1, 2 * j + 1)] = -c;
         }
     }
-    let phi = rk4_revolution(&a, basis.h, basis.steps_per_rev);
+    let phi = revolution_map(&a, basis.h, basis.steps_per_rev);
     let (m1, m2) = match (DMatrix::identity(n, n) - &phi).try_inverse() {
         Some(m1) if m1.iter().all(|x| x.is_finite()) => {
             let m2 = &m1 * &phi;

@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::reduced::Precision;
 use crate::sim::crack::CrackMode;
 use crate::sim::integrator::RunStats;
-use crate::sim::steady::{RunStatus, SteadyOptions};
+use crate::sim::steady::{RestartSummary, RunStatus, SteadyOptions};
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// The phase convention written with every case.
@@ -69,6 +69,11 @@ pub struct CaseReport {
     /// written `null`, as JSON has no NaN, and read back as NaN; empty when absent).
     #[serde(default, deserialize_with = "changes")]
     pub last_change: Vec<(String, f64)>,
+    /// The full order's slow modes and periodic restarts, with the drift the slow modes still
+    /// had at the end of the transient (absent for the reduced model and when read back
+    /// without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periodic_orbit: Option<PeriodicOrbit>,
     /// Iteration counters and flags (touchdown, divergence).
     pub stats: RunStats,
     /// Mean Newton/crack iterations per step (read back: 0 when absent).
@@ -85,6 +90,19 @@ pub struct CaseReport {
     /// The reduced model's settings (reduced runs only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reduced: Option<ReducedInfo>,
+}
+
+/// What the full order's slow modes did ([`crate::sim::restart`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PeriodicOrbit {
+    /// The slow modes and the restarts made.
+    #[serde(flatten)]
+    pub restart: RestartSummary,
+    /// Per monitored direction, the slow modes' drift still to come at the end of the last
+    /// transient revolution over that direction's scale [-] (steady only when every one is
+    /// within the tolerance, as the change is; `null` for a non-finite value).
+    #[serde(deserialize_with = "changes")]
+    pub last_drift: Vec<(String, f64)>,
 }
 
 /// What the reduced model adds to a case's record.
@@ -250,6 +268,10 @@ mod tests {
             status: RunStatus::Ok,
             steady: true,
             last_change: vec![("D2 y".into(), 3e-7), ("D2 z".into(), 4e-7)],
+            periodic_orbit: Some(PeriodicOrbit {
+                restart: RestartSummary { slow_modes_hz: vec![0.22, 5.4], restarts: 3, stopped: false },
+                last_drift: vec![("D2 y".into(), 1e-8)],
+            }),
             stats: RunStats { steps: 21000, iterations: 42000, touchdown: false, ..RunStats::default() },
             mean_iterations: 2.0,
             wall_s: 5.5,

@@ -4,7 +4,7 @@
 //! and at every AMB, [`positions`] and [`super::reduced_positions`]). `simulate`, `compare`,
 //! `paper` and `validate` all make their cases here, so that a case means the same everywhere.
 
-use super::case::{CaseReport, ReducedInfo, MAX_ORDER, PHASE_ORIGIN};
+use super::case::{CaseReport, PeriodicOrbit, ReducedInfo, MAX_ORDER, PHASE_ORIGIN};
 use super::position::{psi_of, reduced_positions, ControlCurrent, Orbit, PositionHarmonics};
 use crate::error::{Error, Result};
 use crate::model::dof::{index, TX, UX, UY, UZ};
@@ -113,6 +113,7 @@ struct Outcome {
     status: RunStatus,
     steady: bool,
     last_change: Vec<(String, f64)>,
+    periodic_orbit: Option<PeriodicOrbit>,
     stats: RunStats,
     wall_s: f64,
     positions: Vec<PositionHarmonics>,
@@ -136,6 +137,7 @@ fn case_report(rotor: &Rotor, crack_mode: CrackMode, o: Outcome) -> CaseReport {
         status: o.status,
         steady: o.steady,
         last_change: o.last_change,
+        periodic_orbit: o.periodic_orbit,
         mean_iterations: o.stats.iterations as f64 / o.stats.steps.max(1) as f64,
         stats: o.stats,
         wall_s: o.wall_s,
@@ -159,6 +161,7 @@ pub fn run_case(rotor: &Rotor, opt: &SteadyOptions, node: usize) -> Result<(Case
         status,
         steady: run.steady,
         last_change: run.last_change.clone(),
+        periodic_orbit: Some(PeriodicOrbit { restart: run.restart.clone(), last_drift: run.last_drift.clone() }),
         stats: run.stats.clone(),
         wall_s: run.wall_s,
         positions: if status == RunStatus::Diverged { Vec::new() } else { positions(rotor, &run, node) },
@@ -197,6 +200,7 @@ pub fn reduced_report(rotor: &Rotor, crack_mode: CrackMode, node: usize, run: &R
         status: run.status(),
         steady: run.steady,
         last_change: run.last_change.clone(),
+        periodic_orbit: None,
         stats: run.stats.clone(),
         wall_s: run.wall_s,
         positions: reduced_positions(rotor, node, run),

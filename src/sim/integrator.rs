@@ -92,6 +92,19 @@ struct Amb {
     clearance: f64,
 }
 
+/// What a step changes, taken and put back around the trial revolutions of the slow modes'
+/// monodromy ([`super::restart::SlowModes::monodromy`]).
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    x: DVector<f64>,
+    v: DVector<f64>,
+    a: DVector<f64>,
+    g_prev: DVector<f64>,
+    status: Vec<CrackStatus>,
+    step: u64,
+    stats: RunStats,
+}
+
 /// The full-order integrator state.
 pub struct FullOrder {
     /// Rotor speed ω [rad/s].
@@ -104,6 +117,8 @@ pub struct FullOrder {
     beta: f64,
     gamma: f64,
     m: Banded,
+    /// M factored, for the accelerations of a shifted state ([`Self::shift`]).
+    m_lu: BandedLu,
     c: Banded,
     k: Banded,
     s0: BandedLu,
@@ -205,6 +220,7 @@ impl FullOrder {
             beta,
             gamma,
             m: Banded::from_dense(&asm.m, hb)?,
+            m_lu: Banded::from_dense(&asm.m, hb)?.lu()?,
             c: Banded::from_dense(&c_lin, hb)?,
             k: Banded::from_dense(&k_lin, hb)?,
             s0,
@@ -231,8 +247,7 @@ impl FullOrder {
         let x0 = me.x.clone();
         let v0 = me.v.clone();
         let g0 = me.internal_minus_external(&x0, &v0, 0);
-        let mlu = me.m.lu()?;
-        me.a = mlu.solve(&(-&g0));
+        me.a = me.m_lu.solve(&(-&g0));
         me.g_prev = g0;
         Ok(me)
     }
@@ -240,6 +255,45 @@ impl FullOrder {
     /// Shaft angle Ωt at step `s` [rad], from the integer counter.
     pub fn shaft_angle(&self, s: u64) -> f64 {
         TAU * (s % self.steps_per_rev as u64) as f64 / self.steps_per_rev as f64
+    }
+
+    /// The state now, to come back to ([`Self::restore`]).
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            x: self.x.clone(),
+            v: self.v.clone(),
+            a: self.a.clone(),
+            g_prev: self.g_prev.clone(),
+            status: self.status.clone(),
+            step: self.step,
+            stats: self.stats.clone(),
+        }
+    }
+
+    /// Come back to a state taken by [`Self::snapshot`], its counters included.
+    pub fn restore(&mut self, s: &Snapshot) {
+        self.x.copy_from(&s.x);
+        self.v.copy_from(&s.v);
+        self.a.copy_from(&s.a);
+        self.g_prev.copy_from(&s.g_prev);
+        self.status.clone_from(&s.status);
+        self.step = s.step;
+        self.stats.clone_from(&s.stats);
+    }
+
+    /// Move the state at the current step by `dx` and `dv` (the slow modes' periodic restart,
+    /// [`super::restart`]): the cracks' open regions settled on the new displacements, g taken
+    /// at the new state and the accelerations moved by −M⁻¹ Δg, the change of a linear
+    /// trajectory shifted by a free motion, so that the HHT-α recurrence goes on as if the run
+    /// had come there (no restart of the integrator).
+    pub fn shift(&mut self, dx: &DVector<f64>, dv: &DVector<f64>) -> Result<()> {
+        self.x += dx;
+        self.v += dv;
+        self.settle_cracks(self.shaft_angle(self.step))?;
+        let g = self.internal_minus_external(&self.x, &self.v, self.step);
+        self.a -= self.m_lu.solve(&(&g - &self.g_prev));
+        self.g_prev = g;
+        Ok(())
     }
 
     fn settle_cracks(&mut self, angle: f64) -> Result<()> {

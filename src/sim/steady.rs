@@ -7,6 +7,7 @@
 //! angle 0) too.
 
 use super::integrator::{FullOrder, RunStats, StepOptions};
+use super::restart::{SlowModes, FULL_ORDER_PERIODIC_STARTS};
 use crate::error::Result;
 use crate::model::assembly::Assembly;
 use crate::model::dof::{index, TX, UX, UY, UZ};
@@ -29,11 +30,21 @@ pub struct SteadyOptions {
     pub max_revs: usize,
     /// Revolutions recorded after reaching steady state (power of two).
     pub record_revs: usize,
+    /// Transient revolutions that may end with a restart of the slow modes on their periodic
+    /// orbit ([`super::restart`]; 0: none), the first ones in a row that are not steady.
+    pub periodic_starts: usize,
 }
 
 impl Default for SteadyOptions {
     fn default() -> Self {
-        SteadyOptions { step: StepOptions::default(), tolerance: 1e-6, min_revs: 4, max_revs: 600, record_revs: 4 }
+        SteadyOptions {
+            step: StepOptions::default(),
+            tolerance: 1e-6,
+            min_revs: 4,
+            max_revs: 600,
+            record_revs: 4,
+            periodic_starts: FULL_ORDER_PERIODIC_STARTS,
+        }
     }
 }
 
@@ -63,6 +74,12 @@ pub struct SteadyRun {
     pub steady: bool,
     /// Last relative revolution-to-revolution change per monitored direction.
     pub last_change: Vec<(String, f64)>,
+    /// Last predicted drift per monitored direction: how far the slow modes' periodic orbit
+    /// still lay from the state at the end of the last transient revolution, over the same
+    /// scale as the change ([`super::restart::SlowModes::remaining`]).
+    pub last_drift: Vec<(String, f64)>,
+    /// The slow modes and their periodic restarts.
+    pub restart: RestartSummary,
     /// Recorded displacements: column k is the state at sample k (n_dof × samples).
     pub record: DMatrix<f64>,
     /// Recorded control currents [A]: row 2a (2a + 1) is AMB a's horizontal (vertical) PD command
@@ -81,6 +98,22 @@ pub struct SteadyRun {
     pub stats: RunStats,
     /// Wall time [s].
     pub wall_s: f64,
+}
+
+/// The slow modes of a full-order run and the periodic restarts it made.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RestartSummary {
+    /// Undamped natural frequencies of the slow modes [Hz] ([`super::restart::SlowModes`]).
+    pub slow_modes_hz: Vec<f64>,
+    /// Periodic restarts made.
+    pub restarts: usize,
+    /// The restarts stopped because their jump grew in two restarts in a row (the fixed-point
+    /// iteration did not contract); the run then settled plainly. Not a failure.
+    pub stopped: bool,
+    /// Trial revolutions integrated to measure the slow modes' monodromy (not counted in
+    /// `revs_to_steady` nor in the step counters).
+    #[serde(default)]
+    pub monodromy_revs: usize,
 }
 
 impl RunStatus {
@@ -268,32 +301,46 @@ pub fn record_bytes(n_dof: usize, steps_per_rev: usize, record_revs: usize) -> u
     n_dof.saturating_mul(steps_per_rev).saturating_mul(record_revs).saturating_mul(8)
 }
 
+/// Check the record's size and the step count at `steps_per_rev` (`why`: how it was chosen, for
+/// the message; the flags are named when the step was raised).
+fn check_size(rotor: &Rotor, opt: &SteadyOptions, steps_per_rev: usize, why: Option<&str>) -> Result<()> {
+    let n = steps_per_rev;
+    let bytes = record_bytes(rotor.n_dof(), n, opt.record_revs);
+    let (size, steps) = match why {
+        None => ("steps_per_rev x record_revs", "steps_per_rev x max_revs"),
+        Some(_) => ("--steps-per-rev x --record-revs", "--steps-per-rev x --max-revs"),
+    };
+    let because = why.map(|w| format!("the step {w}: ")).unwrap_or_default();
+    if bytes > MAX_RECORD_BYTES {
+        return Err(crate::Error::invalid(
+            size,
+            format!("{n} x {}", opt.record_revs),
+            format!(
+                "{because}the record of {} DOFs would take {:.2} GB, more than {:.2} GB{}",
+                rotor.n_dof(),
+                bytes as f64 / 1e9,
+                MAX_RECORD_BYTES as f64 / 1e9,
+                if why.is_some() { ": lower --record-revs" } else { "" }
+            ),
+        ));
+    }
+    if n.saturating_mul(opt.max_revs) > MAX_STEPS {
+        return Err(crate::Error::invalid(
+            steps,
+            format!("{n} x {}", opt.max_revs),
+            format!("{because}must be at most {MAX_STEPS} steps{}", if why.is_some() { ": lower --max-revs" } else { "" }),
+        ));
+    }
+    Ok(())
+}
+
 /// Run to steady state and record.
 pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
     let t0 = std::time::Instant::now();
     if !(opt.record_revs >= 1 && opt.record_revs.is_power_of_two() && opt.record_revs <= 64) {
         return Err(crate::Error::invalid("record_revs", opt.record_revs, "must be a power of two in 1..=64"));
     }
-    let bytes = record_bytes(rotor.n_dof(), opt.step.steps_per_rev, opt.record_revs);
-    if bytes > MAX_RECORD_BYTES {
-        return Err(crate::Error::invalid(
-            "steps_per_rev x record_revs",
-            format!("{} x {}", opt.step.steps_per_rev, opt.record_revs),
-            format!(
-                "the record of {} DOFs would take {:.2} GB, more than {} GB",
-                rotor.n_dof(),
-                bytes as f64 / 1e9,
-                MAX_RECORD_BYTES as f64 / 1e9
-            ),
-        ));
-    }
-    if opt.step.steps_per_rev.saturating_mul(opt.max_revs) > MAX_STEPS {
-        return Err(crate::Error::invalid(
-            "steps_per_rev x max_revs",
-            format!("{} x {}", opt.step.steps_per_rev, opt.max_revs),
-            format!("must be at most {MAX_STEPS} steps"),
-        ));
-    }
+    check_size(rotor, opt, opt.step.steps_per_rev, None)?;
     let asm = Assembly::new(rotor);
     let st = equilibrium(rotor, &asm)?;
     // The step resolves the AMB loop (`step_rule`); the bounds are checked again at the step used,
@@ -306,82 +353,17 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
             rule.requested_steps_per_rev,
             rule.amb_mode_hz.unwrap_or(0.0)
         );
-        let bytes = record_bytes(rotor.n_dof(), n, opt.record_revs);
-        if bytes > MAX_RECORD_BYTES {
-            return Err(crate::Error::invalid(
-                "--steps-per-rev x --record-revs",
-                format!("{n} x {}", opt.record_revs),
-                format!(
-                    "the step {why}: the record would take {:.2} GB, more than {:.2} GB: lower --record-revs",
-                    bytes as f64 / 1e9,
-                    MAX_RECORD_BYTES as f64 / 1e9
-                ),
-            ));
-        }
-        if n.saturating_mul(opt.max_revs) > MAX_STEPS {
-            return Err(crate::Error::invalid(
-                "--steps-per-rev x --max-revs",
-                format!("{n} x {}", opt.max_revs),
-                format!("the step {why}: must be at most {MAX_STEPS} steps: lower --max-revs"),
-            ));
-        }
+        check_size(rotor, opt, n, Some(&why))?;
     }
     let mut step = opt.step.clone();
     step.steps_per_rev = n;
     let mut sim = FullOrder::new(rotor, &asm, &st, &step)?;
-    let mon = monitored(rotor);
-    let mut prev: Option<Vec<Vec<f64>>> = None;
-    let mut revs = 0;
-    let mut steady = false;
-    let mut last_change = Vec::new();
-    let mut alive = true;
-    while revs < opt.max_revs && alive {
-        let mut cur = vec![Vec::with_capacity(n); mon.len()];
-        for _ in 0..n {
-            if !sim.advance() {
-                alive = false;
-                break;
-            }
-            for (k, (_, d)) in mon.iter().enumerate() {
-                cur[k].push(sim.x[*d]);
-            }
-        }
-        revs += 1;
-        if !alive {
-            break;
-        }
-        if let Some(p) = &prev {
-            let ptps: Vec<f64> = cur
-                .iter()
-                .map(|c| {
-                    let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
-                    hi - lo
-                })
-                .collect();
-            // The scale of the rotor's motion; a direction that moves less than MOTION_FLOOR of it
-            // carries only rounding and is judged against it instead of its own peak-to-peak.
-            let big = ptps.iter().copied().fold(0.0, f64::max);
-            last_change = mon
-                .iter()
-                .enumerate()
-                .map(|(k, (name, _))| {
-                    let own = if ptps[k] < MOTION_FLOOR * big { big } else { ptps[k] };
-                    let ptp = own.max(1e-300);
-                    let diff = cur[k].iter().zip(&p[k]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-                    (name.clone(), diff / ptp)
-                })
-                .collect();
-            if revs >= opt.min_revs && last_change.iter().all(|(_, c)| *c <= opt.tolerance) {
-                steady = true;
-                break;
-            }
-        }
-        prev = Some(cur);
-    }
+    let mut slow = SlowModes::new(rotor, &asm, &st, sim.h, n)?;
+    let settled = settle(&mut sim, &monitored(rotor), &mut slow, opt)?;
     let ns = opt.record_revs * n;
     let mut record = DMatrix::zeros(rotor.n_dof(), ns);
     let mut currents = DMatrix::zeros(2 * rotor.spec.ambs.len(), ns);
-    if alive {
+    if settled.alive {
         // Sample k is the state at the start of step k: sample 0 sits at shaft angle 0.
         for k in 0..ns {
             record.set_column(k, &sim.x);
@@ -392,9 +374,16 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
         }
     }
     Ok(SteadyRun {
-        revs_to_steady: revs,
-        steady: steady && !sim.stats.diverged,
-        last_change,
+        revs_to_steady: settled.revs,
+        steady: settled.steady && !sim.stats.diverged,
+        last_change: settled.last_change,
+        last_drift: settled.last_drift,
+        restart: RestartSummary {
+            slow_modes_hz: slow.frequencies_hz(),
+            restarts: settled.restarts,
+            stopped: settled.stopped,
+            monodromy_revs: settled.monodromy_revs,
+        },
         record,
         currents,
         samples_per_rev: n,
@@ -404,4 +393,118 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
         stats: sim.stats.clone(),
         wall_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// How the transient went ([`settle`]).
+#[derive(Default)]
+struct Settled {
+    revs: usize,
+    steady: bool,
+    alive: bool,
+    last_change: Vec<(String, f64)>,
+    last_drift: Vec<(String, f64)>,
+    restarts: usize,
+    stopped: bool,
+    monodromy_revs: usize,
+}
+
+/// One revolution of `sim`, the monitored directions sampled after every step (`None`: the run
+/// stopped).
+fn revolution(sim: &mut FullOrder, mon: &[(String, usize)]) -> Option<Vec<Vec<f64>>> {
+    let n = sim.steps_per_rev;
+    let mut cur = vec![Vec::with_capacity(n); mon.len()];
+    for _ in 0..n {
+        if !sim.advance() {
+            return None;
+        }
+        for (k, (_, d)) in mon.iter().enumerate() {
+            cur[k].push(sim.x[*d]);
+        }
+    }
+    Some(cur)
+}
+
+/// The scale each monitored direction is judged on: its peak-to-peak over the revolution, or the
+/// largest one for a direction that moves less than [`MOTION_FLOOR`] of it (it carries only
+/// rounding).
+fn scales(cur: &[Vec<f64>]) -> Vec<f64> {
+    let ptps: Vec<f64> = cur
+        .iter()
+        .map(|c| {
+            let (lo, hi) = c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+            hi - lo
+        })
+        .collect();
+    let big = ptps.iter().copied().fold(0.0, f64::max);
+    ptps.iter().map(|&p| if p < MOTION_FLOOR * big { big } else { p }.max(1e-300)).collect()
+}
+
+/// Integrate until steady: every revolution both criteria are judged per monitored direction on
+/// its own scale ([`scales`]), the revolution-to-revolution change (max over the revolution of
+/// |x_r(t) − x_{r−1}(t)|) and the slow modes' drift still to come ([`SlowModes::remaining`]:
+/// a slow mode at a turning point of its decay, or creeping toward its orbit, changes little
+/// in a revolution while its mean is still far off); steady when both are within the
+/// tolerance from `min_revs` on. The slow modes' monodromy is measured over the first
+/// revolution, and again when a restart's jump grew; a revolution that is not steady and is
+/// one of the first `periodic_starts` ends on the slow modes' periodic orbit (the jump M2 Δs,
+/// a Newton step of shooting on the slow coordinates), until the jump has grown in two
+/// restarts in a row.
+fn settle(sim: &mut FullOrder, mon: &[(String, usize)], slow: &mut SlowModes, opt: &SteadyOptions) -> Result<Settled> {
+    let mut out = Settled { alive: true, ..Default::default() };
+    let mut prev: Option<Vec<Vec<f64>>> = None;
+    let (mut last_jump, mut growths) = (f64::INFINITY, 0);
+    let mut restarting = opt.periodic_starts > 0 && !slow.is_empty();
+    while out.revs < opt.max_revs {
+        let start = slow.state(&sim.x, &sim.v);
+        let snap = sim.snapshot();
+        let Some(cur) = revolution(sim, mon) else {
+            out.alive = false;
+            out.revs += 1;
+            break;
+        };
+        out.revs += 1;
+        let end = slow.state(&sim.x, &sim.v);
+        if out.revs == 1 && !slow.is_empty() {
+            out.monodromy_revs += slow.monodromy(sim, &snap, &end)?;
+        }
+        let scale = scales(&cur);
+        let mut delta = slow.remaining(&start, &end);
+        out.last_drift = mon.iter().zip(&scale).map(|((name, d), s)| (name.clone(), slow.bound_at(&delta, *d) / s)).collect();
+        if let Some(p) = &prev {
+            out.last_change = mon
+                .iter()
+                .enumerate()
+                .map(|(k, (name, _))| {
+                    let diff = cur[k].iter().zip(&p[k]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                    (name.clone(), diff / scale[k])
+                })
+                .collect();
+            let within = |v: &[(String, f64)]| v.iter().all(|(_, c)| *c <= opt.tolerance);
+            if out.revs >= opt.min_revs && within(&out.last_change) && within(&out.last_drift) {
+                out.steady = true;
+                break;
+            }
+        }
+        if restarting && out.restarts < opt.periodic_starts {
+            let mut jump = slow.jump(&delta, sim.omega);
+            growths = if jump > last_jump { growths + 1 } else { 0 };
+            if growths == 1 {
+                // The trajectory has moved from where the monodromy was measured: measure again.
+                out.monodromy_revs += slow.monodromy(sim, &snap, &end)?;
+                delta = slow.remaining(&start, &end);
+                jump = slow.jump(&delta, sim.omega);
+            }
+            if growths >= 2 {
+                restarting = false;
+                out.stopped = true;
+            } else {
+                let (dx, dv) = slow.motion(&delta);
+                sim.shift(&dx, &dv)?;
+                out.restarts += 1;
+                last_jump = jump;
+            }
+        }
+        prev = Some(cur);
+    }
+    Ok(out)
 }

@@ -260,11 +260,11 @@ impl Sweep {
         if !(1..=64).contains(&r.crack_iterations) {
             return Err(bad("run.crack_iterations", r.crack_iterations, "must be in 1..=64"));
         }
-        if r.periodic_starts > crate::reduced::prepare::MAX_PERIODIC_STARTS {
+        if r.periodic_starts > crate::sim::restart::MAX_PERIODIC_STARTS {
             return Err(bad(
                 "run.periodic_starts",
                 r.periodic_starts,
-                format!("must be in 0..={}", crate::reduced::prepare::MAX_PERIODIC_STARTS),
+                format!("must be in 0..={}", crate::sim::restart::MAX_PERIODIC_STARTS),
             ));
         }
         if let Some(m) = r.modes {
