@@ -5,7 +5,6 @@
 //! faster than the CPU backend computes. Run with `cargo bench --bench datasets`.
 
 use rayon::prelude::*;
-use rotorsweep::channels::channel_columns;
 use rotorsweep::dataset::format::Format;
 use rotorsweep::dataset::hash::file_hash;
 use rotorsweep::dataset::journal::Journal;
@@ -47,8 +46,8 @@ fn main() {
     let sampling = 100_000.0 / t.elapsed().as_secs_f64();
     println!("sampling: {sampling:.0} parameter sets/s (checksum {acc:.3})");
     // Writing: flat lines of real records, to a file.
-    let s = &sweep.rotor.spec;
-    let cols = channel_columns(s.ambs.len());
+    // The run's own line shape (the manifest written below lists the same columns).
+    let shape = LineShape::of(&sweep, Precision::F32);
     let dir = std::env::temp_dir().join(format!("rotorsweep-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let n = 100_000usize;
@@ -67,8 +66,6 @@ fn main() {
             .map(|id| {
                 let mut rec = records[id % records.len()].clone();
                 rec.id = id;
-                let shape =
-                    LineShape { slots: s.cracks.len(), columns: &cols, orbit_points: sweep.spec.run.orbit_points, f32: true, clean: false };
                 flat_line(&rec, sweep.splits.of(id), &shape)
             })
             .collect();

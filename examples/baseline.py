@@ -10,7 +10,9 @@ every rotor-fixed angle turns, so it is a property of the rotor, not of where th
 sits), plus the speed (an operating condition a machine knows). Targets: `class` (healthy /
 one_crack / two_cracks) and `deepest_a_over_d`. Trained on split == "train", scored on "test".
 With `clean_` columns in the file (sensors.clean_columns), the same model is also trained on the
-clean simulator values, to show what the sensor model takes away.
+clean simulator values, to show what the sensor model takes away. Clean values are only ever
+under `clean_` names: a dataset of a sweep without a `sensors` section has no measured AMB
+columns, so it is scored on the clean values alone (and says so).
 """
 
 import sys
@@ -60,7 +62,10 @@ def score(df, prefix, label):
 def main():
     df = load(sys.argv[1] if len(sys.argv) > 1 else "mc.parquet")
     df = df[df["status"] == "ok"].reset_index(drop=True)
-    score(df, "", "measured")
+    if any(c.startswith("amb") and c.endswith("_amp") for c in df.columns):
+        score(df, "", "measured")
+    else:
+        print("no measured AMB columns (the sweep has no sensors section): clean values only")
     if any(c.startswith("clean_amb") for c in df.columns):
         score(df, "clean_", "clean")
 

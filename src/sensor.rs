@@ -58,7 +58,9 @@ pub struct SensorsSpec {
     /// Seed of every draw (default: `sample.seed`, or 0 for a grid).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
-    /// Also write the clean simulator values, as `clean_`-prefixed columns.
+    /// Also write the clean simulator values of the measured channels, as `clean_`-prefixed
+    /// copies (a clean channel is written under its `clean_` name anyway, once:
+    /// `crate::dataset::columns::written_channels`).
     #[serde(default)]
     pub clean_columns: bool,
     /// Displacement probes at the AMB journals (`amb{a}_y`, `amb{a}_z`).
@@ -70,7 +72,8 @@ pub struct SensorsSpec {
     /// Coil-current sensors (`amb{a}_current_y`, `amb{a}_current_z`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub current: Option<SensorSpec>,
-    /// Torsion at `run.node` (`node_torsion`, rad; default: clean — no torsional sensor is modelled).
+    /// Torsion at `run.node` (`node_torsion`, rad; default: clean — no torsional sensor is
+    /// modelled —, so its columns are `clean_node_torsion_…`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torsion: Option<SensorSpec>,
 }

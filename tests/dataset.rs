@@ -231,7 +231,7 @@ fn a_sweep_of_ten_million_points_runs_one_shard_without_expanding() {
 }
 
 /// The columns a flat record has, from the manifest, checked against one parsed line.
-fn check_schema(line: &str, columns: &[serde_json::Value]) {
+pub(crate) fn check_schema(line: &str, columns: &[serde_json::Value]) {
     let r: serde_json::Value = serde_json::from_str(line).unwrap();
     let o = r.as_object().unwrap();
     let names: Vec<&str> = columns.iter().map(|c| c["name"].as_str().unwrap()).collect();
@@ -638,10 +638,21 @@ fn smoke_runs_end_to_end_as_json_lines() {
     }
     assert_eq!(man["status_counts"]["ok"], 8);
     assert_eq!(man["backend"], "cpu");
-    // smoke.json asks for 16-sample orbits of the lateral channels (node y, z; AMB sensors y, z).
+    // smoke.json asks for 16-sample orbits of the lateral channels (node y, z; AMB sensors y, z),
+    // and has no sensors section: every channel is clean, so named `clean_{ch}`.
     let orbit_columns: Vec<&str> =
         man["columns"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).filter(|n| n.ends_with("_orbit")).collect();
-    assert_eq!(orbit_columns, ["node_y_orbit", "node_z_orbit", "amb0_y_orbit", "amb0_z_orbit", "amb1_y_orbit", "amb1_z_orbit"]);
+    assert_eq!(
+        orbit_columns,
+        [
+            "clean_node_y_orbit",
+            "clean_node_z_orbit",
+            "clean_amb0_y_orbit",
+            "clean_amb0_z_orbit",
+            "clean_amb1_y_orbit",
+            "clean_amb1_z_orbit"
+        ]
+    );
     for l in text.lines() {
         let r: serde_json::Value = serde_json::from_str(l).unwrap();
         for c in &orbit_columns {

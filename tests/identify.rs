@@ -83,6 +83,7 @@ fn healthy_one_x_is_linear_in_the_complex_unbalance() {
         noise_added: false,
         left_out: Vec::new(),
         gains: Gains::PerRecord,
+        clean_only: Vec::new(),
     };
     let fw = Forward::new(&rotor, &prior, &m, &Engine::Cpu, Precision::F64).unwrap();
     let u = |d: usize, z: Complex64| {
@@ -581,13 +582,38 @@ fn identify_reads_a_dataset_record_and_the_measured_format_alike() {
     // One record of `run sweeps/smoke.json` (its first rotor), and the same harmonics written
     // in the measured format with the same noise: the same data, so the same healthy fit.
     let dir = scratch("formats");
-    let data = dir.join("smoke.jsonl");
     let sweep = crate::common::repo_dir().join("sweeps/smoke.json");
-    let out = bin().arg("run").arg(&sweep).arg("--out").arg(&data).arg("-q").output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let line = std::fs::read_to_string(&data).unwrap().lines().next().unwrap().to_string();
-    let rec = dir.join("one.jsonl");
-    std::fs::write(&rec, format!("{line}\n")).unwrap();
+    let first_line = |sweep: &std::path::Path, tag: &str| -> (std::path::PathBuf, String) {
+        let data = dir.join(format!("{tag}.jsonl"));
+        let out = bin().arg("run").arg(sweep).arg("--out").arg(&data).arg("-q").output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let line = std::fs::read_to_string(&data).unwrap().lines().next().unwrap().to_string();
+        let rec = dir.join(format!("{tag}-one.jsonl"));
+        std::fs::write(&rec, format!("{line}\n")).unwrap();
+        (rec, line)
+    };
+    let refused = |rec: &std::path::Path, args: &[&str], want: &[&str]| {
+        let out = bin().arg("identify").arg("--measured").arg(rec).args(["--noise", "fraction:0.01"]).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(want.iter().all(|w| err.contains(w)), "{want:?}: {err}");
+    };
+    // smoke.json has no sensors section: its records hold clean simulator values only
+    // (`clean_` columns), no measurement; refused, naming the line and the column.
+    let (bare, _) = first_line(&sweep, "bare");
+    refused(&bare, &[], &["line 1: amb0_y_amp", "clean simulator values", "`sensors` section"]);
+    // The same sweep with sensors that add next to nothing (1e-12 m, 1e-9 A rms: the data the
+    // fit sees are the clean values to f32, far below the 1 % noise assumed), their clean
+    // copies beside: the AMB channels are measurements.
+    let mut s: Value = serde_json::from_str(&std::fs::read_to_string(&sweep).unwrap()).unwrap();
+    let tiny = |noise: f64| json!({"noise_rms": noise, "resolution": 0.0, "gain_std": 0.0, "offset_std": 0.0});
+    s["sensors"] = json!({"clean_columns": true, "amb_probe": tiny(1e-12), "current": tiny(1e-9)});
+    let sensed = dir.join("sensed.json");
+    std::fs::write(&sensed, s.to_string()).unwrap();
+    let (rec, line) = first_line(&sensed, "sensed");
+    // Its torsion (sensors.torsion all 0 by default) is there only as clean values: named, it
+    // is refused, naming it.
+    refused(&rec, &["--channels", "amb0_y,node_torsion"], &["--channels", "node_torsion", "clean simulator values"]);
     let v: Value = serde_json::from_str(&line).unwrap();
     let mut channels = serde_json::Map::new();
     for col in ["amb0_y", "amb0_z", "amb1_y", "amb1_z", "amb0_current_y", "amb0_current_z", "amb1_current_y", "amb1_current_z"] {

@@ -2,10 +2,10 @@
 //! shifts each kX phase by kθ, amplitudes unchanged), the sensor model against sampling a noisy,
 //! quantized signal and taking its DFT (`../shared/reference/measurement-and-identification.md`
 //! §2–3), seeded determinism of the noise, healthy records at the documented noise floor, sampled
-//! crack angles and snapped speeds, splits stable under sharding, and the manifest's label
-//! summary equal to what the records hold.
+//! crack angles and snapped speeds, splits stable under sharding, the manifest's label
+//! summary equal to what the records hold, and clean simulator values only under `clean_` names.
 
-use crate::common::{bin, scratch, write};
+use crate::common::{bin, manifest, scratch, write};
 use rotorsweep::reduced::run::ChannelHarmonics;
 use rotorsweep::sensor::{effective_rms, measure, noise_floor, normal, SensorSpec};
 use rotorsweep::spectrum::{harmonics, Harmonic};
@@ -64,6 +64,7 @@ fn symmetry_case(dir: &Path, name: &str, theta: f64, backend: &str) -> Vec<serde
 fn symmetry_error(a: &serde_json::Value, b: &serde_json::Value, theta: f64) -> (f64, f64) {
     let columns: Vec<String> = a.as_object().unwrap().keys().filter(|k| k.ends_with("_amp")).cloned().collect();
     assert!(columns.len() >= 12, "{columns:?}");
+    assert!(columns.iter().any(|c| c == "clean_node_torsion_amp"), "the torsion's 0X weight needs its column: {columns:?}");
     let (mut amp, mut phase) = (0.0f64, 0.0f64);
     for c in columns {
         let (aa, ba) = (floats(&a[&c]), floats(&b[&c]));
@@ -74,7 +75,8 @@ fn symmetry_error(a: &serde_json::Value, b: &serde_json::Value, theta: f64) -> (
             // The torsion's 0X (a mean twist of 1.7e-10 rad under a 1.7e-8 rad 1X on the
             // default rig) is the one value that keeps 5e-9 of its channel between the two runs
             // (8e-17 rad): counted at a tenth of its weight, so 1e-9 still bounds it at 1e-8.
-            let w = if c == "node_torsion_amp" && k == 0 { 0.1 } else { 1.0 };
+            // (The sweep has no sensors section: every channel is clean, named `clean_{ch}`.)
+            let w = if c == "clean_node_torsion_amp" && k == 0 { 0.1 } else { 1.0 };
             amp = amp.max(w * (aa[k] - ba[k]).abs() / scale);
             if k > 0 && aa[k] > 1e-2 * scale {
                 // x(t) = A cos(kΩt + φ): turning the rotor-fixed features by θ is x(t + θ/Ω).
@@ -356,4 +358,109 @@ fn healthy_records_show_the_documented_noise_floor() {
             assert!((mean / floor - 1.0).abs() < 0.25, "{ch} {k}X: mean {mean} vs the floor {floor}");
         }
     }
+}
+
+/// The channel columns of a manifest (`{ch}_amp`, `_phase`, `_ptp`, `_orbit`), in order, each
+/// checked against the project's rule (issue 40): a column whose description says its values are
+/// clean simulator values is named `clean_…`, every `clean_` column says so, and every other
+/// channel column is measured by a sensor of the sweep's `sensors` section (its description
+/// names it). No other column is clean or named `clean_`.
+fn honest_channel_columns(man: &serde_json::Value) -> Vec<String> {
+    let mut names = Vec::new();
+    for c in man["columns"].as_array().unwrap() {
+        let (name, d) = (c["name"].as_str().unwrap(), c["description"].as_str().unwrap());
+        let clean = d.contains("clean simulator value");
+        if ["_amp", "_phase", "_ptp", "_orbit"].iter().any(|s| name.ends_with(s)) {
+            assert_eq!(name.starts_with("clean_"), clean, "{name}: {d}");
+            assert!(clean || d.contains("; measured (sensors."), "{name} is neither measured nor clean: {d}");
+            names.push(name.to_string());
+        } else {
+            assert!(!clean && !name.starts_with("clean_"), "{name}: {d}");
+        }
+    }
+    names
+}
+
+/// The channel columns of channel prefixes `prefixes`, in order (orbits of the lateral channels:
+/// `node_y`, `node_z`, `amb{a}_y`, `amb{a}_z`, with or without `clean_`).
+fn feature_columns(prefixes: &[String]) -> Vec<String> {
+    let mut v = Vec::new();
+    for p in prefixes {
+        v.extend(["amp", "phase", "ptp"].map(|s| format!("{p}_{s}")));
+        let ch = p.trim_start_matches("clean_");
+        if !ch.contains("current") && (ch.ends_with("_y") || ch.ends_with("_z")) {
+            v.push(format!("{p}_orbit"));
+        }
+    }
+    v
+}
+
+#[test]
+fn clean_simulator_values_are_written_only_under_clean_names() {
+    // Issue 40: the default torsion sensor is clean (no torsional-vibration sensor is modelled),
+    // and its clean simulator value was written as `node_torsion_*` among the measured columns,
+    // where alone it tells healthy from cracked rotors. A clean channel is now written only as
+    // `clean_{ch}_*`, in its place; a measured one keeps its plain name, and with
+    // `clean_columns` its clean copy follows the measured block (a clean channel not twice).
+    let dir = scratch("honest");
+    let base = serde_json::json!({
+        "name": "honest", "model": "default",
+        "run": {"steps_per_rev": 256, "tolerance": 1e-3, "min_revs": 2, "max_revs": 3, "record_revs": 1, "orbit_points": 8},
+        "grid": {"psi_deg": [0.0, 180.0]}
+    });
+    let case = |tag: &str, sensors: Option<serde_json::Value>, format: &str| -> (Vec<String>, Vec<serde_json::Value>) {
+        let mut s = base.clone();
+        if let Some(x) = sensors {
+            s["sensors"] = x;
+        }
+        let f = write(&dir, &format!("{tag}.json"), &s);
+        let out = dir.join(format!("{tag}.{format}"));
+        run(&[f.as_os_str(), "--backend".as_ref(), "cpu".as_ref(), "--out".as_ref(), out.as_os_str()]);
+        let man = manifest(&dir.join(format!("{tag}.{format}.manifest.json")));
+        let names = honest_channel_columns(&man);
+        let all: Vec<&str> = man["columns"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+        if format == "parquet" {
+            // The Parquet writer names its fields as the manifest does.
+            let (_, _, schema) = crate::parquet::read(&out);
+            assert_eq!(schema.fields().iter().map(|f| f.name().as_str()).collect::<Vec<_>>(), all);
+            return (names, Vec::new());
+        }
+        let text = std::fs::read_to_string(&out).unwrap();
+        for l in text.lines() {
+            crate::dataset::check_schema(l, man["columns"].as_array().unwrap());
+            // The line's keys in the manifest's order.
+            let mut at = 0;
+            for n in &all {
+                let key = format!("\"{n}\":");
+                at += l[at..].find(&key).unwrap_or_else(|| panic!("{tag}: {n} missing or out of order")) + key.len();
+            }
+        }
+        (names, records(&out))
+    };
+    let channels = rotorsweep::channels::channel_columns(2);
+    let measured: Vec<String> = channels.iter().filter(|c| *c != "node_torsion").cloned().collect();
+    let clean = |c: &String| format!("clean_{c}");
+    let default_prefixes: Vec<String> = channels.iter().map(|c| if c == "node_torsion" { clean(c) } else { c.clone() }).collect();
+    // The default sensors: every channel measured but the torsion, clean in its place.
+    let (names, sensed) = case("default", Some(serde_json::json!({})), "jsonl");
+    assert_eq!(names, feature_columns(&default_prefixes));
+    // No sensors section: every channel clean, in the same order.
+    let (names, bare) = case("bare", None, "jsonl");
+    assert_eq!(names, feature_columns(&channels.iter().map(clean).collect::<Vec<_>>()));
+    // With clean copies: the default block, then the copies of the measured channels only.
+    let (names, copies) = case("copies", Some(serde_json::json!({"clean_columns": true})), "jsonl");
+    let with_copies: Vec<String> = default_prefixes.iter().cloned().chain(measured.iter().map(clean)).collect();
+    assert_eq!(names, feature_columns(&with_copies));
+    assert_eq!(names.iter().filter(|n| *n == "clean_node_torsion_amp").count(), 1, "a clean channel twice");
+    // The values behind the names: the clean torsion is the same in all three runs, and a clean
+    // copy is the clean value of the run without sensors (the measured value is not).
+    for ((s, b), c) in sensed.iter().zip(&bare).zip(&copies) {
+        for k in ["clean_node_torsion_amp", "clean_node_torsion_phase"] {
+            assert_eq!((&s[k], &c[k]), (&b[k], &b[k]), "{k}");
+        }
+        assert_eq!(c["clean_amb0_y_amp"], b["clean_amb0_y_amp"]);
+        assert_ne!(c["amb0_y_amp"], b["clean_amb0_y_amp"]);
+    }
+    // Parquet, from the same schema.
+    case("default-pq", Some(serde_json::json!({})), "parquet");
 }

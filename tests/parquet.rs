@@ -165,7 +165,9 @@ fn parquet_holds_the_json_lines_records_value_for_value_with_the_manifest_types(
     }
     assert!(mp["status_counts"]["diverged"].as_u64().unwrap() > 0, "some records diverged: {}", mp["status_counts"]);
     let columns = mp["columns"].as_array().unwrap().clone();
-    assert!(columns.iter().any(|c| c["name"] == "node_y_orbit"), "orbits asked for");
+    // No sensors section: every channel is clean, so written under its `clean_` name only.
+    assert!(columns.iter().any(|c| c["name"] == "clean_node_y_orbit"), "orbits asked for");
+    assert!(!columns.iter().any(|c| c["name"] == "node_y_orbit"), "clean values under a plain name");
     assert_same_records(&d.join("a.jsonl"), &d.join("b.parquet"), &columns);
     // One row group per chunk.
     assert_eq!(read(&d.join("b.parquet")).1, vec![3, 3, 2]);

@@ -97,7 +97,7 @@ fn run_smoke(backend: &str, precision: &str, dir: &Path) -> serde_json::Value {
 
 fn check_smoke(v: &serde_json::Value, backend: &str, precision: &str) {
     let h = &v["header"];
-    assert_eq!(h["schema_version"], 3);
+    assert_eq!(h["schema_version"], 4);
     assert_eq!(h["backend"], backend);
     assert_eq!(h["precision"], precision);
     assert_eq!(h["points"], 8);
@@ -379,8 +379,9 @@ fn run_periodic_starts_zero_turns_the_restarts_off() {
         assert_eq!((x["status"].as_str(), y["status"].as_str()), (Some("ok"), Some("ok")));
         let (rx, ry) = (x["revs_to_steady"].as_u64().unwrap(), y["revs_to_steady"].as_u64().unwrap());
         assert!(rx >= 20 && ry <= 8, "revolutions: plain {rx}, restarted {ry}");
+        // smoke.json has no sensors section: every channel is clean, named `clean_{ch}`.
         for ch in ["node_y", "node_z", "node_axial", "node_torsion"] {
-            let key = format!("{ch}_amp");
+            let key = format!("{}_amp", rotorsweep::dataset::columns::channel_name(ch, true));
             let (p, q) = (x[&key][1].as_f64().unwrap(), y[&key][1].as_f64().unwrap());
             assert!((p - q).abs() <= 1e-3 * p.abs(), "{ch} 1X: plain {p:e}, restarted {q:e}");
         }

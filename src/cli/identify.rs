@@ -49,8 +49,9 @@ pub struct IdentifyArgs {
     #[arg(long, default_value_t = 12)]
     pub max_iter: i64,
     /// Channels fitted: `amb` (AMB probes and coil currents: what a machine has), `all` (with the
-    /// node channels; those without noise levels left out and named, as `node_torsion` under
-    /// `--noise sensors`), or a comma-separated list of columns (amb0_y, amb1_current_z, node_y, …).
+    /// node channels; those without noise levels, or held by dataset records only as clean
+    /// values, left out and named, as `node_torsion`), or a comma-separated list of columns
+    /// (amb0_y, amb1_current_z, node_y, …).
     #[arg(long, default_value = "amb")]
     pub channels: String,
     /// Noise of inputs that carry none: `sensors` (the datasets' default sensor model) or

@@ -1,5 +1,7 @@
 //! The column schema of a flat record, as the manifest lists it: every column's name, type, SI
-//! unit and description (where each channel is measured and by which sensor), in line order.
+//! unit and description (where each channel is measured and by which sensor), in line order;
+//! and the one rule that names a channel's columns ([`written_channels`]): a measured channel
+//! under its plain name, a clean one (simulator values) only under a `clean_` name.
 
 use crate::channels::{channel_columns, channel_location, channel_unit, has_orbit, ChannelKind};
 use crate::model::RotorSpec;
@@ -24,22 +26,90 @@ pub struct Column {
     pub description: String,
 }
 
-/// What the values of channel `col` are: measured by its sensor (settings named) or clean.
-fn channel_source(col: &str, sensors: Option<&Sensors>, unit: &str) -> String {
-    let kind = ChannelKind::of(col);
-    match sensors.map(|s| (s.of(kind), kind.field())) {
-        Some((k, kind)) if *k != CLEAN => format!(
-            "measured (sensors.{kind}: noise {} {unit} rms, step {} {unit}, gain sd {}, offset sd {} {unit})",
-            k.noise_rms, k.resolution, k.gain_std, k.offset_std
-        ),
-        Some((_, kind)) => format!("clean simulator value (sensors.{kind} is all 0)"),
+/// The prefix of every column that holds clean simulator values: the project's rule is "clean
+/// simulator values only under a `clean_` name", so a model trained on the plain names sees
+/// measurements only.
+pub const CLEAN_PREFIX: &str = "clean_";
+
+/// The column-name prefix of channel `col` ([`channel_columns`]): `clean_{col}` when its values
+/// are clean simulator values, else `col` (what its sensor measured). The one naming rule of the
+/// writers (manifest, JSON Lines, Parquet) and the readers (`identify`).
+pub fn channel_name(col: &str, clean: bool) -> String {
+    if clean {
+        format!("{CLEAN_PREFIX}{col}")
+    } else {
+        col.to_string()
+    }
+}
+
+/// True when channel `col`'s values in the records of a sweep with `sensors` are the clean
+/// simulator values: the sweep has no `sensors` section, or the channel's sensor is [`CLEAN`]
+/// (all four fields 0, as the default `sensors.torsion`; `crate::sensor::measure` then passes
+/// the value through untouched).
+pub fn is_clean(col: &str, sensors: Option<&Sensors>) -> bool {
+    sensors.is_none_or(|s| *s.of(ChannelKind::of(col)) == CLEAN)
+}
+
+/// One channel as a flat record writes it: its columns `{name}_amp`, `{name}_phase`,
+/// `{name}_ptp` (and `{name}_orbit`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrittenChannel {
+    /// The channel ([`channel_columns`]: `node_y`, `amb0_current_z`, …).
+    pub channel: String,
+    /// Its index in [`channel_columns`] (and in a record's feature lists).
+    pub index: usize,
+    /// Its columns' name prefix ([`channel_name`]).
+    pub name: String,
+    /// Its values are the clean simulator values.
+    pub clean: bool,
+    /// Its values are the clean copy of a measured channel (`sensors.clean_columns`: read from
+    /// `Record::clean`), not the record's channel values (`Record::channels`).
+    pub copy: bool,
+}
+
+/// The channels of the flat records of a model with `n_ambs` AMBs and the validated `sensors`,
+/// in column order: every channel in [`channel_columns`] order, a measured one under its plain
+/// name and a clean one (no sensors section, or its sensor [`CLEAN`]) in its place under its
+/// `clean_` name; then, with `sensors.clean_columns`, the clean copy `clean_{ch}` of each
+/// measured channel, in the same order (a clean channel is not written twice).
+pub fn written_channels(n_ambs: usize, sensors: Option<&Sensors>) -> Vec<WrittenChannel> {
+    let columns = channel_columns(n_ambs);
+    let written = |index: usize, col: &String, clean: bool, copy: bool| WrittenChannel {
+        channel: col.clone(),
+        index,
+        name: channel_name(col, clean),
+        clean,
+        copy,
+    };
+    let mut v: Vec<WrittenChannel> = columns.iter().enumerate().map(|(i, c)| written(i, c, is_clean(c, sensors), false)).collect();
+    if sensors.is_some_and(|s| s.clean_columns) {
+        v.extend(columns.iter().enumerate().filter(|(_, c)| !is_clean(c, sensors)).map(|(i, c)| written(i, c, true, true)));
+    }
+    v
+}
+
+/// What the values of the written channel `w` are (`unit`: its unit): measured by its sensor of
+/// `sensors` (settings named) or clean (and why).
+fn channel_source(w: &WrittenChannel, sensors: Option<&Sensors>, unit: &str) -> String {
+    let kind = ChannelKind::of(&w.channel);
+    let field = kind.field();
+    match sensors {
+        _ if w.copy => format!("clean simulator value (sensors.clean_columns: the clean copy of the measured {})", w.channel),
         None => "clean simulator value (no sensors section)".into(),
+        Some(_) if w.clean => format!("clean simulator value (sensors.{field} is all 0: no sensor measures it)"),
+        Some(s) => {
+            let k = s.of(kind);
+            format!(
+                "measured (sensors.{field}: noise {} {unit} rms, step {} {unit}, gain sd {}, offset sd {} {unit})",
+                k.noise_rms, k.resolution, k.gain_std, k.offset_std
+            )
+        }
     }
 }
 
 /// The columns of the flat records of a sweep `spec` on `model` with its validated `sensors`
 /// (`Sweep::sensors`), node channels at `node`, with features of `precision` (manifest order =
-/// line order).
+/// line order; the channels as [`written_channels`] names and orders them).
 pub fn flat_columns(spec: &SweepSpec, sensors: Option<&Sensors>, model: &RotorSpec, node: usize, precision: Precision) -> Vec<Column> {
     let (nc, nd, na, orbit_points) = (model.cracks.len(), model.discs.len(), model.ambs.len(), spec.run.orbit_points);
     let c = |name: &str, kind: String, unit: &str, d: &str| Column { name: name.into(), kind, unit: unit.into(), description: d.into() };
@@ -54,40 +124,35 @@ pub fn flat_columns(spec: &SweepSpec, sensors: Option<&Sensors>, model: &RotorSp
         c("touchdown", format!("list<bool>[{na}]"), "-", "journal reached the backup clearance, per AMB"),
     ];
     v.extend(param_columns(nc, nd));
-    let clean = sensors.is_some_and(|s| s.clean_columns);
-    for (prefix, src) in [("", sensors), ("clean_", None)] {
-        if prefix == "clean_" && !clean {
-            continue;
-        }
-        for col in channel_columns(na) {
-            let u = channel_unit(&col);
-            let whr = format!("{}; {}", channel_location(&col, model, node), channel_source(&col, src, u));
+    for w in written_channels(na, sensors) {
+        let (col, name) = (&w.channel, &w.name);
+        let u = channel_unit(col);
+        let whr = format!("{}; {}", channel_location(col, model, node), channel_source(&w, sensors, u));
+        v.push(c(
+            &format!("{name}_amp"),
+            lf(ORDERS),
+            u,
+            &format!("amplitudes A_0..A_8 of A_k cos(k w t + phi_k), t = 0 at the keyphasor; A_0 is the mean (static offset); null when diverged; {whr}"),
+        ));
+        v.push(c(
+            &format!("{name}_phase"),
+            lf(ORDERS),
+            "rad",
+            &format!("phases phi_0..phi_8 from the keyphasor; null when diverged; {whr}"),
+        ));
+        v.push(c(
+            &format!("{name}_ptp"),
+            real.into(),
+            u,
+            &format!("peak-to-peak over the last recorded revolution (orbit size); null when diverged; {whr}"),
+        ));
+        if orbit_points > 0 && has_orbit(col) {
             v.push(c(
-                &format!("{prefix}{col}_amp"),
-                lf(ORDERS),
+                &format!("{name}_orbit"),
+                lf(orbit_points),
                 u,
-                &format!("amplitudes A_0..A_8 of A_k cos(k w t + phi_k), t = 0 at the keyphasor; A_0 is the mean (static offset); null when diverged; {whr}"),
+                &format!("decimated orbit: the value (static offset included) at shaft angles 2 pi j / n from the keyphasor, j = 0..n-1, over the last recorded revolution; null when diverged; {whr}"),
             ));
-            v.push(c(
-                &format!("{prefix}{col}_phase"),
-                lf(ORDERS),
-                "rad",
-                &format!("phases phi_0..phi_8 from the keyphasor; null when diverged; {whr}"),
-            ));
-            v.push(c(
-                &format!("{prefix}{col}_ptp"),
-                real.into(),
-                u,
-                &format!("peak-to-peak over the last recorded revolution (orbit size); null when diverged; {whr}"),
-            ));
-            if orbit_points > 0 && has_orbit(&col) {
-                v.push(c(
-                    &format!("{prefix}{col}_orbit"),
-                    lf(orbit_points),
-                    u,
-                    &format!("decimated orbit: the value (static offset included) at shaft angles 2 pi j / n from the keyphasor, j = 0..n-1, over the last recorded revolution; null when diverged; {whr}"),
-                ));
-            }
         }
     }
     v

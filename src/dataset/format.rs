@@ -16,5 +16,6 @@ pub enum Format {
     Parquet,
 }
 
-/// Version of the dataset layout (bumped on any incompatible change).
-pub const SCHEMA_VERSION: u32 = 3;
+/// Version of the dataset layout (bumped on any incompatible change; 4: clean simulator values
+/// only under `clean_` names, so a channel without a sensor is `clean_{ch}_…`, issue 40).
+pub const SCHEMA_VERSION: u32 = 4;

@@ -13,7 +13,6 @@ use super::journal::{Journal, Partial};
 use super::manifest::{manifest, remove_manifest, Manifest};
 use super::records::{flat_line, nested_line, LineShape};
 use crate::atomic::{rename_into, write_atomic, write_atomic_with};
-use crate::channels::channel_columns;
 use crate::dataset::hash::file_hash;
 use crate::dataset::header::header;
 use crate::dataset::names::{manifest_path, partial_paths};
@@ -211,15 +210,7 @@ impl Job<'_> {
     /// The records of `ids` as lines of the run's format, with their statuses.
     fn lines(&mut self, ids: &[usize]) -> Result<(Vec<String>, Vec<&'static str>, crate::sweep::run::RunInfo)> {
         let (records, info) = self.runner.run(ids)?;
-        let s = &self.sweep.rotor.spec;
-        let columns = channel_columns(s.ambs.len());
-        let shape = LineShape {
-            slots: s.cracks.len(),
-            columns: &columns,
-            orbit_points: self.sweep.spec.run.orbit_points,
-            f32: self.precision == Precision::F32,
-            clean: self.sweep.sensors.as_ref().is_some_and(|x| x.clean_columns),
-        };
+        let shape = LineShape::of(self.sweep, self.precision);
         let lines = records
             .par_iter()
             .map(|r| match self.o.format {

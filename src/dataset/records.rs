@@ -3,6 +3,7 @@
 //! floats always floats, never NaN), and the points' status counts. `sweeps/README.md`
 //! documents every field; [`super::columns`] lists the flat columns.
 
+use super::columns::{written_channels, WrittenChannel};
 use crate::channels::{channel_columns, has_orbit};
 use crate::reduced::Precision;
 use crate::sim::steady::RunStatus;
@@ -118,19 +119,32 @@ pub fn params_line(id: usize, p: &Params, n_crack_slots: usize, split: &str) -> 
     o
 }
 
-/// What a flat line holds beyond the record: the crack slots, the channel columns, the orbit
-/// samples, the split, the precision of the features, and whether clean columns follow.
-pub struct LineShape<'a> {
+/// What a flat line holds beyond the record: the crack slots, the channels as they are written
+/// ([`written_channels`]: names, and which feature list each reads), the orbit samples and the
+/// precision of the features.
+pub struct LineShape {
     /// Crack slots (the model's cracks).
     pub slots: usize,
-    /// Channel column prefixes ([`channel_columns`]).
-    pub columns: &'a [String],
+    /// The written channels, in column order ([`written_channels`]).
+    pub channels: Vec<WrittenChannel>,
     /// Orbit samples per revolution (0: none).
     pub orbit_points: usize,
     /// Features in f32 (written in shortest round-trip f32 form).
     pub f32: bool,
-    /// `clean_` columns follow the measured ones.
-    pub clean: bool,
+}
+
+impl LineShape {
+    /// The shape of the flat lines of `sweep` with features of `precision`: the same channels,
+    /// names and order as its manifest's columns (`super::columns::sweep_columns`).
+    pub fn of(sweep: &Sweep, precision: Precision) -> Self {
+        let s = &sweep.rotor.spec;
+        LineShape {
+            slots: s.cracks.len(),
+            channels: written_channels(s.ambs.len(), sweep.sensors.as_ref()),
+            orbit_points: sweep.spec.run.orbit_points,
+            f32: precision == Precision::F32,
+        }
+    }
 }
 
 fn push_real(out: &mut String, x: f64, f32: bool) {
@@ -142,26 +156,30 @@ fn push_real(out: &mut String, x: f64, f32: bool) {
     }
 }
 
-fn push_features(o: &mut String, prefix: &str, feats: &[ChannelFeatures], shape: &LineShape) {
-    for (i, c) in shape.columns.iter().enumerate() {
-        let f = feats.get(i);
+/// The channel columns of record `r`: each written channel's features from the record's
+/// channel values, or for a clean copy from its clean values (null when the list lacks it: a
+/// diverged record).
+fn push_features(o: &mut String, r: &Record, shape: &LineShape) {
+    for w in &shape.channels {
+        let f = if w.copy { r.clean.get(w.index) } else { r.channels.get(w.index) };
+        let name = &w.name;
         for (suffix, which) in [("amp", 0), ("phase", 1)] {
             o.push(',');
-            push_key(o, &format!("{prefix}{c}_{suffix}"));
+            push_key(o, &format!("{name}_{suffix}"));
             match f {
                 Some(f) => push_arr(o, if which == 0 { &f.amp } else { &f.phase }, |o, x| push_real(o, *x, shape.f32)),
                 None => o.push_str("null"),
             }
         }
         o.push(',');
-        push_key(o, &format!("{prefix}{c}_ptp"));
+        push_key(o, &format!("{name}_ptp"));
         match f {
             Some(f) => push_real(o, f.ptp, shape.f32),
             None => o.push_str("null"),
         }
-        if shape.orbit_points > 0 && has_orbit(c) {
+        if shape.orbit_points > 0 && has_orbit(&w.channel) {
             o.push(',');
-            push_key(o, &format!("{prefix}{c}_orbit"));
+            push_key(o, &format!("{name}_orbit"));
             match f {
                 Some(f) if f.orbit.len() == shape.orbit_points => push_arr(o, &f.orbit, |o, x| push_real(o, *x, shape.f32)),
                 _ => o.push_str("null"),
@@ -196,10 +214,7 @@ pub fn flat_line(r: &Record, split: &str, shape: &LineShape) -> String {
     push_arr(&mut o, &r.touchdown, |o, b| o.push_str(if *b { "true" } else { "false" }));
     o.push(',');
     push_params(&mut o, p, shape.slots);
-    push_features(&mut o, "", &r.channels, shape);
-    if shape.clean {
-        push_features(&mut o, "clean_", &r.clean, shape);
-    }
+    push_features(&mut o, r, shape);
     o.push('}');
     o
 }
@@ -214,7 +229,7 @@ pub fn probe_lines(sweep: &Sweep, id: usize, precision: Precision) -> Vec<String
     let columns = channel_columns(s.ambs.len());
     let points = sweep.spec.run.orbit_points;
     let clean = sweep.sensors.as_ref().is_some_and(|x| x.clean_columns);
-    let shape = LineShape { slots: s.cracks.len(), columns: &columns, orbit_points: points, f32: precision == Precision::F32, clean };
+    let shape = LineShape::of(sweep, precision);
     let zero = |c: &String| ChannelFeatures {
         amp: [0.0; ORDERS],
         phase: [0.0; ORDERS],

@@ -429,6 +429,7 @@ mod tests {
             noise_added: false,
             left_out: Vec::new(),
             gains: Gains::PerRecord,
+            clean_only: Vec::new(),
         };
         let pred: Prediction = vec![vec![p]; 2];
         let (w, s) = (1.0 / 0.02f64.powi(2), 8.0 * 2.0 / 1e-4);

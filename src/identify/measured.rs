@@ -10,12 +10,16 @@
 //! - dataset records of `rotorsweep run` (JSON Lines, or one record), each a speed: their
 //!   values are already what the sweep's sensors report; the noise again from `--noise` (N of
 //!   `--noise sensors` is `--record-samples`, the sweep's steps per revolution × recorded
-//!   revolutions, 2048 by default).
+//!   revolutions, 2048 by default). Only the measured channels (plain names) are read: a
+//!   channel a record holds only as clean simulator values (`clean_{column}_…`,
+//!   `crate::dataset::columns::channel_name`) is no measurement — refused for an AMB channel,
+//!   left out (and named) for a node channel.
 //!
 //! 0X is read but not fitted: it carries the sensors' offsets (5 µm for a probe, 5 mA for a
 //! current sensor by default), which no rotor parameter explains.
 
 use crate::channels::channel_columns;
+use crate::dataset::columns::channel_name;
 use crate::error::{Error, Result};
 use crate::reduced::kernel::MAX_AMBS;
 use crate::report::CaseReport;
@@ -85,6 +89,10 @@ pub struct Measured {
     pub left_out: Vec<String>,
     /// Whether a channel's gain error is one per record or shared by the records.
     pub gains: Gains,
+    /// Node channels a dataset record holds only as clean simulator values (`clean_` columns, as
+    /// `node_torsion` under the default sensors), not read, once each, in order: left out by
+    /// `--channels all`, refused when named.
+    pub clean_only: Vec<String>,
 }
 
 /// True when every fitted harmonic (1X…8X) of noise `sigma` is weighted: σ finite and > 0 (σ = 0
@@ -154,7 +162,7 @@ struct FileMeasured {
 /// The format tag of the measured format.
 pub const FORMAT: &str = "rotorsweep-measured/1";
 
-fn harmonics_of(amp: &[f64], phase: &[f64]) -> Vec<Complex64> {
+pub(super) fn harmonics_of(amp: &[f64], phase: &[f64]) -> Vec<Complex64> {
     amp.iter().zip(phase).map(|(&a, &p)| Complex64::from_polar(a, p)).collect()
 }
 
@@ -164,7 +172,7 @@ fn default_sensor(column: &str) -> crate::sensor::SensorSpec {
 }
 
 /// The noise σ_k of a channel without one, from `noise` (`samples`: N of the record).
-fn sigma_of(column: &str, h: &[Complex64], noise: Noise, samples: usize) -> Vec<f64> {
+pub(super) fn sigma_of(column: &str, h: &[Complex64], noise: Noise, samples: usize) -> Vec<f64> {
     match noise {
         Noise::Sensors => vec![effective_rms(&default_sensor(column)) * (2.0 / samples as f64).sqrt(); ORDERS],
         Noise::Fraction(f) => vec![f * h[1].norm(); ORDERS],
@@ -173,7 +181,7 @@ fn sigma_of(column: &str, h: &[Complex64], noise: Noise, samples: usize) -> Vec<
 
 /// The gain error of a channel without one, from `noise`: the default sensor's `gain_std` for
 /// `sensors` (2 % for a probe, 0.5 % for a current sensor), none for a fraction (clean values).
-fn gain_std_of(column: &str, noise: Noise) -> f64 {
+pub(super) fn gain_std_of(column: &str, noise: Noise) -> f64 {
     match noise {
         Noise::Sensors => default_sensor(column).gain_std,
         Noise::Fraction(_) => 0.0,
@@ -192,7 +200,7 @@ pub fn check_gain_std(field: &str, g: f64) -> Result<()> {
     }
 }
 
-fn bad(field: impl Into<String>, value: impl ToString, why: &str) -> Error {
+pub(super) fn bad(field: impl Into<String>, value: impl ToString, why: &str) -> Error {
     Error::invalid(field, value, why.to_string())
 }
 
@@ -211,7 +219,7 @@ fn max_amplitude(column: &str) -> f64 {
 /// Check the amplitude `a` of harmonic `k` of `column` (`field`: its JSON path, made only for
 /// the error): finite, at most [`max_amplitude`] in size, and ≥ 0 from 1X on (a phase carries
 /// their sign; 0X is the signed mean, e.g. a journal's static sag under gravity).
-fn check_amplitude(field: impl FnOnce() -> String, column: &str, k: usize, a: f64) -> Result<()> {
+pub(super) fn check_amplitude(field: impl FnOnce() -> String, column: &str, k: usize, a: f64) -> Result<()> {
     let (max, unit) = (max_amplitude(column), crate::channels::channel_unit(column));
     if a.is_finite() && a.abs() <= max && (k == 0 || a >= 0.0) {
         return Ok(());
@@ -224,7 +232,7 @@ fn check_amplitude(field: impl FnOnce() -> String, column: &str, k: usize, a: f6
 }
 
 /// Check a speed [rad/s] (`field` names it): > 0 and at most the model's bound.
-fn check_speed(field: &str, w: f64) -> Result<()> {
+pub(super) fn check_speed(field: &str, w: f64) -> Result<()> {
     let max = crate::model::limits::SPEED.hi;
     if w.is_finite() && w > 0.0 && w <= max {
         Ok(())
@@ -386,55 +394,6 @@ fn parse_simulate(v: Value, what: &str, noise: Noise) -> Result<Vec<Speed>> {
     Ok(vec![Speed { speed_rad_s: doc.speed_rad_s, channels }])
 }
 
-/// Parse one dataset record (a JSON Lines line of `rotorsweep run`: flat `{column}_amp` and
-/// `{column}_phase` lists, the speed in `speed_rad_s`).
-fn parse_record(v: &Value, line: usize, noise: Noise, samples: usize) -> Result<Speed> {
-    let at = format!("line {line}");
-    if v["status"].as_str() != Some("ok") {
-        return Err(bad(
-            format!("{at}: status"),
-            v["status"].to_string(),
-            "must be \"ok\": a record that is not steady or diverged is no measurement",
-        ));
-    }
-    let speed = v["speed_rad_s"].as_f64().ok_or_else(|| bad(format!("{at}: speed_rad_s"), "", "a record has its speed"))?;
-    check_speed(&format!("{at}: speed_rad_s"), speed)?;
-    let mut channels = Vec::new();
-    for name in channel_columns(MAX_AMBS) {
-        let nums = |key: String| -> Result<Option<Vec<f64>>> {
-            let Some(l) = v.get(&key) else { return Ok(None) };
-            let list = l.as_array().map(|l| l.iter().filter_map(Value::as_f64).collect::<Vec<f64>>());
-            match list {
-                Some(x) if x.len() == ORDERS && x.iter().all(|y| y.is_finite()) => Ok(Some(x)),
-                _ => Err(bad(format!("{at}: {key}"), l.to_string(), "must be a list of 9 finite numbers (0X…8X)")),
-            }
-        };
-        let (a, p) = match (nums(format!("{name}_amp"))?, nums(format!("{name}_phase"))?) {
-            (Some(a), Some(p)) => (a, p),
-            (None, None) => continue,
-            (a, _) => {
-                let (has, lacks) = if a.is_some() { ("amp", "phase") } else { ("phase", "amp") };
-                return Err(bad(
-                    format!("{at}: {name}_{lacks}"),
-                    "(missing)",
-                    &format!("{name}_{has} is given: a channel needs both lists"),
-                ));
-            }
-        };
-        for (k, &x) in a.iter().enumerate() {
-            check_amplitude(|| format!("{at}: {name}_amp[{k}]"), &name, k, x)?;
-        }
-        let h = harmonics_of(&a, &p);
-        let sigma = sigma_of(&name, &h, noise, samples);
-        let gain_std = gain_std_of(&name, noise);
-        channels.push(Channel { column: name, harmonics: h, sigma, gain_std });
-    }
-    if channels.is_empty() {
-        return Err(bad(at, "", "holds no channel (`{column}_amp` and `{column}_phase` lists)"));
-    }
-    Ok(Speed { speed_rad_s: speed, channels })
-}
-
 /// Read `text` (from `what`): the measured format, a `simulate --json` document or dataset
 /// records; `noise` sets σ where the input carries none, and a fraction overrides a measured
 /// file's (`samples`: N of a dataset record).
@@ -454,6 +413,7 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
     if first.is_some() {
         dup(text, what.to_string())?;
     }
+    let mut clean_only = Vec::new();
     let (speeds, source) = match first {
         Some(v) if v.get("format").is_some() => {
             let mut speeds = parse_file(v, what)?;
@@ -467,7 +427,7 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
         }
         Some(v) if v.get("positions").is_some() => (parse_simulate(v, what, need("simulate document")?)?, "simulate"),
         Some(v) if v.get("speed_rad_s").is_some() && v.get("status").is_some() => {
-            (vec![parse_record(&v, 1, need("dataset record")?, samples)?], "dataset")
+            (vec![super::record::parse_record(&v, 1, need("dataset record")?, samples, &mut clean_only)?], "dataset")
         }
         Some(_) => {
             return Err(bad(
@@ -494,13 +454,13 @@ pub fn parse(text: &str, what: &str, noise: Option<Noise>, samples: usize) -> Re
                         "JSON Lines hold dataset records; give each measured or simulate document as a file of its own (--measured A --measured B)",
                     ));
                 }
-                speeds.push(parse_record(&v, i + 1, need("dataset")?, samples)?);
+                speeds.push(super::record::parse_record(&v, i + 1, need("dataset")?, samples, &mut clean_only)?);
             }
             (speeds, "dataset")
         }
     };
     check(&speeds, what)?;
-    Ok(Measured { speeds, source: source.into(), noise_added: false, left_out: Vec::new(), gains: Gains::PerRecord })
+    Ok(Measured { speeds, source: source.into(), noise_added: false, left_out: Vec::new(), gains: Gains::PerRecord, clean_only })
 }
 
 fn check(speeds: &[Speed], what: &str) -> Result<()> {
@@ -514,10 +474,28 @@ fn check(speeds: &[Speed], what: &str) -> Result<()> {
 impl Measured {
     /// Keep only the channels `keep` says (by column name); with `noiseless_out`, leave out
     /// those with a fitted harmonic without noise (no sensor model gives one, as for
-    /// `node_torsion` under `--noise sensors`, or a fraction of a 1X that is zero) and name them
-    /// in [`Measured::left_out`]. An error when no channel is left, or when a kept channel has a
-    /// harmonic without noise.
+    /// `node_torsion` of a simulate document under `--noise sensors`, or a fraction of a 1X that
+    /// is zero) and those the records hold only as clean values ([`Measured::clean_only`]), and
+    /// name them in [`Measured::left_out`]. An error when no channel is left, or when a kept
+    /// channel has a harmonic without noise or is there only as clean values.
     pub fn select(&mut self, keep: &dyn Fn(&str) -> bool, flag: &str, noiseless_out: bool) -> Result<()> {
+        // A channel held only as clean values is no measurement: `all` leaves it out (named),
+        // a list that names it is refused.
+        for c in self.clean_only.iter().filter(|c| keep(c)) {
+            if !noiseless_out {
+                return Err(bad(
+                    flag,
+                    c,
+                    &format!(
+                        "the dataset records hold {c} only as clean simulator values ({}_...; its sensor in the sweep's `sensors` section is all 0, as sensors.torsion by default, or there is none): not a measurement, so it is not fitted; leave it out",
+                        channel_name(c, true)
+                    ),
+                ));
+            }
+            if !self.left_out.contains(c) {
+                self.left_out.push(c.clone());
+            }
+        }
         for (i, s) in self.speeds.iter_mut().enumerate() {
             s.channels.retain(|c| keep(&c.column));
             if noiseless_out {
@@ -658,6 +636,11 @@ impl Measured {
             self.source = format!("{}+{}", self.source, other.source);
         }
         self.speeds.extend(other.speeds);
+        for c in other.clean_only {
+            if !self.clean_only.contains(&c) {
+                self.clean_only.push(c);
+            }
+        }
     }
 
     /// Number of fitted real data: 2 per channel and order 1…8, every speed.
@@ -717,6 +700,7 @@ mod tests {
             noise_added: false,
             left_out: Vec::new(),
             gains: Gains::PerRecord,
+            clean_only: Vec::new(),
         }
     }
 

@@ -14,6 +14,7 @@ pub mod forward;
 pub mod measured;
 pub mod prior;
 pub mod profile;
+mod record;
 pub mod report;
 pub mod scan;
 pub mod search;

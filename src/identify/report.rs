@@ -221,8 +221,10 @@ pub struct Report {
     /// Channels fitted.
     pub channels: Vec<String>,
     /// Channels `--channels all` left out because a fitted harmonic has no noise level (no
-    /// sensor model for it, as `node_torsion` under `--noise sensors`, or a zero 1X under
-    /// `--noise fraction:F`); empty otherwise.
+    /// sensor model for it, as `node_torsion` of a simulate document under `--noise sensors`, or
+    /// a zero 1X under `--noise fraction:F`) or because the dataset records hold them only as
+    /// clean simulator values (`clean_` columns, as `clean_node_torsion_…` under the default
+    /// sensors); empty otherwise.
     pub channels_left_out: Vec<String>,
     /// Real data fitted.
     pub data: usize,
@@ -466,7 +468,7 @@ pub fn render(r: &Report) -> String {
         r.precision
     ));
     if !r.channels_left_out.is_empty() {
-        s.push_str(&format!("left out (no noise level): {}\n", r.channels_left_out.join(", ")));
+        s.push_str(&format!("left out (no noise level, or clean values only): {}\n", r.channels_left_out.join(", ")));
     }
     s.push_str(&format!("verdict: {verdict} (lowest BIC)\n\n"));
     s.push_str("count  global  failed  scan failed  local runs  scans    starts chi2  best chi2   best BIC\n");

@@ -44,7 +44,9 @@ pub struct Record {
     /// Harmonics at the node and at each AMB, exactly as `simulate --json` writes them.
     pub positions: Vec<PositionHarmonics>,
     /// The flat features of every channel ([`channel_columns`] order; empty when diverged): what
-    /// the sensors report when the sweep has a sensor model, else the clean values.
+    /// the sensors report when the sweep has a sensor model, else the clean values (a channel
+    /// whose values are clean is written under its `clean_` name:
+    /// `crate::dataset::columns::written_channels`).
     #[serde(skip)]
     pub channels: Vec<ChannelFeatures>,
     /// The clean simulator values beside measured ones (`sensors.clean_columns`; else empty).

@@ -62,7 +62,10 @@ fn same_as_json_lines(dir: &Path, tag: &str, s: &Value) -> Vec<Value> {
     // Value for value, the schema with units and descriptions (tests/parquet.rs).
     crate::parquet::assert_same_records(&dir.join(&jl), &dir.join(&pq), &columns);
     let names: Vec<&str> = columns.iter().map(|c| c["name"].as_str().unwrap()).collect();
-    assert!(names.contains(&"crack_present") && names.contains(&"node_y_orbit"), "{tag}");
+    // With a sensors section the node probe measures node_y; without one it is clean, and so
+    // written only under its `clean_` name.
+    let orbit = if s.get("sensors").is_some() { "node_y_orbit" } else { "clean_node_y_orbit" };
+    assert!(names.contains(&"crack_present") && names.contains(&orbit), "{tag}: {names:?}");
     columns
 }
 
@@ -81,6 +84,9 @@ fn every_design_writes_parquet_equal_to_its_json_lines() {
     let free = model_with_cracks(&d, "free_rig", 0);
     let cols = same_as_json_lines(&d, "free-file", &sweep(&free, json!({"sensors": {"clean_columns": true}})));
     assert!(cols.iter().any(|c| c["name"] == "clean_node_y_amp"), "clean columns asked for");
+    // The torsion (sensors.torsion all 0 by default) is clean: once, under its `clean_` name.
+    assert_eq!(cols.iter().filter(|c| c["name"] == "clean_node_torsion_amp").count(), 1);
+    assert!(!cols.iter().any(|c| c["name"] == "node_torsion_amp"), "clean torsion under a plain name");
     // One crack, with sensors (measured values only).
     let one = model_with_cracks(&d, "default_rig", 1);
     let cols = same_as_json_lines(&d, "one", &sweep(&one, json!({"sensors": {}})));
