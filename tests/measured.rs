@@ -339,9 +339,10 @@ fn measured_records_are_seeded_floored_split_and_summarized() {
 
 #[test]
 fn healthy_records_show_the_documented_noise_floor() {
-    // A healthy rotor's AMB 2X and 3X are ~1e-15 m clean; measured, their mean over records is
-    // the Rician floor σ_eff √(π/N) of the probe (N = steps per revolution × recorded
-    // revolutions). 64 records: the mean of a Rayleigh amplitude has a 6.5 % standard error, so
+    // At these speeds (17…20 rad/s) a healthy rotor's clean AMB 2X and 3X are far below the
+    // floor (asserted: under 1e-3 of it; at monte-carlo.json's 500…1000 rad/s they are larger,
+    // docs/DATASETS.md § Noise floor); measured, their mean over records is the Rician floor
+    // σ_eff √(π/N) of the probe (N = steps per revolution × recorded revolutions). 64 records: the mean of a Rayleigh amplitude has a 6.5 % standard error, so
     // 25 % is a 4σ test.
     let dir = scratch("floor");
     let f = write(&dir, "h.json", &sensor_sweep(64, 3, 4, true));
