@@ -1,6 +1,7 @@
 //! The reduced model against the full order on one case: the deviation of every channel and
-//! harmonic and the reduced model's acceptance criterion (`docs/REDUCED.md`: 1X–4X within 2 %, or
-//! within 0.1 % of the channel's 1X where the harmonic is below 5 % of 1X); the document
+//! harmonic and the reduced model's acceptance criterion ([`allowance`], `docs/REDUCED.md`: 1X–4X
+//! within 2 %, or within 0.1 % of the channel's 1X where the harmonic is below 5 % of 1X; the mean
+//! 0X within 2 % of itself or 0.1 % of the channel's 1X, whichever is larger); the document
 //! `compare` writes ([`Comparison`]), and the deviations `validate` reports per point
 //! ([`position_deviations`]).
 
@@ -27,7 +28,7 @@ pub struct Deviation {
     pub relative: f64,
     /// |reduced − full| / (the channel's full-order 1X) [-].
     pub relative_to_1x: f64,
-    /// Within the acceptance criterion (1X–4X only; absent for 0X and 5X–8X).
+    /// Within the acceptance criterion (0X–4X only; absent for 5X–8X).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub within: Option<bool>,
 }
@@ -41,7 +42,7 @@ pub struct Comparison {
     pub reduced: CaseReport,
     /// Every channel and harmonic 0X…8X.
     pub deviations: Vec<Deviation>,
-    /// Largest deviation over the allowance on 1X–4X (≤ 1 passes the criterion); `null` when
+    /// Largest deviation over the allowance on 0X–4X (≤ 1 passes the criterion); `null` when
     /// nothing was compared (either side diverged: a stopped run has no harmonics).
     pub worst_over_allowance: Option<f64>,
     /// Why nothing was compared, when nothing was (then the command exits 3); absent otherwise.
@@ -76,13 +77,29 @@ pub fn nan_max(a: f64, b: f64) -> f64 {
     }
 }
 
+/// Highest harmonic order the acceptance criterion judges.
+pub const JUDGED_ORDERS: usize = 4;
+
+/// The allowance of the reduced model's harmonic `order` of full-order amplitude `full` on a
+/// channel of full-order 1X `a1` (`None` above 4X): for 1X–4X 2 % of the harmonic, or 0.1 % of
+/// 1X where the harmonic is below 5 % of 1X; for 0X, the mean (signed: a static offset or twist),
+/// the larger of 2 % of |0X| and 0.1 % of 1X, so that a mean far below the vibration is judged
+/// on the vibration's scale.
+pub fn allowance(order: usize, full: f64, a1: f64) -> Option<f64> {
+    match order {
+        0 => Some((0.02 * full.abs()).max(1e-3 * a1)),
+        k if k <= JUDGED_ORDERS => Some(if full < 0.05 * a1 { 1e-3 * a1 } else { 0.02 * full }),
+        _ => None,
+    }
+}
+
 /// The deviations between two reports of the same case, and the worst ratio to the allowance.
 pub fn deviations(full: &CaseReport, reduced: &CaseReport) -> (Vec<Deviation>, f64) {
     position_deviations(&full.positions, &reduced.positions)
 }
 
 /// The deviations of the positions `reduced` from the reference `full` (every channel, 0X…8X),
-/// and the worst ratio to the reduced-model allowance on 1X–4X.
+/// and the worst ratio to the reduced-model allowance on 0X–4X ([`allowance`]).
 pub fn position_deviations(full: &[PositionHarmonics], reduced: &[PositionHarmonics]) -> (Vec<Deviation>, f64) {
     let mut out = Vec::new();
     let mut worst: f64 = 0.0;
@@ -91,8 +108,7 @@ pub fn position_deviations(full: &[PositionHarmonics], reduced: &[PositionHarmon
             let a1 = hf[1].amplitude;
             for (f, r) in hf.iter().zip(hr.iter()) {
                 let d = (r.amplitude - f.amplitude).abs();
-                let within = (1..=4).contains(&f.order).then(|| {
-                    let allow = if f.amplitude < 0.05 * a1 { 1e-3 * a1 } else { 0.02 * f.amplitude };
+                let within = allowance(f.order, f.amplitude, a1).map(|allow| {
                     // Both exactly zero (a healthy rotor's axial and torsion channels: no load
                     // drives them) is exact agreement, not 0/0.
                     worst = nan_max(worst, if d == 0.0 { 0.0 } else { d / allow });
@@ -170,7 +186,7 @@ pub fn render_comparison(c: &Comparison) -> String {
     match (c.not_compared.as_deref(), c.worst_over_allowance) {
         (None, Some(w)) => {
             let verdict = if w <= 1.0 { "passes" } else { "FAILS" };
-            let _ = writeln!(s, "worst deviation on 1X-4X: {w:.3} of the allowance (<= 1 passes): {verdict}");
+            let _ = writeln!(s, "worst deviation on 0X-4X: {w:.3} of the allowance (<= 1 passes): {verdict}");
         }
         (why, _) => {
             let _ = writeln!(s, "NOT COMPARED: {}; no deviation, no pass", why.unwrap_or("nothing to compare"));
@@ -215,7 +231,7 @@ impl Comparison {
         match self.worst_over_allowance {
             Some(w) if w <= 1.0 => Ok(()),
             w => Err(Error::Flagged(format!(
-                "the reduced model is outside its allowance on 1X-4X: worst {} of the allowance (<= 1 passes)",
+                "the reduced model is outside its allowance on 0X-4X: worst {} of the allowance (<= 1 passes)",
                 w.map(|w| format!("{w:.3}")).unwrap_or("NaN".into())
             ))),
         }

@@ -174,7 +174,9 @@ fn simulate_reduced_writes_the_full_orders_json_and_compare_reports_deviations()
     let c: serde_json::Value = serde_json::from_slice(&cmp.stdout).unwrap();
     let f = &c["full"];
     let keys = |v: &serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<std::collections::BTreeSet<_>>();
+    // The full order adds its slow modes' periodic orbit, the reduced model its settings.
     let mut fk = keys(f);
+    assert!(fk.remove("periodic_orbit"), "{fk:?}");
     fk.insert("reduced".into());
     assert_eq!(keys(&r), fk);
     assert_eq!(r["status"], "ok");

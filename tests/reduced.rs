@@ -41,17 +41,30 @@ fn full(rotor: &Rotor) -> Vec<(String, Vec<f64>)> {
     out
 }
 
-/// The criterion on 1X–4X of every channel (displacements and control currents): within
-/// 2 %, or within 0.1 % of the channel's 1X where the harmonic is below 5 % of 1X. Returns the
-/// worst ratio of deviation to allowance (≤ 1 passes).
+/// The acceptance criterion on 0X–4X of every channel (displacements and control currents),
+/// `compare::allowance`: 1X–4X within 2 %, or within 0.1 % of the channel's 1X where the
+/// harmonic is below 5 % of 1X; 0X within 2 % of itself or 0.1 % of 1X. Returns the worst ratio
+/// of deviation to allowance (≤ 1 passes).
 fn worst(label: &str, red: &[(String, Vec<f64>)], full: &[(String, Vec<f64>)]) -> f64 {
     let mut w: f64 = 0.0;
     assert_eq!(red.len(), full.len(), "{label}: channel lists");
     for ((name, r), (fname, f)) in red.iter().zip(full) {
         assert_eq!(name, fname, "{label}: channel order");
         let a1 = f[1];
-        for k in 1..=4 {
-            let allow = if f[k] < 0.05 * a1 { 1e-3 * a1 } else { 0.02 * f[k] };
+        for k in 0..=rotorsweep::compare::JUDGED_ORDERS {
+            let allow = rotorsweep::compare::allowance(k, f[k], a1).unwrap();
+            if k == 0 && name.ends_with("torsion") {
+                // The known deviation of docs/REDUCED.md § 6 (the torsion's mean twist, off by
+                // up to 28 allowances where a trajectory's AMB gains are scaled): reported, not
+                // asserted, until it is fixed; `compare` and `validate` judge it.
+                println!(
+                    "{label}: {name} 0X reduced {:.5e} full {:.5e} ({:.2} of the allowance, known deviation)",
+                    r[0],
+                    f[0],
+                    (r[0] - f[0]).abs() / allow
+                );
+                continue;
+            }
             let ratio = (r[k] - f[k]).abs() / allow;
             if ratio > 0.5 {
                 println!("{label}: {name} {k}X reduced {:.5e} full {:.5e} ({:.2} of the allowance)", r[k], f[k], ratio);
@@ -569,7 +582,8 @@ fn channels_that_do_not_move_do_not_hold_off_the_steady_state() {
     assert_eq!(full.status(), RunStatus::Ok, "full order: {} revs, {:?}", full.revs_to_steady, full.last_change);
     assert!(full.last_change.iter().all(|(_, c)| *c <= 1e-6), "{:?}", full.last_change);
     // A run that is genuinely not steady is still flagged: the default rig stopped after 6
-    // revolutions (its slow torsional mode, 0.22 Hz at ζ = 0.5, needs ~40) in both models.
+    // plain revolutions (its slow torsional mode, 0.22 Hz at ζ = 0.5, needs ~40 without the
+    // periodic restarts) in both models.
     let nominal = Rotor::default_rig();
     let nb = build(&nominal, 512, Truncation::StepLimit).unwrap();
     let mut c = case(1.0, 1.0, 1e-6);
@@ -577,7 +591,7 @@ fn channels_that_do_not_move_do_not_hold_off_the_steady_state() {
     let opt = ReducedOptions { steps_per_rev: 512, truncation: Truncation::StepLimit, precision: Precision::F64, case: c, chunk: 4096 };
     let red = run_on(&nominal, &nb, &opt, std::time::Instant::now()).unwrap();
     assert_eq!(red.status(), RunStatus::NotSteady, "{:?}", red.last_change);
-    let o = SteadyOptions { max_revs: 6, ..Default::default() };
+    let o = SteadyOptions { max_revs: 6, periodic_starts: 0, ..Default::default() };
     let full = run(&nominal, &o).unwrap();
     assert_eq!(full.status(), RunStatus::NotSteady, "{:?}", full.last_change);
     assert!(full.last_change.iter().any(|(_, c)| *c > 1e-6), "{:?}", full.last_change);

@@ -238,3 +238,92 @@ fn the_step_resolves_the_fastest_amb_closed_loop_mode() {
     assert!(!run.stats.diverged && !run.stats.touchdown, "{:?}", run.stats);
     assert_eq!(run.stats.unconverged_steps, 0, "{:?}", run.stats);
 }
+
+/// The default rig at `speed` [rad/s].
+fn at_speed(speed: f64, f: impl FnOnce(&mut rotorsweep::model::RotorSpec)) -> Rotor {
+    let mut s = Rotor::default_rig().spec;
+    s.speed = speed;
+    f(&mut s);
+    Rotor::new(s).unwrap()
+}
+
+#[test]
+fn at_the_datasets_speed_the_restarted_orbit_is_the_frequency_domain_solution() {
+    // At 750 rad/s the torsion support mode keeps e^-0.013 of an error per revolution and the
+    // rigid-body modes on the AMBs e^-0.1…e^-0.8: a plain transient needs thousands of
+    // revolutions. The slow modes' restarts (docs/SIMULATION.md) must reach the periodic orbit
+    // itself, the exact linear answer (K − Ω²M + iΩC) X = F, within the 1e-4 of the 18.1 rad/s
+    // check (HHT-α (Ωh)²/12 = 1.3e-5 at 512 steps/rev; the AMB law's cubic term (x/s0)² ≈ 1e-5
+    // at 1.5 µm), in a few tens of revolutions.
+    let r = at_speed(750.0, |_| {});
+    let asm = Assembly::new(&r);
+    let st = equilibrium(&r, &asm).unwrap();
+    let x = unbalance_response(&r, &asm, &st).unwrap();
+    let run = run(&r, &options(CrackMode::Closed, 1e-6)).unwrap();
+    assert!(run.steady && run.revs_to_steady <= 40, "{} revs, {:?}", run.revs_to_steady, run.last_drift);
+    assert!(run.restart.restarts > 0 && run.restart.slow_modes_hz.len() >= 6, "{:?}", run.restart);
+    for node in [54, 48, 6, 34, 20] {
+        for dof in [UY, UZ] {
+            let d = index(node, dof);
+            let s: Vec<f64> = run.record.row(d).iter().copied().collect();
+            let h = harmonics(&s, run.revs, 2)[1];
+            assert!(rel(h.amplitude, x[d].norm()) < 1e-4, "node {node} dof {dof}: {} vs {}", h.amplitude, x[d].norm());
+        }
+    }
+}
+
+#[test]
+fn the_cracked_rig_is_steady_at_1000_rad_s_and_a_plain_transient_is_not() {
+    // a/D 0.3 both at 1000 rad/s, the shipped design's top speed: steady within the default
+    // 600 revolutions (measured: 25), every direction's change and the slow modes' drift still
+    // to come within the tolerance. Without restarts the drift criterion holds the run: the
+    // torsion support mode keeps e^-0.004 per revolution, so 60 plain revolutions are a
+    // transient, and a run must not call them steady.
+    let r = at_speed(1000.0, |s| {
+        s.cracks[0].depth = 0.3 * 0.088;
+        s.cracks[1].depth = 0.3 * 0.0951;
+    });
+    let ok = run(&r, &options(CrackMode::Breathing, 1e-6)).unwrap();
+    assert!(ok.steady && ok.revs_to_steady <= 60, "{} revs, {:?}", ok.revs_to_steady, ok.restart);
+    assert!(ok.last_change.iter().chain(&ok.last_drift).all(|(_, c)| *c <= 1e-6), "{:?} {:?}", ok.last_change, ok.last_drift);
+    let mut plain = options(CrackMode::Breathing, 1e-6);
+    plain.periodic_starts = 0;
+    plain.max_revs = 60;
+    let p = run(&r, &plain).unwrap();
+    assert!(!p.steady && p.restart.restarts == 0, "{} revs", p.revs_to_steady);
+    let torsion = p.last_drift.iter().find(|(n, _)| n.ends_with("torsion")).unwrap().1;
+    assert!(torsion > 1e-6, "torsion drift {torsion}");
+}
+
+#[test]
+fn the_mean_twist_of_an_open_crack_does_not_depend_on_material_damping() {
+    // Isotropic linear bearings, no gravity, open cracks: the rotor turns with a constant shape
+    // in the rotating frame, where the crack is fixed, so the steady state is static there and
+    // the material damping, which acts on the strain rate in the rotating frame
+    // (η_V K_SH q̇ + Ω η_V K_C q = 0 on a co-rotating field), does nothing: the torsion's mean
+    // (the cracks' shear–torsion coupling under the unbalance whirl) and the 1X whirl are those of
+    // any η_V. Measured: −3.710397e-10 and −3.710395e-10 rad at η_V 1e-5 and 4e-5 s, 5e-7 apart
+    // (the 1e-6 tolerance): asserted at 1e-5. (The reduced model's mean twist moves with η_V
+    // and its kept modes here: docs/REDUCED.md § 6.)
+    let case = |eta: f64| {
+        let r = at_speed(500.0, |s| {
+            let nodes: Vec<usize> = s.ambs.iter().map(|a| a.node).collect();
+            s.ambs.clear();
+            s.linear_bearings = nodes
+                .into_iter()
+                .map(|node| rotorsweep::model::spec::LinearBearingSpec { node, k_yy: 5e6, k_zz: 5e6, c_yy: 2000.0, c_zz: 2000.0 })
+                .collect();
+            s.gravity = 0.0;
+            s.material.material_damping = eta;
+            s.external_damping.mass_proportional = 20.0;
+        });
+        let out = run(&r, &options(CrackMode::Open, 1e-6)).unwrap();
+        assert!(out.steady, "eta {eta}: {} revs, {:?} {:?}", out.revs_to_steady, out.last_change, out.last_drift);
+        let d2 = r.response_point().1;
+        (amps(&out, index(d2, TX))[0], amps(&out, index(d2, UY))[1])
+    };
+    let (a, b) = (case(1e-5), case(4e-5));
+    assert!(a.0 < -1e-10, "a mean twist to compare: {}", a.0);
+    assert!(rel(a.0, b.0) < 1e-5, "torsion 0X {} vs {}", a.0, b.0);
+    assert!(rel(a.1, b.1) < 1e-5, "D2 y 1X {} vs {}", a.1, b.1);
+}

@@ -1,7 +1,6 @@
 //! `rotorsweep compare`: the same case on the full order and on the reduced model, and the
-//! deviation of every channel and harmonic (the reduced model's acceptance criterion of
-//! `docs/REDUCED.md`: 1X–4X within 2 %, or within 0.1 % of the channel's 1X where the harmonic is
-//! below 5 % of 1X). The arguments and their conversion; the comparison is the library's
+//! deviation of every channel and harmonic (the reduced model's acceptance criterion on 0X–4X,
+//! [`rotorsweep::compare::allowance`]). The arguments and their conversion; the comparison is the library's
 //! ([`rotorsweep::compare`]).
 
 use super::simulate::{ReducedArgs, RunArgs};

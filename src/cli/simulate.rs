@@ -108,8 +108,10 @@ impl RunArgs {
         if let Some(p) = self.periodic_starts.filter(|p| *p > max) {
             return Err(Error::invalid("--periodic-starts", p, format!("must be in 0..={max}")));
         }
-        let mut o = SteadyOptions::default();
-        o.periodic_starts = self.periodic_starts.unwrap_or(rotorsweep::sim::restart::FULL_ORDER_PERIODIC_STARTS);
+        let mut o = SteadyOptions {
+            periodic_starts: self.periodic_starts.unwrap_or(rotorsweep::sim::restart::FULL_ORDER_PERIODIC_STARTS),
+            ..Default::default()
+        };
         o.step.crack_mode = self.crack_mode.into();
         o.step.steps_per_rev = n;
         o.step.alpha = self.hht_alpha;

@@ -58,7 +58,7 @@ pub struct PointCheck {
     pub backend_worst_1x_2x: Option<f64>,
     /// CPU f64 reduced vs full order.
     pub reduced_vs_full: Vec<Deviation>,
-    /// Worst deviation over the reduced model's allowance on 1X–4X (≤ 1 passes); null when
+    /// Worst deviation over the reduced model's allowance on 0X–4X (≤ 1 passes); null when
     /// nothing was compared (either run diverged).
     pub reduced_worst_over_allowance: Option<f64>,
     /// Why the point fails (empty: it passes).

@@ -1,15 +1,17 @@
 //! The slow modes of the full order and their periodic orbit: which modes of the linearized rotor
-//! carry a start error for many revolutions ([`SlowModes::new`]), how far the state still is
-//! from their periodic orbit at the end of a revolution ([`SlowModes::remaining`]) and the
-//! restart onto it. `docs/SIMULATION.md` § "Periodic orbits of the slow modes" has the method.
+//! carry a start error for many revolutions ([`SlowModes::new`]), their map over a revolution
+//! measured by trial revolutions ([`SlowModes::monodromy`]), and how far the state still is from
+//! their periodic orbit at the end of a revolution ([`SlowModes::remaining`]), the jump of the
+//! restart onto it. `docs/SIMULATION.md` § "Periodic orbits of the slow modes" has the method and
+//! its measurements.
 //!
-//! Over one revolution the slow modes' state s = (η_0, η̇_0, η_1, η̇_1, …) follows their linear
-//! equations η̈ + C_s η̇ + K_s η = g, with g (cracks, unbalance, the AMB law's curvature, the other
-//! modes) independent of s to first order: s(T) = Φ s(0) + p. Its periodic orbit s* = Φ s* + p
-//! lies at s* − s(T) = (I − Φ)⁻¹ Φ (s(T) − s(0)) = M2 Δs from the revolution's end: the sum
-//! Σ_{k≥1} Φᵏ Δs of the drifts still to come, so M2 Δs is both the restart's jump and what a
-//! revolution-to-revolution criterion misses. The reduced model restarts its slow modes the same
-//! way (`reduced::restart`); the constants are shared.
+//! Over one revolution the slow modes' state s = (η_0, η̇_0, η_1, η̇_1, …) goes s(T) ≈ J s(0) + p,
+//! p the forcing of everything else. Its periodic orbit s* = J s* + p lies at
+//! s* − s(T) = (I − J)⁻¹ J (s(T) − s(0)) = M2 Δs from the revolution's end: the sum Σ_{k≥1} Jᵏ Δs
+//! of the drifts still to come, so M2 Δs is both the restart's jump (a Newton step of shooting on
+//! the slow coordinates) and what a revolution-to-revolution criterion misses. The reduced model
+//! restarts its slow modes the same way on its own exact linear map (`reduced::restart`); the
+//! constants and the map of a linear system are shared.
 
 use super::integrator::{FullOrder, Snapshot};
 use crate::error::Result;
@@ -36,9 +38,9 @@ pub const MIN_RESTART_GAP: f64 = 1e-3;
 /// elastic torsion modes up to 1 kHz, which still keep e^−1.3…e^−2.6 of an error per revolution).
 pub const MAX_SLOW: usize = 16;
 
-/// Undamped modes searched for slow ones: the lowest 32 reach 10 kHz on the default rig, far
-/// above any mode that decays by less than e^−3 per revolution below the first bending critical
-/// speed (ζ ω_n < 3 Ω / 2π needs ω_n < 10 Ω / 2π ζ … for ζ ≥ 0.03).
+/// Undamped modes searched for slow ones: on the default rig the lowest 32 reach 5.5 kHz, and
+/// the highest slow mode at 1000 rad/s is the 1018 Hz torsion mode (the next ones, 1.2–1.3 kHz,
+/// lose e^−3.9 to e^−4.4 per revolution).
 pub const SEARCHED_MODES: usize = 32;
 
 /// Transient revolutions of the full order that may end with a periodic restart of its slow
@@ -118,7 +120,8 @@ impl SlowModes {
         for (i, m) in modes.iter().enumerate() {
             let (kk, cc) = (m.shape.dot(&(&sys.k * &m.shape)), m.shape.dot(&(&sys.c * &m.shape)));
             let decay = 0.5 * cc * t_rev;
-            if m.rigid_body || !(kk > 0.0) || !(decay < SLOW_DECAY_PER_REV) {
+            let slow_enough = kk > 0.0 && decay < SLOW_DECAY_PER_REV;
+            if m.rigid_body || !slow_enough {
                 continue;
             }
             let own = revolution_map(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -kk, -cc]), h, steps);
@@ -129,7 +132,6 @@ impl SlowModes {
         slow.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut chosen: Vec<usize> = slow.into_iter().take(MAX_SLOW).map(|(_, i)| i).collect();
         chosen.sort_unstable();
-        let shapes = DMatrix::from_columns(&chosen.iter().map(|&i| modes[i].shape.clone()).collect::<Vec<_>>());
         let none = SlowModes {
             shapes: DMatrix::zeros(sys.m.nrows(), 0),
             projection: DMatrix::zeros(0, sys.m.nrows()),
@@ -139,6 +141,7 @@ impl SlowModes {
         if chosen.is_empty() {
             return Ok(none);
         }
+        let shapes = DMatrix::from_columns(&chosen.iter().map(|&i| modes[i].shape.clone()).collect::<Vec<_>>());
         let (kd, cd) = (shapes.transpose() * &sys.k * &shapes, shapes.transpose() * &sys.c * &shapes);
         let ns = chosen.len();
         let mut a = DMatrix::zeros(2 * ns, 2 * ns);
