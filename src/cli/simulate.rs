@@ -49,7 +49,8 @@ pub struct RunArgs {
     /// Recorded revolutions (power of two, 1…64).
     #[arg(long, default_value_t = 4)]
     pub record_revs: usize,
-    /// Steady-state tolerance: revolution-to-revolution change over peak-to-peak, every monitored direction.
+    /// Steady-state tolerance: revolution-to-revolution change over peak-to-peak, every monitored
+    /// direction (the full order also the slow modes' drift still to come, docs/SIMULATION.md).
     #[arg(long, default_value_t = 1e-6)]
     pub tolerance: f64,
     /// Maximum revolutions before recording (the run is flagged not steady beyond it).

@@ -24,7 +24,7 @@ use std::path::PathBuf;
 pub struct ValidateArgs {
     /// The sweep file.
     pub sweep: PathBuf,
-    /// Points checked, spread evenly over the sweep (the full order takes ~15 s each).
+    /// Points checked, spread evenly over the sweep (the full order takes 2–10 s each at 18.1–1000 rad/s).
     #[arg(long, default_value_t = 3)]
     pub samples: i64,
     /// The points to check instead, by id: a comma-separated list of ids and inclusive ranges
@@ -120,7 +120,7 @@ fn point_ids(list: &str, n: usize) -> Result<Vec<usize>> {
             return Err(bad(part, "a range A-B must have A <= B".into()));
         }
         if ids.len() + (hi - lo + 1) > MAX_POINTS {
-            return Err(bad(list, format!("at most {MAX_POINTS} points (the full order takes ~15 s each)")));
+            return Err(bad(list, format!("at most {MAX_POINTS} points (the full order takes 2–10 s each at 18.1–1000 rad/s)")));
         }
         for v in lo..=hi {
             if ids.contains(&v) {

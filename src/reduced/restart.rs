@@ -5,31 +5,18 @@
 
 use super::basis::Basis;
 use super::kernel;
-use crate::sim::restart::{gap_from_one, revolution_map, MIN_RESTART_GAP, SLOW_DECAY_PER_REV};
+use crate::sim::restart::{pick_slow, revolution_map, state_matrix};
 use nalgebra::DMatrix;
 use std::f64::consts::TAU;
 
 /// The slow modes of `basis` (`kernel::periodic_start`): modes that decay by less than
 /// e^−[`SLOW_DECAY_PER_REV`] per revolution on their own (ζ ω_n T_rev = Cd_mm T_rev / 2), the
 /// slowest `kernel::MAX_SLOW` of them, in mode order. A mode whose own RK4 map over a revolution
-/// Φ_m (of η̈ + Cd_mm η̇ + Kd_mm η = 0) leaves I − Φ_m near singular (det < 1e-3: it neither
+/// Φ_m (of η̈ + Cd_mm η̇ + Kd_mm η = 0) keeps an eigenvalue λ within `MIN_RESTART_GAP` of 1 (|1 − λ| < 1e-3: it neither
 /// decays nor turns in a revolution) is left out: its periodic orbit is ill-determined.
 pub fn slow_modes(basis: &Basis) -> Vec<usize> {
-    let t_rev = TAU / basis.omega;
-    let mut slow: Vec<(f64, usize)> = (0..basis.n_modes())
-        .filter_map(|m| {
-            let (kk, cc) = (basis.kd[(m, m)], basis.cd[(m, m)]);
-            let decay = 0.5 * cc * t_rev;
-            let own = revolution_map(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -kk, -cc]), basis.h, basis.steps_per_rev);
-            // The eigenvalues λ of the 2 × 2 map: (I − Φ_m)⁻¹ amplifies by 1/|1 − λ|.
-            let gap = gap_from_one(&own);
-            (kk > 0.0 && decay < SLOW_DECAY_PER_REV && gap >= MIN_RESTART_GAP).then_some((decay, m))
-        })
-        .collect();
-    slow.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut modes: Vec<usize> = slow.into_iter().take(kernel::MAX_SLOW).map(|(_, m)| m).collect();
-    modes.sort_unstable();
-    modes
+    let diag: Vec<(f64, f64)> = (0..basis.n_modes()).map(|m| (basis.kd[(m, m)], basis.cd[(m, m)])).collect();
+    pick_slow(&diag, TAU / basis.omega, basis.h, basis.steps_per_rev, kernel::MAX_SLOW)
 }
 
 /// The restart matrices of the slow modes `slow` for one trajectory (`kernel::Traj::restart`):
@@ -44,9 +31,8 @@ pub fn slow_modes(basis: &Basis) -> Vec<usize> {
 pub fn restart_matrices(basis: &Basis, slow: &[usize], gains: &[(usize, f64, f64)]) -> Vec<f64> {
     let ns = slow.len();
     let n = 2 * ns;
-    let mut a = DMatrix::zeros(n, n);
+    let (mut kd, mut cd) = (DMatrix::zeros(ns, ns), DMatrix::zeros(ns, ns));
     for (i, &mi) in slow.iter().enumerate() {
-        a[(2 * i, 2 * i + 1)] = 1.0;
         for (j, &mj) in slow.iter().enumerate() {
             let (mut k, mut c) = (basis.kd[(mi, mj)], basis.cd[(mi, mj)]);
             for &(dof, dk, dc) in gains {
@@ -54,10 +40,10 @@ pub fn restart_matrices(basis: &Basis, slow: &[usize], gains: &[(usize, f64, f64
                 k += dk * coupling;
                 c += dc * coupling;
             }
-            a[(2 * i + 1, 2 * j)] = -k;
-            a[(2 * i + 1, 2 * j + 1)] = -c;
+            (kd[(i, j)], cd[(i, j)]) = (k, c);
         }
     }
+    let a = state_matrix(&kd, &cd);
     let phi = revolution_map(&a, basis.h, basis.steps_per_rev);
     let (m1, m2) = match (DMatrix::identity(n, n) - &phi).try_inverse() {
         Some(m1) if m1.iter().all(|x| x.is_finite()) => {

@@ -269,7 +269,13 @@ mod tests {
             steady: true,
             last_change: vec![("D2 y".into(), 3e-7), ("D2 z".into(), 4e-7)],
             periodic_orbit: Some(PeriodicOrbit {
-                restart: RestartSummary { slow_modes_hz: vec![0.22, 5.4], restarts: 3, stopped: false, monodromy_revs: 4 },
+                restart: RestartSummary {
+                    slow_modes_hz: vec![0.22, 5.4],
+                    restarts: 3,
+                    stopped: false,
+                    monodromy_revs: 4,
+                    monodromy_measured: true,
+                },
                 last_drift: vec![("D2 y".into(), 1e-8)],
             }),
             stats: RunStats { steps: 21000, iterations: 42000, touchdown: false, ..RunStats::default() },

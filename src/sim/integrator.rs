@@ -192,6 +192,7 @@ impl FullOrder {
         }
         let hb = Banded::bandwidth(&s0).max(Banded::bandwidth(&asm.m));
         let s0 = Banded::from_dense(&s0, hb)?.lu()?;
+        let m = Banded::from_dense(&asm.m, hb)?;
         let cracks: Vec<SimCrack> = if opt.crack_mode == CrackMode::Closed {
             vec![]
         } else {
@@ -219,8 +220,8 @@ impl FullOrder {
             alpha,
             beta,
             gamma,
-            m: Banded::from_dense(&asm.m, hb)?,
-            m_lu: Banded::from_dense(&asm.m, hb)?.lu()?,
+            m_lu: m.lu()?,
+            m,
             c: Banded::from_dense(&c_lin, hb)?,
             k: Banded::from_dense(&k_lin, hb)?,
             s0,
@@ -289,7 +290,8 @@ impl FullOrder {
     pub fn shift(&mut self, dx: &DVector<f64>, dv: &DVector<f64>) -> Result<()> {
         self.x += dx;
         self.v += dv;
-        self.settle_cracks(self.shaft_angle(self.step))?;
+        // The steps' own tolerance on the regions (`advance`): a zero shift changes nothing.
+        self.settle_cracks_to(self.shaft_angle(self.step), 1e-9)?;
         let g = self.internal_minus_external(&self.x, &self.v, self.step);
         self.a -= self.m_lu.solve(&(&g - &self.g_prev));
         self.g_prev = g;
@@ -297,11 +299,16 @@ impl FullOrder {
     }
 
     fn settle_cracks(&mut self, angle: f64) -> Result<()> {
+        self.settle_cracks_to(angle, 1e-12)
+    }
+
+    /// Settle the cracks' open regions on the displacements, to `tol` in the regions' ends.
+    fn settle_cracks_to(&mut self, angle: f64, tol: f64) -> Result<()> {
         for _ in 0..50 {
             let mut changed = false;
             for k in 0..self.cracks.len() {
                 let open = self.crack_region(k, &self.x.clone());
-                if regions_differ(&open, &self.status[k].open, 1e-12) {
+                if regions_differ(&open, &self.status[k].open, tol) {
                     self.status[k] = self.cracks[k].status(open, angle)?;
                     changed = true;
                 }
@@ -341,6 +348,11 @@ impl FullOrder {
             .iter()
             .flat_map(|a| [(a.dof_y, a.i_y), (a.dof_z, a.i_z)].map(|(d, ic0)| a.law.control_current(self.x[d], self.v[d], ic0)))
             .collect()
+    }
+
+    /// True when every journal is inside its backup clearance (and so inside the air gap).
+    pub fn journals_clear(&self) -> bool {
+        self.ambs.iter().all(|a| (self.x[a.dof_y].powi(2) + self.x[a.dof_z].powi(2)).sqrt() < a.clearance && !self.beyond_gap(&self.x))
     }
 
     /// True when a journal is (practically) at the magnet: the force law is singular there.

@@ -33,9 +33,9 @@ pub const SLOW_DECAY_PER_REV: f64 = 3.0;
 /// |1 − λ| ≈ ω_n T_rev = 0.0087.
 pub const MIN_RESTART_GAP: f64 = 1e-3;
 
-/// Most slow modes of the full order (the slowest first): at 1000 rad/s the default rig has 14
+/// Most slow modes of the full order (the slowest first): at 1000 rad/s the default rig has 12
 /// (torsion and axial support modes, the four rigid-body modes on the AMBs, the bending and
-/// elastic torsion modes up to 1 kHz, which still keep e^−1.3…e^−2.6 of an error per revolution).
+/// elastic torsion modes up to 1 kHz, which still keep e^−1.0…e^−2.6 of an error per revolution).
 pub const MAX_SLOW: usize = 16;
 
 /// Undamped modes searched for slow ones: on the default rig the lowest 32 reach 5.5 kHz, and
@@ -78,8 +78,52 @@ pub fn gap_from_one(phi: &DMatrix<f64>) -> f64 {
     [(tr + root) / 2.0, (tr - root) / 2.0].iter().map(|l| (1.0 - l).norm()).fold(f64::INFINITY, f64::min)
 }
 
-/// M2 = (I − J)⁻¹ J of a revolution map J (`None` when I − J has no finite inverse).
+/// The slow ones among modes given by their diagonal stiffness and damping (K_mm, C_mm) per
+/// unit modal mass, integrated at step `h` and `steps` per revolution of `t_rev` [s]: those with
+/// K_mm > 0 that decay by less than e^−[`SLOW_DECAY_PER_REV`] per revolution on their own
+/// (C_mm T / 2) and whose own revolution map keeps |1 − λ| ≥ [`MIN_RESTART_GAP`]; the slowest
+/// `max`, in mode order. One rule for the full order and the reduced model.
+pub fn pick_slow(modes: &[(f64, f64)], t_rev: f64, h: f64, steps: usize, max: usize) -> Vec<usize> {
+    let mut slow: Vec<(f64, usize)> = modes
+        .iter()
+        .enumerate()
+        .filter_map(|(m, &(kk, cc))| {
+            let decay = 0.5 * cc * t_rev;
+            let slow_enough = kk > 0.0 && decay < SLOW_DECAY_PER_REV;
+            // The eigenvalues λ of the 2 × 2 map: (I − Φ_m)⁻¹ amplifies by 1/|1 − λ|.
+            let gap = || gap_from_one(&revolution_map(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -kk, -cc]), h, steps));
+            (slow_enough && gap() >= MIN_RESTART_GAP).then_some((decay, m))
+        })
+        .collect();
+    slow.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut chosen: Vec<usize> = slow.into_iter().take(max).map(|(_, m)| m).collect();
+    chosen.sort_unstable();
+    chosen
+}
+
+/// A = [[0, I], [−K, −C]] of η̈ + C η̇ + K η = 0 over (η_0, η̇_0, η_1, η̇_1, …).
+pub fn state_matrix(k: &DMatrix<f64>, c: &DMatrix<f64>) -> DMatrix<f64> {
+    let ns = k.nrows();
+    let mut a = DMatrix::zeros(2 * ns, 2 * ns);
+    for i in 0..ns {
+        a[(2 * i, 2 * i + 1)] = 1.0;
+        for j in 0..ns {
+            a[(2 * i + 1, 2 * j)] = -k[(i, j)];
+            a[(2 * i + 1, 2 * j + 1)] = -c[(i, j)];
+        }
+    }
+    a
+}
+
+/// M2 = (I − J)⁻¹ J of a revolution map J: `None` when an eigenvalue of J lies within
+/// [`MIN_RESTART_GAP`] of 1 (the orbit would amplify the forcing's error by more than 1/gap, and
+/// a rounding-level change would read as a drift) or I − J has no finite inverse.
 fn orbit_map(j: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let gap = j.clone().complex_eigenvalues().iter().map(|l| (1.0 - l).norm()).fold(f64::INFINITY, f64::min);
+    // NaN (a non-finite J) fails too.
+    if gap.is_nan() || gap < MIN_RESTART_GAP {
+        return None;
+    }
     let m1 = (DMatrix::identity(j.nrows(), j.ncols()) - j).try_inverse().filter(|m| m.iter().all(|x| x.is_finite()))?;
     Some(m1 * j)
 }
@@ -97,6 +141,8 @@ pub struct SlowModes {
     /// linear one of the slow modes' own equations at first, the measured monodromy once
     /// [`Self::monodromy`] has taken it.
     m2: DMatrix<f64>,
+    /// M2 comes from a measured monodromy.
+    measured: bool,
 }
 
 /// Relative size of a trial revolution's move in [`SlowModes::monodromy`]: ε_η = 1e-6 of the
@@ -116,27 +162,17 @@ impl SlowModes {
         let sys = LinearSystem::new(rotor, asm, rotor.spec.speed, &st.ambs);
         let t_rev = TAU / rotor.spec.speed;
         let modes = undamped_modes(&sys.m, &sys.k, SEARCHED_MODES)?;
-        let mut slow: Vec<(f64, usize)> = Vec::new();
-        for (i, m) in modes.iter().enumerate() {
-            let (kk, cc) = (m.shape.dot(&(&sys.k * &m.shape)), m.shape.dot(&(&sys.c * &m.shape)));
-            let decay = 0.5 * cc * t_rev;
-            let slow_enough = kk > 0.0 && decay < SLOW_DECAY_PER_REV;
-            if m.rigid_body || !slow_enough {
-                continue;
-            }
-            let own = revolution_map(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -kk, -cc]), h, steps);
-            if gap_from_one(&own) >= MIN_RESTART_GAP {
-                slow.push((decay, i));
-            }
-        }
-        slow.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut chosen: Vec<usize> = slow.into_iter().take(MAX_SLOW).map(|(_, i)| i).collect();
-        chosen.sort_unstable();
+        let diag: Vec<(f64, f64)> = modes
+            .iter()
+            .map(|m| if m.rigid_body { (0.0, 0.0) } else { (m.shape.dot(&(&sys.k * &m.shape)), m.shape.dot(&(&sys.c * &m.shape))) })
+            .collect();
+        let chosen = pick_slow(&diag, t_rev, h, steps, MAX_SLOW);
         let none = SlowModes {
             shapes: DMatrix::zeros(sys.m.nrows(), 0),
             projection: DMatrix::zeros(0, sys.m.nrows()),
             omega: vec![],
             m2: DMatrix::zeros(0, 0),
+            measured: false,
         };
         if chosen.is_empty() {
             return Ok(none);
@@ -144,29 +180,29 @@ impl SlowModes {
         let shapes = DMatrix::from_columns(&chosen.iter().map(|&i| modes[i].shape.clone()).collect::<Vec<_>>());
         let (kd, cd) = (shapes.transpose() * &sys.k * &shapes, shapes.transpose() * &sys.c * &shapes);
         let ns = chosen.len();
-        let mut a = DMatrix::zeros(2 * ns, 2 * ns);
-        for i in 0..ns {
-            a[(2 * i, 2 * i + 1)] = 1.0;
-            for j in 0..ns {
-                a[(2 * i + 1, 2 * j)] = -kd[(i, j)];
-                a[(2 * i + 1, 2 * j + 1)] = -cd[(i, j)];
-            }
-        }
+        let a = state_matrix(&kd, &cd);
         let Some(m2) = orbit_map(&revolution_map(&a, h, steps)) else {
             return Ok(none);
         };
-        Ok(SlowModes { projection: shapes.transpose() * &sys.m, omega: (0..ns).map(|i| kd[(i, i)].sqrt()).collect(), shapes, m2 })
+        Ok(SlowModes {
+            projection: shapes.transpose() * &sys.m,
+            omega: (0..ns).map(|i| kd[(i, i)].sqrt()).collect(),
+            shapes,
+            m2,
+            measured: false,
+        })
     }
 
     /// Measure the monodromy J of the slow coordinates over the revolution of `sim` that began
     /// at `start` and ended with slow state `end`, the run's state now: one trial revolution
     /// per coordinate j, from `start` with that coordinate moved by ε_j ([`MONODROMY_STEP`]),
-    /// J e_j = (s_j(T) − end) / ε_j. It holds what the linear map of [`Self::new`] leaves out:
-    /// the cracks' stiffness turning with the shaft, the AMB law's curvature, and the coupling
-    /// to the other modes through gyroscopic, circulatory and AMB terms, which at 750 rad/s
-    /// made restarts on the linear map grow (`docs/SIMULATION.md`). The run is put back where
-    /// it was. Returns the trial revolutions integrated, with M2 = (I − J)⁻¹ J taken when every
-    /// trial ran and I − J has a usable inverse (else M2 is kept).
+    /// and one with no move through the same path ([`FullOrder::shift`], whose crack settle is
+    /// the steps' own), J e_j = (s_j(T) − s_0(T)) / ε_j. It holds what the linear map of
+    /// [`Self::new`] leaves out: the cracks' stiffness turning with the shaft, the AMB law's
+    /// curvature, and the coupling to the other modes through gyroscopic, circulatory and AMB
+    /// terms, which at 750 rad/s made restarts on the linear map grow (`docs/SIMULATION.md`).
+    /// The run is put back where it was. Returns the trial revolutions integrated; M2 = (I −
+    /// J)⁻¹ J is taken when every trial ran and J passes [`orbit_map`] (else M2 is kept).
     pub fn monodromy(&mut self, sim: &mut FullOrder, start: &Snapshot, end: &DVector<f64>) -> Result<usize> {
         let n = 2 * self.len();
         let now = sim.snapshot();
@@ -175,27 +211,34 @@ impl SlowModes {
         // The coordinates' size at either end of the revolution: a rotor without a static load
         // starts at rest, and its motion sets the scale.
         let scale = (0..self.len()).map(|i| s0[2 * i].abs().max(end[2 * i].abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
-        let mut j = DMatrix::zeros(n, n);
-        let mut trials = 0;
-        for c in 0..n {
-            let eps = MONODROMY_STEP * scale * if c % 2 == 0 { 1.0 } else { self.omega[c / 2] };
-            sim.restore(start);
+        let mut ends = Vec::with_capacity(n + 1);
+        for c in 0..=n {
             let mut e = DVector::zeros(n);
-            e[c] = eps;
-            let (dx, dv) = self.motion(&e);
-            sim.shift(&dx, &dv)?;
-            trials += 1;
-            if !(0..sim.steps_per_rev).all(|_| sim.advance()) {
-                sim.restore(&now);
-                return Ok(trials);
+            if c < n {
+                e[c] = MONODROMY_STEP * scale * if c % 2 == 0 { 1.0 } else { self.omega[c / 2] };
             }
-            j.set_column(c, &((self.state(&sim.x, &sim.v) - end) / eps));
+            sim.restore(start);
+            let (dx, dv) = self.motion(&e);
+            let ran = sim.shift(&dx, &dv).is_ok() && (0..sim.steps_per_rev).all(|_| sim.advance());
+            if !ran {
+                sim.restore(&now);
+                return Ok(c + 1);
+            }
+            ends.push((self.state(&sim.x, &sim.v), e.iter().copied().fold(0.0, f64::max)));
         }
         sim.restore(&now);
+        let base = &ends[n].0;
+        let j = DMatrix::from_fn(n, n, |r, c| (ends[c].0[r] - base[r]) / ends[c].1);
         if let Some(m2) = orbit_map(&j) {
             self.m2 = m2;
+            self.measured = true;
         }
-        Ok(trials)
+        Ok(n + 1)
+    }
+
+    /// True when M2 comes from a measured monodromy ([`Self::monodromy`]).
+    pub fn measured(&self) -> bool {
+        self.measured
     }
 
     /// Number of slow modes.

@@ -1,6 +1,7 @@
-//! Steady state: integrate from the static equilibrium until the revolution-to-revolution change
-//! of every monitored direction falls below a tolerance, then record a whole number of
-//! revolutions at a power-of-two number of samples per revolution.
+//! Steady state: integrate from the static equilibrium until, for every monitored direction, the
+//! revolution-to-revolution change and the slow modes' drift still to come fall below a
+//! tolerance (the slow modes restarted on their periodic orbit along the way, [`super::restart`]),
+//! then record a whole number of revolutions at a power-of-two number of samples per revolution.
 //!
 //! Time origin of the recording (and of all phases): the first recorded sample is at a whole
 //! revolution, where the shaft angle is 0, i.e. CR1's mouth points to +z and the unbalance (at
@@ -22,7 +23,8 @@ pub struct SteadyOptions {
     /// Integrator settings.
     pub step: StepOptions,
     /// Relative revolution-to-revolution change that counts as steady [-]: for every monitored
-    /// direction, max |x_r(t) − x_{r−1}(t)| over the revolution divided by its peak-to-peak value.
+    /// direction, max |x_r(t) − x_{r−1}(t)| over the revolution divided by its peak-to-peak value,
+    /// and the slow modes' drift still to come over the same scale.
     pub tolerance: f64,
     /// Revolutions always integrated before the check.
     pub min_revs: usize,
@@ -114,6 +116,10 @@ pub struct RestartSummary {
     /// `revs_to_steady` nor in the step counters).
     #[serde(default)]
     pub monodromy_revs: usize,
+    /// The monodromy was measured (false: a trial revolution stopped, or the measured map had
+    /// an eigenvalue within `MIN_RESTART_GAP` of 1, and the slow modes' own linear map served).
+    #[serde(default)]
+    pub monodromy_measured: bool,
 }
 
 impl RunStatus {
@@ -383,6 +389,7 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
             restarts: settled.restarts,
             stopped: settled.stopped,
             monodromy_revs: settled.monodromy_revs,
+            monodromy_measured: settled.measured,
         },
         record,
         currents,
@@ -406,6 +413,22 @@ struct Settled {
     restarts: usize,
     stopped: bool,
     monodromy_revs: usize,
+    measured: bool,
+    remeasured: bool,
+}
+
+/// Move `sim` onto the slow modes' orbit by `delta` ([`SlowModes::motion`]). A restart that
+/// would put a journal at or beyond its backup clearance, or whose crack update fails, is taken
+/// back and returns false (the restarts then stop): a touchdown or a divergence must come from
+/// the physics, never from a Newton step.
+fn restart(sim: &mut FullOrder, slow: &SlowModes, delta: &DVector<f64>) -> bool {
+    let before = sim.snapshot();
+    let (dx, dv) = slow.motion(delta);
+    if sim.shift(&dx, &dv).is_ok() && sim.journals_clear() {
+        return true;
+    }
+    sim.restore(&before);
+    false
 }
 
 /// One revolution of `sim`, the monitored directions sampled after every step (`None`: the run
@@ -448,7 +471,7 @@ fn scales(cur: &[Vec<f64>]) -> Vec<f64> {
 /// revolution, and again when a restart's jump grew; a revolution that is not steady and is
 /// one of the first `periodic_starts` ends on the slow modes' periodic orbit (the jump M2 Δs,
 /// a Newton step of shooting on the slow coordinates), until the jump has grown in two
-/// restarts in a row.
+/// restarts in a row or a restart is taken back ([`restart`]).
 fn settle(sim: &mut FullOrder, mon: &[(String, usize)], slow: &mut SlowModes, opt: &SteadyOptions) -> Result<Settled> {
     let mut out = Settled { alive: true, ..Default::default() };
     let mut prev: Option<Vec<Vec<f64>>> = None;
@@ -466,6 +489,7 @@ fn settle(sim: &mut FullOrder, mon: &[(String, usize)], slow: &mut SlowModes, op
         let end = slow.state(&sim.x, &sim.v);
         if out.revs == 1 && !slow.is_empty() {
             out.monodromy_revs += slow.monodromy(sim, &snap, &end)?;
+            out.measured = slow.measured();
         }
         let scale = scales(&cur);
         let mut delta = slow.remaining(&start, &end);
@@ -485,21 +509,23 @@ fn settle(sim: &mut FullOrder, mon: &[(String, usize)], slow: &mut SlowModes, op
                 break;
             }
         }
-        if restarting && out.restarts < opt.periodic_starts {
+        // No restart after the last transient revolution: the record follows it, and the
+        // criteria above describe the state before a jump.
+        if restarting && out.restarts < opt.periodic_starts && out.revs < opt.max_revs {
             let mut jump = slow.jump(&delta, sim.omega);
             growths = if jump > last_jump { growths + 1 } else { 0 };
-            if growths == 1 {
-                // The trajectory has moved from where the monodromy was measured: measure again.
+            if growths == 1 && !out.remeasured {
+                // The trajectory has moved from where the monodromy was measured: measure again
+                // (once: the trial revolutions stay bounded, `docs/SIMULATION.md`).
                 out.monodromy_revs += slow.monodromy(sim, &snap, &end)?;
+                out.remeasured = true;
                 delta = slow.remaining(&start, &end);
                 jump = slow.jump(&delta, sim.omega);
             }
-            if growths >= 2 {
+            if growths >= 2 || !restart(sim, slow, &delta) {
                 restarting = false;
                 out.stopped = true;
             } else {
-                let (dx, dv) = slow.motion(&delta);
-                sim.shift(&dx, &dv)?;
                 out.restarts += 1;
                 last_jump = jump;
             }
