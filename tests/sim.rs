@@ -33,6 +33,21 @@ fn rig(eccentricity: Option<f64>) -> Rotor {
     Rotor::new(s).unwrap()
 }
 
+/// The recorded 1X of y and z at five nodes (both discs, both AMBs, mid-span) within 1e-4 of the
+/// frequency-domain solution `x` in amplitude and in phase [rad].
+fn assert_1x_is(run: &SteadyRun, x: &nalgebra::DVector<num_complex::Complex64>) {
+    for node in [54, 48, 6, 34, 20] {
+        for dof in [UY, UZ] {
+            let d = index(node, dof);
+            let s: Vec<f64> = run.record.row(d).iter().copied().collect();
+            let h = harmonics(&s, run.revs, 2)[1];
+            assert!(rel(h.amplitude, x[d].norm()) < 1e-4, "node {node} dof {dof}: {} vs {}", h.amplitude, x[d].norm());
+            let dphi = (h.phase - x[d].arg() + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            assert!(dphi.abs() < 1e-4, "node {node} dof {dof}: phase {} vs {}", h.phase, x[d].arg());
+        }
+    }
+}
+
 #[test]
 fn uncracked_unbalance_response_equals_the_frequency_domain_solution() {
     // (K − Ω²M + iΩC) X = F at the gravity operating point (AMBs linearized with the static
@@ -45,16 +60,7 @@ fn uncracked_unbalance_response_equals_the_frequency_domain_solution() {
     let x = unbalance_response(&r, &asm, &st).unwrap();
     let run = run(&r, &options(CrackMode::Closed, 1e-6)).unwrap();
     assert!(run.steady && !run.stats.touchdown && !run.stats.diverged, "{} revs, {:?}", run.revs_to_steady, run.last_change);
-    for node in [54, 48, 6, 34, 20] {
-        for dof in [UY, UZ] {
-            let d = index(node, dof);
-            let s: Vec<f64> = run.record.row(d).iter().copied().collect();
-            let h = harmonics(&s, run.revs, 2)[1];
-            assert!(rel(h.amplitude, x[d].norm()) < 1e-4, "node {node} dof {dof}: {} vs {}", h.amplitude, x[d].norm());
-            let dphi = (h.phase - x[d].arg() + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-            assert!(dphi.abs() < 1e-4, "node {node} dof {dof}: phase {} vs {}", h.phase, x[d].arg());
-        }
-    }
+    assert_1x_is(&run, &x);
     // The recorded control currents are the PD law applied to the journal motion,
     // i_c = i_s − (P x + D ẋ): 0X = i_s − P X_0 and, the law being linear in (x, ẋ),
     // I_1 = −(P + iΩD) X_1. ẋ is the integrator's velocity, which differs from the derivative
@@ -262,14 +268,7 @@ fn at_the_datasets_speed_the_restarted_orbit_is_the_frequency_domain_solution() 
     let run = run(&r, &options(CrackMode::Closed, 1e-6)).unwrap();
     assert!(run.steady && run.revs_to_steady <= 40, "{} revs, {:?}", run.revs_to_steady, run.last_drift);
     assert!(run.restart.restarts > 0 && run.restart.slow_modes_hz.len() >= 6, "{:?}", run.restart);
-    for node in [54, 48, 6, 34, 20] {
-        for dof in [UY, UZ] {
-            let d = index(node, dof);
-            let s: Vec<f64> = run.record.row(d).iter().copied().collect();
-            let h = harmonics(&s, run.revs, 2)[1];
-            assert!(rel(h.amplitude, x[d].norm()) < 1e-4, "node {node} dof {dof}: {} vs {}", h.amplitude, x[d].norm());
-        }
-    }
+    assert_1x_is(&run, &x);
 }
 
 #[test]
