@@ -92,6 +92,15 @@ struct Amb {
     clearance: f64,
 }
 
+impl Amb {
+    /// The journal at `x` is at or beyond its backup clearance, or at the magnet (which lies
+    /// beyond it: clearance < nominal gap, validated).
+    fn touches(&self, x: &DVector<f64>) -> bool {
+        let at_magnet = [self.dof_y, self.dof_z].iter().any(|&d| x[d].abs() >= 0.999 * self.law.s0);
+        at_magnet || (x[self.dof_y].powi(2) + x[self.dof_z].powi(2)).sqrt() >= self.clearance
+    }
+}
+
 /// What a step changes, taken and put back around the trial revolutions of the slow modes'
 /// monodromy ([`super::restart::SlowModes::monodromy`]).
 #[derive(Debug, Clone)]
@@ -352,7 +361,7 @@ impl FullOrder {
 
     /// True when every journal is inside its backup clearance (and so inside the air gap).
     pub fn journals_clear(&self) -> bool {
-        self.ambs.iter().all(|a| (self.x[a.dof_y].powi(2) + self.x[a.dof_z].powi(2)).sqrt() < a.clearance && !self.beyond_gap(&self.x))
+        !self.ambs.iter().any(|a| a.touches(&self.x))
     }
 
     /// True when a journal is (practically) at the magnet: the force law is singular there.
@@ -489,8 +498,7 @@ impl FullOrder {
         // Touchdown before the gap: a journal at the magnet is beyond its backup clearance
         // (clearance < nominal gap, validated), so a run that stops there names the bearing(s).
         for amb in &self.ambs {
-            let at_magnet = [amb.dof_y, amb.dof_z].iter().any(|&d| x[d].abs() >= 0.999 * amb.law.s0);
-            if at_magnet || (x[amb.dof_y].powi(2) + x[amb.dof_z].powi(2)).sqrt() >= amb.clearance {
+            if amb.touches(&x) {
                 self.stats.touchdown = true;
                 if !self.stats.touchdown_bearings.contains(&amb.name) {
                     self.stats.touchdown_bearings.push(amb.name.clone());

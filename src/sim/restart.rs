@@ -72,7 +72,7 @@ pub fn revolution_map(a: &DMatrix<f64>, h: f64, steps: usize) -> DMatrix<f64> {
 }
 
 /// Distance min |1 − λ| of the eigenvalues λ of a 2 × 2 revolution map from 1.
-pub fn gap_from_one(phi: &DMatrix<f64>) -> f64 {
+fn gap_from_one(phi: &DMatrix<f64>) -> f64 {
     let (tr, det) = (phi[(0, 0)] + phi[(1, 1)], phi.determinant());
     let root = Complex64::new(tr * tr - 4.0 * det, 0.0).sqrt();
     [(tr + root) / 2.0, (tr - root) / 2.0].iter().map(|l| (1.0 - l).norm()).fold(f64::INFINITY, f64::min)

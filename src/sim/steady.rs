@@ -389,7 +389,7 @@ pub fn run(rotor: &Rotor, opt: &SteadyOptions) -> Result<SteadyRun> {
             restarts: settled.restarts,
             stopped: settled.stopped,
             monodromy_revs: settled.monodromy_revs,
-            monodromy_measured: settled.measured,
+            monodromy_measured: slow.measured(),
         },
         record,
         currents,
@@ -413,7 +413,6 @@ struct Settled {
     restarts: usize,
     stopped: bool,
     monodromy_revs: usize,
-    measured: bool,
     remeasured: bool,
 }
 
@@ -489,7 +488,6 @@ fn settle(sim: &mut FullOrder, mon: &[(String, usize)], slow: &mut SlowModes, op
         let end = slow.state(&sim.x, &sim.v);
         if out.revs == 1 && !slow.is_empty() {
             out.monodromy_revs += slow.monodromy(sim, &snap, &end)?;
-            out.measured = slow.measured();
         }
         let scale = scales(&cur);
         let mut delta = slow.remaining(&start, &end);
